@@ -1,0 +1,3 @@
+"""Mitotiani host: formation control, localization, robot links, experiments."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Mitotiani simulator: plant models, rendered camera, firmware in the loop."""
