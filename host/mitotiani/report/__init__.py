@@ -1,0 +1,29 @@
+"""Reports of a set of runs: the error-norm table (Markdown + CSV) and the figures."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from mitotiani.report import figures, table
+from mitotiani.runner.log import RunData
+
+
+def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
+    """Write table.md, table.csv and the figures of `runs` into `out_dir`; returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if not runs:
+        raise ValueError("no runs to report on")
+    plain = [r for r in runs if not r.meta.get("perturbations")]
+    perturbed = [r for r in runs if r.meta.get("perturbations")]
+    rows = [table.error_row(r) for r in runs]
+    perts = [p for p in (table.perturbation_row(r) for r in perturbed) if p is not None]
+    converge_s = float(runs[0].meta.get("config", {}).get("converge_s", 0.0))
+    paths = {"table_md": out / "table.md", "table_csv": out / "table.csv"}
+    paths["table_md"].write_text(table.markdown(rows, perts, converge_s))
+    paths["table_csv"].write_text(table.csv_text(rows))
+    shown = plain or runs
+    paths["trajectories"] = figures.trajectories(shown, out / "trajectories.png")
+    paths["error_norm"] = figures.error_over_time(shown, out / "error_norm.png")
+    if perturbed:
+        paths["perturbation"] = figures.perturbation(perturbed, out / "perturbation.png")
+    return paths

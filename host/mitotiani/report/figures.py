@@ -1,0 +1,91 @@
+"""Figures of a set of runs (matplotlib, Agg: no display needed)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mitotiani.report.table import formation_error  # noqa: E402
+from mitotiani.runner.log import RunData  # noqa: E402
+
+_DPI = 110
+
+
+def _shade_convergence(ax, run: RunData) -> None:
+    t_conv = float(run.meta.get("config", {}).get("converge_s", 0.0))
+    if t_conv > 0:
+        ax.axvspan(0, t_conv, color="0.9", zorder=0, label="convergence stage")
+
+
+def trajectories(runs: list[RunData], path: Path) -> Path:
+    """Desired (dashed) against measured (solid) control-point paths, one panel per run."""
+    cols = min(3, len(runs))
+    rows = int(np.ceil(len(runs) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 3.4 * rows), squeeze=False)
+    for ax, run in zip(axes.flat, runs):
+        ws = run.meta.get("config", {}).get("workspace_m", [4.13, 2.32])
+        des, meas = run.desired, run.measured
+        for i, name in enumerate(run.robots):
+            line, = ax.plot(meas[:, i, 0], meas[:, i, 1], lw=1.2, label=f"{name} measured")
+            ax.plot(des[:, i, 0], des[:, i, 1], "--", lw=0.8, color=line.get_color(), alpha=0.8)
+            ax.plot(meas[0, i, 0], meas[0, i, 1], "o", ms=4, color=line.get_color())
+        ax.set_xlim(-ws[0] / 2, ws[0] / 2)
+        ax.set_ylim(-ws[1] / 2, ws[1] / 2)
+        ax.set_aspect("equal")
+        ax.set_title(run.name)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    for ax in list(axes.flat)[len(runs):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="upper right")
+    fig.suptitle("Desired (dashed) and measured (solid) paths; dots = random start")
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+def error_over_time(runs: list[RunData], path: Path) -> Path:
+    """Formation error norm against time, one curve per run."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for run in runs:
+        ax.plot(run.t, formation_error(run) * 1000, lw=1.0, label=run.name)
+    if runs:
+        _shade_convergence(ax, runs[0])
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("formation error norm [mm]")
+    ax.set_title("Mean over agents of ‖ξ_i − ξ_iD‖")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+def perturbation(runs: list[RunData], path: Path) -> Path:
+    """Per-agent error norm around the perturbation, with and without consensus."""
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.8 * len(runs)), sharex=True,
+                             squeeze=False)
+    for ax, run in zip(axes[:, 0], runs):
+        for i, name in enumerate(run.robots):
+            ax.plot(run.t, run.err[:, i] * 1000, lw=1.0, label=name)
+        for p in run.meta.get("perturbations", []):
+            ax.axvspan(p["t0"], p["t1"], color="tab:red", alpha=0.15,
+                       label=f"ξ_D of {run.robots[p['agent']]} forced to {p['reference']}")
+        _shade_convergence(ax, run)
+        consensus = run.meta.get("config", {}).get("controller", {}).get("consensus", True)
+        ax.set_title(f"{run.name} ({'with' if consensus else 'without'} consensus)")
+        ax.set_ylabel("error norm [mm]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path

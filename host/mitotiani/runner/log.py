@@ -1,0 +1,179 @@
+"""The log of one run, written as it runs.
+
+Three files per run, side by side:
+  <run>.meta.json     written first: config, seed, versions, robot names (what repeats it)
+  <run>.csv           one row per robot per camera frame, flushed every frame
+  <run>.events.jsonl  marker lost/found, link dropped/reconnected, interrupt, end
+
+The CSV is all numbers (robot by index, NaN when not measured) so that numpy reads it back
+in one call; floats are written with repr, so a deterministic run gives a bit-identical log.
+"""
+from __future__ import annotations
+
+import json
+import math
+import platform
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+COLUMNS = (
+    "t", "stage", "robot",
+    "xd", "yd", "vxd", "vyd",              # desired point and its velocity (eq. 13-14)
+    "x", "y", "theta", "seen",             # measured control point and heading; seen = 0/1
+    "ex", "ey", "err",                     # e = xi - xi_D and its norm
+    "ux", "uy",                            # controller output (eq. 2)
+    "wl_cmd", "wr_cmd", "stopped",         # wheel setpoints sent; stopped = 1 when held
+    "link_ok", "speed_l", "speed_r", "status", "ack_seq",   # link and latest telemetry
+    "rtt_ms", "tx_frames", "rx_frames", "rx_rejected", "reconnects",
+)
+STAGE_CONVERGE, STAGE_TRACK = 0, 1
+_INDEX = {c: i for i, c in enumerate(COLUMNS)}
+
+
+def versions() -> dict[str, Any]:
+    """Versions of everything that shapes a run's result."""
+    import cv2
+    import scipy
+    import serial
+
+    import mitotiani
+    out: dict[str, Any] = {
+        "mitotiani": mitotiani.__version__, "python": platform.python_version(),
+        "numpy": np.__version__, "scipy": scipy.__version__, "opencv": cv2.__version__,
+        "pyserial": serial.__version__, "git_commit": _git_commit(),
+    }
+    try:
+        from mitotiani import protocol
+        out["protocol_version"] = protocol.PROTOCOL_VERSION
+        out["protocol_fingerprint"] = f"0x{protocol.FINGERPRINT:08X}"
+    except ImportError:  # the generated module is absent only in a broken checkout
+        out["protocol_fingerprint"] = None
+    return out
+
+
+def _git_commit() -> str | None:
+    here = Path(__file__).resolve().parent
+    try:
+        res = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return res.stdout.strip() or None if res.returncode == 0 else None
+
+
+def _fmt(v: float) -> str:
+    v = float(v)
+    return "nan" if math.isnan(v) else repr(v)
+
+
+class RunLog:
+    """Writer of one run's files; use as a context manager so the files are always closed."""
+
+    def __init__(self, out_dir: str | Path, run_name: str):
+        self.dir = Path(out_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.name = run_name
+        self.csv_path = self.dir / f"{run_name}.csv"
+        self.events_path = self.dir / f"{run_name}.events.jsonl"
+        self.meta_path = self.dir / f"{run_name}.meta.json"
+        self._csv = open(self.csv_path, "w", newline="")
+        self._events = open(self.events_path, "w")
+        self._csv.write(",".join(COLUMNS) + "\n")
+        self._csv.flush()
+        self.rows = 0
+
+    def write_meta(self, meta: dict[str, Any]) -> None:
+        self.meta_path.write_text(json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
+
+    def frame(self, columns: dict[str, np.ndarray | float]) -> None:
+        """One camera frame: every column is a scalar (same for all robots) or an (n,) array."""
+        n = max(np.size(v) for v in columns.values())
+        table = np.empty((n, len(COLUMNS)))
+        table.fill(np.nan)
+        for name, value in columns.items():
+            table[:, _INDEX[name]] = value
+        table[:, _INDEX["robot"]] = np.arange(n)
+        self._csv.write("".join(",".join(map(_fmt, row)) + "\n" for row in table))
+        self._csv.flush()
+        self.rows += n
+
+    def event(self, t: float, kind: str, robot: str | None = None, **detail: Any) -> None:
+        record = {"t": round(float(t), 6), "kind": kind, "robot": robot, **detail}
+        self._events.write(json.dumps(record, sort_keys=True, default=str) + "\n")
+        self._events.flush()
+
+    def close(self) -> None:
+        self._csv.close()
+        self._events.close()
+
+    def __enter__(self) -> "RunLog":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass
+class RunData:
+    """A run log read back: arrays over (frame, robot)."""
+    name: str
+    meta: dict
+    robots: list[str]
+    t: np.ndarray            # (T,)
+    table: np.ndarray        # (T, n, len(COLUMNS))
+    events: list[dict]
+
+    def col(self, name: str) -> np.ndarray:
+        return self.table[:, :, _INDEX[name]]
+
+    @property
+    def desired(self) -> np.ndarray:
+        return self.table[:, :, [_INDEX["xd"], _INDEX["yd"]]]
+
+    @property
+    def measured(self) -> np.ndarray:
+        return self.table[:, :, [_INDEX["x"], _INDEX["y"]]]
+
+    @property
+    def err(self) -> np.ndarray:
+        return self.col("err")
+
+    @property
+    def stage(self) -> np.ndarray:
+        return self.table[:, 0, _INDEX["stage"]]
+
+
+class LogError(ValueError):
+    """A log file that cannot be read back."""
+
+
+def read_run(dir_or_csv: str | Path, run_name: str | None = None) -> RunData:
+    """Read `<run>.csv`, `<run>.meta.json` and `<run>.events.jsonl` back."""
+    path = Path(dir_or_csv)
+    csv_path = path / f"{run_name}.csv" if run_name else path
+    name = csv_path.name.removesuffix(".csv")
+    meta_path = csv_path.with_name(f"{name}.meta.json")
+    if not csv_path.is_file() or not meta_path.is_file():
+        raise LogError(f"run {name!r}: {csv_path} or {meta_path} is missing")
+    meta = json.loads(meta_path.read_text())
+    robots = list(meta.get("robots", []))
+    with open(csv_path) as f:
+        header = f.readline().strip().split(",")
+        if tuple(header) != COLUMNS:
+            raise LogError(f"{csv_path}: unexpected columns {header[:5]}...")
+        flat = np.loadtxt(f, delimiter=",", ndmin=2) if f.readable() else np.empty((0, 0))
+    n = len(robots) or (int(flat[:, _INDEX["robot"]].max()) + 1 if flat.size else 0)
+    frames = flat.shape[0] // n if n else 0
+    table = flat[: frames * n].reshape(frames, n, len(COLUMNS)) if n else np.empty((0, 0, len(COLUMNS)))
+    events_path = csv_path.with_name(f"{name}.events.jsonl")
+    events = [json.loads(line) for line in _lines(events_path)]
+    return RunData(name, meta, robots, table[:, 0, 0] if frames else np.empty(0), table, events)
+
+
+def _lines(path: Path) -> Iterable[str]:
+    if path.is_file():
+        yield from (line for line in path.read_text().splitlines() if line.strip())
