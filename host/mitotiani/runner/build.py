@@ -1,0 +1,55 @@
+"""Turn a parsed config into the control package's objects, translating its errors into
+the runner's `ConfigError` with the config key at fault."""
+from __future__ import annotations
+
+from mitotiani.control import signals
+from mitotiani.control.consensus import ConsensusController, Perturbation
+from mitotiani.control.errors import ConfigError as ControlConfigError
+from mitotiani.control.formation import Formation, paper_circle
+from mitotiani.control.topology import Topology, from_config
+from mitotiani.runner.config import ConfigError, ExperimentConfig
+
+# The paper's "spanning tree" is not drawn; a path 1-2-3-4 is assumed (docs/experiments.md).
+_TOPOLOGY_NAMES = {"full": "complete", "tree": "path", "ring": "ring", "path": "path",
+                   "star": "star"}
+
+
+def _wrap(exc: ControlConfigError, prefix: str, source: str) -> ConfigError:
+    key = exc.key if exc.key.startswith(prefix) else f"{prefix}.{exc.key.split('.', 1)[-1]}"
+    return ConfigError(key, exc.reason, source)
+
+
+def build_topology(cfg: ExperimentConfig) -> Topology:
+    ctrl = cfg.controller
+    value = ({"adjacency": [list(r) for r in ctrl.adjacency]} if ctrl.adjacency is not None
+             else _TOPOLOGY_NAMES[ctrl.topology])
+    try:
+        return from_config(value, cfg.n, key="controller")
+    except ControlConfigError as exc:
+        key = "controller.adjacency" if ctrl.adjacency is not None else "controller.topology"
+        raise ConfigError(key, exc.reason, cfg.source) from exc
+
+
+def build_formation(cfg: ExperimentConfig) -> Formation:
+    f = cfg.formation
+    try:
+        if f.kind == "paper_circle":
+            return paper_circle(cfg.n, radius=f.radius_m, centre_radius=f.center_amplitude_m,
+                                centre_rate=f.center_rate_rad_s,
+                                rotation_rate=f.rotation_rate_rad_s)
+        return Formation([list(o) for o in f.offsets],
+                         centre=signals.circle(f.center_amplitude_m, f.center_rate_rad_s),
+                         orientation=signals.linear(0.0, f.rotation_rate_rad_s),
+                         scale=f.radius_m)
+    except ControlConfigError as exc:
+        raise _wrap(exc, "formation", cfg.source) from exc
+
+
+def build_controller(cfg: ExperimentConfig) -> ConsensusController:
+    perts = [Perturbation(p.agent, p.t0, p.t1, p.reference) for p in cfg.perturbations]
+    try:
+        return ConsensusController(build_formation(cfg), build_topology(cfg),
+                                   cfg.controller.alpha, consensus=cfg.controller.consensus,
+                                   perturbations=perts)
+    except ControlConfigError as exc:
+        raise _wrap(exc, "controller", cfg.source) from exc
