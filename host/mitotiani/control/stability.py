@@ -8,6 +8,7 @@ built elsewhere, signed weights) and reports the slowest decay rate.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,10 +41,16 @@ def check_alpha(alpha: Any, key: str = "controller.alpha") -> float:
     """The tracking gain α as a float; refuses anything but a finite number > 0."""
     if isinstance(alpha, bool) or not isinstance(alpha, (int, float, np.floating, np.integer)):
         raise ConfigError(key, f"must be a number > 0 (tracking gain, 1/s), got {alpha!r}")
-    if not np.isfinite(alpha) or alpha <= 0:
+    try:
+        value = float(alpha)
+    except OverflowError:   # a Python int beyond float range
+        value = math.inf
+    if not math.isfinite(value):
+        raise ConfigError(key, f"must be a finite number > 0, got {alpha!r}")
+    if value <= 0:
         raise ConfigError(key, f"must be > 0: with α ≤ 0 the common error mode never decays "
                                f"(eigenvalue −α ≥ 0), got {alpha!r}")
-    return float(alpha)
+    return value
 
 
 def _gershgorin_bound(m: sp.csr_array) -> float:

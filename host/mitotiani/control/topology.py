@@ -7,6 +7,7 @@ L = diag(A 1) − A. For an undirected graph A is symmetric.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
@@ -79,10 +80,14 @@ def _check_n(n: Any, key: str, minimum: int = 1) -> int:
 
 
 def _check_weight(weight: Any, key: str) -> float:
-    if isinstance(weight, bool) or not isinstance(weight, (int, float)) \
-            or not np.isfinite(weight) or weight <= 0:
+    ok = not isinstance(weight, bool) and isinstance(weight, (int, float, np.number))
+    try:
+        value = float(weight) if ok else math.nan
+    except OverflowError:   # a Python int beyond float range
+        value = math.inf
+    if not (math.isfinite(value) and value > 0):
         raise ConfigError(key, f"must be a finite number > 0, got {weight!r}")
-    return float(weight)
+    return value
 
 
 def _from_edges(name: str, n: int, rows: np.ndarray, cols: np.ndarray, weight: float,
