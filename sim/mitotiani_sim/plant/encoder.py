@@ -1,0 +1,63 @@
+"""Quadrature encoder: counts from the motor-shaft angle, and the A/B edge events that the
+firmware backends consume (numpy structured array laid out as the C `mt_sil_edge`).
+
+Convention (shared with the firmware): a positive shaft angle drives the robot forward and
+increases the count; the A/B levels for count c are GRAY[c mod 4] with bit0 = A, bit1 = B,
+i.e. 00 -> 01 -> 11 -> 10 when counting up (A leads B). Count 0 (A = B = 0) is the shaft
+angle 0, the state at power-up.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+# Matches `typedef struct { uint32_t t_us; uint8_t wheel; uint8_t ab; uint8_t pad[2]; } mt_sil_edge;`
+EDGE_DTYPE = np.dtype([("t_us", "<u4"), ("wheel", "u1"), ("ab", "u1"), ("pad", "u1", (2,))])
+assert EDGE_DTYPE.itemsize == 8
+
+GRAY = np.array([0b00, 0b01, 0b11, 0b10], dtype=np.uint8)
+
+
+def counts(shaft_angle: np.ndarray, counts_per_rev: int) -> np.ndarray:
+    """Encoder count for each shaft angle [rad] (floor: a count changes exactly at an edge)."""
+    return np.floor(np.asarray(shaft_angle) * (counts_per_rev / (2 * np.pi))).astype(np.int64)
+
+
+def ab_levels(count: np.ndarray) -> np.ndarray:
+    return GRAY[np.asarray(count) % 4]
+
+
+def edges_between(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: int,
+                  wheels_per_robot: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Edge events from shaft angles sampled every h_us microseconds.
+
+    angles: (K+1, n_wheels) shaft angles at t0_us + j*h_us (row 0 = start of the step).
+    Wheel w belongs to robot w // wheels_per_robot and is wheel w % wheels_per_robot there.
+    Returns (edges, robot_index): edges sorted by robot then time, each edge's time
+    interpolated linearly within its sample interval; robot_index per edge."""
+    scale = counts_per_rev / (2 * np.pi)
+    # Wheel-major layout, so that the edges of one wheel come out in time order.
+    q = np.ascontiguousarray(angles.T)                           # (n_wheels, K+1)
+    c = np.floor(q * scale).astype(np.int64)
+    delta = (c[:, 1:] - c[:, :-1]).ravel()                       # (n_wheels * K,)
+    n_per = np.abs(delta)
+    total = int(n_per.sum())
+    if total == 0:
+        return np.zeros(0, dtype=EDGE_DTYPE), np.zeros(0, dtype=np.int64)
+    k = q.shape[1] - 1
+    interval = np.repeat(np.arange(delta.size), n_per)          # flat (wheel, j) per edge
+    rank = np.arange(total) - np.repeat(np.cumsum(n_per) - n_per, n_per)
+    wheel, j = np.divmod(interval, k)
+    step = np.sign(delta)[interval]
+    c0 = c[:, :-1].ravel()[interval]
+    boundary = c0 + step * rank + (step > 0)                     # count boundary crossed
+    q0 = q[:, :-1].ravel()[interval]
+    dq = (q[:, 1:] - q[:, :-1]).ravel()[interval]
+    t = t0_us + (j + (boundary / scale - q0) / dq) * h_us
+    robot = wheel // wheels_per_robot
+    # Merge the wheels of each robot by time; robots stay in order.
+    order = np.argsort(robot * (2.0 * (k + 1) * h_us + 2.0) + (t - t0_us), kind="stable")
+    edges = np.zeros(total, dtype=EDGE_DTYPE)
+    edges["t_us"] = (t[order].astype(np.int64) & 0xFFFFFFFF).astype(np.uint32)
+    edges["wheel"] = wheel[order] % wheels_per_robot
+    edges["ab"] = GRAY[(c0 + step * (rank + 1))[order] % 4]
+    return edges, robot[order]

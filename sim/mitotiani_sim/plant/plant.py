@@ -1,0 +1,103 @@
+"""The plant of n robots: two gearmotors each, their encoders and the body kinematics.
+
+Wheel w of the flat wheel arrays is robot w // 2, side w % 2 (0 = left, 1 = right)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mitotiani.robot import RobotDescription
+
+from .encoder import edges_between
+from .kinematics import integrate_arcs, wrap
+from .motor import DriveTrain, MotorModel
+
+
+@dataclass(frozen=True)
+class Slip:
+    """Ground travel = scale * wheel_radius * wheel angle * (1 + noise * N(0, 1)), the noise
+    drawn per wheel per sub-step. scale < 1 models a wheel that slips on the floor."""
+
+    scale: float = 1.0
+    noise: float = 0.0
+
+    def __post_init__(self):
+        if not (0.0 < self.scale <= 1.5 and math.isfinite(self.scale)):
+            raise ValueError(f"slip scale must be in (0, 1.5], got {self.scale!r}")
+        if not (0.0 <= self.noise < 1.0):
+            raise ValueError(f"slip noise must be in [0, 1), got {self.noise!r}")
+
+
+def wrap_pose(pose: np.ndarray) -> np.ndarray:
+    pose[:, 2] = wrap(pose[:, 2])
+    return pose
+
+
+class Plant:
+    def __init__(self, robot: RobotDescription, initial_poses: np.ndarray,
+                 slip: Slip = Slip(), substep_s: float = 1e-3,
+                 rng: np.random.Generator | None = None):
+        poses = np.array(initial_poses, dtype=float)
+        if poses.ndim != 2 or poses.shape[1] != 3 or not np.isfinite(poses).all():
+            raise ValueError(f"initial poses must be a finite (n, 3) array of x, y, theta; got shape {poses.shape}")
+        if not 1e-5 <= substep_s <= 0.01:
+            raise ValueError(f"plant sub-step must be within 10 µs .. 10 ms, got {substep_s} s")
+        self.robot = robot
+        self.model = MotorModel.from_robot(robot)
+        self.n = len(poses)
+        self.pose = poses
+        self.drive = DriveTrain(self.model, 2 * self.n)
+        self.slip = slip
+        self.substep_us = substep_s * 1e6
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._last_speed = np.zeros(2 * self.n)     # mean wheel speed over the last step
+        self.path_t_us = None
+        self._to_ground = robot.geometry.wheel_radius_m / robot.encoder.gear_ratio
+
+    def wheel_speeds(self) -> np.ndarray:
+        """True wheel speeds [rad/s] at the wheel (after the gearbox), shape (n, 2)."""
+        return (self.drive.shaft_speed / self.model.gear_ratio).reshape(self.n, 2)
+
+    def wheel_angles(self) -> np.ndarray:
+        return (self.drive.shaft_angle / self.model.gear_ratio).reshape(self.n, 2)
+
+    def currents(self) -> np.ndarray:
+        return self.drive.current.reshape(self.n, 2)
+
+    def state_at(self, t_us: float) -> tuple[np.ndarray, np.ndarray]:
+        """(poses (n, 3), wheel speeds (n, 2)) at a time inside the last step, linearly
+        interpolated between its sub-steps (<= 1 ms apart by default)."""
+        t = self.path_t_us
+        if t is None or t_us >= t[-1]:
+            return self.pose.copy(), self.wheel_speeds()
+        j = int(np.clip(np.searchsorted(t, t_us, side="right") - 1, 0, len(t) - 2))
+        f = (t_us - t[j]) / (t[j + 1] - t[j])
+        p0, p1 = self.path_pose[j], self.path_pose[j + 1]
+        pose = p0 + f * (p1 - p0)
+        pose[:, 2] = p0[:, 2] + f * wrap(p1[:, 2] - p0[:, 2])
+        speed = self.path_speed[j] + f * (self.path_speed[j + 1] - self.path_speed[j])
+        return wrap_pose(pose), speed.reshape(self.n, 2)
+
+    def step(self, duty: np.ndarray, t0_us: int, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
+        """Advance dt_us microseconds from t0_us (µs on the firmware clocks) with signed
+        duties (n, 2) held constant. Returns (edges, robot_of_each_edge), see encoder."""
+        if dt_us <= 0:
+            raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
+        k = max(1, math.ceil(dt_us / self.substep_us))
+        q0 = self.drive.shaft_angle.copy()
+        w0 = self.drive.shaft_speed.copy()
+        xs = self.drive.step(np.asarray(duty, dtype=float).ravel(), dt_us, k)
+        angles = np.concatenate([q0[None], xs[:, :, 2]], axis=0)      # (K+1, n_wheels)
+        travel = np.diff(angles, axis=0) * (self._to_ground * self.slip.scale)
+        if self.slip.noise:
+            travel *= 1.0 + self.slip.noise * self.rng.standard_normal(travel.shape)
+        path = integrate_arcs(self.pose, travel[:, 0::2], travel[:, 1::2],
+                              self.robot.geometry.wheel_base_m)
+        # Keep the sub-step path so that poses between firmware ticks can be read back.
+        self.path_t_us = t0_us + np.arange(k + 1) * (dt_us / k)
+        self.path_pose = np.concatenate([self.pose[None], path], axis=0)
+        self.path_speed = np.concatenate([w0[None], xs[:, :, 1]], axis=0) / self.model.gear_ratio
+        self.pose = path[-1]
+        return edges_between(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev)
