@@ -84,7 +84,7 @@ def saturate_wheels(w_left: np.ndarray, w_right: np.ndarray,
     ``limit``: v and ω scale together, so the curvature ω/v and the direction of P's
     velocity are kept and only the speed drops. Returns (ω_l, ω_r, k)."""
     peak = np.maximum(np.abs(w_left), np.abs(w_right))
-    k = np.minimum(1.0, limit / np.maximum(peak, np.finfo(float).tiny))
+    k = limit / np.maximum(peak, limit)     # 1 when within the limit
     return w_left * k, w_right * k, k
 
 
