@@ -1,0 +1,168 @@
+"""Many robot links driven together: connect all, configure all, one call per control step."""
+from __future__ import annotations
+
+import queue
+import time
+from typing import Callable, Iterable, Protocol, Sequence
+
+import numpy as np
+
+from mitotiani.links.config_message import config_from_robot
+from mitotiani.links.errors import FingerprintMismatch, LinkError
+from mitotiani.links.link_status import LinkStatus
+from mitotiani.links.robot_link import Clock, RobotLink
+from mitotiani.links.settings import LinkSettings
+from mitotiani.links.state import LinkState, StateChange
+from mitotiani.robot import RobotDescription
+
+
+class RobotLike(Protocol):
+    """A fleet entry: links.fleet_config.RobotEntry or runner.config.RobotConfig."""
+    name: str
+    port: str
+    description: RobotDescription
+
+
+class FleetError(LinkError):
+    """One or more robots failed; ``failures`` maps robot name to its error."""
+
+    def __init__(self, what: str, failures: dict[str, Exception]):
+        lines = [f"{what}: {len(failures)} robot(s) failed, the run must not start:"]
+        lines += [f"  {name}: {err}" for name, err in failures.items()]
+        super().__init__("\n".join(lines))
+        self.failures = failures
+
+    @property
+    def fingerprint_mismatch(self) -> bool:
+        return any(isinstance(e, FingerprintMismatch) for e in self.failures.values())
+
+
+class LinkManager:
+    def __init__(self, robots: Sequence[RobotLike], *, clock: Clock = time.monotonic,
+                 settings: LinkSettings | None = None, on_state: Callable[[StateChange], None] | None = None,
+                 fingerprint: int | None = None):
+        names = [r.name for r in robots]
+        if len(set(names)) != len(names):
+            raise ValueError(f"robot names must be unique, got {names}")
+        self.robots = list(robots)
+        self.clock = clock
+        self.events: "queue.SimpleQueue[StateChange]" = queue.SimpleQueue()
+        extra = {} if fingerprint is None else {"fingerprint": fingerprint}
+        self.links = [RobotLink(r.port, r.name, clock=clock, events=self.events, on_state=on_state,
+                                settings=settings or LinkSettings.for_robot(r.description), **extra)
+                      for r in robots]
+        self._threaded = False
+
+    def __len__(self) -> int:
+        return len(self.links)
+
+    def __getitem__(self, name: str) -> RobotLink:
+        for link in self.links:
+            if link.name == name:
+                return link
+        raise KeyError(f"no robot named {name!r}; robots: {[l.name for l in self.links]}")
+
+    # -------------------------------------------------------------- driving
+    def poll(self) -> int:
+        """Lockstep: read every link once, non-blocking."""
+        return sum(link.poll() for link in self.links)
+
+    def _wait_all(self, done: Callable[[RobotLink], bool], timeout_s: float,
+                  step: Callable[[], object] | None) -> None:
+        deadline = self.clock() + timeout_s
+        while True:
+            if not self._threaded:
+                self.poll()
+            if all(done(l) for l in self.links) or self.clock() >= deadline:
+                return
+            if step is not None:
+                step()
+            else:
+                time.sleep(0.001)  # real time: the reader threads (or the robots) move on
+
+    def connect_all(self, step: Callable[[], object] | None = None, threaded: bool = False,
+                    timeout_s: float | None = None) -> None:
+        """Open and handshake every robot; raise FleetError listing each robot that failed."""
+        self._threaded = threaded
+        for link in self.links:
+            link.open(threaded=threaded)
+        if timeout_s is None:
+            timeout_s = max(l.settings.handshake_timeout_s * (l.settings.handshake_tries + 1) for l in self.links)
+        self._wait_all(lambda l: l.state in (LinkState.READY, LinkState.FAILED), timeout_s, step)
+        failures = {}
+        for link in self.links:
+            if link.state != LinkState.READY:
+                failures[link.name] = link.last_error or LinkError(
+                    f"robot {link.name} at {link.url}: still {link.state} after {timeout_s:.1f} s")
+        if failures:
+            raise FleetError("connect", failures)
+
+    def configure_all(self, configs: Iterable | None = None, step: Callable[[], object] | None = None,
+                      timeout_s: float | None = None) -> None:
+        """Send each robot its config (default: from its description file) and check replies."""
+        configs = list(configs) if configs is not None else [config_from_robot(r.description) for r in self.robots]
+        if len(configs) != len(self.links):
+            raise ValueError(f"{len(configs)} configs for {len(self.links)} robots")
+        for link, cfg in zip(self.links, configs):
+            link.request_config(cfg)
+        timeout_s = timeout_s if timeout_s is not None else max(l.settings.config_timeout_s for l in self.links)
+        self._wait_all(lambda l: l.config_outcome is not None, timeout_s, step)
+        failures: dict[str, Exception] = {}
+        for link, cfg in zip(self.links, configs):
+            outcome = link.config_outcome
+            if outcome is None:
+                failures[link.name] = LinkError(f"no config_reply within {timeout_s:.1f} s")
+            elif not outcome.accepted:
+                failures[link.name] = LinkError(
+                    f"rejected config field '{outcome.field}' = {getattr(cfg, outcome.field, '?')!r} ({outcome.result})")
+        if failures:
+            raise FleetError("configure", failures)
+
+    def send_wheel_speeds(self, wheels: np.ndarray) -> np.ndarray:
+        """Stream one (left, right) setpoint per robot from an (n, 2) array in rad/s.
+
+        Returns the seq sent to each robot, -1 where its link was not ready (that robot's
+        watchdog stops it; the others carry on).
+        """
+        w = np.asarray(wheels, dtype=float)
+        if w.shape != (len(self.links), 2):
+            raise ValueError(f"wheel speeds must have shape ({len(self.links)}, 2), got {w.shape}")
+        if not np.isfinite(w).all():
+            bad = [self.links[i].name for i in np.flatnonzero(~np.isfinite(w).all(axis=1))]
+            raise ValueError(f"wheel speeds are not finite for robot(s) {bad}")
+        seqs = np.full(len(self.links), -1, dtype=int)
+        for i, (link, (left, right)) in enumerate(zip(self.links, w.tolist())):
+            try:
+                seq = link.send_setpoint(left, right)
+            except ValueError as exc:
+                raise ValueError(f"robot {link.name}: {exc}") from exc
+            if seq is not None:
+                seqs[i] = seq
+        return seqs
+
+    def stop_all(self) -> None:
+        for link in self.links:
+            link.stop()
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()
+
+    def drain_events(self) -> list[StateChange]:
+        out = []
+        while True:
+            try:
+                out.append(self.events.get_nowait())
+            except queue.Empty:
+                return out
+
+    # -------------------------------------------------------------- reporting
+    def ready_mask(self) -> np.ndarray:
+        return np.array([l.state == LinkState.READY for l in self.links])
+
+    def status(self) -> list[LinkStatus]:
+        return [LinkStatus.of(l) for l in self.links]
+
+    def stats_table(self) -> str:
+        from mitotiani.links.table import format_status_table
+        return format_status_table(self.status())

@@ -1,0 +1,59 @@
+"""Open a robot's byte stream from any URL pyserial accepts, with errors that say what to do."""
+from __future__ import annotations
+
+import errno as errno_codes
+import sys
+
+import serial
+
+from mitotiani.links.errors import PortOpenError
+
+# The simulator registers sim:// through pyserial's protocol handler search path.
+_SIM_HANDLER_PACKAGE = "mitotiani_sim.urlhandler"
+# A stalled radio must not hold the control loop for long; a timeout counts as a drop.
+WRITE_TIMEOUT_S = 0.2
+
+
+def _register_sim_handler() -> None:
+    if _SIM_HANDLER_PACKAGE not in serial.protocol_handler_packages:
+        serial.protocol_handler_packages.append(_SIM_HANDLER_PACKAGE)
+
+
+def _hint(url: str, err: int | None) -> str:
+    if url.startswith("socket://"):
+        return "is the simulator or robot bridge listening on that host:port?"
+    if url.startswith("sim://"):
+        return "is the simulated world running with a robot of that name?"
+    if err == errno_codes.EACCES:
+        return "permission denied: add yourself to the 'dialout' group (then log in again)"
+    if err == errno_codes.EBUSY:
+        return "the port is busy: close the other program that has it open"
+    if sys.platform.startswith("win"):
+        return "is the robot paired and is this its outgoing COM port (Bluetooth settings > More Bluetooth options > COM Ports)?"
+    return "is the robot paired and bound (rfcomm bind)? see docs/links.md"
+
+
+def _errno_of(exc: BaseException) -> int | None:
+    # pyserial raises its SerialException from inside the OS error handler, so the
+    # original errno is on the exception itself or on its context.
+    for e in (exc, exc.__cause__, exc.__context__):
+        code = getattr(e, "errno", None)
+        if isinstance(code, int):
+            return code
+    return None
+
+
+def open_port(url: str, baud: int, timeout_s: float | None) -> serial.SerialBase:
+    """Open ``url`` at ``baud``; ``timeout_s`` = 0 gives non-blocking reads.
+
+    Raises PortOpenError naming the URL and the likely cause.
+    """
+    if not isinstance(url, str) or not url.strip():
+        raise PortOpenError(f"empty port URL {url!r}: give e.g. /dev/rfcomm0, COM5 or socket://127.0.0.1:7001")
+    _register_sim_handler()
+    try:
+        return serial.serial_for_url(url, baudrate=baud, timeout=timeout_s, write_timeout=WRITE_TIMEOUT_S)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        code = _errno_of(exc)
+        what = "no such port" if code == errno_codes.ENOENT else "cannot open port"
+        raise PortOpenError(f"{what} {url}: {_hint(url, code)} ({exc})") from exc

@@ -1,0 +1,495 @@
+"""One robot link over a pyserial URL: handshake, config, setpoint stream, telemetry, RTT,
+loss counters and reconnection.
+
+The link is a state machine advanced by ``poll()`` with the time given by an injected
+clock. Two ways to drive it:
+
+- lockstep (simulation, no wall time): the caller calls ``poll()`` whenever it wants the
+  link to read what has arrived; reads never block and nothing sleeps. Blocking helpers
+  (``connect``, ``configure``) take a ``step`` callable that advances the simulated world.
+- threaded (real robots): ``open(threaded=True)`` starts a reader thread that polls with
+  short blocking reads; the control loop only calls ``send_setpoint`` and reads state.
+"""
+from __future__ import annotations
+
+import dataclasses
+import queue
+import threading
+import time
+from typing import Callable
+
+import serial
+
+from mitotiani import protocol
+from mitotiani.links.config_message import config_field_name
+from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
+                                    HandshakeRefused, HandshakeTimeout, LinkError,
+                                    LinkNotReady, PortOpenError)
+from mitotiani.links.ports import open_port
+from mitotiani.links.settings import LinkSettings
+from mitotiani.links.state import LinkState, StateChange
+from mitotiani.links.stats import SEQ_MOD, LinkCounters, RttStats, SeqClock
+
+Clock = Callable[[], float]
+# Messages only the host sends: seeing one from the robot means an echo or crossed wires.
+_HOST_TO_ROBOT = (protocol.Hello, protocol.Setpoint, protocol.Stop, protocol.Config, protocol.Ping)
+
+
+def _hex(fp: int) -> str:
+    return f"0x{fp:08X}"
+
+
+@dataclasses.dataclass(frozen=True)
+class ConfigOutcome:
+    accepted: bool
+    result: str
+    field: str | None
+
+
+class RobotLink:
+    def __init__(self, url: str, name: str | None = None, *, clock: Clock = time.monotonic,
+                 settings: LinkSettings | None = None,
+                 events: "queue.SimpleQueue[StateChange] | None" = None,
+                 on_state: Callable[[StateChange], None] | None = None,
+                 fingerprint: int = protocol.FINGERPRINT):
+        self.url = url
+        self.name = name or url
+        self.clock = clock
+        self.settings = settings or LinkSettings()
+        self.events = events if events is not None else queue.SimpleQueue()
+        self.on_state = on_state
+        self.fingerprint = fingerprint
+
+        self.state = LinkState.CLOSED
+        self.last_error: Exception | None = None
+        self.identity: "protocol.Identity | None" = None
+        self.robot_fingerprint: int | None = None
+        self.telemetry: "protocol.Telemetry | None" = None
+        self.telemetry_time_s: float | None = None
+        self.counters = LinkCounters()
+        self.rtt = RttStats(self.settings.rtt_window)
+
+        self._port: serial.SerialBase | None = None
+        self._decoder = protocol.StreamDecoder()
+        self._rejected_before: dict[str, int] = {}
+        self._seq = 0
+        self._setpoint_sent = SeqClock(self.settings.rtt_max_age_s)
+        self._pings: dict[int, float] = {}
+        self._ping_token = 0
+        self._next_ping_s = 0.0
+        self._last_echo: int | None = None
+        self._last_rx_seq: int | None = None
+        self._last_rx_s = 0.0
+        self._hello_deadline_s = 0.0
+        self._hello_tries = 0
+        self._ever_ready = False
+        self._backoff_s = self.settings.backoff_initial_s
+        self._next_attempt_s = 0.0
+        self._write_error: Exception | None = None
+        self._config: "protocol.Config | None" = None
+        self._config_reply: "protocol.ConfigReply | None" = None
+        self._config_pending = False
+
+        self._lock = threading.RLock()        # state, port swap and writes
+        self._changed = threading.Condition(self._lock)
+        self._thread: threading.Thread | None = None
+        self._stop_thread = threading.Event()
+
+    # ------------------------------------------------------------------ driving
+    @property
+    def port(self) -> "serial.SerialBase | None":
+        """The open byte stream (None while disconnected); for diagnostics and tests."""
+        return self._port
+
+    @property
+    def threaded(self) -> bool:
+        return self._thread is not None
+
+    def open(self, threaded: bool = False) -> None:
+        """Start connecting; the next poll (or the reader thread) opens the port."""
+        with self._lock:
+            if self.state not in (LinkState.CLOSED, LinkState.FAILED):
+                return
+            self._ever_ready = False
+            self.last_error = None
+            self._next_attempt_s = self.clock()
+            self._set_state(LinkState.CONNECTING, "opening")
+        if threaded and self._thread is None:
+            self._stop_thread.clear()
+            self._thread = threading.Thread(target=self._run, name=f"link-{self.name}", daemon=True)
+            self._thread.start()
+
+    def poll(self) -> int:
+        """Lockstep mode: read what has arrived, advance timers; never blocks. Frames decoded."""
+        if self._thread is not None:
+            raise RuntimeError(f"link {self.name}: poll() is for lockstep mode; this link has a reader thread")
+        return self._step(blocking=False)
+
+    def close(self) -> None:
+        """Stop the robot if we can, stop the reader thread, close the port."""
+        if self.state == LinkState.READY:
+            self.stop()
+        if self._thread is not None:
+            self._stop_thread.set()
+            self._thread.join()
+            self._thread = None
+        with self._lock:
+            self._close_port()
+            self._set_state(LinkState.CLOSED, "closed by the host")
+
+    def wait_for(self, predicate: Callable[[], bool], timeout_s: float,
+                 step: Callable[[], object] | None = None) -> bool:
+        """Wait until ``predicate()`` holds or ``timeout_s`` passes on the link's clock.
+
+        Threaded: waits on the reader thread. Lockstep: polls, then calls ``step`` (which
+        advances simulated time) between polls. Without either, polls every millisecond.
+        """
+        deadline = self.clock() + timeout_s
+        while True:
+            if self._thread is None:
+                self.poll()
+            with self._changed:
+                if predicate():
+                    return True
+                if self.clock() >= deadline:
+                    return False
+                if self._thread is not None:
+                    self._changed.wait(timeout=self.settings.read_block_s)
+                    continue
+            if step is not None:
+                step()
+            else:
+                time.sleep(0.001)  # real-time, no thread: nothing else moves the clock
+
+    def connect(self, step: Callable[[], object] | None = None, threaded: bool = False,
+                timeout_s: float | None = None) -> "protocol.Identity":
+        """Open and handshake; raises the reason when the link does not become ready."""
+        self.open(threaded=threaded)
+        s = self.settings
+        timeout_s = timeout_s if timeout_s is not None else s.handshake_timeout_s * (s.handshake_tries + 1)
+        self.wait_for(lambda: self.state in (LinkState.READY, LinkState.FAILED), timeout_s, step)
+        if self.state == LinkState.READY:
+            return self.identity
+        if self.last_error is not None:
+            raise self.last_error
+        raise HandshakeTimeout(f"robot {self.name} at {self.url}: not ready after {timeout_s:.1f} s "
+                               f"(state {self.state})")
+
+    # ------------------------------------------------------------------ sending
+    def send_setpoint(self, left_rad_s: float, right_rad_s: float) -> int | None:
+        """Stream one wheel-speed setpoint; never waits. Returns its seq, or None when not ready."""
+        msg = protocol.Setpoint(left=float(left_rad_s), right=float(right_rad_s))
+        with self._lock:
+            if self.state != LinkState.READY:
+                self.counters.setpoints_not_ready += 1
+                return None
+            seq = self._next_seq()
+            frame = protocol.encode(msg, seq=seq)  # EncodeError (a ValueError) names the field
+            self._setpoint_sent.sent(seq, self.clock())
+            if self._write(frame):
+                self.counters.setpoints_sent += 1
+                return seq
+            return None
+
+    def stop(self) -> bool:
+        """Motors off now (best effort: the robot's watchdog stops it anyway)."""
+        with self._lock:
+            if self._port is None:
+                return False
+            return self._write(protocol.encode(protocol.Stop(), seq=self._next_seq()))
+
+    def ping(self) -> int | None:
+        with self._lock:
+            if self.state != LinkState.READY:
+                return None
+            self._ping_token = (self._ping_token + 1) & 0xFFFFFFFF
+            token = self._ping_token
+            self._pings[token] = self.clock()
+            if len(self._pings) > 64:  # unanswered pings: keep the newest only
+                for old in sorted(self._pings)[:-64]:
+                    del self._pings[old]
+            if self._write(protocol.encode(protocol.Ping(token=token), seq=self._next_seq())):
+                self.counters.pings_sent += 1
+            return token
+
+    def request_config(self, config: "protocol.Config") -> None:
+        """Send a config (also re-sent after every reconnect); the reply arrives via poll."""
+        with self._lock:
+            if self.state != LinkState.READY:
+                raise LinkNotReady(f"robot {self.name} at {self.url}: cannot send config while {self.state}")
+            frame = protocol.encode(config, seq=self._next_seq())  # validates before we keep it
+            self._config = config
+            self._config_reply = None
+            self._config_pending = True
+            self._write(frame)
+
+    @property
+    def config_outcome(self) -> ConfigOutcome | None:
+        reply = self._config_reply
+        if reply is None:
+            return None
+        result = protocol.ConfigResult(int(reply.result))
+        accepted = result == protocol.ConfigResult.ACCEPTED
+        return ConfigOutcome(accepted, result.name.lower(),
+                             None if accepted else config_field_name(int(reply.field_index)))
+
+    def configure(self, config: "protocol.Config", step: Callable[[], object] | None = None,
+                  timeout_s: float | None = None) -> None:
+        """Send a config and wait for config_reply; raise ConfigRejected naming the field."""
+        self.request_config(config)
+        timeout_s = timeout_s if timeout_s is not None else self.settings.config_timeout_s
+        if not self.wait_for(lambda: self._config_reply is not None, timeout_s, step):
+            raise ConfigTimeout(f"robot {self.name} at {self.url}: no config_reply within {timeout_s:.1f} s")
+        outcome = self.config_outcome
+        if not outcome.accepted:
+            value = getattr(config, outcome.field, "?")
+            raise ConfigRejected(
+                f"robot {self.name} rejected config field '{outcome.field}' = {value!r} "
+                f"({outcome.result}); its previous configuration is kept", outcome.field, outcome.result)
+
+    # ------------------------------------------------------------------ internals
+    def _next_seq(self) -> int:
+        seq = self._seq
+        self._seq = (seq + 1) % SEQ_MOD
+        return seq
+
+    def _write(self, frame: bytes) -> bool:
+        port = self._port
+        if port is None:
+            return False
+        try:
+            written = port.write(frame)
+        except (serial.SerialException, OSError) as exc:
+            self.counters.tx_errors += 1
+            self._write_error = exc    # the state machine turns this into a drop
+            return False
+        if written is not None and written != len(frame):
+            self.counters.tx_errors += 1
+            return False
+        return True
+
+    def _set_state(self, new: LinkState, reason: str, error: Exception | None = None) -> None:
+        old = self.state
+        if new == old:
+            return
+        self.state = new
+        change = StateChange(self.name, old, new, self.clock(), reason, error)
+        self.events.put(change)
+        if self.on_state is not None:
+            self.on_state(change)
+        self._changed.notify_all()
+
+    def _close_port(self) -> None:
+        port, self._port = self._port, None
+        if port is not None:
+            try:
+                port.close()
+            except Exception:  # closing a vanished device may fail; it is gone either way
+                pass
+
+    def _fail(self, reason: str, error: Exception, retry: bool) -> None:
+        """A connection attempt or a ready link failed; retry with backoff or give up."""
+        self.last_error = error
+        self._close_port()
+        now = self.clock()
+        if not retry:
+            self._set_state(LinkState.FAILED, reason, error)
+            return
+        if self.state == LinkState.READY:
+            self.counters.drops += 1
+        self._next_attempt_s = now + self._backoff_s
+        self._backoff_s = min(self._backoff_s * 2.0, self.settings.backoff_max_s)
+        if self.state in (LinkState.READY, LinkState.HANDSHAKING):
+            self._set_state(LinkState.LOST, reason, error)
+        self._changed.notify_all()
+
+    def _try_open(self, now: float) -> None:
+        if self.state == LinkState.LOST:
+            self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}")
+        timeout = self.settings.read_block_s if self._thread is not None else 0
+        try:
+            self._port = open_port(self.url, self.settings.baud, timeout)
+        except PortOpenError as exc:
+            self._fail(str(exc), exc, retry=self._ever_ready)
+            return
+        self._decoder_reset()
+        self._write_error = None
+        self._last_rx_seq = None
+        self._last_echo = None
+        self._hello_tries = 0
+        self._set_state(LinkState.HANDSHAKING, "port open, hello sent")
+        self._send_hello(now)
+
+    def _decoder_reset(self) -> None:
+        for reason, n in self._decoder.rejected.items():
+            key = reason.name.lower()
+            self._rejected_before[key] = self._rejected_before.get(key, 0) + n
+        self._decoder = protocol.StreamDecoder()
+
+    def _send_hello(self, now: float) -> None:
+        self._hello_tries += 1
+        self._hello_deadline_s = now + self.settings.handshake_timeout_s
+        self._write(protocol.encode(protocol.Hello(fingerprint=self.fingerprint), seq=self._next_seq()))
+
+    def _read(self, blocking: bool) -> bytes:
+        port = self._port
+        if blocking:
+            return port.read(port.in_waiting or 1)
+        chunks = []
+        while True:  # timeout 0: each read returns what is buffered, at most 4096 bytes
+            data = port.read(4096)
+            if data:
+                chunks.append(data)
+            if len(data) < 4096:
+                return b"".join(chunks)
+
+    def _run(self) -> None:
+        while not self._stop_thread.is_set():
+            with self._lock:
+                idle = self._port is None
+            if idle:
+                self._step(blocking=False)
+                self._stop_thread.wait(self.settings.read_block_s)
+            else:
+                self._step(blocking=True)
+
+    def _step(self, blocking: bool) -> int:
+        now = self.clock()
+        with self._lock:
+            if self.state in (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING):
+                if now >= self._next_attempt_s:
+                    self._try_open(now)
+            if self._write_error is not None and self._port is not None:
+                err, self._write_error = self._write_error, None
+                self._fail(f"write failed on {self.url}: {err}", err, retry=self._ever_ready)
+            port = self._port
+        if port is None:
+            return 0
+        try:
+            data = self._read(blocking)
+        except (serial.SerialException, OSError, AttributeError, TypeError) as exc:
+            # AttributeError/TypeError: pyserial's socket handler after the peer vanished
+            with self._lock:
+                if self._port is port:
+                    self._fail(f"read failed on {self.url}: {exc}", exc, retry=self._ever_ready)
+            return 0
+        now = self.clock()
+        with self._lock:
+            if self._port is not port:
+                return 0
+            frames = self._decoder.feed(data) if data else []
+            for frame in frames:
+                self._handle(frame.seq, frame.msg, now)
+            self._update_rejected()
+            self._check_timers(now)
+            if frames:
+                self._changed.notify_all()
+        return len(frames)
+
+    def _update_rejected(self) -> None:
+        merged = dict(self._rejected_before)
+        for reason, n in self._decoder.rejected.items():
+            key = reason.name.lower()
+            merged[key] = merged.get(key, 0) + n
+        self.counters.rejected = merged
+
+    def _check_timers(self, now: float) -> None:
+        s = self.settings
+        if self.state == LinkState.HANDSHAKING and now >= self._hello_deadline_s:
+            if self._hello_tries < s.handshake_tries:
+                self._send_hello(now)
+            else:
+                err = HandshakeTimeout(
+                    f"robot {self.name} at {self.url} did not answer hello within "
+                    f"{s.handshake_timeout_s:.2f} s ({s.handshake_tries} tries): is it powered, "
+                    f"is the baud rate {s.baud}, is the Mitotiani firmware flashed (mitotiani flash)?")
+                self._fail(str(err), err, retry=self._ever_ready)
+        elif self.state == LinkState.READY:
+            if now - self._last_rx_s > s.silence_timeout_s:
+                err = LinkError(f"robot {self.name} at {self.url}: no frame for {now - self._last_rx_s:.2f} s")
+                self._fail(str(err), err, retry=True)
+            elif now >= self._next_ping_s:
+                self._next_ping_s = now + s.ping_interval_s
+                self.ping()
+
+    def _handle(self, seq: int, msg: object, now: float) -> None:
+        if isinstance(msg, _HOST_TO_ROBOT):
+            self.counters.unexpected_messages += 1
+            return
+        if self._last_rx_seq is not None:
+            gap = (seq - self._last_rx_seq - 1) % SEQ_MOD
+            if gap < SEQ_MOD // 2:  # a larger jump is a reorder or a reset, not a loss
+                self.counters.rx_frames_missing += gap
+        self._last_rx_seq = seq
+        self._last_rx_s = now
+        if isinstance(msg, protocol.Identity):
+            self._on_identity(msg, now)
+        elif isinstance(msg, protocol.Telemetry):
+            self._on_telemetry(msg, now)
+        elif isinstance(msg, protocol.Pong):
+            t0 = self._pings.pop(int(msg.token), None)
+            if t0 is not None:
+                self.counters.pongs_received += 1
+                self.rtt.ping.append(now - t0)
+        elif isinstance(msg, protocol.ConfigReply):
+            self._config_reply = msg
+            self._config_pending = False
+            outcome = self.config_outcome
+            if not outcome.accepted:
+                self.last_error = ConfigRejected(
+                    f"robot {self.name} rejected config field '{outcome.field}' ({outcome.result})",
+                    outcome.field, outcome.result)
+
+    def _on_identity(self, ident: "protocol.Identity", now: float) -> None:
+        if self.state != LinkState.HANDSHAKING:
+            return  # the answer to a retried hello
+        self.robot_fingerprint = int(ident.fingerprint)
+        if self.robot_fingerprint != self.fingerprint:
+            err = FingerprintMismatch(
+                f"robot {self.name} at {self.url} (robot id {ident.robot_id}, firmware "
+                f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}) speaks protocol schema "
+                f"{_hex(self.robot_fingerprint)} but this host speaks {_hex(self.fingerprint)}: "
+                f"reflash the robot with firmware built from this version (mitotiani flash)",
+                self.fingerprint, self.robot_fingerprint)
+            self._fail(str(err), err, retry=False)
+            return
+        if not ident.accepted:
+            err = HandshakeRefused(f"robot {self.name} at {self.url} refused the session "
+                                   f"(identity.accepted = 0) although the fingerprints match")
+            self._fail(str(err), err, retry=False)
+            return
+        self.identity = ident
+        if self._ever_ready:
+            self.counters.reconnects += 1
+        self._ever_ready = True
+        self._backoff_s = self.settings.backoff_initial_s
+        self._next_ping_s = now
+        self.last_error = None
+        self._set_state(LinkState.READY, f"robot id {ident.robot_id}, firmware "
+                                         f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}")
+        if self._config is not None:  # the robot may have reset: give it its config again
+            self._config_reply = None
+            self._config_pending = True
+            self._write(protocol.encode(self._config, seq=self._next_seq()))
+
+    def _on_telemetry(self, tm: "protocol.Telemetry", now: float) -> None:
+        prev = self.telemetry
+        self.telemetry = tm
+        self.telemetry_time_s = now
+        self.counters.telemetry_received += 1
+        echo = int(tm.last_setpoint_seq)
+        if echo != self._last_echo:
+            self._last_echo = echo
+            rtt = self._setpoint_sent.rtt(echo, now)
+            if rtt is not None:
+                self.counters.setpoints_echoed += 1
+                self.rtt.echo.append(rtt)
+        reset = prev is not None and int(tm.uptime_ms) < int(prev.uptime_ms)
+        lost_handshake = not (protocol.Status(int(tm.status)) & protocol.Status.HANDSHAKE_DONE)
+        if self.state == LinkState.READY and (reset or lost_handshake):
+            # The robot rebooted behind a live radio link: it needs hello (and config) again.
+            self.counters.robot_resets += 1
+            self._setpoint_sent.clear()
+            self._hello_tries = 0
+            self._set_state(LinkState.HANDSHAKING, "robot reset (uptime went back or handshake flag cleared)")
+            self._send_hello(now)

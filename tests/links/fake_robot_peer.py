@@ -1,0 +1,196 @@
+"""A scripted robot on socket://127.0.0.1:<port>, speaking the generated protocol.
+
+It answers hello with identity, config with config_reply, ping with pong, and sends a
+telemetry frame after every setpoint (echoing a setpoint seq, optionally a few setpoints
+late) and, if asked, periodically. It can drop the connection and come back on the same
+port, go mute, reset its uptime, or skip its own frame sequence numbers.
+"""
+from __future__ import annotations
+
+import dataclasses
+import socket
+import threading
+import time
+
+from mitotiani import protocol
+
+
+def telemetry(uptime_ms: int, last_seq: int, status: int, **over) -> "protocol.Telemetry":
+    values = dict(uptime_ms=uptime_ms, enc_left=0, enc_right=0, speed_left=0.0, speed_right=0.0,
+                  duty_left=0.0, duty_right=0.0, status=status, last_setpoint_seq=last_seq,
+                  rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=0, rx_unknown_id=0, rx_bad_version=0,
+                  loop_overruns=0, battery_mv=7400, stack_free=512)
+    values.update(over)
+    return protocol.Telemetry(**values)
+
+
+@dataclasses.dataclass
+class Script:
+    fingerprint: int = protocol.FINGERPRINT
+    robot_id: int = 3
+    accepted: int = 1
+    answer_hello: bool = True
+    echo_lag: int = 0                    # echo the seq of the setpoint received this many setpoints ago
+    telemetry_per_setpoint: bool = True
+    telemetry_hz: float = 0.0            # also send telemetry periodically (wall time)
+    config_reject_field: str | None = None
+    config_reject_result: str = "out_of_range"
+    skip_tx_seq_every: int = 0           # every k-th outgoing frame skips one seq number
+    mute: bool = False                   # receive everything, answer nothing
+
+
+class FakeRobotPeer:
+    def __init__(self, script: Script | None = None, port: int = 0):
+        self.script = script or Script()
+        self._listener = None
+        self.port = port
+        self._conn: socket.socket | None = None
+        self._lock = threading.Lock()
+        self._running = False
+        self._thread: threading.Thread | None = None
+        self.setpoints: list[tuple[int, float, float]] = []
+        self.hellos = 0
+        self.stops = 0
+        self.configs: list = []
+        self.connections = 0
+        self._uptime_ms = 1000
+        self._tx_seq = 0
+        self._tx_count = 0
+        self._handshake_done = False
+
+    @property
+    def url(self) -> str:
+        return f"socket://127.0.0.1:{self.port}"
+
+    # -------------------------------------------------------------- lifecycle
+    def start(self) -> "FakeRobotPeer":
+        self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self._listener.bind(("127.0.0.1", self.port))
+        self.port = self._listener.getsockname()[1]
+        self._listener.listen(1)
+        self._listener.settimeout(0.02)
+        self._running = True
+        self._thread = threading.Thread(target=self._serve, daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Close the connection and stop listening: the port vanishes."""
+        self._running = False
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        with self._lock:
+            if self._conn is not None:
+                self._conn.close()
+                self._conn = None
+        if self._listener is not None:
+            self._listener.close()
+            self._listener = None
+
+    def restart(self) -> None:
+        """Come back on the same port (a robot switched on again, radio link re-established)."""
+        self.start()
+
+    def reset_uptime(self) -> None:
+        self._uptime_ms = 0
+        self._handshake_done = False
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    # -------------------------------------------------------------- serving
+    def _serve(self) -> None:
+        next_tm = time.monotonic()
+        while self._running:
+            if self._conn is None:
+                try:
+                    conn, _ = self._listener.accept()
+                except (socket.timeout, OSError):
+                    continue
+                conn.settimeout(0.005)
+                with self._lock:
+                    self._conn = conn
+                self.connections += 1
+                decoder = protocol.StreamDecoder()
+            try:
+                data = self._conn.recv(4096)
+                if not data:  # the host closed its side
+                    with self._lock:
+                        self._conn.close()
+                        self._conn = None
+                    continue
+            except socket.timeout:
+                data = b""
+            except OSError:
+                with self._lock:
+                    self._conn = None
+                continue
+            for frame in decoder.feed(data):
+                self._on_frame(frame.seq, frame.msg)
+            hz = self.script.telemetry_hz
+            if hz > 0 and self._handshake_done and time.monotonic() >= next_tm:
+                next_tm = time.monotonic() + 1.0 / hz
+                self._send_telemetry()
+
+    def send(self, msg) -> None:
+        if self.script.mute:
+            return
+        self._tx_count += 1
+        if self.script.skip_tx_seq_every and self._tx_count % self.script.skip_tx_seq_every == 0:
+            self._tx_seq = (self._tx_seq + 1) % 256  # this seq number is "lost"
+        frame = protocol.encode(msg, seq=self._tx_seq)
+        self._tx_seq = (self._tx_seq + 1) % 256
+        self.send_raw(frame)
+
+    def send_raw(self, data: bytes) -> None:
+        with self._lock:
+            if self._conn is not None:
+                try:
+                    self._conn.sendall(data)
+                except OSError:
+                    pass
+
+    def _status(self) -> int:
+        flags = protocol.Status(0)
+        if self._handshake_done:
+            flags |= protocol.Status.HANDSHAKE_DONE | protocol.Status.MOTORS_ENABLED
+        return int(flags)
+
+    def _send_telemetry(self) -> None:
+        self._uptime_ms += 10
+        seqs = [s for s, _, _ in self.setpoints]
+        lag = self.script.echo_lag
+        echo = seqs[-1 - lag] if len(seqs) > lag else 0
+        self.send(telemetry(self._uptime_ms, echo, self._status()))
+
+    def _on_frame(self, seq: int, msg) -> None:
+        s = self.script
+        if isinstance(msg, protocol.Hello):
+            self.hellos += 1
+            if not s.answer_hello:
+                return
+            ok = int(msg.fingerprint == s.fingerprint and s.accepted)
+            self._handshake_done = bool(ok)
+            self.send(protocol.Identity(robot_id=s.robot_id, fw_major=1, fw_minor=2, fw_patch=3,
+                                        fingerprint=s.fingerprint, accepted=ok))
+        elif isinstance(msg, protocol.Setpoint):
+            self.setpoints.append((seq, msg.left, msg.right))
+            if s.telemetry_per_setpoint:
+                self._send_telemetry()
+        elif isinstance(msg, protocol.Stop):
+            self.stops += 1
+        elif isinstance(msg, protocol.Ping):
+            self.send(protocol.Pong(token=msg.token, uptime_ms=self._uptime_ms))
+        elif isinstance(msg, protocol.Config):
+            self.configs.append(msg)
+            names = [f.name for f in dataclasses.fields(protocol.Config)]
+            if s.config_reject_field is not None:
+                result = protocol.ConfigResult[s.config_reject_result.upper()]
+                self.send(protocol.ConfigReply(result=result, field_index=names.index(s.config_reject_field)))
+            else:
+                self.send(protocol.ConfigReply(result=protocol.ConfigResult.ACCEPTED, field_index=255))
