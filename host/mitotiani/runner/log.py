@@ -28,7 +28,7 @@ COLUMNS = (
     "ux", "uy",                            # controller output (eq. 2)
     "wl_cmd", "wr_cmd", "stopped",         # wheel setpoints sent; stopped = 1 when held
     "link_ok", "speed_l", "speed_r", "status", "ack_seq",   # link and latest telemetry
-    "rtt_ms", "tx_frames", "rx_frames", "rx_rejected", "reconnects",
+    "rtt_ms", "setpoints_sent", "telemetry_rx", "rx_rejected", "drops", "reconnects",
 )
 STAGE_CONVERGE, STAGE_TRACK = 0, 1
 _INDEX = {c: i for i, c in enumerate(COLUMNS)}

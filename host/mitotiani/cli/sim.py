@@ -1,0 +1,75 @@
+"""`mitotiani sim`: run an experiment config in the simulator (default: the paper's
+experiments) and write the results folder: table, figures, video, logs, inputs."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+from mitotiani.cli.main import CommandError
+from mitotiani.runner.config import ConfigError, load_config
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("sim", help="run experiments in the simulator (default: the paper's)",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("--config", type=Path, help="experiment TOML (default: the paper's set-up)")
+    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: results)")
+    p.add_argument("--backend", choices=("sil", "pil"), help="firmware backend (default: from the config, sil)")
+    p.add_argument("--fast", action="store_true",
+                   help="fast pose mode: noisy true poses instead of rendered frames and the detector")
+    p.add_argument("--duration", type=float, help="override experiment.duration_s [s]")
+    p.add_argument("--seed", type=int, help="override experiment.seed")
+    p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def apply_overrides(cfg, args):
+    sim = cfg.simulation
+    if args.backend:
+        sim = dataclasses.replace(sim, backend=args.backend)
+    if args.fast:
+        sim = dataclasses.replace(sim, pose_mode="fast")
+    cfg = dataclasses.replace(cfg, simulation=sim)
+    if args.duration is not None:
+        if not args.duration > cfg.converge_s:
+            raise CommandError(f"--duration {args.duration:g} must be longer than the "
+                               f"convergence stage ({cfg.converge_s:g} s)")
+        cfg = dataclasses.replace(cfg, duration_s=args.duration)
+    if args.seed is not None:
+        cfg = dataclasses.replace(cfg, seed=args.seed)
+    if args.only:
+        names = [v.name for v in cfg.variants]
+        unknown = [o for o in args.only if o not in names]
+        if unknown:
+            raise CommandError(f"--only {unknown[0]}: no such run; runs are {', '.join(names)}")
+        cfg = dataclasses.replace(cfg, variants=tuple(v for v in cfg.variants if v.name in args.only))
+    return cfg
+
+
+def run(args: argparse.Namespace) -> int:
+    from mitotiani.runner.checks import check_config
+    from mitotiani.runner.simulated import open_sim_session
+    from mitotiani.runner.suite import run_suite
+    try:
+        cfg = apply_overrides(load_config(args.config, simulated=True), args)
+        check_config(cfg, simulated=True)
+    except ConfigError as exc:
+        raise CommandError(str(exc)) from exc
+    config_text = args.config.read_text() if args.config else _bundled_text()
+    mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
+    print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
+          f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
+    suite = run_suite(cfg, open_sim_session, args.out, config_text=config_text,
+                      show_progress=not args.quiet)
+    print((args.out / "table.md").read_text())
+    for name, path in sorted(suite.outputs.items()):
+        print(f"  {name:14s} {path}", file=sys.stderr)
+    return 0
+
+
+def _bundled_text() -> str:
+    from importlib import resources
+    return (resources.files("mitotiani.data") / "paper.toml").read_text()

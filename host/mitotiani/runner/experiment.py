@@ -1,0 +1,196 @@
+"""The run loop, the same for real robots and for the simulator.
+
+Per camera frame: observe (localize every robot) → control (reference with perturbations,
+consensus, DDR mapping with saturation) → wheel setpoints through the links → log. In
+lockstep simulation the frame source advances the world by one frame per `read()`; with
+real robots `read()` waits for the camera. The loop never learns which one it drives.
+
+Faults: a robot whose marker is not seen gets zero wheel speeds and counts as having no
+error in the consensus term (so its neighbours do not chase a stale position); a link that
+drops is reported, its robot stops on its own watchdog and the link reconnects by itself;
+Ctrl-C (KeyboardInterrupt) stops every robot, closes the log and is re-raised.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
+                                   wheels_from_unicycle)
+from mitotiani.links.fleet import LinkManager
+from mitotiani.links.state import LinkState
+from mitotiani.runner.build import build_controller
+from mitotiani.runner.config import ExperimentConfig
+from mitotiani.runner.log import STAGE_CONVERGE, STAGE_TRACK, RunLog
+
+
+class FrameSource(Protocol):
+    def read(self) -> tuple[float, Any] | None: ...
+
+
+# observe(timestamp, observation) -> (poses (n, 3) of the axle centres, seen (n,) bool)
+Observer = Callable[[float, Any], tuple[np.ndarray, np.ndarray]]
+# on_frame(t, observation, desired (n, 2), measured (n, 2)): e.g. the video recorder
+FrameHook = Callable[[float, Any, np.ndarray, np.ndarray], None]
+
+
+@dataclass
+class RunResult:
+    name: str
+    frames: int = 0
+    t_end: float = 0.0
+    interrupted: bool = False
+    lost_events: int = 0
+    link_events: int = 0
+    events: list[dict] = field(default_factory=list)
+
+
+class _Wheels:
+    """DDR mapping per robot (robots may have different descriptions), vectorised."""
+
+    def __init__(self, cfg: ExperimentConfig):
+        geoms = [DdrGeometry.from_robot(r.description) for r in cfg.robots]
+        self.ell = np.array([g.control_point_m for g in geoms])
+        self.radius = np.array([g.wheel_radius_m for g in geoms])
+        self.base = np.array([g.wheel_base_m for g in geoms])
+        self.limit = np.array([g.max_wheel_speed_rad_s for g in geoms])
+
+    def point(self, pose: np.ndarray) -> np.ndarray:
+        theta = pose[:, 2]
+        return pose[:, :2] + self.ell[:, None] * np.column_stack([np.cos(theta), np.sin(theta)])
+
+    def wheels(self, pose: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        v, omega = unicycle_from_point_velocity(u, pose[:, 2], self.ell)
+        w_l, w_r = wheels_from_unicycle(v, omega, self.radius, self.base)
+        w_l, w_r, _ = saturate_wheels(w_l, w_r, self.limit)
+        return w_l, w_r
+
+
+def _link_columns(links: LinkManager) -> dict[str, np.ndarray]:
+    cols: dict[str, list[float]] = {k: [] for k in (
+        "link_ok", "speed_l", "speed_r", "status", "ack_seq", "rtt_ms", "setpoints_sent",
+        "telemetry_rx", "rx_rejected", "drops", "reconnects")}
+    nan = float("nan")
+    for link in links.links:
+        tm, c = link.telemetry, link.counters
+        cols["link_ok"].append(1.0 if link.state == LinkState.READY else 0.0)
+        cols["speed_l"].append(float(tm.speed_left) if tm else nan)
+        cols["speed_r"].append(float(tm.speed_right) if tm else nan)
+        cols["status"].append(float(int(tm.status)) if tm else nan)
+        cols["ack_seq"].append(float(tm.last_setpoint_seq) if tm else nan)
+        rtt = link.rtt.echo[-1] if link.rtt.echo else nan
+        cols["rtt_ms"].append(rtt * 1000.0)
+        cols["setpoints_sent"].append(c.setpoints_sent)
+        cols["telemetry_rx"].append(c.telemetry_received)
+        cols["rx_rejected"].append(sum(c.rejected.values()))
+        cols["drops"].append(c.drops)
+        cols["reconnects"].append(c.reconnects)
+    return {k: np.asarray(v, float) for k, v in cols.items()}
+
+
+class Experiment:
+    """One run: `run()` loops until the duration is reached, the source ends or Ctrl-C."""
+
+    def __init__(self, cfg: ExperimentConfig, source: FrameSource, observe: Observer,
+                 links: LinkManager, log: RunLog, *, on_frame: FrameHook | None = None,
+                 progress: Callable[[float], None] | None = None,
+                 after_stop: Callable[[], None] | None = None, lockstep: bool = True):
+        self.cfg = cfg
+        self.source = source
+        self.observe = observe
+        self.links = links
+        self.log = log
+        self.on_frame = on_frame
+        self.progress = progress
+        self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
+        self.lockstep = lockstep          # poll the links each frame (no reader threads)
+        self.controller = build_controller(cfg)
+        self.mapper = _Wheels(cfg)
+        self.names = [r.name for r in cfg.robots]
+
+    def run(self) -> RunResult:
+        cfg, n = self.cfg, self.cfg.n
+        result = RunResult(self.cfg.name)
+        seen_before = np.ones(n, bool)
+        t, t_start = 0.0, None
+        period = 1.0 / cfg.camera.fps
+        try:
+            while True:
+                item = self.source.read()
+                if item is None:
+                    self._event(result, t, "source_ended")
+                    break
+                stamp, observation = item
+                t_start = stamp if t_start is None else t_start
+                t = float(stamp - t_start)
+                if t > cfg.duration_s + 0.5 * period:
+                    break
+                self._step(t, stamp, observation, seen_before, result)
+                result.frames += 1
+                result.t_end = t
+                if self.progress:
+                    self.progress(t)
+        except KeyboardInterrupt:
+            result.interrupted = True
+            self._event(result, t, "interrupted", detail="Ctrl-C: stopping every robot")
+            raise
+        finally:
+            self.links.stop_all()
+            if self.after_stop is not None:
+                self.after_stop()
+            for change in self.links.drain_events():
+                self._link_event(result, t, change)
+            self._event(result, t, "end", frames=result.frames,
+                        interrupted=result.interrupted)
+        return result
+
+    def _step(self, t: float, stamp: float, observation: Any, seen_before: np.ndarray,
+              result: RunResult) -> None:
+        pose, seen = self.observe(stamp, observation)
+        pose = np.asarray(pose, float)
+        seen = np.asarray(seen, bool) & np.all(np.isfinite(pose), axis=1)
+        if self.lockstep:
+            self.links.poll()
+        for change in self.links.drain_events():
+            self._link_event(result, t, change)
+        for i in np.flatnonzero(seen != seen_before):
+            kind = "marker_found" if seen[i] else "marker_lost"
+            result.lost_events += kind == "marker_lost"
+            self._event(result, t, kind, robot=self.names[i],
+                        detail="resuming" if seen[i] else "commanded to stop")
+        seen_before[:] = seen
+
+        xi_d, xi_d_dot = self.controller.reference(t)
+        safe_pose = np.where(seen[:, None], pose, 0.0)
+        xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
+        u = self.controller.control(t, xi)    # unseen robots: e = 0, no pull on neighbours
+        w_l, w_r = self.mapper.wheels(safe_pose, u)
+        w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
+        self.links.send_wheel_speeds(np.column_stack([w_l, w_r]))
+
+        e = np.where(seen[:, None], xi - xi_d, np.nan)
+        meas = np.where(seen[:, None], xi, np.nan)
+        self.log.frame({
+            "t": t, "stage": STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE,
+            "xd": xi_d[:, 0], "yd": xi_d[:, 1], "vxd": xi_d_dot[:, 0], "vyd": xi_d_dot[:, 1],
+            "x": meas[:, 0], "y": meas[:, 1], "theta": np.where(seen, pose[:, 2], np.nan),
+            "seen": seen.astype(float), "ex": e[:, 0], "ey": e[:, 1],
+            "err": np.hypot(e[:, 0], e[:, 1]), "ux": u[:, 0], "uy": u[:, 1],
+            "wl_cmd": w_l, "wr_cmd": w_r, "stopped": (~seen).astype(float),
+            **_link_columns(self.links)})
+        if self.on_frame is not None:
+            self.on_frame(t, observation, xi_d, meas)
+
+    def _event(self, result: RunResult, t: float, kind: str, robot: str | None = None,
+               **detail: Any) -> None:
+        record = {"t": t, "kind": kind, "robot": robot, **detail}
+        result.events.append(record)
+        self.log.event(t, kind, robot, **detail)
+
+    def _link_event(self, result: RunResult, t: float, change) -> None:
+        result.link_events += 1
+        self._event(result, t, f"link_{change.new}", robot=change.link,
+                    detail=change.reason, previous=str(change.old),
+                    error=None if change.error is None else str(change.error))

@@ -1,0 +1,138 @@
+"""Run every run of a config one after the other, then write the results folder:
+
+  results/
+    config.toml, versions.json      the inputs, to repeat the job
+    logs/<run>.csv|.meta.json|.events.jsonl
+    table.md, table.csv             error norms (report.table)
+    trajectories.png, error_norm.png, perturbation.png
+    video.mp4                       ~10 s of one run, desired and measured positions drawn
+"""
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from mitotiani.report import write_report
+from mitotiani.report.video import AnnotatedVideo, topdown_video
+from mitotiani.runner.config import ExperimentConfig, config_to_dict
+from mitotiani.runner.experiment import Experiment, FrameSource, Observer, RunResult
+from mitotiani.runner.log import RunLog, read_run, versions
+from mitotiani.runner.progress import Progress
+from mitotiani.runner.starts import random_starts
+
+VIDEO_SECONDS = 10.0
+
+
+@dataclass
+class Session:
+    """What a run needs from the world it drives (real or simulated)."""
+    source: FrameSource
+    observe: Observer
+    links: Any                                   # mitotiani.links.fleet.LinkManager
+    lockstep: bool
+    mode: dict[str, Any]                         # recorded in the meta: real/sim, backend...
+    after_stop: Callable[[], None] | None = None
+    # floor points (n, 2) at height z -> pixels (n, 2); None when frames are not images
+    project: Callable[[np.ndarray, float], np.ndarray] | None = None
+    close: Callable[[], None] = lambda: None
+    truth: Callable[[], np.ndarray] | None = None   # simulation: true poses, for tests
+
+
+# open_session(run config, start poses) -> Session, connected and ready to run
+SessionFactory = Callable[[ExperimentConfig, np.ndarray], Session]
+
+
+@dataclass
+class SuiteResult:
+    out: Path
+    results: list[RunResult] = field(default_factory=list)
+    outputs: dict[str, Path] = field(default_factory=dict)
+
+
+def run_meta(run: ExperimentConfig, starts: np.ndarray, mode: dict[str, Any]) -> dict[str, Any]:
+    return {"run": run.name, "robots": [r.name for r in run.robots], "seed": run.seed,
+            "config": config_to_dict(run), "mode": mode, "starts": starts.tolist(),
+            "perturbations": [{"agent": p.agent, "t0": p.t0, "t1": p.t1,
+                               "reference": list(p.reference)} for p in run.perturbations],
+            "versions": versions()}
+
+
+class _VideoHook:
+    """Records the camera view of the first VIDEO_SECONDS of a run."""
+
+    def __init__(self, path: Path, run: ExperimentConfig, project):
+        self.path, self.run, self.project = path, run, project
+        self.video: AnnotatedVideo | None = None
+        self.height = float(np.mean([r.description.geometry.height_m for r in run.robots]))
+
+    def __call__(self, t: float, observation: Any, desired: np.ndarray, measured: np.ndarray):
+        if not isinstance(observation, np.ndarray) or observation.ndim < 2:
+            return
+        if self.video is None:
+            h, w = observation.shape[:2]
+            self.video = AnnotatedVideo(self.path, self.run.camera.fps, (w, h), VIDEO_SECONDS)
+        if not self.video.full:
+            self.video.add(observation, t, self.project(desired, self.height),
+                           self.project(measured, self.height), [r.name for r in self.run.robots])
+
+    def close(self) -> bool:
+        if self.video is None:
+            return False
+        self.video.close()
+        return True
+
+
+def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, *,
+            video: Path | None = None, show_progress: bool = True,
+            label: str = "") -> RunResult:
+    starts = random_starts(run)
+    session = open_session(run, starts)
+    hook = _VideoHook(video, run, session.project) if video and session.project else None
+    progress = Progress(run.duration_s, label or run.name, enabled=show_progress)
+    try:
+        with RunLog(log_dir, run.name) as log:
+            log.write_meta(run_meta(run, starts, session.mode))
+            exp = Experiment(run, session.source, session.observe, session.links, log,
+                             on_frame=hook, progress=progress.update,
+                             after_stop=session.after_stop, lockstep=session.lockstep)
+            result = exp.run()
+    finally:
+        progress.close()
+        if hook is not None and not hook.close():
+            hook = None
+        session.close()
+    if video is not None and hook is None:
+        topdown_video(read_run(log_dir, run.name), video, VIDEO_SECONDS)
+    return result
+
+
+def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Path, *,
+              config_text: str | None = None, show_progress: bool = True,
+              video_run: str | None = None) -> SuiteResult:
+    """Run every variant of `cfg`, then write the report; the video shows `video_run`
+    (default: the first run)."""
+    out = Path(out)
+    log_dir = out / "logs"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    if config_text is not None:
+        (out / "config.toml").write_text(config_text)
+    elif cfg.source and Path(cfg.source).is_file():
+        shutil.copyfile(cfg.source, out / "config.toml")
+    (out / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
+    runs = cfg.runs()
+    video_run = video_run or runs[0].name
+    suite = SuiteResult(out)
+    for k, run in enumerate(runs):
+        video = out / "video.mp4" if run.name == video_run else None
+        suite.results.append(run_one(run, open_session, log_dir, video=video,
+                                     show_progress=show_progress,
+                                     label=f"[{k + 1}/{len(runs)}] {run.name}"))
+    suite.outputs = write_report(out, [read_run(log_dir, r.name) for r in runs])
+    if (out / "video.mp4").is_file():
+        suite.outputs["video"] = out / "video.mp4"
+    return suite
