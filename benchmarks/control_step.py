@@ -1,0 +1,120 @@
+"""Controller + DDR mapping step time (reference, consensus command, wheel speeds with
+saturation) for n = 4, 100 and 10,000 robots on a ring with a sparse Laplacian.
+
+Baseline: the same step written as a naive per-robot Python loop (math module, adjacency
+lists), measured in this run for n = 4 and 100; both give the same wheel speeds (checked).
+Target: ≤ 2 ms per step at n = 10,000.
+
+    .venv/bin/python benchmarks/control_step.py
+"""
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+from mitotiani.control import ConsensusController, DdrGeometry, DdrMapper, paper_circle
+from mitotiani.control import topology
+from mitotiani.control.formation import (PAPER_CENTRE_RADIUS_M, PAPER_CENTRE_RATE_RAD_S,
+                                         PAPER_RADIUS_M, PAPER_ROTATION_RATE_RAD_S)
+
+ALPHA = 0.25
+TARGET_10K_S = 2e-3
+
+
+def vectorised_step(controller: ConsensusController, mapper: DdrMapper, t: float,
+                    pose: np.ndarray):
+    u = controller.control(t, mapper.control_point(pose))
+    cmd = mapper.wheels(pose, u)
+    return cmd.left, cmd.right
+
+
+def naive_step(neighbours: list[list[int]], geom: DdrGeometry, t: float, pose: list):
+    """Eq. 2–4, 11, 12 and saturation, one robot at a time."""
+    n, ell = len(pose), geom.control_point_m
+    cx = PAPER_CENTRE_RADIUS_M * math.cos(PAPER_CENTRE_RATE_RAD_S * t)
+    cy = PAPER_CENTRE_RADIUS_M * math.sin(PAPER_CENTRE_RATE_RAD_S * t)
+    cx_dot = -PAPER_CENTRE_RADIUS_M * PAPER_CENTRE_RATE_RAD_S * math.sin(PAPER_CENTRE_RATE_RAD_S * t)
+    cy_dot = PAPER_CENTRE_RADIUS_M * PAPER_CENTRE_RATE_RAD_S * math.cos(PAPER_CENTRE_RATE_RAD_S * t)
+    err, ref_dot = [], []
+    for i, (x, y, th) in enumerate(pose):
+        ang = PAPER_ROTATION_RATE_RAD_S * t + 2 * math.pi * i / n
+        rx, ry = cx + PAPER_RADIUS_M * math.cos(ang), cy + PAPER_RADIUS_M * math.sin(ang)
+        ref_dot.append((cx_dot - PAPER_RADIUS_M * PAPER_ROTATION_RATE_RAD_S * math.sin(ang),
+                        cy_dot + PAPER_RADIUS_M * PAPER_ROTATION_RATE_RAD_S * math.cos(ang)))
+        err.append((x + ell * math.cos(th) - rx, y + ell * math.sin(th) - ry))
+    left, right = [], []
+    for i, (x, y, th) in enumerate(pose):
+        ux = ref_dot[i][0] - ALPHA * err[i][0]
+        uy = ref_dot[i][1] - ALPHA * err[i][1]
+        for j in neighbours[i]:
+            ux -= err[i][0] - err[j][0]
+            uy -= err[i][1] - err[j][1]
+        c, s = math.cos(th), math.sin(th)
+        v, w = c * ux + s * uy, (c * uy - s * ux) / ell
+        wl = (2 * v - w * geom.wheel_base_m) / (2 * geom.wheel_radius_m)
+        wr = (2 * v + w * geom.wheel_base_m) / (2 * geom.wheel_radius_m)
+        peak = max(abs(wl), abs(wr))
+        if peak > geom.max_wheel_speed_rad_s:
+            k = geom.max_wheel_speed_rad_s / peak
+            wl, wr = wl * k, wr * k
+        left.append(wl), right.append(wr)
+    return left, right
+
+
+def per_step_seconds(fn, budget_s: float = 0.5, repeats: int = 7) -> float:
+    """Median over ``repeats`` batches of the mean time per call."""
+    fn()
+    calls = 1
+    while True:   # calls per batch so that a batch lasts about budget_s / repeats
+        start = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        if time.perf_counter() - start > budget_s / repeats:
+            break
+        calls *= 2
+    batches = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        batches.append((time.perf_counter() - start) / calls)
+    return statistics.median(batches)
+
+
+def main() -> None:
+    geom = DdrGeometry.from_robot()
+    mapper = DdrMapper(geom)
+    rng = np.random.default_rng(0)
+    t = 7.3
+    print("control step = formation reference + consensus command + DDR wheel mapping "
+          "with saturation; ring topology")
+    print(f"{'n':>7} {'laplacian':>9} {'vectorised':>12} {'naive loop':>12} {'ratio':>8}")
+    for n in (4, 100, 10_000):
+        ring = topology.ring(n)
+        controller = ConsensusController(paper_circle(n), ring, ALPHA, sparse=n > 100)
+        pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        fast = per_step_seconds(lambda: vectorised_step(controller, mapper, t, pose))
+        kind = "sparse" if n > 100 else "dense"
+        if n <= 100:
+            neighbours = [list(ring.adjacency.indices[ring.adjacency.indptr[i]:
+                                                      ring.adjacency.indptr[i + 1]])
+                          for i in range(n)]
+            pose_list = pose.tolist()
+            ref_l, ref_r = naive_step(neighbours, geom, t, pose_list)
+            got_l, got_r = vectorised_step(controller, mapper, t, pose)
+            assert np.allclose(got_l, ref_l, atol=1e-9) and np.allclose(got_r, ref_r, atol=1e-9)
+            slow = per_step_seconds(lambda: naive_step(neighbours, geom, t, pose_list))
+            print(f"{n:>7} {kind:>9} {fast * 1e6:>9.1f} µs {slow * 1e6:>9.1f} µs "
+                  f"{slow / fast:>7.2f}x")
+        else:
+            print(f"{n:>7} {kind:>9} {fast * 1e6:>9.1f} µs {'—':>12} {'—':>8}   "
+                  f"target ≤ {TARGET_10K_S * 1e3:g} ms: {fast / TARGET_10K_S:.2f} of it "
+                  f"({'met' if fast <= TARGET_10K_S else 'NOT met'})")
+    print("ratio = naive loop time / vectorised time (same run, same inputs, same results)")
+
+
+if __name__ == "__main__":
+    main()
