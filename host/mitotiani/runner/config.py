@@ -22,6 +22,8 @@ FORMATIONS = ("paper_circle", "offsets")
 BACKENDS = ("sil", "pil")
 POSE_MODES = ("fast", "rendered")
 FAULT_KINDS = ("occlude", "link_drop")
+# Simulated Bluetooth link (mitotiani_sim.link.LinkConfig); the baud comes from the robot.
+LINK_KEYS = ("latency_min_s", "latency_max_s", "drop_prob", "corrupt_prob")
 
 
 class ConfigError(ValueError):
@@ -373,8 +375,14 @@ def _simulation(r: _Reader, data: dict, robots, duration) -> SimulationConfig:
     t = r.table(data, "simulation")
     r.known(t, "simulation", {"backend", "pose_mode", "pose_noise_m", "link", "faults"})
     link = r.table(t, "simulation.link")
+    r.known(link, "simulation.link", set(LINK_KEYS))
     for k in link:
         r.number(link, f"simulation.link.{k}", nonneg=True)
+    if link.get("latency_min_s", 0.025) > link.get("latency_max_s", 0.040):
+        raise r.fail("simulation.link.latency_max_s", "must be >= latency_min_s")
+    for k in ("drop_prob", "corrupt_prob"):
+        if link.get(k, 0.0) > 1:
+            raise r.fail(f"simulation.link.{k}", "is a probability per byte, in [0, 1]")
     faults = []
     items = t.get("faults", [])
     if not isinstance(items, list):
