@@ -1,0 +1,41 @@
+"""`mitotiani run --config lab.toml`: the experiment runner on real robots and a real
+camera; writes the same results folder as `mitotiani sim`."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from mitotiani.cli.main import CommandError
+from mitotiani.runner.config import ConfigError, load_config
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("run", help="run an experiment on real robots",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("--config", type=Path, required=True,
+                   help="experiment TOML with real ports and camera (see configs/lab_example.toml)")
+    p.add_argument("--out", type=Path, default=Path("lab-results"),
+                   help="results folder (default: lab-results)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        cfg = load_config(args.config, simulated=False)
+    except ConfigError as exc:
+        raise CommandError(str(exc)) from exc
+    from mitotiani.links.errors import LinkError
+    from mitotiani.runner.real import open_real_session
+    from mitotiani.runner.suite import run_suite
+    print(f"mitotiani run: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s with {cfg.n} robots "
+          f"-> {args.out}; Ctrl-C stops every robot", file=sys.stderr)
+    try:
+        suite = run_suite(cfg, open_real_session, args.out, show_progress=not args.quiet)
+    except (ConfigError, LinkError) as exc:
+        raise CommandError(str(exc)) from exc
+    print((args.out / "table.md").read_text())
+    for name, path in sorted(suite.outputs.items()):
+        print(f"  {name:14s} {path}", file=sys.stderr)
+    return 0
