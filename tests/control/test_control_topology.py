@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
+from hypothesis.extra.numpy import arrays
 
 from mitotiani.control import topology as T
 from mitotiani.control.errors import ConfigError
@@ -126,3 +127,40 @@ def test_directed_adjacency_is_kept_as_given():
     np.testing.assert_array_equal(top.adjacency.toarray(), a)
     with pytest.raises(ValueError, match="directed"):
         top.algebraic_connectivity()
+
+
+config_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-3, 5) | st.floats(allow_nan=True)
+    | st.sampled_from(["ring", "star", "complete", "path", "tree", ""]),
+    lambda inner: st.lists(inner, max_size=5)
+    | st.dictionaries(st.sampled_from(["kind", "adjacency", "edges", "directed", "weight",
+                                       "centre", "x"]), inner, max_size=4),
+    max_leaves=20)
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=config_values, n=st.integers(1, 5))
+def test_any_config_value_gives_a_topology_or_a_config_error(value, n):
+    try:
+        top = T.from_config(value, n)
+    except ConfigError as err:
+        assert err.key.startswith("topology") and err.reason
+        return
+    a = top.adjacency.toarray()
+    assert a.shape == (n, n) and np.all(a >= 0) and np.all(np.diag(a) == 0)
+    assert top.directed or np.array_equal(a, a.T)
+
+
+@settings(max_examples=150, deadline=None)
+@given(matrix=arrays(float, st.tuples(st.integers(0, 5), st.integers(0, 5)),
+                     elements=st.sampled_from([0.0, 1.0, 2.5, -1.0, float("nan"), float("inf")])),
+       directed=st.booleans())
+def test_any_matrix_gives_a_valid_topology_or_names_the_adjacency(matrix, directed):
+    try:
+        top = T.from_adjacency(matrix.tolist(), directed=directed)
+    except ConfigError as err:
+        assert err.key == "topology.adjacency"
+        return
+    assert matrix.shape[0] == matrix.shape[1] > 0
+    assert np.all(np.isfinite(matrix)) and np.all(matrix >= 0) and not np.any(np.diag(matrix))
+    np.testing.assert_array_equal(top.adjacency.toarray(), matrix)

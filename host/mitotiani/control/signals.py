@@ -24,9 +24,6 @@ class Signal:
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(self.value(t), dtype=float), np.asarray(self.rate(t), dtype=float)
 
-    def shape(self) -> tuple[int, ...]:
-        return np.shape(self.value(0.0))
-
     def __add__(self, other: Any) -> Signal:
         other = as_signal(other)
         return Signal(lambda t: np.add(self.value(t), other.value(t)),
