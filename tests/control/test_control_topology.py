@@ -105,6 +105,7 @@ def test_disconnected_graph_has_zero_connectivity():
     ({"edges": [[0, 7]]}, "topology.edges[0]", "not in 0..3"),
     ({"edges": [[2, 2]]}, "topology.edges[0]", "self-loop"),
     ({"edges": [[0]]}, "topology.edges[0]", "[i, j]"),
+    ({"edges": [[0, 1], [1, 0]]}, "topology.edges[1]", "repeats topology.edges[0]"),
     (42, "topology", "kind name"),
 ])
 def test_bad_configs_are_refused_naming_the_key(value, key, words):

@@ -199,22 +199,29 @@ def from_edges(edges: Sequence[Sequence[float]], n: int, directed: bool = False,
     """A topology from ``[[i, j], [i, j, weight], …]`` (i listens to j; both ways if undirected)."""
     n = _check_n(n, key)
     rows, cols, weights = [], [], []
+    seen: dict[tuple[int, int], int] = {}
     for k, edge in enumerate(edges):
         if not isinstance(edge, (list, tuple)) or len(edge) not in (2, 3):
             raise ConfigError(f"{key}[{k}]", f"must be [i, j] or [i, j, weight], got {edge!r}")
         i, j = edge[0], edge[1]
         for idx in (i, j):
-            if isinstance(idx, bool) or not isinstance(idx, int) or not 0 <= idx < n:
+            if isinstance(idx, bool) or not isinstance(idx, (int, np.integer)) \
+                    or not 0 <= idx < n:
                 raise ConfigError(f"{key}[{k}]", f"agent index {idx!r} is not in 0..{n - 1}")
         weight = _check_weight(edge[2] if len(edge) == 3 else 1.0, f"{key}[{k}]")
         if i == j:
             raise ConfigError(f"{key}[{k}]", f"edge [{i}, {j}] is a self-loop")
+        pair = (i, j) if directed else (min(i, j), max(i, j))
+        if pair in seen:
+            raise ConfigError(f"{key}[{k}]", f"edge [{i}, {j}] repeats {key}[{seen[pair]}]; "
+                                             "list each edge once (undirected edges go both ways)")
+        seen[pair] = k
         rows.append(i), cols.append(j), weights.append(weight)
         if not directed:
             rows.append(j), cols.append(i), weights.append(weight)
     adj = sp.csr_array((np.asarray(weights, float), (np.asarray(rows, int),
                                                      np.asarray(cols, int))), shape=(n, n))
-    return from_adjacency(adj, n, directed, key, name="edges")  # duplicates summed, re-checked
+    return from_adjacency(adj, n, directed, key, name="edges")
 
 
 def from_config(value: str | Mapping[str, Any], n: int, key: str = "topology") -> Topology:
