@@ -101,6 +101,8 @@ def test_disconnected_graph_has_zero_connectivity():
     ({"adjacency": [[0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]]},
      "topology.adjacency", "directed = true"),
     ({"adjacency": [["a"] * 4] * 4}, "topology.adjacency", "numbers"),
+    ({"adjacency": [["0", "1"], ["1", "0"]]}, "topology.adjacency", "numbers"),
+    ({"adjacency": [[False, True], [True, False]]}, "topology.adjacency", "numbers"),
     ({"adjacency": [[0] * 4] * 4, "directed": "yes"}, "topology.directed", "true or false"),
     ({"edges": [[0, 7]]}, "topology.edges[0]", "not in 0..3"),
     ({"edges": [[2, 2]]}, "topology.edges[0]", "self-loop"),

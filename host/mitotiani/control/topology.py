@@ -144,10 +144,13 @@ def from_adjacency(matrix: Any, n: int | None = None, directed: bool = False,
         values, where = coo.data, (coo.row, coo.col)
     else:
         try:
-            dense = np.asarray(matrix, dtype=float)
-        except (ValueError, TypeError):
+            raw = np.asarray(matrix)
+        except ValueError:     # ragged rows
+            raw = np.empty(0, dtype=object)
+        if raw.dtype.kind not in "iuf":   # strings, booleans, ragged rows, None
             raise ConfigError(key, "must be a list of equally long rows of numbers "
-                                   "(an n×n matrix)") from None
+                                   "(an n×n matrix)")
+        dense = raw.astype(float)
         if dense.ndim != 2 or dense.shape[0] != dense.shape[1]:
             raise ConfigError(key, f"must be a square n×n matrix, got shape {dense.shape}")
         adj = None
