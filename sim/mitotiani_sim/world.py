@@ -1,0 +1,206 @@
+"""The simulated world: n robots, each with its firmware backend, gearmotors, encoders and
+radio link, on one simulated clock.
+
+Time advances in firmware control periods (100 Hz on the reference robot). The firmware's
+PWM outputs only change at its ticks, so the plant over the coming period is fully known
+once the tick has run: the world integrates it at once (exactly, in ~1 ms sub-steps), hands
+the period's encoder edges to the firmware at the next tick, and reads poses at any time in
+between by interpolating the sub-step path. That is one plant step (a few dozen numpy calls
+for all robots) and one firmware call per robot per period, whatever advance() is given.
+
+Lockstep (default): time moves only in advance(), as fast as the machine allows, and a run
+is a pure function of its seed. Real-time: advance() also sleeps so that simulated time
+never runs ahead of the wall clock (times `rate`)."""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from mitotiani.robot import RobotDescription, load_robot
+
+from . import backends
+from .link import Link, LinkConfig
+from .link.endpoint import HostEnd, register, unregister
+from .plant import EDGE_DTYPE, Plant, Slip
+
+
+@dataclass(frozen=True)
+class RobotStats:
+    """Per-robot counters for logs: link traffic both ways and firmware ticks run."""
+
+    name: str
+    ticks: int
+    to_robot: object
+    to_host: object
+
+
+class World:
+    def __init__(self, initial_poses: Sequence[Sequence[float]], *,
+                 robot: RobotDescription | str | Path | None = None,
+                 names: Sequence[str] | None = None,
+                 backend: str = "sil", backend_options: dict | None = None,
+                 robot_ids: Sequence[int] | None = None,
+                 link: LinkConfig | Sequence[LinkConfig] | None = None,
+                 slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
+                 realtime: bool = False, rate: float = 1.0):
+        self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
+        poses = np.asarray(initial_poses, dtype=float)
+        if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
+            raise ValueError(f"initial poses must be an (n, 3) array of x, y, theta with n >= 1; got shape {poses.shape}")
+        n = self.n = len(poses)
+        self.names = list(names) if names is not None else [f"robot{i}" for i in range(n)]
+        if len(self.names) != n or len(set(self.names)) != n or not all(
+                isinstance(s, str) and s and "/" not in s and "?" not in s for s in self.names):
+            raise ValueError(f"need {n} distinct robot names without '/' or '?', got {self.names!r}")
+        ids = list(robot_ids) if robot_ids is not None else list(range(n))
+        if len(ids) != n:
+            raise ValueError(f"need {n} robot ids, got {len(ids)}")
+        links = list(link) if isinstance(link, (list, tuple)) else [link or self.default_link()] * n
+        if len(links) != n:
+            raise ValueError(f"need one link config per robot ({n}), got {len(links)}")
+        if rate <= 0:
+            raise ValueError(f"real-time rate must be > 0, got {rate}")
+
+        self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
+        seeds = np.random.SeedSequence(seed).spawn(n + 1)
+        self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
+                           rng=np.random.default_rng(seeds[0]))
+        self.links = [Link(cfg, s) for cfg, s in zip(links, seeds[1:])]
+        self.lock = threading.RLock()
+        self.realtime, self.rate = realtime, rate
+        self._ends = [HostEnd(nm, lk, self.now, lambda: self.realtime) for nm, lk in zip(self.names, self.links)]
+        for end in self._ends:
+            end.lock = self.lock              # one lock: the world and every port
+            register(end)
+        opts = backend_options or {}
+        self.backend_name = backend
+        self.backends = [backends.create(backend, robot_id=int(r), **opts) for r in ids]
+        self._fast_outputs = all(hasattr(b, "outputs_into") for b in self.backends)
+        self._duty = np.zeros((n, 2), dtype=np.float32)
+        self._reset_at = np.zeros(n, dtype=np.int64)       # world µs of each firmware's reset
+        self._pending_resets: set[int] = set()
+        self._ticks = np.zeros(n, dtype=np.int64)
+        self._t_us = 0
+        self._next_tick = 0
+        self._edges = [np.zeros(0, EDGE_DTYPE)] * n
+        self._wall0: float | None = None
+        self._step_plant()
+
+    @staticmethod
+    def default_link() -> LinkConfig:
+        return LinkConfig()
+
+    # ---- clock -------------------------------------------------------------------------
+    def now(self) -> float:
+        """Simulated seconds since the world started."""
+        return self._t_us * 1e-6
+
+    @property
+    def t_us(self) -> int:
+        return self._t_us
+
+    def advance(self, dt: float) -> None:
+        """Step everything by dt simulated seconds (rounded to whole µs)."""
+        if not dt >= 0:
+            raise ValueError(f"advance() needs dt >= 0 seconds, got {dt!r}")
+        target = self._t_us + int(round(dt * 1e6))
+        with self.lock:
+            while self._next_tick <= target:
+                self._t_us = self._next_tick
+                self._tick()
+            self._t_us = target
+        if self.realtime:
+            self._pace()
+
+    def _pace(self) -> None:
+        if self._wall0 is None:
+            self._wall0 = time.monotonic() - self.now() / self.rate
+        ahead = self._wall0 + self.now() / self.rate - time.monotonic()
+        if ahead > 0:
+            time.sleep(ahead)
+
+    # ---- one firmware control period ---------------------------------------------------
+    def _tick(self) -> None:
+        t = self._t_us
+        duty = self._duty
+        base = duty.ctypes.data
+        for i, (fw, lk) in enumerate(zip(self.backends, self.links)):
+            down = lk.to_robot
+            if down.next_arrival() * 1e6 <= t:
+                fw.uart_write(down.receive(t * 1e-6))
+            self._ticks[i] += fw.advance(t - int(self._reset_at[i]), self._edges[i])
+            if self._fast_outputs:
+                fw.outputs_into(base + 8 * i)
+            else:
+                duty[i] = fw.outputs()
+            out = fw.uart_read()
+            if out:
+                lk.to_host.send(out, t * 1e-6)
+        if self._pending_resets:
+            self._apply_resets()
+        self._step_plant()
+
+    def _step_plant(self) -> None:
+        t0 = self._t_us
+        edges, robot = self.plant.step(self._duty, t0, self.period_us)
+        if len(edges) and self._reset_at.any():
+            edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
+        bounds = np.searchsorted(robot, np.arange(self.n + 1))
+        self._edges = [edges[bounds[i]:bounds[i + 1]] for i in range(self.n)]
+        self._next_tick = t0 + self.period_us
+
+    def _apply_resets(self) -> None:
+        for i in sorted(self._pending_resets):
+            self.backends[i].reset()
+            self._reset_at[i] = self._t_us
+            self._duty[i] = 0.0
+            # The firmware starts counting from the pins' levels at reset (quadrature.h),
+            # so the encoder phase need not be re-zeroed; keep the plant's angles.
+        self._pending_resets.clear()
+
+    def reset_robot(self, i: int) -> None:
+        """Power-cycle robot i's firmware at the next control tick (motors off until a new
+        handshake)."""
+        if not 0 <= i < self.n:
+            raise IndexError(f"robot index {i} out of range 0..{self.n - 1}")
+        self._pending_resets.add(i)
+
+    # ---- what the world looks like now -------------------------------------------------
+    def poses(self) -> np.ndarray:
+        """True poses (n, 3): x, y [m], theta [rad] in (-pi, pi]."""
+        return self.plant.state_at(self._t_us)[0]
+
+    def wheel_speeds(self) -> np.ndarray:
+        """True wheel speeds (n, 2) [rad/s] at the wheels: left, right."""
+        return self.plant.state_at(self._t_us)[1]
+
+    def duties(self) -> np.ndarray:
+        """The signed PWM duties (n, 2) the firmware is applying."""
+        return self._duty.astype(float)
+
+    def port_url(self, i: int) -> str:
+        """pyserial URL of robot i for this process: sim://<name>."""
+        return f"sim://{self.names[i]}"
+
+    def stats(self, i: int) -> RobotStats:
+        lk = self.links[i]
+        return RobotStats(self.names[i], int(self._ticks[i]), lk.to_robot.stats, lk.to_host.stats)
+
+    # ---- life cycle --------------------------------------------------------------------
+    def close(self) -> None:
+        for end in self._ends:
+            unregister(end)
+        for fw in self.backends:
+            fw.close()
+        self.backends = []
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
