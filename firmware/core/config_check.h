@@ -1,0 +1,38 @@
+// Validation of a run-time configuration message. A config is applied only if every
+// field is valid; otherwise the reply names the first bad field and why, and the old
+// configuration stays. Field indices are the schema's (0 = kp ... 7 = telemetry_hz).
+#pragma once
+#include <stdint.h>
+
+#include "../generated/mitotiani_protocol.h"
+
+namespace mitotiani {
+
+struct ConfigVerdict {
+  proto::ConfigResult result;
+  uint8_t field_index;  // 255 when accepted
+};
+
+const uint8_t kConfigTelemetryHzField = 7;
+const uint8_t kNoField = 255;
+
+inline bool is_finite(float x) { return x == x && x - x == 0.0f; }  // false for NaN and inf
+
+// baud: the UART rate; telemetry may use at most half of it, leaving room for replies.
+inline ConfigVerdict check_config(const proto::Config& c, uint32_t baud) {
+  const float reals[4] = {c.kp, c.ki, c.kd, c.kff};
+  for (uint8_t i = 0; i < 4; ++i) {
+    if (!is_finite(reals[i])) return {proto::ConfigResult::kNotFinite, i};
+  }
+  const int bad = proto::first_bad_field(c);
+  if (bad >= 0) return {proto::ConfigResult::kOutOfRange, static_cast<uint8_t>(bad)};
+  // 10 bits per byte on the wire (8N1).
+  const uint32_t telemetry_bits_per_s =
+      static_cast<uint32_t>(proto::Telemetry::kPayloadSize + 7u) * 10u * c.telemetry_hz;
+  if (telemetry_bits_per_s > baud / 2) {
+    return {proto::ConfigResult::kInconsistent, kConfigTelemetryHzField};
+  }
+  return {proto::ConfigResult::kAccepted, kNoField};
+}
+
+}  // namespace mitotiani

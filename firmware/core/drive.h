@@ -1,0 +1,105 @@
+// The two-wheel drive: per wheel speed estimation -> setpoint shaping -> velocity PID,
+// plus the link watchdog that turns the motors off when setpoints stop arriving.
+// One control tick (tick()) is the hot path: integer arithmetic only.
+#pragma once
+#include <stdint.h>
+
+#include "../hal/hal.h"
+#include "pid.h"
+#include "setpoint_shaper.h"
+#include "speed_estimator.h"
+
+namespace mitotiani {
+
+struct DriveSettings {
+  PidGains gains;
+  float output_limit;          // duty, (0, 1]
+  float max_wheel_speed;       // rad/s
+  float max_wheel_accel;       // rad/s^2
+  uint16_t watchdog_ms;        // link silence -> motors off
+};
+
+class Drive {
+ public:
+  // rate_hz is the fixed control rate; mrad_us_per_count the encoder scale.
+  void begin(float rate_hz, uint32_t mrad_us_per_count, const EncoderReading readings[kWheels]) {
+    rate_hz_ = rate_hz;
+    period_us_ = static_cast<uint32_t>(1e6f / rate_hz + 0.5f);
+    for (uint8_t w = 0; w < kWheels; ++w) {
+      // Below one count per 250 ms (0.027 rad/s at the wheel) the wheel counts as stopped.
+      estimators_[w].configure(mrad_us_per_count, 250000UL);
+      estimators_[w].reset(readings[w].count, readings[w].last_edge_us);
+      duty_[w] = 0;
+    }
+    enabled_ = false;
+    watchdog_stopped_ = false;
+  }
+
+  void configure(const DriveSettings& s) {
+    const int16_t max_speed = static_cast<int16_t>(s.max_wheel_speed * 1000.0f + 0.5f);
+    const int16_t max_step = static_cast<int16_t>(s.max_wheel_accel * 1000.0f / rate_hz_ + 0.5f);
+    for (uint8_t w = 0; w < kWheels; ++w) {
+      pids_[w].configure(s.gains, rate_hz_, s.output_limit);
+      shapers_[w].configure(max_speed, max_step);
+    }
+    // Stop at the last tick that still keeps the silence under watchdog_ms.
+    const uint32_t timeout_us = static_cast<uint32_t>(s.watchdog_ms) * 1000UL;
+    watchdog_us_ = timeout_us > period_us_ ? timeout_us - period_us_ : 0;
+  }
+
+  // A valid setpoint (mrad/s) arrived at now_us: (re)start the motors if they were off.
+  void command(int16_t left, int16_t right, uint32_t now_us) {
+    if (!enabled_) {
+      for (uint8_t w = 0; w < kWheels; ++w) {
+        const int16_t measured = estimators_[w].speed();
+        shapers_[w].start(measured);
+        pids_[w].start(measured, 0);
+      }
+      enabled_ = true;
+    }
+    shapers_[kLeft].set_target(left);
+    shapers_[kRight].set_target(right);
+    last_command_us_ = now_us;
+    watchdog_stopped_ = false;
+  }
+
+  void stop() {
+    enabled_ = false;
+    duty_[kLeft] = duty_[kRight] = 0;
+  }
+
+  // The control tick; duties (+-kDutyFullScale) are then available from duty().
+  void tick(const EncoderReading readings[kWheels], uint32_t now_us) {
+    if (enabled_ && now_us - last_command_us_ >= watchdog_us_) {
+      stop();
+      watchdog_stopped_ = true;
+    }
+    for (uint8_t w = 0; w < kWheels; ++w) {
+      const int16_t speed = estimators_[w].update(readings[w].count, readings[w].last_edge_us, now_us);
+      duty_[w] = enabled_ ? pids_[w].update(shapers_[w].step(), speed) : 0;
+    }
+  }
+
+  bool enabled() const { return enabled_; }
+  bool watchdog_stopped() const { return watchdog_stopped_; }
+  bool saturated(uint8_t w) const { return enabled_ && pids_[w].saturated(); }
+  int16_t duty(uint8_t w) const { return duty_[w]; }
+  int16_t speed(uint8_t w) const { return estimators_[w].speed(); }      // mrad/s
+  int16_t setpoint(uint8_t w) const { return shapers_[w].current(); }     // mrad/s
+  uint32_t period_us() const { return period_us_; }
+  const VelocityPid& pid(uint8_t w) const { return pids_[w]; }
+
+ private:
+  SpeedEstimator estimators_[kWheels];
+  SetpointShaper shapers_[kWheels];
+  VelocityPid pids_[kWheels];
+  int16_t duty_[kWheels] = {0, 0};
+  float rate_hz_ = 100.0f;
+  uint32_t period_us_ = 10000;
+  uint32_t watchdog_us_ = 0;
+  uint32_t last_command_us_ = 0;
+  bool enabled_ = false;
+  bool watchdog_stopped_ = false;
+};
+
+}  // namespace mitotiani

@@ -1,0 +1,244 @@
+// The robot firmware: everything one robot runs, as one object over a HAL. No globals,
+// so the SIL library holds as many robots per process as the simulator wants.
+//
+// Main loop (poll(), called as often as possible on the MCU; by the SIL at each slot):
+//   1. the control tick when due (100 Hz): encoders -> speed -> setpoint -> PID -> PWM;
+//   2. up to Hal::kBytesPerPoll received bytes -> frames -> dispatch (bounded, so
+//      garbage on the UART cannot starve the control tick);
+//   3. telemetry when due.
+// Safety rules: motors stay off until a hello with this firmware's schema fingerprint
+// AND a valid setpoint; link silence (watchdog_ms) or a stop turns them off; a reset
+// starts over from "no handshake".
+#pragma once
+#include <stdint.h>
+
+#include "../generated/mitotiani_protocol.h"
+#include "../hal/hal.h"
+#include "command_link.h"
+#include "config_check.h"
+#include "drive.h"
+#include "periodic_task.h"
+#include "robot_defaults.h"
+#include "version.h"
+
+namespace mitotiani {
+
+// Counters that are not in the telemetry message (for tests and debugging).
+struct LinkStats {
+  uint16_t motion_refused;  // setpoints before a valid handshake
+  uint16_t bad_setpoints;   // setpoints outside the schema range
+  uint16_t unexpected;      // valid frames of robot-to-host messages
+};
+
+template <class Hal>
+class Firmware {
+ public:
+  Firmware(Hal& hal, uint8_t robot_id, uint32_t baud = defaults::kBaud)
+      : hal_(hal), robot_id_(robot_id), baud_(baud) {}
+
+  // Power-up state: default configuration, no handshake, motors off.
+  void begin() {
+    const uint32_t now = hal_.micros();
+    config_.kp = defaults::kKp;
+    config_.ki = defaults::kKi;
+    config_.kd = defaults::kKd;
+    config_.kff = defaults::kKff;
+    config_.max_wheel_speed = defaults::kMaxWheelSpeedRadS;
+    config_.max_wheel_accel = defaults::kMaxWheelAccelRadS2;
+    config_.watchdog_ms = defaults::kWatchdogMs;
+    config_.telemetry_hz = defaults::kTelemetryHz;
+    read_encoders();
+    drive_.begin(defaults::kPidRateHz, defaults::kMradUsPerCount, readings_);
+    link_.reset();
+    handshake_done_ = false;
+    last_setpoint_seq_ = 0;
+    stats_ = LinkStats{0, 0, 0};
+    uptime_ms_ = 0;
+    uptime_mark_us_ = now;
+    control_.start(now, drive_.period_us());
+    apply(config_, now);
+    set_outputs();
+  }
+
+  // One pass of the main loop; returns true when a control tick ran.
+  bool poll() {
+    const uint32_t now = hal_.micros();
+    while (now - uptime_mark_us_ >= 1000u) {
+      uptime_mark_us_ += 1000u;
+      ++uptime_ms_;
+    }
+    const bool ticked = control_.due(now);
+    if (ticked) control_tick(now);
+    uint8_t byte;
+    for (uint16_t i = 0; i < Hal::kBytesPerPoll && hal_.read_byte(byte); ++i) {
+      const proto::Frame* frame = link_.feed(byte);
+      if (frame) dispatch(*frame, now);
+    }
+    if (telemetry_.due(now)) send_telemetry();
+    return ticked;
+  }
+
+  // The next time poll() has scheduled work (the SIL steps straight to it).
+  uint32_t next_wakeup_us() const {
+    const uint32_t c = control_.next_us();
+    if (!telemetry_.enabled()) return c;
+    const uint32_t t = telemetry_.next_us();
+    return static_cast<int32_t>(t - c) < 0 ? t : c;
+  }
+
+  uint16_t status() const {
+    namespace st = proto::status;
+    uint16_t s = 0;
+    if (handshake_done_) s |= st::kHandshakeDone;
+    if (drive_.enabled()) s |= st::kMotorsEnabled;
+    if (drive_.watchdog_stopped()) s |= st::kWatchdogStop;
+    if (readings_[kLeft].errors) s |= st::kEncoderFaultLeft;
+    if (readings_[kRight].errors) s |= st::kEncoderFaultRight;
+    if (drive_.saturated(kLeft)) s |= st::kSaturatedLeft;
+    if (drive_.saturated(kRight)) s |= st::kSaturatedRight;
+    if (hal_.reset_by_watchdog()) s |= st::kResetByWatchdog;
+    if (hal_.rx_overflowed()) s |= st::kRxOverflow;
+    return s;
+  }
+
+  const proto::Config& config() const { return config_; }
+  const Drive& drive() const { return drive_; }
+  const CommandLink& link() const { return link_; }
+  const LinkStats& stats() const { return stats_; }
+  uint16_t loop_overruns() const { return control_.overruns(); }
+  bool handshake_done() const { return handshake_done_; }
+
+ private:
+  void read_encoders() {
+    readings_[kLeft] = hal_.encoder(kLeft);
+    readings_[kRight] = hal_.encoder(kRight);
+  }
+
+  void control_tick(uint32_t now) {
+    read_encoders();
+    drive_.tick(readings_, now);
+    set_outputs();
+  }
+
+  void set_outputs() {
+    hal_.set_duty(kLeft, drive_.duty(kLeft));
+    hal_.set_duty(kRight, drive_.duty(kRight));
+  }
+
+  void apply(const proto::Config& c, uint32_t now) {
+    config_ = c;
+    const DriveSettings s = {{c.kp, c.ki, c.kd, c.kff}, defaults::kOutputLimit,
+                             c.max_wheel_speed, c.max_wheel_accel, c.watchdog_ms};
+    drive_.configure(s);
+    telemetry_.start(now, c.telemetry_hz ? 1000000UL / c.telemetry_hz : 0);
+  }
+
+  void dispatch(const proto::Frame& f, uint32_t now) {
+    switch (f.id) {
+      case proto::Hello::kId: {
+        proto::Hello hello;
+        if (!proto::decode(f, &hello)) break;  // cannot fail after the decoder's checks
+        handshake_done_ = hello.fingerprint == proto::kFingerprint;
+        if (!handshake_done_) {
+          drive_.stop();
+          set_outputs();
+        }
+        proto::Identity id;
+        id.robot_id = robot_id_;
+        id.fw_major = kFirmwareMajor;
+        id.fw_minor = kFirmwareMinor;
+        id.fw_patch = kFirmwarePatch;
+        id.fingerprint = proto::kFingerprint;
+        id.accepted = handshake_done_ ? 1 : 0;
+        link_.send(hal_, id);
+        break;
+      }
+      case proto::Setpoint::kId: {
+        proto::Setpoint sp;
+        if (!proto::decode(f, &sp)) break;  // cannot fail after the decoder's checks
+        if (!handshake_done_) {
+          count(stats_.motion_refused);
+        } else if (proto::first_bad_field(sp) >= 0) {
+          count(stats_.bad_setpoints);
+        } else {
+          drive_.command(static_cast<int16_t>(proto::detail::round_fixed(sp.left * 1000.0f)),
+                         static_cast<int16_t>(proto::detail::round_fixed(sp.right * 1000.0f)), now);
+          last_setpoint_seq_ = f.seq;
+        }
+        break;
+      }
+      case proto::Stop::kId:
+        drive_.stop();
+        set_outputs();
+        break;
+      case proto::Config::kId: {
+        proto::Config c;
+        if (!proto::decode(f, &c)) break;  // cannot fail after the decoder's checks
+        const ConfigVerdict v = check_config(c, baud_);
+        if (v.result == proto::ConfigResult::kAccepted) apply(c, now);
+        proto::ConfigReply reply;
+        reply.result = v.result;
+        reply.field_index = v.field_index;
+        link_.send(hal_, reply);
+        break;
+      }
+      case proto::Ping::kId: {
+        proto::Ping ping;
+        if (!proto::decode(f, &ping)) break;  // cannot fail after the decoder's checks
+        proto::Pong pong;
+        pong.token = ping.token;
+        pong.uptime_ms = uptime_ms_;
+        link_.send(hal_, pong);
+        break;
+      }
+      default:  // a robot-to-host message sent to the robot
+        count(stats_.unexpected);
+        break;
+    }
+  }
+
+  void send_telemetry() {
+    proto::Telemetry t;
+    t.uptime_ms = uptime_ms_;
+    t.enc_left = readings_[kLeft].count;
+    t.enc_right = readings_[kRight].count;
+    // Divisions, not multiplications by 0.001f: they round to exactly the float the
+    // encoder's range check expects at the +-32.767 limits.
+    t.speed_left = static_cast<float>(drive_.speed(kLeft)) / 1000.0f;
+    t.speed_right = static_cast<float>(drive_.speed(kRight)) / 1000.0f;
+    t.duty_left = static_cast<float>(drive_.duty(kLeft)) / 10000.0f;
+    t.duty_right = static_cast<float>(drive_.duty(kRight)) / 10000.0f;
+    t.status = status();
+    t.last_setpoint_seq = last_setpoint_seq_;
+    t.rx_bad_cobs = link_.rejected(proto::Verdict::kBadCobs);
+    t.rx_bad_length = link_.rejected(proto::Verdict::kBadLength);
+    t.rx_bad_crc = link_.rejected(proto::Verdict::kBadCrc);
+    t.rx_unknown_id = link_.rejected(proto::Verdict::kUnknownId);
+    t.rx_bad_version = link_.rejected(proto::Verdict::kBadVersion);
+    t.loop_overruns = control_.overruns();
+    t.battery_mv = 0;
+    t.stack_free = hal_.stack_free();
+    link_.send(hal_, t);
+  }
+
+  static void count(uint16_t& n) {
+    if (n != 0xFFFF) ++n;
+  }
+
+  Hal& hal_;
+  const uint8_t robot_id_;
+  const uint32_t baud_;
+  proto::Config config_;
+  Drive drive_;
+  CommandLink link_;
+  PeriodicTask control_;
+  PeriodicTask telemetry_;
+  EncoderReading readings_[kWheels];
+  LinkStats stats_;
+  uint32_t uptime_ms_ = 0;
+  uint32_t uptime_mark_us_ = 0;
+  uint8_t last_setpoint_seq_ = 0;
+  bool handshake_done_ = false;
+};
+
+}  // namespace mitotiani

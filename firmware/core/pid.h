@@ -1,0 +1,100 @@
+// Velocity PID for one wheel, fixed sample time, in integer arithmetic.
+//
+//   out = kff*setpoint + kp*e + I - kd*d(measurement)/dt,   e = setpoint - measurement
+//
+// Units: setpoint and measurement in mrad/s, output in duty * 1e-4 (+-10000 = full PWM).
+// - Derivative on measurement: a setpoint step does not kick the output.
+// - The integral is stored in OUTPUT units (duty, with 8 fraction bits), not as a sum of
+//   errors, so changing ki at run time does not make the output jump.
+// - Anti-windup: the integral is clamped to the output limit, and it does not grow while
+//   the output is saturated in the direction it would push (conditional integration).
+// - Bumpless start: start() takes the current measurement, so the first derivative is
+//   zero, and the integral begins at the output the motor had (zero when it was off).
+#pragma once
+#include <stdint.h>
+
+#include "fixed_gain.h"
+
+namespace mitotiani {
+
+struct PidGains {
+  float kp;   // duty per rad/s of error
+  float ki;   // duty per rad of integrated error
+  float kd;   // duty per rad/s^2 of measurement change
+  float kff;  // duty per rad/s of setpoint
+};
+
+class VelocityPid {
+ public:
+  static const int16_t kFullScale = 10000;  // duty 1.0
+
+  // rate_hz: the fixed sample rate; output_limit in (0, 1].
+  void configure(const PidGains& g, float rate_hz, float output_limit) {
+    // mrad/s -> duty*1e-4 is a factor 1e4 / 1e3 = 10 on every gain.
+    p_ = FixedGain::from(g.kp * 10.0f);
+    i_ = FixedGain::from(g.ki * 10.0f * 256.0f / rate_hz);
+    d_ = FixedGain::from(g.kd * 10.0f * rate_hz);
+    ff_ = FixedGain::from(g.kff * 10.0f);
+    float lim = output_limit * kFullScale;
+    if (lim > kFullScale) lim = kFullScale;
+    if (lim < 0.0f) lim = 0.0f;
+    limit_ = static_cast<int16_t>(lim + 0.5f);
+    const int32_t i_limit = static_cast<int32_t>(limit_) << 8;
+    if (integral_ > i_limit) integral_ = i_limit;
+    if (integral_ < -i_limit) integral_ = -i_limit;
+  }
+
+  void start(int16_t measurement, int16_t current_output) {
+    previous_ = measurement;
+    integral_ = static_cast<int32_t>(current_output) << 8;
+    output_ = current_output;
+    saturated_ = false;
+  }
+
+  int16_t update(int16_t setpoint, int16_t measurement) {
+    const int16_t error = clamp16(static_cast<int32_t>(setpoint) - measurement);
+    const int32_t base = ff_.apply(setpoint) + p_.apply(error) -
+                         (d_.is_zero() ? 0 : d_.apply(clamp16(static_cast<int32_t>(measurement) - previous_)));
+    previous_ = measurement;
+
+    const int32_t increment = i_.apply(error);
+    const int32_t i_limit = static_cast<int32_t>(limit_) << 8;
+    int32_t integral = integral_ + increment;
+    if (integral > i_limit) integral = i_limit;
+    if (integral < -i_limit) integral = -i_limit;
+
+    int32_t out = base + (integral >> 8);
+    saturated_ = false;
+    if (out > limit_) {
+      out = limit_;
+      saturated_ = true;
+      if (increment > 0) integral = integral_;
+    } else if (out < -limit_) {
+      out = -limit_;
+      saturated_ = true;
+      if (increment < 0) integral = integral_;
+    }
+    integral_ = integral;
+    output_ = static_cast<int16_t>(out);
+    return output_;
+  }
+
+  int16_t output() const { return output_; }
+  bool saturated() const { return saturated_; }
+  int32_t integral() const { return integral_; }  // duty*1e-4 with 8 fraction bits
+  int16_t limit() const { return limit_; }
+
+ private:
+  static int16_t clamp16(int32_t x) {
+    return static_cast<int16_t>(x > 32767 ? 32767 : (x < -32767 ? -32767 : x));
+  }
+
+  FixedGain p_, i_, d_, ff_;
+  int32_t integral_ = 0;
+  int16_t previous_ = 0;
+  int16_t limit_ = kFullScale;
+  int16_t output_ = 0;
+  bool saturated_ = false;
+};
+
+}  // namespace mitotiani

@@ -1,0 +1,77 @@
+// Wheel speed from encoder counts, accurate from a crawl to full speed ("M/T" method).
+//
+// Each control tick sees the count and the time of the latest edge. When edges arrived
+// since the last estimate, speed = counts / (time between the first and the last of
+// those edges' boundaries) — counts per window at high speed, but timed by the edges,
+// so a 10 ms window with 5 counts is not quantised to 20 % steps. When no edge arrived,
+// the wheel cannot be faster than one count per "time since the last edge": the
+// estimate decays to that bound, and to zero after the timeout.
+//
+// Units: counts in, milli-rad/s out (the protocol's speed unit), integer arithmetic
+// only, at most one 32-bit division per tick (the control tick budget is 2,000 cycles
+// for both wheels on the ATmega328P).
+#pragma once
+#include <stdint.h>
+
+namespace mitotiani {
+
+class SpeedEstimator {
+ public:
+  // mrad_us_per_count: (2*pi / counts per wheel revolution) * 1e3 mrad * 1e6 us.
+  // timeout_us: no edge for this long means standing still.
+  void configure(uint32_t mrad_us_per_count, uint32_t timeout_us) {
+    k_ = mrad_us_per_count;
+    timeout_us_ = timeout_us;
+  }
+
+  void reset(int32_t count, uint32_t last_edge_us) {
+    count_ = count;
+    edge_us_ = last_edge_us;
+    speed_ = 0;
+  }
+
+  // One estimate per control tick; returns the speed in mrad/s (saturated to int16).
+  int16_t update(int32_t count, uint32_t last_edge_us, uint32_t now_us) {
+    const int32_t delta = count - count_;
+    if (delta != 0) {
+      uint32_t dt = last_edge_us - edge_us_;
+      if (dt == 0) dt = 1;
+      count_ = count;
+      edge_us_ = last_edge_us;
+      speed_ = ratio(delta, dt);
+    } else {
+      const uint32_t since = now_us - edge_us_;
+      if (since >= timeout_us_) {
+        speed_ = 0;
+      } else if (speed_ != 0) {
+        const int16_t bound = ratio(speed_ > 0 ? 1 : -1, since == 0 ? 1 : since);
+        if ((speed_ > 0 && speed_ > bound) || (speed_ < 0 && speed_ < bound)) speed_ = bound;
+      }
+    }
+    return speed_;
+  }
+
+  int16_t speed() const { return speed_; }
+
+ private:
+  // counts * k / dt in mrad/s, saturated; the magnitude is clamped first so that the
+  // product stays in 32 bits (600 counts per tick is > 10x any real wheel).
+  int16_t ratio(int32_t counts, uint32_t dt_us) const {
+    const bool negative = counts < 0;
+    uint32_t n = static_cast<uint32_t>(negative ? -counts : counts);
+    if (n > kMaxCounts) n = kMaxCounts;
+    uint32_t q = (n * k_) / dt_us;
+    if (q > 32767u) q = 32767u;
+    const int16_t s = static_cast<int16_t>(q);
+    return negative ? static_cast<int16_t>(-s) : s;
+  }
+
+  static const uint32_t kMaxCounts = 600;
+  uint32_t k_ = 1;
+  uint32_t timeout_us_ = 250000;
+  int32_t count_ = 0;
+  uint32_t edge_us_ = 0;
+  int16_t speed_ = 0;
+};
+
+}  // namespace mitotiani

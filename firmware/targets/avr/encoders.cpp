@@ -1,0 +1,70 @@
+#include "encoders.h"
+
+#include <avr/interrupt.h>
+#include <avr/io.h>
+
+#include "../../core/quadrature.h"
+#include "board.h"
+#include "clock.h"
+
+namespace mitotiani {
+namespace avr {
+namespace {
+// Shared with the interrupt handlers; main code reads them only inside cli()/SREG
+// restore, whose memory clobbers keep the compiler from caching them.
+QuadratureDecoder g_decoders[kWheels];
+
+inline uint8_t left_ab(uint8_t pins) {
+  return static_cast<uint8_t>(((pins >> MT_ENC_LEFT_A) & 1u) | (((pins >> MT_ENC_LEFT_B) & 1u) << 1));
+}
+inline uint8_t right_ab(uint8_t pins) {
+  return static_cast<uint8_t>(((pins >> MT_ENC_RIGHT_A) & 1u) | (((pins >> MT_ENC_RIGHT_B) & 1u) << 1));
+}
+}  // namespace
+
+void encoders_init() {
+  const uint8_t mask = _BV(MT_ENC_LEFT_A) | _BV(MT_ENC_RIGHT_A) | _BV(MT_ENC_LEFT_B) | _BV(MT_ENC_RIGHT_B);
+  DDRD &= static_cast<uint8_t>(~mask);
+  PORTD |= mask;  // pull-ups: open-collector Hall sensors need them
+  const uint8_t pins = PIND;
+  const uint32_t now = clock_micros();
+  g_decoders[kLeft].reset(left_ab(pins), now);
+  g_decoders[kRight].reset(right_ab(pins), now);
+  EICRA = _BV(ISC00) | _BV(ISC10);  // any logical change on INT0 and INT1
+  EIMSK = _BV(INT0) | _BV(INT1);
+  PCMSK2 = _BV(PCINT20) | _BV(PCINT21);
+  PCICR |= _BV(PCIE2);
+}
+
+EncoderReading encoders_read(uint8_t wheel) {
+  EncoderReading r;
+  const uint8_t sreg = SREG;
+  cli();
+  const QuadratureDecoder& d = g_decoders[wheel];
+  r.count = d.count();
+  r.last_edge_us = d.last_edge_us();
+  r.errors = d.errors();
+  SREG = sreg;
+  return r;
+}
+
+}  // namespace avr
+}  // namespace mitotiani
+
+using mitotiani::avr::g_decoders;
+
+ISR(INT0_vect) {
+  g_decoders[mitotiani::kLeft].update(mitotiani::avr::left_ab(PIND), mitotiani::avr::clock_micros());
+}
+
+ISR(INT1_vect) {
+  g_decoders[mitotiani::kRight].update(mitotiani::avr::right_ab(PIND), mitotiani::avr::clock_micros());
+}
+
+// Either B channel: feed both decoders; the one whose levels did not change ignores it.
+ISR(PCINT2_vect) {
+  const uint8_t pins = PIND;
+  const uint32_t now = mitotiani::avr::clock_micros();
+  g_decoders[mitotiani::kLeft].update(mitotiani::avr::left_ab(pins), now);
+  g_decoders[mitotiani::kRight].update(mitotiani::avr::right_ab(pins), now);
+}
