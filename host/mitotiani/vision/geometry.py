@@ -1,0 +1,126 @@
+"""The calibrated camera: intrinsics and pose, stored as OpenCV FileStorage YAML, and the
+exact mapping between pixels and any horizontal plane z = h (rays through the lens model
+intersected with the plane: no parallax error for markers above the floor)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .errors import VisionError
+
+_UNDISTORT = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-10)
+
+
+def _open_storage(path: str | Path, what: str) -> cv2.FileStorage:
+    path = Path(path)
+    if not path.is_file():
+        raise VisionError(f"{what} file {path} does not exist")
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    if not fs.isOpened():
+        raise VisionError(f"{what} file {path} is not OpenCV FileStorage YAML")
+    return fs
+
+
+def _read_mat(fs: cv2.FileStorage, key: str, path: str | Path, shape: tuple[int, ...]) -> np.ndarray:
+    node = fs.getNode(key)
+    mat = None if node.empty() else node.mat()
+    if mat is None or mat.size != int(np.prod(shape)):
+        raise VisionError(f"{path}: '{key}' is missing or not a {'x'.join(map(str, shape))} matrix")
+    return np.asarray(mat, np.float64).reshape(shape)
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Camera matrix K, distortion (k1, k2, p1, p2, k3) and the image size they hold for."""
+
+    K: np.ndarray
+    dist: np.ndarray
+    width: int
+    height: int
+    rms_px: float = float("nan")
+
+    def save(self, path: str | Path) -> None:
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+        fs.write("image_width", int(self.width))
+        fs.write("image_height", int(self.height))
+        fs.write("camera_matrix", np.asarray(self.K, np.float64))
+        fs.write("distortion_coefficients", np.asarray(self.dist, np.float64).reshape(1, -1))
+        fs.write("rms_px", float(self.rms_px))
+        fs.release()
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Intrinsics":
+        fs = _open_storage(path, "camera intrinsics")
+        K = _read_mat(fs, "camera_matrix", path, (3, 3))
+        dist = _read_mat(fs, "distortion_coefficients", path, (5,))
+        width, height = int(fs.getNode("image_width").real()), int(fs.getNode("image_height").real())
+        rms = fs.getNode("rms_px")
+        fs.release()
+        if width <= 0 or height <= 0:
+            raise VisionError(f"{path}: image_width/image_height missing (re-run `mitotiani calibrate camera`)")
+        return cls(K, dist, width, height, rms.real() if not rms.empty() else float("nan"))
+
+
+@dataclass(frozen=True)
+class CameraPose:
+    """World -> camera: X_cam = R(rvec) X_world + tvec (world: workspace centre, z up)."""
+
+    rvec: np.ndarray
+    tvec: np.ndarray
+    rms_px: float = float("nan")
+
+    @property
+    def R(self) -> np.ndarray:
+        return cv2.Rodrigues(np.asarray(self.rvec, np.float64).reshape(3))[0]
+
+    @property
+    def position(self) -> np.ndarray:
+        return -self.R.T @ np.asarray(self.tvec, np.float64).reshape(3)
+
+    def save(self, path: str | Path) -> None:
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+        fs.write("rvec", np.asarray(self.rvec, np.float64).reshape(3, 1))
+        fs.write("tvec", np.asarray(self.tvec, np.float64).reshape(3, 1))
+        fs.write("rms_px", float(self.rms_px))
+        fs.release()
+
+    @classmethod
+    def load(cls, path: str | Path) -> "CameraPose":
+        fs = _open_storage(path, "floor calibration")
+        rvec, tvec = _read_mat(fs, "rvec", path, (3,)), _read_mat(fs, "tvec", path, (3,))
+        rms = fs.getNode("rms_px")
+        fs.release()
+        return cls(rvec, tvec, rms.real() if not rms.empty() else float("nan"))
+
+
+class PlaneMapping:
+    """Pixels <-> points on horizontal planes, for a calibrated camera."""
+
+    def __init__(self, intrinsics: Intrinsics, pose: CameraPose):
+        self.intrinsics, self.pose = intrinsics, pose
+        self._R = pose.R
+        self._C = pose.position
+
+    def project(self, points_world: np.ndarray) -> np.ndarray:
+        """World points (n, 3) -> distorted pixels (n, 2)."""
+        pts = np.asarray(points_world, np.float64).reshape(-1, 3)
+        if len(pts) == 0:
+            return np.zeros((0, 2))
+        px, _ = cv2.projectPoints(pts, np.asarray(self.pose.rvec, np.float64).reshape(3),
+                                  np.asarray(self.pose.tvec, np.float64).reshape(3),
+                                  self.intrinsics.K, self.intrinsics.dist)
+        return px.reshape(-1, 2)
+
+    def to_plane(self, pixels: np.ndarray, z: float | np.ndarray) -> np.ndarray:
+        """Distorted pixels (n, 2) -> world (x, y) (n, 2) on the plane(s) z."""
+        px = np.asarray(pixels, np.float64).reshape(-1, 1, 2)
+        if len(px) == 0:
+            return np.zeros((0, 2))
+        normal = cv2.undistortPoints(px, self.intrinsics.K, self.intrinsics.dist,
+                                     criteria=_UNDISTORT).reshape(-1, 2)
+        rays = np.c_[normal, np.ones(len(normal))] @ self._R  # = (R^T d^T)^T
+        s = (np.asarray(z, np.float64) - self._C[2]) / rays[:, 2]
+        return self._C[:2] + s[:, None] * rays[:, :2]

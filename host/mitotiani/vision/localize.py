@@ -1,0 +1,111 @@
+"""Robots' floor poses from camera frames: ArUco detection in regions of interest around
+each robot's predicted position (a full-frame pass now and then, and while a robot is
+lost), marker poses on the marker plane, then the per-robot filters."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from .detect import MarkerDetector, marker_poses
+from .errors import VisionError
+from .geometry import PlaneMapping
+from .sources import Frame
+from .track import Tracker, TrackerSettings
+
+
+@dataclass(frozen=True)
+class LocalizerSettings:
+    full_frame_every: int = 30        # frames between full-frame passes while all are tracked
+    lost_search_every: int = 3        # frames between full-frame passes while one is lost
+    roi_margin_m: float = 0.05        # search region = marker + this + predicted uncertainty
+    max_speed_m_s: float = 1.0        # bounds the region's growth between frames
+    use_roi: bool = True              # False: full frame every time (the reference)
+    tracker: TrackerSettings = field(default_factory=TrackerSettings)
+
+
+@dataclass
+class LocalizerResult:
+    poses: np.ndarray                 # (n, 3) filtered x, y, theta (NaN: never seen)
+    valid: np.ndarray                 # (n,) measured now or coasting
+    lost: np.ndarray                  # (n,) = ~valid: stop these robots
+    measured: np.ndarray              # (n,) a detection was accepted this frame
+    raw: np.ndarray                   # (n, 3) this frame's marker poses (NaN: none)
+    full_frame: bool                  # this frame used the full-frame pass
+    stats: dict
+
+
+def check_marker_ids(marker_ids: Sequence[int], dictionary: MarkerDetector) -> np.ndarray:
+    ids = np.asarray(list(marker_ids))
+    size = dictionary.dictionary.bytesList.shape[0]
+    if ids.ndim != 1 or len(ids) == 0:
+        raise VisionError("marker ids: need one marker id per robot")
+    for k, i in enumerate(ids):
+        if not float(i).is_integer() or not 0 <= int(i) < size:
+            raise VisionError(f"marker ids[{k}] = {i}: not in the dictionary (0..{size - 1})")
+    uniq, counts = np.unique(ids.astype(int), return_counts=True)
+    if (counts > 1).any():
+        raise VisionError(f"marker ids: {uniq[counts > 1].tolist()} used by more than one robot; "
+                          "give every robot its own marker")
+    return ids.astype(int)
+
+
+class Localizer:
+    def __init__(self, mapping: PlaneMapping, marker_ids: Sequence[int], *,
+                 marker_height_m: float, marker_size_m: float, dictionary: str = "DICT_4X4_50",
+                 settings: LocalizerSettings = LocalizerSettings()):
+        self.mapping, self.settings = mapping, settings
+        self.detector = MarkerDetector(dictionary)
+        self.marker_ids = check_marker_ids(marker_ids, self.detector)
+        self.height_m, self.size_m = float(marker_height_m), float(marker_size_m)
+        self.n = len(self.marker_ids)
+        self._robot_of = np.full(self.detector.dictionary.bytesList.shape[0], -1)
+        self._robot_of[self.marker_ids] = np.arange(self.n)
+        self.tracker = Tracker(self.n, settings.tracker)
+        self.frames = 0
+        self._since_full = 10 ** 9
+        self.totals = {"frames": 0, "full_frame_passes": 0, "detections": 0,
+                       "unknown_ids": 0, "rejected": 0}
+
+    def _search_regions(self, t: float) -> np.ndarray:
+        """(n, 4) pixel boxes around each robot's predicted marker, from projecting a
+        square of half-side (marker half-diagonal + margin + uncertainty)."""
+        pred = self.tracker.predict(t)
+        dt = np.where(np.isnan(self.tracker.time), 0.0, t - self.tracker.time)
+        grow = np.minimum(3 * self.tracker.position_sigma(t), self.settings.max_speed_m_s * dt)
+        half = self.size_m / np.sqrt(2) + self.settings.roi_margin_m + grow
+        sq = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+        xy = pred[:, None, :2] + half[:, None, None] * sq
+        pts = np.concatenate([xy, np.full((self.n, 4, 1), self.height_m)], axis=2)
+        px = self.mapping.project(np.nan_to_num(pts).reshape(-1, 3)).reshape(self.n, 4, 2)
+        return np.c_[np.floor(px.min(axis=1)), np.ceil(px.max(axis=1)) + 1].astype(int)
+
+    def update(self, frame: Frame) -> LocalizerResult:
+        s, t = self.settings, frame.timestamp_s
+        tracked = self.tracker.tracked
+        self._since_full += 1
+        full = (not s.use_roi or self._since_full >= s.full_frame_every
+                or (not tracked.all() and self._since_full >= s.lost_search_every))
+        if full:
+            corners, ids = self.detector.detect(frame.image)
+            self._since_full = 0
+        else:
+            corners, ids = self.detector.detect_in(frame.image, self._search_regions(t)[tracked])
+        robot = self._robot_of[ids] if len(ids) else np.zeros(0, int)
+        known = robot >= 0
+        raw = np.full((self.n, 3), np.nan)
+        if known.any():
+            raw[robot[known]] = marker_poses(corners[known], self.mapping, self.height_m)
+        accepted, rejected = self.tracker.update(t, raw)
+        valid = self.tracker.tracked
+        stats = {"detections": int(known.sum()), "unknown_ids": int((~known).sum()),
+                 "rejected": int(rejected.sum()), "full_frame": bool(full)}
+        self.frames += 1
+        tot = self.totals
+        tot["frames"] += 1
+        tot["full_frame_passes"] += int(full)
+        for key in ("detections", "unknown_ids", "rejected"):
+            tot[key] += stats[key]
+        return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid,
+                               measured=accepted, raw=raw, full_frame=full, stats=stats)

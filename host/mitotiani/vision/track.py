@@ -1,0 +1,115 @@
+"""Per-robot constant-velocity Kalman filters on (x, y, theta), vectorised over robots:
+angle unwrapping, outlier gating, coasting for a few frames, then lost."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    accel_sigma: float = 2.0          # m/s^2: white-noise acceleration of a robot
+    alpha_sigma: float = 20.0         # rad/s^2: same for the heading
+    meas_sigma_m: float = 0.001
+    meas_sigma_rad: float = 0.005
+    gate_m: float = 0.08              # innovation radius beyond which a detection is refused
+    gate_sigmas: float = 5.0          # ... or this many predicted standard deviations if more
+    max_coast_frames: int = 5         # missed frames before a robot is lost
+
+    def __post_init__(self) -> None:
+        if self.max_coast_frames < 0 or self.gate_m <= 0:
+            raise ValueError("TrackerSettings: max_coast_frames >= 0 and gate_m > 0 required")
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+
+
+class Tracker:
+    """State per robot and axis (x, y, unwrapped theta): value, rate and their 2x2
+    covariance, kept as separate (n, 3) arrays so every step is a few numpy operations."""
+
+    def __init__(self, n: int, settings: TrackerSettings = TrackerSettings()):
+        self.settings = settings
+        self.n = n
+        self.value = np.full((n, 3), np.nan)
+        self.rate = np.zeros((n, 3))
+        self.p00 = np.zeros((n, 3))
+        self.p01 = np.zeros((n, 3))
+        self.p11 = np.zeros((n, 3))
+        self.time = np.full(n, np.nan)
+        self.missed = np.full(n, settings.max_coast_frames + 1)
+        self.q = np.array([settings.accel_sigma, settings.accel_sigma, settings.alpha_sigma]) ** 2
+        self.r = np.array([settings.meas_sigma_m, settings.meas_sigma_m, settings.meas_sigma_rad]) ** 2
+
+    @property
+    def tracked(self) -> np.ndarray:
+        """Robots with a current estimate (measured recently enough)."""
+        return self.missed <= self.settings.max_coast_frames
+
+    def predict(self, t: float) -> np.ndarray:
+        """Poses (n, 3) predicted at time t (NaN for robots never seen); state unchanged."""
+        dt = np.where(np.isnan(self.time), 0.0, t - self.time)[:, None]
+        pose = self.value + self.rate * dt
+        pose[:, 2] = wrap(pose[:, 2])
+        return pose
+
+    def position_sigma(self, t: float) -> np.ndarray:
+        """Predicted position standard deviation (n,), for sizing search regions."""
+        dt = np.where(np.isnan(self.time), 0.0, t - self.time)
+        p00 = self.p00[:, :2] + 2 * dt[:, None] * self.p01[:, :2] + dt[:, None] ** 2 * self.p11[:, :2] \
+            + self.q[:2] * dt[:, None] ** 3 / 3
+        return np.sqrt(p00.sum(axis=1))
+
+    def update(self, t: float, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Advance to time t with measurements (n, 3), NaN rows where a robot was not
+        seen. Returns (accepted, rejected) masks (n,)."""
+        s = self.settings
+        z = np.asarray(measured, np.float64).reshape(self.n, 3)
+        has = ~np.isnan(z).any(axis=1)
+        fresh = ~self.tracked  # lost or never seen: any detection restarts the track
+        dt = np.where(np.isnan(self.time), 0.0, t - self.time)[:, None]
+        # Predict: F = [[1, dt], [0, 1]], Q from white-noise acceleration.
+        v = self.value + self.rate * dt
+        p00 = self.p00 + 2 * dt * self.p01 + dt ** 2 * self.p11 + self.q * dt ** 3 / 3
+        p01 = self.p01 + dt * self.p11 + self.q * dt ** 2 / 2
+        p11 = self.p11 + self.q * dt
+        # Innovation, heading unwrapped around the prediction.
+        innov = z - v
+        innov[:, 2] = wrap(innov[:, 2])
+        S = p00 + self.r
+        dist = np.hypot(innov[:, 0], innov[:, 1])
+        gate = np.maximum(s.gate_m, s.gate_sigmas * np.sqrt(S[:, 0] + S[:, 1]))
+        ok_gate = np.nan_to_num(dist) <= gate
+        accept = has & (fresh | ok_gate)
+        rejected = has & ~accept
+        restart = accept & fresh
+        upd = accept & ~fresh
+        k0, k1 = p00 / S, p01 / S
+        iu = np.where(upd[:, None], innov, 0.0)
+        v = v + k0 * iu
+        rate = self.rate + k1 * iu
+        m = upd[:, None]
+        p00, p01, p11 = (np.where(m, (1 - k0) * p00, p00), np.where(m, (1 - k0) * p01, p01),
+                         np.where(m, p11 - k1 * p01, p11))
+        # Restarted tracks: at the measurement, unknown velocity.
+        r = restart[:, None]
+        v = np.where(r, z, v)
+        rate = np.where(r, 0.0, rate)
+        p00 = np.where(r, self.r, p00)
+        p01 = np.where(r, 0.0, p01)
+        p11 = np.where(r, np.array([0.5, 0.5, 4.0]) ** 2, p11)
+        live = ~np.isnan(self.time) | restart
+        self.value = np.where(live[:, None], v, self.value)
+        self.rate, self.p00, self.p01, self.p11 = rate, p00, p01, p11
+        self.time = np.where(live, t, self.time)
+        self.missed = np.where(accept, 0, np.minimum(self.missed + 1, s.max_coast_frames + 1))
+        return accept, rejected
+
+    def poses(self) -> np.ndarray:
+        """Current estimates (n, 3), heading wrapped."""
+        out = self.value.copy()
+        out[:, 2] = wrap(out[:, 2])
+        return out
