@@ -96,7 +96,8 @@ class Experiment:
     def __init__(self, cfg: ExperimentConfig, source: FrameSource, observe: Observer,
                  links: LinkManager, log: RunLog, *, on_frame: FrameHook | None = None,
                  progress: Callable[[float], None] | None = None,
-                 after_stop: Callable[[], None] | None = None, lockstep: bool = True):
+                 after_stop: Callable[[], None] | None = None, lockstep: bool = True,
+                 time_origin: float | None = None):
         self.cfg = cfg
         self.source = source
         self.observe = observe
@@ -106,6 +107,7 @@ class Experiment:
         self.progress = progress
         self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
+        self.time_origin = time_origin    # source time of t = 0; None: the first frame
         self.controller = build_controller(cfg)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
@@ -114,7 +116,7 @@ class Experiment:
         cfg, n = self.cfg, self.cfg.n
         result = RunResult(self.cfg.name)
         seen_before = np.ones(n, bool)
-        t, t_start = 0.0, None
+        t, t_start = 0.0, self.time_origin
         period = 1.0 / cfg.camera.fps
         try:
             while True:
@@ -122,7 +124,8 @@ class Experiment:
                 if item is None:
                     self._event(result, t, "source_ended")
                     break
-                stamp, observation = item
+                stamp, observation = ((item.timestamp_s, item) if hasattr(item, "timestamp_s")
+                                      else item)
                 t_start = stamp if t_start is None else t_start
                 t = float(stamp - t_start)
                 if t > cfg.duration_s + 0.5 * period:

@@ -40,7 +40,8 @@ class Session:
     # floor points (n, 2) at height z -> pixels (n, 2); None when frames are not images
     project: Callable[[np.ndarray, float], np.ndarray] | None = None
     close: Callable[[], None] = lambda: None
-    truth: Callable[[], np.ndarray] | None = None   # simulation: true poses, for tests
+    sim: Any = None                              # simulation: the world (true state), for tests
+    time_origin: float | None = None             # source time of t = 0 (None: first frame)
 
 
 # open_session(run config, start poses) -> Session, connected and ready to run
@@ -71,13 +72,14 @@ class _VideoHook:
         self.height = float(np.mean([r.description.geometry.height_m for r in run.robots]))
 
     def __call__(self, t: float, observation: Any, desired: np.ndarray, measured: np.ndarray):
-        if not isinstance(observation, np.ndarray) or observation.ndim < 2:
+        image = getattr(observation, "image", None)      # a camera Frame; fast mode: poses
+        if image is None:
             return
         if self.video is None:
-            h, w = observation.shape[:2]
+            h, w = image.shape[:2]
             self.video = AnnotatedVideo(self.path, self.run.camera.fps, (w, h), VIDEO_SECONDS)
         if not self.video.full:
-            self.video.add(observation, t, self.project(desired, self.height),
+            self.video.add(image, t, self.project(desired, self.height),
                            self.project(measured, self.height), [r.name for r in self.run.robots])
 
     def close(self) -> bool:
@@ -99,7 +101,8 @@ def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, 
             log.write_meta(run_meta(run, starts, session.mode))
             exp = Experiment(run, session.source, session.observe, session.links, log,
                              on_frame=hook, progress=progress.update,
-                             after_stop=session.after_stop, lockstep=session.lockstep)
+                             after_stop=session.after_stop, lockstep=session.lockstep,
+                             time_origin=session.time_origin)
             result = exp.run()
     finally:
         progress.close()

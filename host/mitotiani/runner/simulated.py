@@ -1,0 +1,151 @@
+"""The session of a simulated run: the simulator's world (plant, firmware backends, radio
+links behind sim:// ports) and its camera, driven in lockstep by the frame source.
+
+Each `read()` advances the world by one camera period, then returns either a rendered
+frame (the host's real localizer finds the markers in it) or, in fast pose mode, the true
+poses with Gaussian noise. Faults of the config are applied here: an occluded marker is
+covered in the frame (or its pose withheld), a link drop is an outage of that robot's radio.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from mitotiani.links.fleet import LinkManager
+from mitotiani.runner.config import ConfigError, ExperimentConfig
+from mitotiani.runner.real import localizer_observer, make_localizer, projector
+from mitotiani.runner.suite import Session
+from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
+
+# After the last setpoint (Ctrl-C or the end), let the stops reach the robots.
+SETTLE_S = 0.3
+CONNECT_STEP_S = 0.01
+# Heading noise in fast mode: position noise over the marker's half side (two corners).
+_HEADING_NOISE_PER_M = 2.0
+
+
+def _world_classes():
+    # Imported late: the simulator is only needed for simulated runs.
+    from mitotiani_sim.camera import CameraModel, Occluder, Renderer
+    from mitotiani_sim.link import LinkConfig
+    from mitotiani_sim.world import World
+    return World, LinkConfig, CameraModel, Renderer, Occluder
+
+
+def _link_configs(run: ExperimentConfig, LinkConfig) -> list:
+    out = []
+    for i, r in enumerate(run.robots):
+        outages = tuple((f.t0, f.t1) for f in run.simulation.faults
+                        if f.kind == "link_drop" and f.agent == i)
+        out.append(LinkConfig(baud=r.description.link.baud, outages=outages,
+                              **run.simulation.link))
+    return out
+
+
+class _SimSource:
+    """Lockstep frame source: read() = advance the world one frame, then look."""
+
+    def __init__(self, run: ExperimentConfig, world, renderer, occluder_cls):
+        self.run, self.world, self.renderer = run, world, renderer
+        self.occluder_cls = occluder_cls
+        self.period = 1.0 / run.camera.fps
+        self.rng = np.random.default_rng(np.random.SeedSequence([run.seed, 7]))
+        self.ids = np.array([r.marker_id for r in run.robots])
+        self.occlusions = [f for f in run.simulation.faults if f.kind == "occlude"]
+        sigma = run.simulation.pose_noise_m
+        self.noise = np.array([sigma, sigma, sigma * _HEADING_NOISE_PER_M /
+                               run.robots[0].description.geometry.marker_size_m])
+        self.frames = 0
+
+    def hidden(self, t: float) -> np.ndarray:
+        mask = np.zeros(self.run.n, bool)
+        for f in self.occlusions:
+            if f.t0 <= t < f.t1:
+                mask[f.agent] = True
+        return mask
+
+    def read(self):
+        self.world.advance(self.period)
+        self.frames += 1
+        t = self.world.now()
+        truth = self.world.poses()
+        hidden = self.hidden(t)
+        if self.renderer is None:
+            poses = truth + self.rng.normal(size=truth.shape) * self.noise
+            poses[:, 2] = np.angle(np.exp(1j * poses[:, 2]))
+            poses[hidden] = np.nan
+            return t, poses
+        covers = [self._cover(truth[i]) for i in np.flatnonzero(hidden)]
+        return Frame(t, self.renderer.render(truth, self.ids, occluders=covers))
+
+    def _cover(self, pose: np.ndarray):
+        half = self.run.robots[0].description.geometry.body_radius_m * 1.5
+        x, y = pose[:2]
+        return self.occluder_cls.world_rect(x - half, y - half, x + half, y + half, z=0.5)
+
+
+def _fast_observe(stamp, poses):
+    return poses, np.all(np.isfinite(poses), axis=1)
+
+
+def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
+    World, LinkConfig, CameraModel, Renderer, Occluder = _world_classes()
+    descs = {r.description for r in run.robots}
+    if len(descs) > 1:
+        raise ConfigError("robots", "the simulator runs one robot description for all "
+                          "robots; give every robot the same description", run.source)
+    robot = run.robots[0].description
+    try:
+        links_cfg = _link_configs(run, LinkConfig)
+    except ValueError as exc:
+        raise ConfigError("simulation.link", str(exc), run.source) from exc
+    try:
+        world = World(starts, robot=robot, names=[r.name for r in run.robots],
+                      backend=run.simulation.backend,
+                      robot_ids=[r.marker_id % 256 for r in run.robots],
+                      link=links_cfg, seed=run.seed)
+    except ValueError as exc:
+        raise ConfigError("simulation.backend", str(exc), run.source) from exc
+    links = None
+    try:
+        renderer = project = None
+        if run.simulation.pose_mode == "rendered":
+            camera = CameraModel.from_config({"width": run.camera.width,
+                                              "height": run.camera.height})
+            renderer = Renderer(camera, [r.marker_id for r in run.robots], robot=robot,
+                                dictionary=getattr(cv2.aruco, run.camera.dictionary),
+                                seed=run.seed)
+            # The host is calibrated exactly: the simulated camera is its ground truth.
+            mapping = PlaneMapping(Intrinsics(camera.K, camera.dist, camera.width, camera.height),
+                                   CameraPose(camera.rvec, camera.t))
+            observe = localizer_observer(make_localizer(run, mapping))
+            project = projector(mapping)
+        else:
+            observe = _fast_observe
+        source = _SimSource(run, world, renderer, Occluder)
+        step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731
+        links = LinkManager(run.robots, clock=world.now)
+        links.connect_all(step=step)
+        links.configure_all(step=step)
+    except Exception:
+        if links is not None:
+            links.close()
+        world.close()
+        raise
+
+    def after_stop() -> None:
+        world.advance(SETTLE_S)
+        links.poll()
+
+    def close() -> None:
+        links.close()
+        world.close()
+
+    # Run time is world time: the handshake takes the first tenths of a second of the
+    # convergence stage, and fault times in the config are exact on the world's clock.
+    return Session(source=source, observe=observe, links=links, lockstep=True, time_origin=0.0,
+                   project=project, after_stop=after_stop, close=close,
+                   sim=world,
+                   mode={"mode": "simulation", "backend": run.simulation.backend,
+                         "pose_mode": run.simulation.pose_mode,
+                         "connect_time_s": world.now()})
