@@ -46,6 +46,11 @@ def peers():
         peer.stop()
 
 
+def breathe() -> None:
+    """The `step` of a lockstep wait whose clock stays frozen: let the peer threads run."""
+    time.sleep(0.0002)
+
+
 def poll_until(link_or_fleet, predicate, wall_timeout_s: float = 5.0) -> bool:
     """Lockstep helper: poll without moving the link's clock until the bytes have arrived.
 

@@ -59,6 +59,10 @@ class FakeRobotPeer:
         self._handshake_done = False
 
     @property
+    def frames_sent(self) -> int:
+        return self._tx_count
+
+    @property
     def url(self) -> str:
         return f"socket://127.0.0.1:{self.port}"
 

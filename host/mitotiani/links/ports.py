@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import errno as errno_codes
+import socket
 import sys
 
 import serial
+from serial.urlhandler import protocol_socket
 
 from mitotiani.links.errors import PortOpenError
 
@@ -57,3 +59,20 @@ def open_port(url: str, baud: int, timeout_s: float | None) -> serial.SerialBase
         code = _errno_of(exc)
         what = "no such port" if code == errno_codes.ENOENT else "cannot open port"
         raise PortOpenError(f"{what} {url}: {_hint(url, code)} ({exc})") from exc
+
+
+def close_port(port: serial.SerialBase) -> None:
+    """Close without waiting: pyserial's socket:// close sleeps 0.3 s "for quick reconnects",
+    which would stall a lockstep step or the whole fleet; its socket is closed directly."""
+    try:
+        if isinstance(port, protocol_socket.Serial) and port.is_open and port._socket is not None:
+            sock, port._socket = port._socket, None
+            port.is_open = False
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            finally:
+                sock.close()
+        else:
+            port.close()
+    except OSError:
+        pass  # closing a vanished device may fail; it is gone either way

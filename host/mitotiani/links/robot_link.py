@@ -25,7 +25,7 @@ from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
                                     LinkNotReady, PortOpenError)
-from mitotiani.links.ports import open_port
+from mitotiani.links.ports import close_port, open_port
 from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
 from mitotiani.links.stats import SEQ_MOD, LinkCounters, RttStats, SeqClock
@@ -282,10 +282,7 @@ class RobotLink:
     def _close_port(self) -> None:
         port, self._port = self._port, None
         if port is not None:
-            try:
-                port.close()
-            except Exception:  # closing a vanished device may fail; it is gone either way
-                pass
+            close_port(port)
 
     def _fail(self, reason: str, error: Exception, retry: bool) -> None:
         """A connection attempt or a ready link failed; retry with backoff or give up."""

@@ -1,0 +1,101 @@
+"""Handshake, open errors and config against a scripted robot on socket://."""
+from __future__ import annotations
+
+import dataclasses
+import socket
+
+import pytest
+
+from conftest import FAST, breathe, poll_until, wait_until
+from mitotiani import protocol
+from mitotiani.links import (ConfigRejected, FingerprintMismatch, HandshakeTimeout, LinkState,
+                             PortOpenError, RobotLink)
+from mitotiani.links.config_message import config_from_robot
+
+
+def test_handshake_reaches_ready_with_the_robots_identity(peers, clock):
+    peer = peers(robot_id=42)
+    link = RobotLink(peer.url, "r42", clock=clock, settings=FAST)
+    link.open()
+    assert poll_until(link, lambda: link.state == LinkState.READY)
+    assert link.identity.robot_id == 42
+    assert (link.identity.fw_major, link.identity.fw_minor, link.identity.fw_patch) == (1, 2, 3)
+    assert link.robot_fingerprint == protocol.FINGERPRINT
+    link.close()
+    assert link.state == LinkState.CLOSED
+
+
+def test_fingerprint_mismatch_names_both_fingerprints_and_says_reflash(peers, clock):
+    other = protocol.FINGERPRINT ^ 0x5A5A0001
+    peer = peers(fingerprint=other)
+    link = RobotLink(peer.url, "old", clock=clock, settings=FAST)
+    with pytest.raises(FingerprintMismatch) as info:
+        link.connect(step=breathe, timeout_s=1e9)  # clock frozen: waits for the answer only
+    text = str(info.value)
+    assert f"0x{other:08X}" in text and f"0x{protocol.FINGERPRINT:08X}" in text
+    assert "mitotiani flash" in text
+    assert info.value.robot_fingerprint == other
+    assert link.state == LinkState.FAILED
+    link.close()
+
+
+def test_silent_robot_times_out_after_the_configured_tries_on_the_injected_clock(peers, clock):
+    peer = peers(answer_hello=False)
+    link = RobotLink(peer.url, "mute", clock=clock, settings=FAST)
+    with pytest.raises(HandshakeTimeout) as info:
+        link.connect(step=lambda: clock.advance(0.05))
+    assert peer.url in str(info.value) and "mitotiani flash" in str(info.value)
+    assert wait_until(lambda: peer.hellos == FAST.handshake_tries)
+    assert link.state == LinkState.FAILED
+
+
+def test_missing_device_names_the_port_and_rfcomm_bind(clock):
+    link = RobotLink("/dev/rfcomm-does-not-exist", clock=clock)
+    with pytest.raises(PortOpenError) as info:
+        link.connect(step=breathe)
+    assert "no such port /dev/rfcomm-does-not-exist" in str(info.value)
+    assert "rfcomm bind" in str(info.value)
+
+
+def test_refused_socket_names_the_url(clock):
+    with socket.socket() as s:  # a port that nobody listens on
+        s.bind(("127.0.0.1", 0))
+        url = f"socket://127.0.0.1:{s.getsockname()[1]}"
+    link = RobotLink(url, clock=clock)
+    with pytest.raises(PortOpenError) as info:
+        link.connect(step=breathe)
+    assert url in str(info.value) and "listening" in str(info.value)
+
+
+def test_config_accepted_is_sent_once_with_the_description_values(peers, clock):
+    peer = peers()
+    link = RobotLink(peer.url, clock=clock, settings=FAST)
+    link.connect(step=breathe)
+    cfg = config_from_robot()
+    link.configure(cfg, step=breathe)
+    assert link.config_outcome.accepted
+    assert len(peer.configs) == 1
+    assert peer.configs[0].watchdog_ms == cfg.watchdog_ms
+    link.close()
+
+
+@pytest.mark.parametrize("field", [f.name for f in dataclasses.fields(protocol.Config)])
+def test_config_reject_names_the_schema_field(peers, clock, field):
+    peer = peers(config_reject_field=field, config_reject_result="inconsistent")
+    link = RobotLink(peer.url, clock=clock, settings=FAST)
+    link.connect(step=breathe)
+    with pytest.raises(ConfigRejected) as info:
+        link.configure(config_from_robot(), step=breathe)
+    assert info.value.field == field
+    assert f"'{field}'" in str(info.value) and "inconsistent" in str(info.value)
+    link.close()
+
+
+def test_out_of_range_setpoint_is_refused_before_it_reaches_the_wire(peers, clock):
+    peer = peers()
+    link = RobotLink(peer.url, clock=clock, settings=FAST)
+    link.connect(step=breathe)
+    with pytest.raises(ValueError, match="left"):
+        link.send_setpoint(1e3, 0.0)
+    assert link.counters.setpoints_sent == 0
+    link.close()
