@@ -159,8 +159,7 @@ class World:
             self.backends[i].reset()
             self._reset_at[i] = self._t_us
             self._duty[i] = 0.0
-            # The firmware starts counting from the pins' levels at reset (quadrature.h),
-            # so the encoder phase need not be re-zeroed; keep the plant's angles.
+            self.plant.rezero_encoders(i)
         self._pending_resets.clear()
 
     def reset_robot(self, i: int) -> None:
@@ -178,6 +177,10 @@ class World:
     def wheel_speeds(self) -> np.ndarray:
         """True wheel speeds (n, 2) [rad/s] at the wheels: left, right."""
         return self.plant.state_at(self._t_us)[1]
+
+    def wheel_angles(self) -> np.ndarray:
+        """True wheel angles (n, 2) [rad] since the start (the encoders' ground truth)."""
+        return self.plant.state_at(self._t_us)[2]
 
     def duties(self) -> np.ndarray:
         """The signed PWM duties (n, 2) the firmware is applying."""

@@ -27,11 +27,13 @@ def ab_levels(count: np.ndarray) -> np.ndarray:
 
 
 def edges_between(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: int,
-                  wheels_per_robot: int = 2) -> tuple[np.ndarray, np.ndarray]:
+                  wheels_per_robot: int = 2, phase: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Edge events from shaft angles sampled every h_us microseconds.
 
     angles: (K+1, n_wheels) shaft angles at t0_us + j*h_us (row 0 = start of the step).
     Wheel w belongs to robot w // wheels_per_robot and is wheel w % wheels_per_robot there.
+    phase (n_wheels,) counts: the A/B levels are those of count - phase (a firmware reset
+    starts its decoder at 00, see Plant.rezero_encoders).
     Returns (edges, robot_index): edges sorted by robot then time, each edge's time
     interpolated linearly within its sample interval; robot_index per edge."""
     scale = counts_per_rev / (2 * np.pi)
@@ -59,5 +61,8 @@ def edges_between(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: i
     edges = np.zeros(total, dtype=EDGE_DTYPE)
     edges["t_us"] = (t[order].astype(np.int64) & 0xFFFFFFFF).astype(np.uint32)
     edges["wheel"] = wheel[order] % wheels_per_robot
-    edges["ab"] = GRAY[(c0 + step * (rank + 1))[order] % 4]
+    new_count = c0 + step * (rank + 1)
+    if phase is not None:
+        new_count -= phase[wheel]
+    edges["ab"] = GRAY[new_count[order] % 4]
     return edges, robot[order]

@@ -10,7 +10,7 @@ import numpy as np
 
 from mitotiani.robot import RobotDescription
 
-from .encoder import edges_between
+from .encoder import counts, edges_between
 from .kinematics import integrate_arcs, wrap
 from .motor import DriveTrain, MotorModel
 
@@ -54,6 +54,7 @@ class Plant:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._last_speed = np.zeros(2 * self.n)     # mean wheel speed over the last step
         self.path_t_us = None
+        self._phase = np.zeros(2 * self.n, dtype=np.int64)
         self._to_ground = robot.geometry.wheel_radius_m / robot.encoder.gear_ratio
 
     def wheel_speeds(self) -> np.ndarray:
@@ -66,19 +67,26 @@ class Plant:
     def currents(self) -> np.ndarray:
         return self.drive.current.reshape(self.n, 2)
 
-    def state_at(self, t_us: float) -> tuple[np.ndarray, np.ndarray]:
-        """(poses (n, 3), wheel speeds (n, 2)) at a time inside the last step, linearly
-        interpolated between its sub-steps (<= 1 ms apart by default)."""
+    def state_at(self, t_us: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(poses (n, 3), wheel speeds (n, 2), wheel angles (n, 2)) at a time inside the last
+        step, linearly interpolated between its sub-steps (<= 1 ms apart by default)."""
         t = self.path_t_us
         if t is None or t_us >= t[-1]:
-            return self.pose.copy(), self.wheel_speeds()
+            return self.pose.copy(), self.wheel_speeds(), self.wheel_angles()
         j = int(np.clip(np.searchsorted(t, t_us, side="right") - 1, 0, len(t) - 2))
         f = (t_us - t[j]) / (t[j + 1] - t[j])
         p0, p1 = self.path_pose[j], self.path_pose[j + 1]
         pose = p0 + f * (p1 - p0)
         pose[:, 2] = p0[:, 2] + f * wrap(p1[:, 2] - p0[:, 2])
         speed = self.path_speed[j] + f * (self.path_speed[j + 1] - self.path_speed[j])
-        return wrap_pose(pose), speed.reshape(self.n, 2)
+        angle = self.path_angle[j] + f * (self.path_angle[j + 1] - self.path_angle[j])
+        return wrap_pose(pose), speed.reshape(self.n, 2), angle.reshape(self.n, 2)
+
+    def rezero_encoders(self, robot: int) -> None:
+        """Make robot's encoders read A = B = 0 at their present angle, as the SIL firmware
+        assumes after a reset (mitotiani_sil.h); their edges stay where they are."""
+        w = slice(2 * robot, 2 * robot + 2)
+        self._phase[w] = counts(self.drive.shaft_angle[w], self.robot.encoder.counts_per_motor_rev)
 
     def step(self, duty: np.ndarray, t0_us: int, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
         """Advance dt_us microseconds from t0_us (µs on the firmware clocks) with signed
@@ -99,5 +107,7 @@ class Plant:
         self.path_t_us = t0_us + np.arange(k + 1) * (dt_us / k)
         self.path_pose = np.concatenate([self.pose[None], path], axis=0)
         self.path_speed = np.concatenate([w0[None], xs[:, :, 1]], axis=0) / self.model.gear_ratio
+        self.path_angle = angles / self.model.gear_ratio
         self.pose = path[-1]
-        return edges_between(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev)
+        return edges_between(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev,
+                             phase=self._phase)

@@ -1,0 +1,43 @@
+"""A minimal lockstep host for world tests: the real protocol over the sim:// port."""
+from __future__ import annotations
+
+import numpy as np
+import serial
+
+from mitotiani import protocol as P
+
+FRAME_S = 1 / 30
+
+
+class LockstepHost:
+    def __init__(self, world, i: int = 0):
+        self.world = world
+        self.port = serial.serial_for_url(world.port_url(i), timeout=0)
+        self.decoder = P.StreamDecoder()
+        self.telemetry: list[tuple[float, P.Telemetry]] = []   # (arrival time, message)
+        self.identity: P.Identity | None = None
+        self.seq = 0
+        self.trace_t, self.trace_speed, self.trace_angle = [], [], []
+
+    def hello(self):
+        self.port.write(P.encode(P.Hello(P.FINGERPRINT)))
+
+    def run(self, seconds: float, setpoint=None, index: int = 0):
+        """Advance frame by frame, streaming `setpoint` (left, right) or nothing."""
+        for _ in range(int(round(seconds / FRAME_S))):
+            if setpoint is not None:
+                self.seq = (self.seq + 1) & 0xFF
+                self.port.write(P.encode(P.Setpoint(*setpoint), seq=self.seq))
+            self.world.advance(FRAME_S)
+            self.trace_t.append(self.world.now())
+            self.trace_speed.append(self.world.wheel_speeds()[index].copy())
+            self.trace_angle.append(self.world.wheel_angles()[index].copy())
+            for frame in self.decoder.feed(self.port.read(4096)):
+                if isinstance(frame.msg, P.Telemetry):
+                    self.telemetry.append((self.world.now(), frame.msg))
+                elif isinstance(frame.msg, P.Identity):
+                    self.identity = frame.msg
+
+    def speeds_between(self, t0: float, t1: float) -> np.ndarray:
+        t = np.array(self.trace_t)
+        return np.array(self.trace_speed)[(t >= t0) & (t <= t1)]
