@@ -9,6 +9,11 @@ from .errors import VisionError
 from .geometry import PlaneMapping
 
 MOSAIC_GAP = 8  # px between region-of-interest tiles
+# Marker perimeter bounds in pixels (OpenCV takes them relative to the image size, which
+# differs between the frame and the mosaic). Markers are 18-40 px a side here; the floor
+# keeps the marker's own cells from becoming candidates, which can suppress the marker.
+MIN_PERIMETER_PX = 40.0
+MAX_PERIMETER_PX = 400.0
 
 
 def dictionary_by_name(name: str) -> cv2.aruco.Dictionary:
@@ -24,7 +29,6 @@ def small_marker_parameters() -> cv2.aruco.DetectorParameters:
     p.adaptiveThreshWinSizeMin = 5
     p.adaptiveThreshWinSizeMax = 15
     p.adaptiveThreshWinSizeStep = 10
-    p.minMarkerPerimeterRate = 0.02       # ~18 px markers in the frame's corners
     # Since 4.12 a marker whose white margin touches bright areas can be dropped.
     p.minMarkerDistanceRate = 0.05
     # Line fits on the whole contour beat corner-only SUBPIX on 4 px cells: on rendered
@@ -41,7 +45,10 @@ class MarkerDetector:
     def __init__(self, dictionary: str = "DICT_4X4_50",
                  parameters: cv2.aruco.DetectorParameters | None = None):
         self.dictionary = dictionary_by_name(dictionary)
-        self._detector = cv2.aruco.ArucoDetector(self.dictionary, parameters or small_marker_parameters())
+        self._params = parameters or small_marker_parameters()
+        self._fixed_rates = parameters is not None  # caller's parameters are used as given
+        self._detector = cv2.aruco.ArucoDetector(self.dictionary, self._params)
+        self._rate_for = 0
 
     @staticmethod
     def _grey(image: np.ndarray) -> np.ndarray:
@@ -50,6 +57,12 @@ class MarkerDetector:
         return image
 
     def _run(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        side = max(image.shape[:2])
+        if not self._fixed_rates and side != self._rate_for:
+            self._params.minMarkerPerimeterRate = MIN_PERIMETER_PX / side
+            self._params.maxMarkerPerimeterRate = MAX_PERIMETER_PX / side
+            self._detector.setDetectorParameters(self._params)
+            self._rate_for = side
         corners, ids, _ = self._detector.detectMarkers(image)
         if ids is None or len(ids) == 0:
             return np.zeros((0, 4, 2)), np.zeros(0, int)

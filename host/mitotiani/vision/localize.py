@@ -72,7 +72,7 @@ class Localizer:
         """(n, 4) pixel boxes around each robot's predicted marker, from projecting a
         square of half-side (marker half-diagonal + margin + uncertainty)."""
         pred = self.tracker.predict(t)
-        dt = np.where(np.isnan(self.tracker.time), 0.0, t - self.tracker.time)
+        dt = self.tracker.elapsed(t)
         grow = np.minimum(3 * self.tracker.position_sigma(t), self.settings.max_speed_m_s * dt)
         half = self.size_m / np.sqrt(2) + self.settings.roi_margin_m + grow
         sq = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)

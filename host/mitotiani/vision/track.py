@@ -49,16 +49,20 @@ class Tracker:
         """Robots with a current estimate (measured recently enough)."""
         return self.missed <= self.settings.max_coast_frames
 
+    def elapsed(self, t: float) -> np.ndarray:
+        # A repeated or out-of-order timestamp updates without predicting backwards.
+        return np.maximum(np.where(np.isnan(self.time), 0.0, t - self.time), 0.0)
+
     def predict(self, t: float) -> np.ndarray:
         """Poses (n, 3) predicted at time t (NaN for robots never seen); state unchanged."""
-        dt = np.where(np.isnan(self.time), 0.0, t - self.time)[:, None]
+        dt = self.elapsed(t)[:, None]
         pose = self.value + self.rate * dt
         pose[:, 2] = wrap(pose[:, 2])
         return pose
 
     def position_sigma(self, t: float) -> np.ndarray:
         """Predicted position standard deviation (n,), for sizing search regions."""
-        dt = np.where(np.isnan(self.time), 0.0, t - self.time)
+        dt = self.elapsed(t)
         p00 = self.p00[:, :2] + 2 * dt[:, None] * self.p01[:, :2] + dt[:, None] ** 2 * self.p11[:, :2] \
             + self.q[:2] * dt[:, None] ** 3 / 3
         return np.sqrt(p00.sum(axis=1))
@@ -70,7 +74,7 @@ class Tracker:
         z = np.asarray(measured, np.float64).reshape(self.n, 3)
         has = ~np.isnan(z).any(axis=1)
         fresh = ~self.tracked  # lost or never seen: any detection restarts the track
-        dt = np.where(np.isnan(self.time), 0.0, t - self.time)[:, None]
+        dt = self.elapsed(t)[:, None]
         # Predict: F = [[1, dt], [0, 1]], Q from white-noise acceleration.
         v = self.value + self.rate * dt
         p00 = self.p00 + 2 * dt * self.p01 + dt ** 2 * self.p11 + self.q * dt ** 3 / 3
