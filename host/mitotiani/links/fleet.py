@@ -40,7 +40,7 @@ class FleetError(LinkError):
 class LinkManager:
     def __init__(self, robots: Sequence[RobotLike], *, clock: Clock = time.monotonic,
                  settings: LinkSettings | None = None, on_state: Callable[[StateChange], None] | None = None,
-                 fingerprint: int | None = None):
+                 fingerprint: int | None = None, opener=None):
         names = [r.name for r in robots]
         if len(set(names)) != len(names):
             raise ValueError(f"robot names must be unique, got {names}")
@@ -48,6 +48,8 @@ class LinkManager:
         self.clock = clock
         self.events: "queue.SimpleQueue[StateChange]" = queue.SimpleQueue()
         extra = {} if fingerprint is None else {"fingerprint": fingerprint}
+        if opener is not None:  # (url, baud, timeout) -> port; default links.ports.open_port
+            extra["opener"] = opener
         self.links = [RobotLink(r.port, r.name, clock=clock, events=self.events, on_state=on_state,
                                 settings=settings or LinkSettings.for_robot(r.description), **extra)
                       for r in robots]

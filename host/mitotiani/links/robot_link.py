@@ -34,6 +34,8 @@ Clock = Callable[[], float]
 # Messages only the host sends: seeing one from the robot means an echo or crossed wires.
 _HOST_TO_ROBOT = (protocol.Hello, protocol.Setpoint, protocol.Stop, protocol.Config, protocol.Ping)
 
+_HANDSHAKE_DONE = int(protocol.Status.HANDSHAKE_DONE)
+
 
 def _hex(fp: int) -> str:
     return f"0x{fp:08X}"
@@ -51,7 +53,8 @@ class RobotLink:
                  settings: LinkSettings | None = None,
                  events: "queue.SimpleQueue[StateChange] | None" = None,
                  on_state: Callable[[StateChange], None] | None = None,
-                 fingerprint: int = protocol.FINGERPRINT):
+                 fingerprint: int = protocol.FINGERPRINT,
+                 opener: Callable[[str, int, float | None], serial.SerialBase] = open_port):
         self.url = url
         self.name = name or url
         self.clock = clock
@@ -59,6 +62,7 @@ class RobotLink:
         self.events = events if events is not None else queue.SimpleQueue()
         self.on_state = on_state
         self.fingerprint = fingerprint
+        self.opener = opener  # (url, baud, read timeout) -> open port; raises PortOpenError
 
         self.state = LinkState.CLOSED
         self.last_error: Exception | None = None
@@ -305,7 +309,7 @@ class RobotLink:
             self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}")
         timeout = self.settings.read_block_s if self._thread is not None else 0
         try:
-            self._port = open_port(self.url, self.settings.baud, timeout)
+            self._port = self.opener(self.url, self.settings.baud, timeout)
         except PortOpenError as exc:
             self._fail(str(exc), exc, retry=self._ever_ready)
             return
@@ -482,7 +486,7 @@ class RobotLink:
                 self.counters.setpoints_echoed += 1
                 self.rtt.echo.append(rtt)
         reset = prev is not None and int(tm.uptime_ms) < int(prev.uptime_ms)
-        lost_handshake = not (protocol.Status(int(tm.status)) & protocol.Status.HANDSHAKE_DONE)
+        lost_handshake = not int(tm.status) & _HANDSHAKE_DONE
         if self.state == LinkState.READY and (reset or lost_handshake):
             # The robot rebooted behind a live radio link: it needs hello (and config) again.
             self.counters.robot_resets += 1
