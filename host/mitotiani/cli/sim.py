@@ -3,12 +3,11 @@ experiments) and write the results folder: table, figures, video, logs, inputs."
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
 from mitotiani.cli.main import CommandError
-from mitotiani.runner.config import ConfigError, load_config
+from mitotiani.runner.config import ConfigError, parse_config, read_toml
 
 
 def register(subparsers) -> None:
@@ -26,27 +25,28 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def apply_overrides(cfg, args):
-    sim = cfg.simulation
+def apply_overrides(data: dict, args) -> dict:
+    """The command-line overrides, applied to the TOML before it is parsed and checked."""
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    exp = data.setdefault("experiment", {})
+    sim = data.setdefault("simulation", {})
     if args.backend:
-        sim = dataclasses.replace(sim, backend=args.backend)
+        sim["backend"] = args.backend
     if args.fast:
-        sim = dataclasses.replace(sim, pose_mode="fast")
-    cfg = dataclasses.replace(cfg, simulation=sim)
+        sim["pose_mode"] = "fast"
     if args.duration is not None:
-        if not args.duration > cfg.converge_s:
-            raise CommandError(f"--duration {args.duration:g} must be longer than the "
-                               f"convergence stage ({cfg.converge_s:g} s)")
-        cfg = dataclasses.replace(cfg, duration_s=args.duration)
+        exp["duration_s"] = args.duration
     if args.seed is not None:
-        cfg = dataclasses.replace(cfg, seed=args.seed)
+        exp["seed"] = args.seed
     if args.only:
-        names = [v.name for v in cfg.variants]
+        variants = data.get("variants") or []
+        names = [v.get("name") for v in variants if isinstance(v, dict)]
         unknown = [o for o in args.only if o not in names]
         if unknown:
-            raise CommandError(f"--only {unknown[0]}: no such run; runs are {', '.join(names)}")
-        cfg = dataclasses.replace(cfg, variants=tuple(v for v in cfg.variants if v.name in args.only))
-    return cfg
+            raise CommandError(f"--only {unknown[0]}: no such run; runs are "
+                               f"{', '.join(map(str, names)) or '(none: the config has no [[variants]])'}")
+        data["variants"] = [v for v in variants if v.get("name") in args.only]
+    return data
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.simulated import open_sim_session
     from mitotiani.runner.suite import run_suite
     try:
-        cfg = apply_overrides(load_config(args.config, simulated=True), args)
+        data, source, base = read_toml(args.config)
+        cfg = parse_config(apply_overrides(data, args), source, base)
         check_config(cfg, simulated=True)
     except ConfigError as exc:
         raise CommandError(str(exc)) from exc

@@ -42,7 +42,7 @@ def trajectories(runs: list[RunData], path: Path) -> Path:
     for ax in list(axes.flat)[len(runs):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="upper right")
-    fig.suptitle("Desired (dashed) and measured (solid) paths; dots = random start")
+    fig.suptitle("Desired (dashed) vs measured (solid); dot = start", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
     plt.close(fig)

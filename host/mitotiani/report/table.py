@@ -76,13 +76,16 @@ def perturbation_row(run: RunData) -> PerturbationRow | None:
     window = (run.t >= p["t0"]) & (run.t <= p["t1"] + RECOVERY_WINDOW_S)
     form = formation_error(run)
     others = np.delete(run.err, agent, axis=1)
+    after = run.t >= p["t0"]
+    if not after.any():         # the run ended (or was interrupted) before the perturbation
+        return None
     with np.errstate(invalid="ignore"):
         return PerturbationRow(
             run=run.name, consensus=bool(run.meta["config"]["controller"]["consensus"]),
             agent=run.robots[agent], t0=float(p["t0"]), t1=float(p["t1"]),
             mean_tracking=float(np.nanmean(form[tracking_mask(run)])),
             mean_after=float(np.nanmean(form[window])),
-            peak_after=float(np.nanmax(form[run.t >= p["t0"]])),
+            peak_after=float(np.nanmax(form[after])),
             others_mean_after=float(np.nanmean(others[window])))
 
 
