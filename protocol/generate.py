@@ -5,7 +5,7 @@
     python protocol/generate.py --check   exit 1 naming every stale file (nothing written)
 
 Outputs: host/mitotiani/protocol.py, firmware/generated/mitotiani_protocol.h,
-protocol/vectors.json, protocol/cpp/vectors.inc and the tables in protocol/README.md.
+protocol/vectors.json, protocol/cpp/{vectors,print_fields}.inc and the tables in protocol/README.md.
 Standard library only, so it runs before anything is installed.
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-from protogen.emit_cpp import emit_cpp  # noqa: E402
+from protogen.emit_cpp import emit_cpp, emit_print_fields  # noqa: E402
 from protogen.emit_python import emit_python  # noqa: E402
 from protogen.emit_readme import emit_readme  # noqa: E402
 from protogen.emit_vectors import emit_vectors_inc, emit_vectors_json  # noqa: E402
@@ -36,6 +36,7 @@ def outputs(schema_path: Path = SCHEMA, root: Path = ROOT) -> dict[Path, str]:
         root / "firmware" / "generated" / "mitotiani_protocol.h": emit_cpp(schema),
         root / "protocol" / "vectors.json": emit_vectors_json(schema),
         root / "protocol" / "cpp" / "vectors.inc": emit_vectors_inc(schema),
+        root / "protocol" / "cpp" / "print_fields.inc": emit_print_fields(schema),
         readme: emit_readme(schema, readme.read_text(encoding="utf-8") if readme.exists() else None),
     }
 

@@ -616,4 +616,7 @@ inline bool decode(const Frame& f, Pong* m) {
 }  // namespace proto
 }  // namespace mitotiani
 
+// X-macro over every message type, e.g. for a dispatch: #define X(M) ... 
+#define MITOTIANI_PROTO_FOR_EACH_MESSAGE(X) X(Hello) X(Identity) X(Setpoint) X(Stop) X(Config) X(ConfigReply) X(Telemetry) X(Ping) X(Pong)
+
 #endif  // MITOTIANI_PROTOCOL_H_
