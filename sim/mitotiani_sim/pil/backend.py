@@ -1,0 +1,191 @@
+"""The `pil` backend: the AVR image that would be flashed, emulated by simavr through the
+harness library (harness.c), behind the same FirmwareBackend interface as `sil`.
+
+The world drives it exactly like the SIL library: encoder edges in, signed duties and
+UART bytes out. The harness paces received bytes at the firmware's own baud setting and
+counts control ticks with a probe on the image's tick functions (symbols.py)."""
+from __future__ import annotations
+
+import ctypes
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mitotiani_sim.plant import EDGE_DTYPE
+
+from .build import build_harness
+from .symbols import TickProbe, tick_probe
+
+ABI_VERSION = 1
+F_CPU_HZ = 16_000_000
+_UART_CAP = 512
+_CORE_STATES = {0: "limbo", 1: "stopped", 2: "running", 3: "sleeping", 4: "step", 5: "step done",
+                6: "done", 7: "crashed"}
+_libs: dict[str, ctypes.CDLL] = {}
+
+
+class _TickStats(ctypes.Structure):
+    _fields_ = [("ticks", ctypes.c_uint32), ("last_cycles", ctypes.c_uint32),
+                ("max_cycles", ctypes.c_uint32), ("sum_cycles", ctypes.c_uint64)]
+
+
+@dataclass(frozen=True)
+class TickCycles:
+    """Control-tick cost measured in the emulator (interrupts taken inside included)."""
+
+    ticks: int
+    mean_cycles: float
+    max_cycles: int
+    last_cycles: int
+
+    def cpu_load(self, rate_hz: float) -> float:
+        """Fraction of the 16 MHz core the tick takes at `rate_hz` (mean cost)."""
+        return self.mean_cycles * rate_hz / F_CPU_HZ
+
+
+class EmulatorStopped(RuntimeError):
+    """The emulated core stopped (crash, or sleep with interrupts off)."""
+
+
+def _load(path: Path) -> ctypes.CDLL:
+    key = str(path)
+    lib = _libs.get(key)
+    if lib is not None:
+        return lib
+    lib = ctypes.CDLL(key)
+    vp, u32, u8 = ctypes.c_void_p, ctypes.c_uint32, ctypes.c_uint8
+    sigs = {
+        "mt_pil_abi_version": (u32, []),
+        "mt_pil_create": (vp, [ctypes.c_char_p, u8]),
+        "mt_pil_destroy": (None, [vp]),
+        "mt_pil_reset": (None, [vp]),
+        "mt_pil_advance": (u32, [vp, u32, vp, u32]),
+        "mt_pil_outputs": (None, [vp, vp, vp]),
+        "mt_pil_uart_write": (u32, [vp, ctypes.c_char_p, u32]),
+        "mt_pil_uart_read": (u32, [vp, vp, u32]),
+        "mt_pil_set_tick_probe": (None, [vp, u32, u32, ctypes.c_int]),
+        "mt_pil_tick_stats_get": (None, [vp, ctypes.POINTER(_TickStats)]),
+        "mt_pil_core_state": (ctypes.c_int, [vp, ctypes.POINTER(u32), ctypes.POINTER(ctypes.c_uint64)]),
+        "mt_pil_peek": (u8, [vp, ctypes.c_uint16]),
+        "mt_pil_tx_dropped": (u32, [vp]),
+    }
+    for name, (res, args) in sigs.items():
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = res, args
+    version = lib.mt_pil_abi_version()
+    if version != ABI_VERSION:
+        raise RuntimeError(f"PIL harness {key} has ABI version {version}, expected {ABI_VERSION}; "
+                           "delete build/pil/ to rebuild it")
+    _libs[key] = lib
+    return lib
+
+
+def default_elf(baud: int | None = None) -> Path:
+    """The project's AVR image, built (or taken from its cache) by the firmware build. The
+    flash/RAM budget is the firmware's own test; the emulator runs the image regardless."""
+    from mitotiani.firmware.build import build_avr
+    return Path(build_avr(baud=baud, check_budget=False).elf)
+
+
+class PilBackend:
+    """One robot: an emulated ATmega328P at 16 MHz running the AVR image `elf`."""
+
+    def __init__(self, robot_id: int = 0, elf: str | os.PathLike | None = None,
+                 baud: int | None = None, harness: str | os.PathLike | None = None):
+        if not 0 <= int(robot_id) <= 254:
+            # EEPROM byte 0 holds the id and 0xFF means "erased" to the firmware.
+            raise ValueError(f"robot id must be 0..254 for the AVR image (EEPROM 0xFF means erased), got {robot_id!r}")
+        self.elf = Path(elf) if elf is not None else default_elf(baud)
+        if not self.elf.is_file():
+            raise FileNotFoundError(f"AVR image {self.elf} does not exist; build it with "
+                                    "mitotiani.firmware.build.build_avr()")
+        self._lib = _load(Path(harness) if harness is not None else build_harness())
+        self.robot_id = int(robot_id)
+        self._h = self._lib.mt_pil_create(str(self.elf).encode(), self.robot_id)
+        if not self._h:
+            raise RuntimeError(f"simavr could not load {self.elf} as an ATmega328P image "
+                               "(is it an AVR ELF built with -mmcu=atmega328p?)")
+        self.probe: TickProbe | None = tick_probe(str(self.elf))
+        if self.probe is not None:
+            self._lib.mt_pil_set_tick_probe(self._h, self.probe.start, self.probe.end, int(self.probe.skip_first))
+        self._out = np.zeros(2, dtype=np.float32)
+        self._out_l = self._out.ctypes.data
+        self._rx = ctypes.create_string_buffer(_UART_CAP)
+        self._rx_addr = ctypes.addressof(self._rx)
+        self._advance = self._lib.mt_pil_advance
+        self._outputs = self._lib.mt_pil_outputs
+        self._read = self._lib.mt_pil_uart_read
+        self._t_us = 0
+
+    # ---- FirmwareBackend -----------------------------------------------------------
+    def advance(self, t_us: int, edges: np.ndarray) -> int:
+        if len(edges) and edges.dtype != EDGE_DTYPE:
+            raise TypeError(f"edges must have dtype {EDGE_DTYPE}, got {edges.dtype}")
+        edges = np.ascontiguousarray(edges)
+        ticks = self._advance(self._h, t_us & 0xFFFFFFFF, edges.ctypes.data if len(edges) else None, len(edges))
+        state, pc, _ = self.core_state()
+        if state in (6, 7):
+            raise EmulatorStopped(f"the emulated AVR stopped ({_CORE_STATES[state]}) at pc 0x{pc:04x} "
+                                  f"running {self.elf}; disassemble with avr-objdump -d to see where")
+        return ticks
+
+    def outputs(self) -> tuple[float, float]:
+        self._outputs(self._h, self._out_l, self._out_l + 4)
+        return float(self._out[0]), float(self._out[1])
+
+    def outputs_into(self, address: int) -> None:
+        """Write (left, right) as two float32 at `address` (the world's duty array)."""
+        self._outputs(self._h, address, address + 4)
+
+    def uart_write(self, data: bytes) -> int:
+        return self._lib.mt_pil_uart_write(self._h, bytes(data), len(data)) if data else 0
+
+    def uart_read(self) -> bytes:
+        chunks = []
+        while True:
+            n = self._read(self._h, self._rx_addr, _UART_CAP)
+            if n:
+                chunks.append(self._rx.raw[:n])
+            if n < _UART_CAP:
+                return b"".join(chunks)
+
+    def reset(self) -> None:
+        self._lib.mt_pil_reset(self._h)
+        if self.probe is not None:
+            self._lib.mt_pil_set_tick_probe(self._h, self.probe.start, self.probe.end, int(self.probe.skip_first))
+
+    def close(self) -> None:
+        if getattr(self, "_h", None):
+            self._lib.mt_pil_destroy(self._h)
+            self._h = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # ---- what only an emulator can tell ----------------------------------------------
+    def tick_cycles(self) -> TickCycles:
+        """Cycles per control tick so far (zeros when the image has no tick symbols)."""
+        s = _TickStats()
+        self._lib.mt_pil_tick_stats_get(self._h, ctypes.byref(s))
+        mean = s.sum_cycles / s.ticks if s.ticks else 0.0
+        return TickCycles(int(s.ticks), mean, int(s.max_cycles), int(s.last_cycles))
+
+    def core_state(self) -> tuple[int, int, int]:
+        """(simavr state, program counter in bytes, cycles since reset)."""
+        pc, cyc = ctypes.c_uint32(), ctypes.c_uint64()
+        state = self._lib.mt_pil_core_state(self._h, ctypes.byref(pc), ctypes.byref(cyc))
+        return int(state), int(pc.value), int(cyc.value)
+
+    def peek(self, address: int) -> int:
+        """One byte of the MCU's data space (registers, I/O or RAM)."""
+        return int(self._lib.mt_pil_peek(self._h, address))
+
+    @property
+    def tx_dropped(self) -> int:
+        """Bytes the firmware sent that did not fit the harness's 4 KiB transmit buffer."""
+        return int(self._lib.mt_pil_tx_dropped(self._h))
