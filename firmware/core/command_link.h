@@ -58,10 +58,10 @@ class CommandLink {
  private:
   proto::StreamDecoder decoder_;
   uint8_t tx_[proto::kMaxWireSize];
-  uint16_t rejected_[kReasons] = {0, 0, 0, 0, 0};
-  uint16_t frames_ok_ = 0;
-  uint16_t tx_dropped_ = 0;
-  uint8_t seq_ = 0;
+  uint16_t rejected_[kReasons];
+  uint16_t frames_ok_;
+  uint16_t tx_dropped_;
+  uint8_t seq_;
 };
 
 }  // namespace mitotiani

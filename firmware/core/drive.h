@@ -1,11 +1,13 @@
 // The two-wheel drive: per wheel speed estimation -> setpoint shaping -> velocity PID,
 // plus the link watchdog that turns the motors off when setpoints stop arriving.
-// One control tick (tick()) is the hot path: integer arithmetic only.
+// One control tick (tick()) is the hot path: integer arithmetic only. The control rate
+// is fixed at build time (robot_defaults.h).
 #pragma once
 #include <stdint.h>
 
 #include "../hal/hal.h"
 #include "pid.h"
+#include "robot_defaults.h"
 #include "setpoint_shaper.h"
 #include "speed_estimator.h"
 
@@ -21,30 +23,30 @@ struct DriveSettings {
 
 class Drive {
  public:
-  // rate_hz is the fixed control rate; mrad_us_per_count the encoder scale.
-  void begin(float rate_hz, uint32_t mrad_us_per_count, const EncoderReading readings[kWheels]) {
-    rate_hz_ = rate_hz;
-    period_us_ = static_cast<uint32_t>(1e6f / rate_hz + 0.5f);
+  static constexpr uint32_t kPeriodUs = static_cast<uint32_t>(1e6f / defaults::kPidRateHz + 0.5f);
+
+  void begin(const EncoderReading readings[kWheels]) {
     for (uint8_t w = 0; w < kWheels; ++w) {
-      // Below one count per 250 ms (0.027 rad/s at the wheel) the wheel counts as stopped.
-      estimators_[w].configure(mrad_us_per_count, 250000UL);
       estimators_[w].reset(readings[w].count, readings[w].last_edge_us);
+      shapers_[w].configure(0, 1);  // until configure(): no motion allowed at all
+      shapers_[w].start(0);
+      pids_[w].start(0, 0);
       duty_[w] = 0;
     }
     enabled_ = false;
     watchdog_stopped_ = false;
+    last_command_us_ = 0;
+    watchdog_us_ = 0;
   }
 
   void configure(const DriveSettings& s) {
+    tuning_.configure(s.gains, s.output_limit);
     const int16_t max_speed = static_cast<int16_t>(s.max_wheel_speed * 1000.0f + 0.5f);
-    const int16_t max_step = static_cast<int16_t>(s.max_wheel_accel * 1000.0f / rate_hz_ + 0.5f);
-    for (uint8_t w = 0; w < kWheels; ++w) {
-      pids_[w].configure(s.gains, rate_hz_, s.output_limit);
-      shapers_[w].configure(max_speed, max_step);
-    }
+    const int16_t max_step = static_cast<int16_t>(s.max_wheel_accel * (1000.0f / defaults::kPidRateHz) + 0.5f);
+    for (uint8_t w = 0; w < kWheels; ++w) shapers_[w].configure(max_speed, max_step);
     // Stop at the last tick that still keeps the silence under watchdog_ms.
     const uint32_t timeout_us = static_cast<uint32_t>(s.watchdog_ms) * 1000UL;
-    watchdog_us_ = timeout_us > period_us_ ? timeout_us - period_us_ : 0;
+    watchdog_us_ = timeout_us > kPeriodUs ? timeout_us - kPeriodUs : 0;
   }
 
   // A valid setpoint (mrad/s) arrived at now_us: (re)start the motors if they were off.
@@ -76,7 +78,7 @@ class Drive {
     }
     for (uint8_t w = 0; w < kWheels; ++w) {
       const int16_t speed = estimators_[w].update(readings[w].count, readings[w].last_edge_us, now_us);
-      duty_[w] = enabled_ ? pids_[w].update(shapers_[w].step(), speed) : 0;
+      duty_[w] = enabled_ ? pids_[w].update(tuning_, shapers_[w].step(), speed) : 0;
     }
   }
 
@@ -86,20 +88,20 @@ class Drive {
   int16_t duty(uint8_t w) const { return duty_[w]; }
   int16_t speed(uint8_t w) const { return estimators_[w].speed(); }      // mrad/s
   int16_t setpoint(uint8_t w) const { return shapers_[w].current(); }     // mrad/s
-  uint32_t period_us() const { return period_us_; }
+  int16_t max_speed() const { return shapers_[kLeft].max_speed(); }       // mrad/s
+  const PidTuning& tuning() const { return tuning_; }
   const VelocityPid& pid(uint8_t w) const { return pids_[w]; }
 
  private:
+  PidTuning tuning_;
   SpeedEstimator estimators_[kWheels];
   SetpointShaper shapers_[kWheels];
   VelocityPid pids_[kWheels];
-  int16_t duty_[kWheels] = {0, 0};
-  float rate_hz_ = 100.0f;
-  uint32_t period_us_ = 10000;
-  uint32_t watchdog_us_ = 0;
-  uint32_t last_command_us_ = 0;
-  bool enabled_ = false;
-  bool watchdog_stopped_ = false;
+  int16_t duty_[kWheels];
+  uint32_t watchdog_us_;
+  uint32_t last_command_us_;
+  bool enabled_;
+  bool watchdog_stopped_;
 };
 
 }  // namespace mitotiani

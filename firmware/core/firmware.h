@@ -30,14 +30,19 @@ struct LinkStats {
   uint16_t unexpected;      // valid frames of robot-to-host messages
 };
 
+// The object owns its HAL (empty on the MCU, the simulated hardware in the SIL). It has
+// no constructor work: on the MCU it lives in .bss and begin() sets every field.
 template <class Hal>
 class Firmware {
  public:
-  Firmware(Hal& hal, uint8_t robot_id, uint32_t baud = defaults::kBaud)
-      : hal_(hal), robot_id_(robot_id), baud_(baud) {}
+  Hal& hal() { return hal_; }
+  const Hal& hal() const { return hal_; }
 
-  // Power-up state: default configuration, no handshake, motors off.
-  void begin() {
+  // Power-up state: default configuration, no handshake, motors off. baud is the UART
+  // rate, used to refuse telemetry rates the link cannot carry.
+  void begin(uint8_t robot_id, uint32_t baud = defaults::kBaud) {
+    robot_id_ = robot_id;
+    baud_ = baud;
     const uint32_t now = hal_.micros();
     config_.kp = defaults::kKp;
     config_.ki = defaults::kKi;
@@ -48,14 +53,14 @@ class Firmware {
     config_.watchdog_ms = defaults::kWatchdogMs;
     config_.telemetry_hz = defaults::kTelemetryHz;
     read_encoders();
-    drive_.begin(defaults::kPidRateHz, defaults::kMradUsPerCount, readings_);
+    drive_.begin(readings_);
     link_.reset();
     handshake_done_ = false;
     last_setpoint_seq_ = 0;
     stats_ = LinkStats{0, 0, 0};
     uptime_ms_ = 0;
     uptime_mark_us_ = now;
-    control_.start(now, drive_.period_us());
+    control_.start(now, Drive::kPeriodUs);
     apply(config_, now);
     set_outputs();
   }
@@ -202,12 +207,10 @@ class Firmware {
     t.uptime_ms = uptime_ms_;
     t.enc_left = readings_[kLeft].count;
     t.enc_right = readings_[kRight].count;
-    // Divisions, not multiplications by 0.001f: they round to exactly the float the
-    // encoder's range check expects at the +-32.767 limits.
-    t.speed_left = static_cast<float>(drive_.speed(kLeft)) / 1000.0f;
-    t.speed_right = static_cast<float>(drive_.speed(kRight)) / 1000.0f;
-    t.duty_left = static_cast<float>(drive_.duty(kLeft)) / 10000.0f;
-    t.duty_right = static_cast<float>(drive_.duty(kRight)) / 10000.0f;
+    t.speed_left = to_speed(drive_.speed(kLeft));
+    t.speed_right = to_speed(drive_.speed(kRight));
+    t.duty_left = drive_.duty(kLeft) * 1e-4f;
+    t.duty_right = drive_.duty(kRight) * 1e-4f;
     t.status = status();
     t.last_setpoint_seq = last_setpoint_seq_;
     t.rx_bad_cobs = link_.rejected(proto::Verdict::kBadCobs);
@@ -221,13 +224,21 @@ class Firmware {
     link_.send(hal_, t);
   }
 
+  // mrad/s -> rad/s. 32767 * 0.001f rounds just above the schema's 32.767 limit, so
+  // the extreme is pulled in by one step rather than losing the whole telemetry frame.
+  static float to_speed(int16_t mrad_s) {
+    if (mrad_s > 32766) mrad_s = 32766;
+    if (mrad_s < -32766) mrad_s = -32766;
+    return mrad_s * 1e-3f;
+  }
+
   static void count(uint16_t& n) {
     if (n != 0xFFFF) ++n;
   }
 
-  Hal& hal_;
-  const uint8_t robot_id_;
-  const uint32_t baud_;
+  Hal hal_;
+  uint8_t robot_id_;
+  uint32_t baud_;
   proto::Config config_;
   Drive drive_;
   CommandLink link_;
@@ -235,10 +246,10 @@ class Firmware {
   PeriodicTask telemetry_;
   EncoderReading readings_[kWheels];
   LinkStats stats_;
-  uint32_t uptime_ms_ = 0;
-  uint32_t uptime_mark_us_ = 0;
-  uint8_t last_setpoint_seq_ = 0;
-  bool handshake_done_ = false;
+  uint32_t uptime_ms_;
+  uint32_t uptime_mark_us_;
+  uint8_t last_setpoint_seq_;
+  bool handshake_done_;
 };
 
 }  // namespace mitotiani

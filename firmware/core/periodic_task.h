@@ -16,6 +16,7 @@ class PeriodicTask {
   void start(uint32_t now_us, uint32_t period_us) {
     period_us_ = period_us;
     next_us_ = now_us + period_us;
+    overruns_ = 0;
   }
 
   bool enabled() const { return period_us_ != 0; }
@@ -41,9 +42,9 @@ class PeriodicTask {
   uint16_t overruns() const { return overruns_; }
 
  private:
-  uint32_t period_us_ = 0;
-  uint32_t next_us_ = 0;
-  uint16_t overruns_ = 0;
+  uint32_t period_us_;
+  uint32_t next_us_;
+  uint16_t overruns_;
 };
 
 }  // namespace mitotiani

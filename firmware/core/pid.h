@@ -14,6 +14,7 @@
 #include <stdint.h>
 
 #include "fixed_gain.h"
+#include "robot_defaults.h"
 
 namespace mitotiani {
 
@@ -24,26 +25,35 @@ struct PidGains {
   float kff;  // duty per rad/s of setpoint
 };
 
-class VelocityPid {
- public:
-  static const int16_t kFullScale = 10000;  // duty 1.0
+const int16_t kPidFullScale = 10000;  // duty 1.0
 
-  // rate_hz: the fixed sample rate; output_limit in (0, 1].
-  void configure(const PidGains& g, float rate_hz, float output_limit) {
+// Gains in the loop's integer units, shared by both wheels' PIDs.
+class PidTuning {
+ public:
+  // The sample rate is fixed at build time (robot_defaults.h), so every factor below is a
+  // constant: no float division, which would pull ~250 bytes of library into 8 KB.
+  static constexpr float kRateHz = defaults::kPidRateHz;
+  static constexpr float kDt = 1.0f / kRateHz;
+
+  // output_limit in (0, 1].
+  void configure(const PidGains& g, float output_limit) {
     // mrad/s -> duty*1e-4 is a factor 1e4 / 1e3 = 10 on every gain.
-    p_ = FixedGain::from(g.kp * 10.0f);
-    i_ = FixedGain::from(g.ki * 10.0f * 256.0f / rate_hz);
-    d_ = FixedGain::from(g.kd * 10.0f * rate_hz);
-    ff_ = FixedGain::from(g.kff * 10.0f);
-    float lim = output_limit * kFullScale;
-    if (lim > kFullScale) lim = kFullScale;
-    if (lim < 0.0f) lim = 0.0f;
-    limit_ = static_cast<int16_t>(lim + 0.5f);
-    const int32_t i_limit = static_cast<int32_t>(limit_) << 8;
-    if (integral_ > i_limit) integral_ = i_limit;
-    if (integral_ < -i_limit) integral_ = -i_limit;
+    p = FixedGain::from(g.kp * 10.0f);
+    i = FixedGain::from(g.ki * (10.0f * 256.0f * kDt));
+    d = FixedGain::from(g.kd * (10.0f * kRateHz));
+    ff = FixedGain::from(g.kff * 10.0f);
+    float lim = output_limit * kPidFullScale;
+    if (!(lim <= kPidFullScale)) lim = kPidFullScale;
+    if (!(lim >= 0.0f)) lim = 0.0f;
+    limit = static_cast<int16_t>(lim + 0.5f);
   }
 
+  FixedGain p, i, d, ff;
+  int16_t limit;  // duty*1e-4
+};
+
+class VelocityPid {
+ public:
   void start(int16_t measurement, int16_t current_output) {
     previous_ = measurement;
     integral_ = static_cast<int32_t>(current_output) << 8;
@@ -51,26 +61,26 @@ class VelocityPid {
     saturated_ = false;
   }
 
-  int16_t update(int16_t setpoint, int16_t measurement) {
+  int16_t update(const PidTuning& t, int16_t setpoint, int16_t measurement) {
     const int16_t error = clamp16(static_cast<int32_t>(setpoint) - measurement);
-    const int32_t base = ff_.apply(setpoint) + p_.apply(error) -
-                         (d_.is_zero() ? 0 : d_.apply(clamp16(static_cast<int32_t>(measurement) - previous_)));
+    int32_t base = t.ff.apply(setpoint) + t.p.apply(error);
+    if (!t.d.is_zero()) base -= t.d.apply(clamp16(static_cast<int32_t>(measurement) - previous_));
     previous_ = measurement;
 
-    const int32_t increment = i_.apply(error);
-    const int32_t i_limit = static_cast<int32_t>(limit_) << 8;
+    const int32_t increment = t.i.apply(error);
+    const int32_t i_limit = static_cast<int32_t>(t.limit) << 8;
     int32_t integral = integral_ + increment;
     if (integral > i_limit) integral = i_limit;
     if (integral < -i_limit) integral = -i_limit;
 
     int32_t out = base + (integral >> 8);
     saturated_ = false;
-    if (out > limit_) {
-      out = limit_;
+    if (out > t.limit) {
+      out = t.limit;
       saturated_ = true;
       if (increment > 0) integral = integral_;
-    } else if (out < -limit_) {
-      out = -limit_;
+    } else if (out < -t.limit) {
+      out = -t.limit;
       saturated_ = true;
       if (increment < 0) integral = integral_;
     }
@@ -82,19 +92,16 @@ class VelocityPid {
   int16_t output() const { return output_; }
   bool saturated() const { return saturated_; }
   int32_t integral() const { return integral_; }  // duty*1e-4 with 8 fraction bits
-  int16_t limit() const { return limit_; }
 
  private:
   static int16_t clamp16(int32_t x) {
     return static_cast<int16_t>(x > 32767 ? 32767 : (x < -32767 ? -32767 : x));
   }
 
-  FixedGain p_, i_, d_, ff_;
-  int32_t integral_ = 0;
-  int16_t previous_ = 0;
-  int16_t limit_ = kFullScale;
-  int16_t output_ = 0;
-  bool saturated_ = false;
+  int32_t integral_;
+  int16_t previous_;
+  int16_t output_;
+  bool saturated_;
 };
 
 }  // namespace mitotiani

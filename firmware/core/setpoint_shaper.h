@@ -15,10 +15,11 @@ class SetpointShaper {
     target_ = clamp(target_);
   }
 
-  // Start ramping from `from` (the measured speed, for a bumpless start).
+  // Start ramping from `from` (the measured speed, for a bumpless start); the target
+  // stays there until set_target().
   void start(int16_t from) {
     current_ = clamp(from);
-    target_ = 0;
+    target_ = current_;
   }
 
   void set_target(int16_t target) { target_ = clamp(target); }
@@ -37,16 +38,17 @@ class SetpointShaper {
 
   int16_t target() const { return target_; }
   int16_t current() const { return current_; }
+  int16_t max_speed() const { return max_speed_; }
 
  private:
   int16_t clamp(int16_t v) const {
     return v > max_speed_ ? max_speed_ : (v < -max_speed_ ? static_cast<int16_t>(-max_speed_) : v);
   }
 
-  int16_t max_speed_ = 0;
-  int16_t max_step_ = 1;
-  int16_t target_ = 0;
-  int16_t current_ = 0;
+  int16_t max_speed_;
+  int16_t max_step_;
+  int16_t target_;
+  int16_t current_;
 };
 
 }  // namespace mitotiani

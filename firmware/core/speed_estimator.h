@@ -13,16 +13,17 @@
 #pragma once
 #include <stdint.h>
 
+#include "robot_defaults.h"
+
 namespace mitotiani {
 
 class SpeedEstimator {
  public:
-  // mrad_us_per_count: (2*pi / counts per wheel revolution) * 1e3 mrad * 1e6 us.
-  // timeout_us: no edge for this long means standing still.
-  void configure(uint32_t mrad_us_per_count, uint32_t timeout_us) {
-    k_ = mrad_us_per_count;
-    timeout_us_ = timeout_us;
-  }
+  // (2*pi / counts per wheel revolution) * 1e3 mrad * 1e6 us, from the robot description.
+  static const uint32_t kMradUsPerCount = defaults::kMradUsPerCount;
+  // No edge for this long means standing still: below one count per 250 ms
+  // (0.027 rad/s at the reference wheel) the wheel reads 0.
+  static const uint32_t kTimeoutUs = 250000UL;
 
   void reset(int32_t count, uint32_t last_edge_us) {
     count_ = count;
@@ -41,7 +42,7 @@ class SpeedEstimator {
       speed_ = ratio(delta, dt);
     } else {
       const uint32_t since = now_us - edge_us_;
-      if (since >= timeout_us_) {
+      if (since >= kTimeoutUs) {
         speed_ = 0;
       } else if (speed_ != 0) {
         const int16_t bound = ratio(speed_ > 0 ? 1 : -1, since == 0 ? 1 : since);
@@ -54,24 +55,23 @@ class SpeedEstimator {
   int16_t speed() const { return speed_; }
 
  private:
-  // counts * k / dt in mrad/s, saturated; the magnitude is clamped first so that the
-  // product stays in 32 bits (600 counts per tick is > 10x any real wheel).
+  // counts * k / dt in mrad/s, saturated.
   int16_t ratio(int32_t counts, uint32_t dt_us) const {
     const bool negative = counts < 0;
     uint32_t n = static_cast<uint32_t>(negative ? -counts : counts);
     if (n > kMaxCounts) n = kMaxCounts;
-    uint32_t q = (n * k_) / dt_us;
+    uint32_t q = (n * kMradUsPerCount) / dt_us;
     if (q > 32767u) q = 32767u;
     const int16_t s = static_cast<int16_t>(q);
     return negative ? static_cast<int16_t>(-s) : s;
   }
 
-  static const uint32_t kMaxCounts = 600;
-  uint32_t k_ = 1;
-  uint32_t timeout_us_ = 250000;
-  int32_t count_ = 0;
-  uint32_t edge_us_ = 0;
-  int16_t speed_ = 0;
+  // Keeps counts * kMradUsPerCount in 32 bits (~600 counts per tick at the reference
+  // robot, > 10x any real wheel speed).
+  static const uint32_t kMaxCounts = 0xFFFFFFFFUL / kMradUsPerCount;
+  int32_t count_;
+  uint32_t edge_us_;
+  int16_t speed_;
 };
 
 }  // namespace mitotiani

@@ -11,7 +11,7 @@ struct Rig {
   Drive drive;
   EncoderReading enc[kWheels] = {{0, 0, 0}, {0, 0, 0}};
   Rig(uint16_t watchdog_ms) {
-    drive.begin(defaults::kPidRateHz, defaults::kMradUsPerCount, enc);
+    drive.begin(enc);
     DriveSettings s = {{defaults::kKp, defaults::kKi, defaults::kKd, defaults::kKff},
                        defaults::kOutputLimit, defaults::kMaxWheelSpeedRadS,
                        defaults::kMaxWheelAccelRadS2, watchdog_ms};

@@ -8,6 +8,7 @@
 #include "wheel_model.h"
 
 using mitotiani::PidGains;
+using mitotiani::PidTuning;
 using mitotiani::VelocityPid;
 using mitotiani::testing::FirstOrderMotor;
 namespace d = mitotiani::defaults;
@@ -17,17 +18,18 @@ const double kRate = d::kPidRateHz;
 const PidGains kGains = {d::kKp, d::kKi, d::kKd, d::kKff};
 
 struct Loop {
+  PidTuning tuning;
   VelocityPid pid;
   // No-load speed 1/kff at full duty, as the feed-forward assumes; a load to overcome.
   FirstOrderMotor motor{1.0 / d::kKff, 0.05};
   explicit Loop(const PidGains& g = kGains, float limit = 1.0f) {
-    pid.configure(g, static_cast<float>(kRate), limit);
+    tuning.configure(g, limit);
     pid.start(0, 0);
     motor.load = 1.5;
   }
   int16_t measured() const { return static_cast<int16_t>(lround(motor.speed * 1000.0)); }
   double tick(double setpoint) {
-    const int16_t out = pid.update(static_cast<int16_t>(lround(setpoint * 1000.0)), measured());
+    const int16_t out = pid.update(tuning, static_cast<int16_t>(lround(setpoint * 1000.0)), measured());
     for (int i = 0; i < 10; ++i) motor.step(out / 10000.0, 1.0 / kRate / 10);
     return motor.speed;
   }
@@ -68,7 +70,7 @@ TEST(VelocityPid, AntiWindupRecoversFromLongSaturation) {
   Loop loop(kGains, 0.5f);
   for (int i = 0; i < 300; ++i) loop.tick(30.0);  // unreachable for 3 s
   EXPECT_TRUE(loop.pid.saturated());
-  EXPECT_LE(loop.pid.integral(), static_cast<int32_t>(loop.pid.limit()) << 8);
+  EXPECT_LE(loop.pid.integral(), static_cast<int32_t>(loop.tuning.limit) << 8);
   const double t_recover = loop.settle_time(10.0, 0.2, 3.0);
   EXPECT_GE(t_recover, 0.0);
   // A wound-up integrator would need seconds to unwind; this one is about as fast as a
@@ -79,14 +81,15 @@ TEST(VelocityPid, AntiWindupRecoversFromLongSaturation) {
 TEST(VelocityPid, DerivativeActsOnMeasurementNotOnSetpointSteps) {
   PidGains g = kGains;
   g.kd = 0.01f;
+  PidTuning t;
+  t.configure(g, 1.0f);
   VelocityPid pid;
-  pid.configure(g, static_cast<float>(kRate), 1.0f);
   pid.start(0, 0);
-  const int16_t out = pid.update(5000, 0);  // 5 rad/s step, wheel still at rest
+  const int16_t out = pid.update(t, 5000, 0);  // 5 rad/s step, wheel still at rest
   const double expected = (g.kff * 5.0 + g.kp * 5.0 + g.ki * 5.0 / kRate) * 10000.0;
   EXPECT_NEAR(out, expected, 3.0);
   // A change of measurement does act: the wheel speeding up by 1 rad/s in a tick.
-  const int16_t out2 = pid.update(5000, 1000);
+  const int16_t out2 = pid.update(t, 5000, 1000);
   const double expected2 = (g.kff * 5.0 + g.kp * 4.0 - g.kd * 1.0 * kRate) * 10000.0 +
                            pid.integral() / 256.0;
   EXPECT_NEAR(out2, expected2, 3.0);
@@ -98,16 +101,17 @@ TEST(VelocityPid, GainChangeAtRunTimeDoesNotBump) {
   const int16_t before = loop.pid.output();
   PidGains g = kGains;
   g.ki = 5.0f * d::kKi;
-  loop.pid.configure(g, static_cast<float>(kRate), 1.0f);
+  loop.tuning.configure(g, 1.0f);
   loop.tick(8.0);
   EXPECT_LT(abs(loop.pid.output() - before), 50);  // under 0.5 % duty
 }
 
 TEST(VelocityPid, BumplessStartFromAMovingWheel) {
+  PidTuning t;
+  t.configure(kGains, 1.0f);
   VelocityPid pid;
-  pid.configure(kGains, static_cast<float>(kRate), 1.0f);
   pid.start(4000, 0);  // wheel coasting at 4 rad/s, motor was off
-  const int16_t out = pid.update(4000, 4000);
+  const int16_t out = pid.update(t, 4000, 4000);
   EXPECT_NEAR(out, d::kKff * 4.0 * 10000.0, 2.0);  // feed-forward only: no P, I or D kick
 }
 

@@ -16,7 +16,6 @@ struct Rig {
   SpeedEstimator est;
   uint32_t t = 0;
   Rig() {
-    est.configure(mitotiani::defaults::kMradUsPerCount, 250000);
     est.reset(0, 0);
   }
   double tick(double speed) {
@@ -63,7 +62,6 @@ TEST(SpeedEstimator, DecaysAndTimesOutToZeroWhenTheWheelStops) {
 
 TEST(SpeedEstimator, SaturatesInsteadOfOverflowing) {
   SpeedEstimator est;
-  est.configure(mitotiani::defaults::kMradUsPerCount, 250000);
   est.reset(0, 0);
   EXPECT_EQ(est.update(100000, 10, 10000), 32767);
   EXPECT_EQ(est.update(-100000, 20, 20000), -32767);

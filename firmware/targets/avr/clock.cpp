@@ -5,9 +5,7 @@
 
 namespace mitotiani {
 namespace avr {
-namespace {
-volatile uint32_t g_overflows = 0;
-}
+volatile uint32_t g_clock_overflows = 0;
 
 void clock_init() {
   TCCR0A = 0;
@@ -18,7 +16,7 @@ void clock_init() {
 uint32_t clock_micros() {
   const uint8_t sreg = SREG;
   cli();
-  uint32_t overflows = g_overflows;
+  uint32_t overflows = g_clock_overflows;
   const uint8_t count = TCNT0;
   // An overflow that happened after cli() is pending but not yet counted.
   if ((TIFR0 & _BV(TOV0)) && count < 255) ++overflows;
@@ -29,4 +27,4 @@ uint32_t clock_micros() {
 }  // namespace avr
 }  // namespace mitotiani
 
-ISR(TIMER0_OVF_vect) { mitotiani::avr::g_overflows = mitotiani::avr::g_overflows + 1; }
+ISR(TIMER0_OVF_vect) { mitotiani::avr::g_clock_overflows = mitotiani::avr::g_clock_overflows + 1; }

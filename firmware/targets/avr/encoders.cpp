@@ -53,18 +53,14 @@ EncoderReading encoders_read(uint8_t wheel) {
 
 using mitotiani::avr::g_decoders;
 
-ISR(INT0_vect) {
-  g_decoders[mitotiani::kLeft].update(mitotiani::avr::left_ab(PIND), mitotiani::avr::clock_micros());
-}
-
-ISR(INT1_vect) {
-  g_decoders[mitotiani::kRight].update(mitotiani::avr::right_ab(PIND), mitotiani::avr::clock_micros());
-}
-
-// Either B channel: feed both decoders; the one whose levels did not change ignores it.
+// All three vectors share one handler that feeds both decoders (the one whose levels
+// did not change ignores the call): one copy of the code, and an edge on any pin is
+// handled the same way. The clock is read inline, interrupts being already off.
 ISR(PCINT2_vect) {
   const uint8_t pins = PIND;
-  const uint32_t now = mitotiani::avr::clock_micros();
+  const uint32_t now = mitotiani::avr::clock_micros_in_isr();
   g_decoders[mitotiani::kLeft].update(mitotiani::avr::left_ab(pins), now);
   g_decoders[mitotiani::kRight].update(mitotiani::avr::right_ab(pins), now);
 }
+ISR(INT0_vect, ISR_ALIASOF(PCINT2_vect));
+ISR(INT1_vect, ISR_ALIASOF(PCINT2_vect));

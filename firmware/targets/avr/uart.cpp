@@ -6,10 +6,11 @@
 namespace mitotiani {
 namespace avr {
 namespace {
-// Sizes are powers of two so that the index wrap is a mask. TX holds two telemetry
-// frames (~46 bytes each on the wire); RX a few setpoints (10 bytes each).
+// Sizes are powers of two so that the index wrap is a mask. TX holds a telemetry frame
+// (46 bytes on the wire) plus the longest reply (identity, 16 bytes) minus one; RX six
+// setpoint frames (10 bytes each), ~17 ms of traffic at 38400 baud.
 const uint8_t kRxSize = 64;
-const uint8_t kTxSize = 128;
+const uint8_t kTxSize = 64;
 volatile uint8_t g_rx[kRxSize];
 volatile uint8_t g_tx[kTxSize];
 volatile uint8_t g_rx_head = 0, g_rx_tail = 0;  // head: written by the ISR

@@ -13,14 +13,14 @@ using mitotiani::kWheels;
 using mitotiani::sil::SilHal;
 
 struct mt_sil {
-  explicit mt_sil(uint8_t id) : robot_id(id), firmware(hal, id) { reset(); }
+  explicit mt_sil(uint8_t id) : robot_id(id), firmware(), hal(firmware.hal()) { reset(); }
   void reset() {
     hal.reset();
-    firmware.begin();
+    firmware.begin(robot_id);
   }
-  SilHal hal;
   uint8_t robot_id;
   Firmware<SilHal> firmware;
+  SilHal& hal;
 };
 
 namespace {

@@ -1,0 +1,65 @@
+# ATmega328P image with Debian's avr-gcc/avr-libc: ELF + Intel HEX + size report.
+# The build fails when the image exceeds its budget (flash 8 KB, static RAM 512 B).
+#
+#   make -C firmware/targets/avr                  -> build/firmware/avr/mitotiani.{elf,hex}
+#   make -C firmware/targets/avr BAUD=57600       another HC-05 data-mode baud
+#   make -C firmware/targets/avr flash PORT=/dev/ttyUSB0
+MCU      ?= atmega328p
+F_CPU    ?= 16000000UL
+ROOT     := $(abspath $(dir $(lastword $(MAKEFILE_LIST)))/../..)
+BUILD    ?= $(ROOT)/../build/firmware/avr
+FLASH_BUDGET ?= 8192
+RAM_BUDGET   ?= 512
+CHECK_BUDGET ?= 1
+PORT     ?= /dev/ttyUSB0
+EXTRA_DEFINES ?=
+ifdef BAUD
+EXTRA_DEFINES += -DMT_BAUD=$(BAUD)UL
+endif
+
+CXX     := avr-g++
+OBJCOPY := avr-objcopy
+SIZE    := avr-size
+# -fno-threadsafe-statics / -fno-exceptions / -fno-rtti: nothing of the C++ runtime is
+# wanted; -mcall-prologues, -mrelax and LTO trade a few cycles for a smaller image.
+# With LTO the code is generated at link time, so the link gets the same options.
+OPT      := -Os -flto -mcall-prologues -mrelax
+CXXFLAGS := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -std=gnu++14 $(OPT) -ffunction-sections \
+            -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics \
+            -Wall -Wextra -Werror $(EXTRA_DEFINES)
+LDFLAGS  := -mmcu=$(MCU) $(OPT) -Wl,--gc-sections $(filter-out -D%,$(EXTRA_DEFINES))
+
+SRCS := $(wildcard $(ROOT)/targets/avr/*.cpp)
+OBJS := $(patsubst $(ROOT)/targets/avr/%.cpp,$(BUILD)/%.o,$(SRCS))
+HDRS := $(wildcard $(ROOT)/core/*.h $(ROOT)/hal/*.h $(ROOT)/generated/*.h $(ROOT)/targets/avr/*.h)
+
+.PHONY: all size check flash clean
+all: $(BUILD)/mitotiani.hex size $(if $(filter 1,$(CHECK_BUDGET)),check)
+
+$(BUILD)/%.o: $(ROOT)/targets/avr/%.cpp $(HDRS) | $(BUILD)
+	$(CXX) $(CXXFLAGS) -c $< -o $@
+
+$(BUILD)/mitotiani.elf: $(OBJS)
+	$(CXX) $(LDFLAGS) $(OBJS) -o $@
+
+$(BUILD)/mitotiani.hex: $(BUILD)/mitotiani.elf
+	$(OBJCOPY) -O ihex -R .eeprom $< $@
+
+$(BUILD):
+	mkdir -p $@
+
+size: $(BUILD)/mitotiani.elf
+	@$(SIZE) -A $< > $(BUILD)/size.txt
+	@awk '/^\.text|^\.data/ {f += $$2} /^\.data|^\.bss|^\.noinit/ {r += $$2} \
+	  END {printf "flash %d / %d B, static RAM %d / %d B\n", f, $(FLASH_BUDGET), r, $(RAM_BUDGET)}' \
+	  $(BUILD)/size.txt | tee $(BUILD)/budget.txt
+
+check: size
+	@awk '/^\.text|^\.data/ {f += $$2} /^\.data|^\.bss|^\.noinit/ {r += $$2} \
+	  END {if (f > $(FLASH_BUDGET) || r > $(RAM_BUDGET)) {print "OVER BUDGET"; exit 1}}' $(BUILD)/size.txt
+
+flash: $(BUILD)/mitotiani.hex
+	avrdude -c arduino -p m328p -P $(PORT) -b 115200 -D -U flash:w:$<:i
+
+clean:
+	rm -rf $(BUILD)
