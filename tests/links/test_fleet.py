@@ -68,8 +68,21 @@ def test_bad_wheel_arrays_are_refused_naming_the_robot(peers, clock):
         fleet.send_wheel_speeds(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="r1"):
         fleet.send_wheel_speeds(np.array([[0.0, 0.0], [np.nan, 1.0]]))
-    with pytest.raises(ValueError, match="robot r0.*right"):
-        fleet.send_wheel_speeds(np.array([[0.0, 99.0], [0.0, 0.0]]))
+    with pytest.raises(ValueError, match=r"robot r1: setpoint.right = 99.0.*nothing was sent"):
+        fleet.send_wheel_speeds(np.array([[0.0, 0.0], [0.0, 99.0]]))
+    assert [l.counters.setpoints_sent for l in fleet.links] == [0, 0]
+    fleet.close()
+
+
+def test_configure_all_reports_a_robot_that_is_not_ready(peers, clock):
+    good, bad = peers(), peers(fingerprint=protocol.FINGERPRINT ^ 1)
+    fleet = fleet_of([good, bad], clock)
+    with pytest.raises(FleetError):
+        fleet.connect_all(step=breathe)
+    with pytest.raises(FleetError) as info:
+        fleet.configure_all(step=breathe)
+    assert set(info.value.failures) == {"r1"} and "failed" in str(info.value.failures["r1"])
+    assert fleet["r0"].config_outcome.accepted
     fleet.close()
 
 

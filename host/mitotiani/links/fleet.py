@@ -7,13 +7,20 @@ from typing import Callable, Iterable, Protocol, Sequence
 
 import numpy as np
 
+from mitotiani import protocol
 from mitotiani.links.config_message import config_from_robot
-from mitotiani.links.errors import FingerprintMismatch, LinkError
+from mitotiani.links.errors import FingerprintMismatch, LinkError, LinkNotReady
 from mitotiani.links.link_status import LinkStatus
 from mitotiani.links.robot_link import Clock, RobotLink
 from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
 from mitotiani.robot import RobotDescription
+
+
+# Valid setpoint range per column (left, right), from the schema: checked for the whole
+# fleet before anything is sent, so a bad row never leaves half the robots commanded.
+_SETPOINT_LO = np.array([f.min for f in protocol.Setpoint.FIELDS])
+_SETPOINT_HI = np.array([f.max for f in protocol.Setpoint.FIELDS])
 
 
 class RobotLike(Protocol):
@@ -105,13 +112,18 @@ class LinkManager:
         configs = list(configs) if configs is not None else [config_from_robot(r.description) for r in self.robots]
         if len(configs) != len(self.links):
             raise ValueError(f"{len(configs)} configs for {len(self.links)} robots")
-        for link, cfg in zip(self.links, configs):
-            link.request_config(cfg)
-        timeout_s = timeout_s if timeout_s is not None else max(l.settings.config_timeout_s for l in self.links)
-        self._wait_all(lambda l: l.config_outcome is not None, timeout_s, step)
         failures: dict[str, Exception] = {}
         for link, cfg in zip(self.links, configs):
+            try:
+                link.request_config(cfg)
+            except LinkNotReady as exc:
+                failures[link.name] = exc
+        timeout_s = timeout_s if timeout_s is not None else max(l.settings.config_timeout_s for l in self.links)
+        self._wait_all(lambda l: l.name in failures or l.config_outcome is not None, timeout_s, step)
+        for link, cfg in zip(self.links, configs):
             outcome = link.config_outcome
+            if link.name in failures:
+                continue
             if outcome is None:
                 failures[link.name] = LinkError(f"no config_reply within {timeout_s:.1f} s")
             elif not outcome.accepted:
@@ -132,12 +144,16 @@ class LinkManager:
         if not np.isfinite(w).all():
             bad = [self.links[i].name for i in np.flatnonzero(~np.isfinite(w).all(axis=1))]
             raise ValueError(f"wheel speeds are not finite for robot(s) {bad}")
+        outside = (w < _SETPOINT_LO) | (w > _SETPOINT_HI)
+        if outside.any():
+            i, j = np.argwhere(outside)[0]
+            field = protocol.Setpoint.FIELDS[j]
+            raise ValueError(f"robot {self.links[i].name}: setpoint.{field.name} = {float(w[i, j])!r} {field.unit} "
+                             f"outside [{field.min}, {field.max}]; saturate the wheel speeds first "
+                             f"({int(outside.any(axis=1).sum())} robot(s) out of range, nothing was sent)")
         seqs = np.full(len(self.links), -1, dtype=int)
         for i, (link, (left, right)) in enumerate(zip(self.links, w.tolist())):
-            try:
-                seq = link.send_setpoint(left, right)
-            except ValueError as exc:
-                raise ValueError(f"robot {link.name}: {exc}") from exc
+            seq = link.send_setpoint(left, right)
             if seq is not None:
                 seqs[i] = seq
         return seqs

@@ -304,22 +304,39 @@ class RobotLink:
             self._set_state(LinkState.LOST, reason, error)
         self._changed.notify_all()
 
-    def _try_open(self, now: float) -> None:
+    def _open_due(self, now: float) -> bool:
+        """Under the lock: is a connection attempt due? Marks a lost link as reconnecting."""
+        if self.state not in (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING):
+            return False
+        if now < self._next_attempt_s:
+            return False
         if self.state == LinkState.LOST:
             self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}")
+        return True
+
+    def _try_open(self) -> None:
+        # Not under the lock: opening an rfcomm port waits for the radio connection
+        # (seconds), and the control loop must still be able to call send_setpoint.
         timeout = self.settings.read_block_s if self._thread is not None else 0
         try:
-            self._port = self.opener(self.url, self.settings.baud, timeout)
+            port = self.opener(self.url, self.settings.baud, timeout)
         except PortOpenError as exc:
-            self._fail(str(exc), exc, retry=self._ever_ready)
+            with self._lock:
+                if self.state in (LinkState.CONNECTING, LinkState.RECONNECTING):
+                    self._fail(str(exc), exc, retry=self._ever_ready)
             return
-        self._decoder_reset()
-        self._write_error = None
-        self._last_rx_seq = None
-        self._last_echo = None
-        self._hello_tries = 0
-        self._set_state(LinkState.HANDSHAKING, "port open, hello sent")
-        self._send_hello(now)
+        with self._lock:
+            if self.state not in (LinkState.CONNECTING, LinkState.RECONNECTING):
+                close_port(port)  # closed by the host meanwhile
+                return
+            self._port = port
+            self._decoder_reset()
+            self._write_error = None
+            self._last_rx_seq = None
+            self._last_echo = None
+            self._hello_tries = 0
+            self._set_state(LinkState.HANDSHAKING, "port open, hello sent")
+            self._send_hello(self.clock())
 
     def _decoder_reset(self) -> None:
         for reason, n in self._decoder.rejected.items():
@@ -332,8 +349,8 @@ class RobotLink:
         self._hello_deadline_s = now + self.settings.handshake_timeout_s
         self._write(protocol.encode(protocol.Hello(fingerprint=self.fingerprint), seq=self._next_seq()))
 
-    def _read(self, blocking: bool) -> bytes:
-        port = self._port
+    @staticmethod
+    def _read(port: serial.SerialBase, blocking: bool) -> bytes:
         if blocking:
             return port.read(port.in_waiting or 1)
         chunks = []
@@ -355,11 +372,11 @@ class RobotLink:
                 self._step(blocking=True)
 
     def _step(self, blocking: bool) -> int:
-        now = self.clock()
         with self._lock:
-            if self.state in (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING):
-                if now >= self._next_attempt_s:
-                    self._try_open(now)
+            open_now = self._open_due(self.clock())
+        if open_now:
+            self._try_open()
+        with self._lock:
             if self._write_error is not None and self._port is not None:
                 err, self._write_error = self._write_error, None
                 self._fail(f"write failed on {self.url}: {err}", err, retry=self._ever_ready)
@@ -367,7 +384,7 @@ class RobotLink:
         if port is None:
             return 0
         try:
-            data = self._read(blocking)
+            data = self._read(port, blocking)
         except (serial.SerialException, OSError, AttributeError, TypeError) as exc:
             # AttributeError/TypeError: pyserial's socket handler after the peer vanished
             with self._lock:
