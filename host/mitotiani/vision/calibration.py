@@ -176,7 +176,13 @@ def load_floor_points(path: str | Path) -> FloorPoints:
 def floor_correspondences(image: np.ndarray, points: FloorPoints) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """Pixel and world points from the markers found in image plus the explicit pairs;
     also the ids of listed markers that were not found."""
-    corners, ids = MarkerDetector(points.dictionary).detect(image)
+    # Floor markers are big (>= 10 cm, 40+ px): corner-based SUBPIX is unbiased there, while
+    # the contour fit (best for the robots' small markers) puts corners ~0.5 px outward;
+    # only the robots' centres and headings are immune to that.
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.minMarkerDistanceRate = 0.05
+    corners, ids = MarkerDetector(points.dictionary, params).detect(image)
     found = {int(i): c for i, c in zip(ids, corners)}
     pix, world, missing = [points.pixels], [points.world], []
     for m in points.markers:

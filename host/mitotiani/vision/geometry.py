@@ -18,7 +18,11 @@ def _open_storage(path: str | Path, what: str) -> cv2.FileStorage:
     path = Path(path)
     if not path.is_file():
         raise VisionError(f"{what} file {path} does not exist")
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    try:
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    except (cv2.error, SystemError) as exc:  # a parse error surfaces as either
+        raise VisionError(f"{what} file {path} is not OpenCV FileStorage YAML: "
+                          f"{str(exc).strip().splitlines()[-1]}") from exc
     if not fs.isOpened():
         raise VisionError(f"{what} file {path} is not OpenCV FileStorage YAML")
     return fs
@@ -30,6 +34,11 @@ def _read_mat(fs: cv2.FileStorage, key: str, path: str | Path, shape: tuple[int,
     if mat is None or mat.size != int(np.prod(shape)):
         raise VisionError(f"{path}: '{key}' is missing or not a {'x'.join(map(str, shape))} matrix")
     return np.asarray(mat, np.float64).reshape(shape)
+
+
+def _read_real(fs: cv2.FileStorage, key: str) -> float:
+    node = fs.getNode(key)  # read before release(): nodes die with their storage
+    return float("nan") if node.empty() else float(node.real())
 
 
 @dataclass(frozen=True)
@@ -57,11 +66,11 @@ class Intrinsics:
         K = _read_mat(fs, "camera_matrix", path, (3, 3))
         dist = _read_mat(fs, "distortion_coefficients", path, (5,))
         width, height = int(fs.getNode("image_width").real()), int(fs.getNode("image_height").real())
-        rms = fs.getNode("rms_px")
+        rms = _read_real(fs, "rms_px")
         fs.release()
         if width <= 0 or height <= 0:
             raise VisionError(f"{path}: image_width/image_height missing (re-run `mitotiani calibrate camera`)")
-        return cls(K, dist, width, height, rms.real() if not rms.empty() else float("nan"))
+        return cls(K, dist, width, height, rms)
 
 
 @dataclass(frozen=True)
@@ -91,9 +100,9 @@ class CameraPose:
     def load(cls, path: str | Path) -> "CameraPose":
         fs = _open_storage(path, "floor calibration")
         rvec, tvec = _read_mat(fs, "rvec", path, (3,)), _read_mat(fs, "tvec", path, (3,))
-        rms = fs.getNode("rms_px")
+        rms = _read_real(fs, "rms_px")
         fs.release()
-        return cls(rvec, tvec, rms.real() if not rms.empty() else float("nan"))
+        return cls(rvec, tvec, rms)
 
 
 class PlaneMapping:

@@ -1,0 +1,119 @@
+"""`mitotiani calibrate`: print a ChArUco board, calibrate the camera's intrinsics from
+views of it, and calibrate the camera's pose over the floor from known markers/points."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from mitotiani.cli.main import CommandError
+from mitotiani.vision import Intrinsics, VisionError
+from mitotiani.vision.calibration import (BoardSpec, calibrate_charuco, calibrate_floor,
+                                          floor_correspondences, intrinsics_for,
+                                          load_floor_points)
+from mitotiani.vision.sources import ImageFolderSource
+
+RMS_WARN_PX = 1.0
+
+
+def _squares(text: str) -> tuple[int, int]:
+    try:
+        x, y = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected COLSxROWS like 7x5, got {text!r}") from None
+    return x, y
+
+
+def _board_args(p: argparse.ArgumentParser) -> None:
+    d = BoardSpec()
+    p.add_argument("--squares", type=_squares, default=(d.squares_x, d.squares_y),
+                   help=f"board squares COLSxROWS (default {d.squares_x}x{d.squares_y})")
+    p.add_argument("--square-m", type=float, default=d.square_m,
+                   help=f"measured side of a printed square in metres (default {d.square_m})")
+    p.add_argument("--marker-m", type=float, default=d.marker_m,
+                   help=f"measured side of a printed marker in metres (default {d.marker_m})")
+    p.add_argument("--dictionary", default=d.dictionary, help=f"ArUco dictionary (default {d.dictionary})")
+
+
+def _spec(args) -> BoardSpec:
+    return BoardSpec(args.squares[0], args.squares[1], args.square_m, args.marker_m, args.dictionary)
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("calibrate", help="calibrate the overhead camera",
+                                   description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="what", metavar="WHAT", required=True)
+
+    board = sub.add_parser("board", help="write a printable ChArUco board image")
+    _board_args(board)
+    board.add_argument("--out", required=True, type=Path, help="image file (.png)")
+    board.add_argument("--px-per-square", type=int, default=200)
+    board.set_defaults(func=_board)
+
+    cam = sub.add_parser("camera", help="intrinsics from a folder of ChArUco board views")
+    _board_args(cam)
+    cam.add_argument("--images", required=True, type=Path, help="folder of board images")
+    cam.add_argument("--out", required=True, type=Path, help="camera.yaml (OpenCV FileStorage)")
+    cam.set_defaults(func=_camera)
+
+    floor = sub.add_parser("floor", help="camera pose from markers/points at known positions")
+    floor.add_argument("--camera", required=True, type=Path, help="camera.yaml from `calibrate camera`")
+    floor.add_argument("--image", required=True, type=Path, help="an image from the mounted camera")
+    floor.add_argument("--points", required=True, type=Path, help="points.toml (see docs/vision.md)")
+    floor.add_argument("--out", required=True, type=Path, help="floor.yaml (OpenCV FileStorage)")
+    floor.set_defaults(func=_floor)
+
+
+def _board(args) -> int:
+    try:
+        image = _spec(args).image(args.px_per_square, margin_px=args.px_per_square // 2)
+    except VisionError as exc:
+        raise CommandError(str(exc)) from exc
+    if not cv2.imwrite(str(args.out), image):
+        raise CommandError(f"cannot write {args.out}")
+    print(f"wrote {args.out}: print it at 100 % scale, then measure a square and a marker "
+          "and pass them as --square-m and --marker-m")
+    return 0
+
+
+def _camera(args) -> int:
+    try:
+        source = ImageFolderSource(args.images)
+        result = calibrate_charuco((f.image for f in source), _spec(args))
+    except VisionError as exc:
+        raise CommandError(str(exc)) from exc
+    intr = result.intrinsics
+    intr.save(args.out)
+    print(f"used {result.views_used} views ({result.views_rejected} without enough board corners)")
+    print(f"fx {intr.K[0, 0]:.1f} fy {intr.K[1, 1]:.1f} cx {intr.K[0, 2]:.1f} cy {intr.K[1, 2]:.1f} px; "
+          f"dist {np.array2string(intr.dist, precision=4)}; reprojection RMS {intr.rms_px:.3f} px")
+    if intr.rms_px > RMS_WARN_PX:
+        print(f"warning: RMS above {RMS_WARN_PX} px: check --square-m/--marker-m and image sharpness")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _floor(args) -> int:
+    try:
+        intr = Intrinsics.load(args.camera)
+        image = cv2.imread(str(args.image), cv2.IMREAD_GRAYSCALE)
+        if image is None:
+            raise VisionError(f"cannot read image {args.image}: missing or not an image")
+        intrinsics_for(image.shape[::-1], intr)
+        points = load_floor_points(args.points)
+        pix, world, missing = floor_correspondences(image, points)
+        if missing:
+            print(f"warning: markers {missing} listed in {args.points} were not found in the image")
+        pose = calibrate_floor(intr, pix, world)
+    except VisionError as exc:
+        raise CommandError(str(exc)) from exc
+    pose.save(args.out)
+    x, y, z = pose.position
+    print(f"{len(pix)} points; camera at x {x:.3f} y {y:.3f} z {z:.3f} m; "
+          f"reprojection RMS {pose.rms_px:.3f} px")
+    if pose.rms_px > RMS_WARN_PX:
+        print(f"warning: RMS above {RMS_WARN_PX} px: check the positions in {args.points}")
+    print(f"wrote {args.out}")
+    return 0
