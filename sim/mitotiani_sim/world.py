@@ -13,6 +13,7 @@ is a pure function of its seed. Real-time: advance() also sleeps so that simulat
 never runs ahead of the wall clock (times `rate`)."""
 from __future__ import annotations
 
+import ctypes
 import threading
 import time
 from dataclasses import dataclass
@@ -80,14 +81,16 @@ class World:
         opts = backend_options or {}
         self.backend_name = backend
         self.backends = [backends.create(backend, robot_id=int(r), **opts) for r in ids]
-        self._fast_outputs = all(hasattr(b, "outputs_into") for b in self.backends)
+        # Backends with a C ABI (sil, and pil built the same way) are called directly.
+        self._abi = [b.c_abi() for b in self.backends] if all(hasattr(b, "c_abi") for b in self.backends) else None
         self._duty = np.zeros((n, 2), dtype=np.float32)
         self._reset_at = np.zeros(n, dtype=np.int64)       # world µs of each firmware's reset
+        self._reset_at_us = [0] * n
         self._pending_resets: set[int] = set()
         self._ticks = np.zeros(n, dtype=np.int64)
         self._t_us = 0
         self._next_tick = 0
-        self._edges = [np.zeros(0, EDGE_DTYPE)] * n
+        self._edges = np.zeros(0, EDGE_DTYPE)
         self._wall0: float | None = None
         self._step_plant()
 
@@ -127,20 +130,28 @@ class World:
     # ---- one firmware control period ---------------------------------------------------
     def _tick(self) -> None:
         t = self._t_us
-        duty = self._duty
-        base = duty.ctypes.data
-        for i, (fw, lk) in enumerate(zip(self.backends, self.links)):
+        ts = t * 1e-6
+        base = self._duty.ctypes.data
+        edges_at, bounds = self._edges_addr, self._bounds
+        for i, lk in enumerate(self.links):
             down = lk.to_robot
-            if down.next_arrival() * 1e6 <= t:
-                fw.uart_write(down.receive(t * 1e-6))
-            self._ticks[i] += fw.advance(t - int(self._reset_at[i]), self._edges[i])
-            if self._fast_outputs:
-                fw.outputs_into(base + 8 * i)
+            fw = self.backends[i]
+            if down._queue and down.next_arrival() <= ts:
+                fw.uart_write(down.receive(ts))
+            t_fw = (t - self._reset_at_us[i]) & 0xFFFFFFFF
+            first, n_edges = bounds[i], bounds[i + 1] - bounds[i]
+            if self._abi is not None:
+                h, advance, outputs, read, rx, cap = self._abi[i]
+                self._ticks[i] += advance(h, t_fw, edges_at + 8 * first if n_edges else None, n_edges)
+                outputs(h, base + 8 * i, base + 8 * i + 4)
+                got = read(h, rx, cap)
+                out = ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"") if got else b""
             else:
-                duty[i] = fw.outputs()
-            out = fw.uart_read()
+                self._ticks[i] += fw.advance(t_fw, self._edges[first:first + n_edges])
+                self._duty[i] = fw.outputs()
+                out = fw.uart_read()
             if out:
-                lk.to_host.send(out, t * 1e-6)
+                lk.to_host.send(out, ts)
         if self._pending_resets:
             self._apply_resets()
         self._step_plant()
@@ -148,16 +159,18 @@ class World:
     def _step_plant(self) -> None:
         t0 = self._t_us
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
-        if len(edges) and self._reset_at.any():
+        if len(edges) and any(self._reset_at_us):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
-        bounds = np.searchsorted(robot, np.arange(self.n + 1))
-        self._edges = [edges[bounds[i]:bounds[i + 1]] for i in range(self.n)]
+        self._edges = edges
+        self._edges_addr = edges.ctypes.data
+        self._bounds = np.searchsorted(robot, np.arange(self.n + 1)).tolist()
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:
         for i in sorted(self._pending_resets):
             self.backends[i].reset()
             self._reset_at[i] = self._t_us
+            self._reset_at_us[i] = self._t_us
             self._duty[i] = 0.0
             self.plant.rezero_encoders(i)
         self._pending_resets.clear()

@@ -96,6 +96,11 @@ class SilBackend:
         """Write (left, right) as two float32 at `address` (the world's duty array)."""
         self._outputs(self._h, address, address + 4)
 
+    def c_abi(self) -> tuple:
+        """(handle, advance, outputs, uart_read, rx address, rx capacity): the raw ABI calls,
+        for the world's per-period loop where every Python-level call counts."""
+        return self._h, self._advance, self._outputs, self._read, self._rx_addr, _UART_CAP
+
     def uart_write(self, data: bytes) -> int:
         return self._lib.mt_sil_uart_write(self._h, bytes(data), len(data)) if data else 0
 

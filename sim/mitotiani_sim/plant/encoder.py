@@ -37,32 +37,47 @@ def edges_between(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: i
     Returns (edges, robot_index): edges sorted by robot then time, each edge's time
     interpolated linearly within its sample interval; robot_index per edge."""
     scale = counts_per_rev / (2 * np.pi)
-    # Wheel-major layout, so that the edges of one wheel come out in time order.
-    q = np.ascontiguousarray(angles.T)                           # (n_wheels, K+1)
-    c = np.floor(q * scale).astype(np.int64)
-    delta = (c[:, 1:] - c[:, :-1]).ravel()                       # (n_wheels * K,)
-    n_per = np.abs(delta)
+    nw = angles.shape[1]
+    c = np.floor(angles * scale)                                 # counts (exact in float64)
+    delta = c[1:] - c[:-1]                                       # (K, n_wheels)
+    nz = np.flatnonzero(delta)                                   # sample intervals with edges
+    if nz.size == 0:
+        return np.zeros(0, dtype=EDGE_DTYPE), np.zeros(0, dtype=np.intp)
+    d = delta.ravel()[nz]
+    n_per = np.abs(d).astype(np.intp)
     total = int(n_per.sum())
-    if total == 0:
-        return np.zeros(0, dtype=EDGE_DTYPE), np.zeros(0, dtype=np.int64)
-    k = q.shape[1] - 1
-    interval = np.repeat(np.arange(delta.size), n_per)          # flat (wheel, j) per edge
-    rank = np.arange(total) - np.repeat(np.cumsum(n_per) - n_per, n_per)
-    wheel, j = np.divmod(interval, k)
-    step = np.sign(delta)[interval]
-    c0 = c[:, :-1].ravel()[interval]
-    boundary = c0 + step * rank + (step > 0)                     # count boundary crossed
-    q0 = q[:, :-1].ravel()[interval]
-    dq = (q[:, 1:] - q[:, :-1]).ravel()[interval]
-    t = t0_us + (j + (boundary / scale - q0) / dq) * h_us
+    j, wheel = np.divmod(nz, nw)
+    q0 = angles[:-1].ravel()[nz]
+    sign = np.sign(d)
+    # Per interval: first boundary crossed, direction, start angle, dq, sample index, wheel
+    # (rows of one array, so that one np.repeat spreads them over the edges).
+    per = np.empty((6, nz.size))
+    np.add(c[:-1].ravel()[nz], sign > 0, out=per[0])
+    per[1] = sign
+    per[2] = q0
+    np.subtract(angles[1:].ravel()[nz], q0, out=per[3])
+    per[4] = j
+    per[5] = wheel
+    b0, s, q0, dq, j, wheel = np.repeat(per, n_per, axis=1)
+    first = np.cumsum(n_per) - n_per
+    rank = np.arange(total) - np.repeat(first, n_per)           # 0, 1, 2.. within an interval
+    boundary = b0 + s * rank
+    # dq != 0 where a boundary was crossed; rounding can put the boundary a hair outside.
+    frac = boundary * (1.0 / scale)
+    frac -= q0
+    frac /= dq
+    np.minimum(np.maximum(frac, 0.0, out=frac), 1.0, out=frac)
+    t = (j + frac) * h_us
+    wheel = wheel.astype(np.intp)
     robot = wheel // wheels_per_robot
-    # Merge the wheels of each robot by time; robots stay in order.
-    order = np.argsort(robot * (2.0 * (k + 1) * h_us + 2.0) + (t - t0_us), kind="stable")
-    edges = np.zeros(total, dtype=EDGE_DTYPE)
-    edges["t_us"] = (t[order].astype(np.int64) & 0xFFFFFFFF).astype(np.uint32)
-    edges["wheel"] = wheel[order] % wheels_per_robot
-    new_count = c0 + step * (rank + 1)
+    # Sort by robot, then time (t < span by construction).
+    order = np.argsort(robot * (h_us * (len(angles) + 1)) + t, kind="stable")
+    # The count after the edge is the boundary going up, one less going down.
+    new_count = (boundary - (s < 0)).astype(np.int64)
     if phase is not None:
         new_count -= phase[wheel]
-    edges["ab"] = GRAY[new_count[order] % 4]
+    edges = np.zeros(total, dtype=EDGE_DTYPE)
+    edges["t_us"] = ((t[order] + t0_us).astype(np.int64) & 0xFFFFFFFF)
+    edges["wheel"] = wheel[order] % wheels_per_robot
+    edges["ab"] = GRAY[new_count[order] & 3]
     return edges, robot[order]

@@ -13,22 +13,46 @@ def wrap(angle: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - angle, 2 * np.pi)
 
 
+def arc_steps(pose: np.ndarray, d_left: np.ndarray, d_right: np.ndarray,
+              wheel_base: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sub-step displacement and heading for ground travel d_left, d_right [m] per wheel
+    per sub-step, shape (K, n), from pose (n, 3). Returns (chords as complex x + iy, shape
+    (K, n); unwrapped heading after each sub-step, shape (K, n))."""
+    ds = 0.5 * (d_left + d_right)                       # arc length
+    dth = (d_right - d_left) * (1.0 / wheel_base)       # heading change
+    heading = np.cumsum(dth, axis=0)
+    heading += pose[:, 2]
+    half = 0.5 * dth
+    half = np.where(half == 0.0, 1e-20, half)           # sin(x)/x at 0 is 1 (as np.sinc does)
+    chord = ds * np.sin(half) / half
+    return chord * np.exp(1j * (heading - half)), heading
+
+
+def path_from_steps(pose: np.ndarray, steps: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Poses after each sub-step, shape (K, n, 3), heading wrapped to (-pi, pi]."""
+    xy = np.cumsum(steps, axis=0)
+    path = np.empty(steps.shape + (3,))
+    path[..., 0] = pose[:, 0] + xy.real
+    path[..., 1] = pose[:, 1] + xy.imag
+    path[..., 2] = wrap(heading)
+    return path
+
+
 def integrate_arcs(pose: np.ndarray, d_left: np.ndarray, d_right: np.ndarray,
                    wheel_base: float) -> np.ndarray:
     """Poses after each of K sub-steps with ground travel d_left, d_right [m] per wheel per
     sub-step, shape (K, n). pose: (n, 3) [x, y, theta]. Returns the path, shape (K, n, 3)
     (heading wrapped to (-pi, pi]); the last row is the final pose."""
-    ds = 0.5 * (d_left + d_right)                       # (K, n) arc length
-    dth = (d_right - d_left) / wheel_base               # (K, n) heading change
-    heading = pose[:, 2] + np.cumsum(dth, axis=0)       # after each sub-step
-    chord = ds * np.sinc(dth / (2 * np.pi))             # np.sinc(x) = sin(pi x)/(pi x)
-    step = chord * np.exp(1j * (heading - 0.5 * dth))   # chord along the mid-step heading
-    xy = np.cumsum(step, axis=0)
-    path = np.empty(ds.shape + (3,))
-    path[..., 0] = pose[:, 0] + xy.real
-    path[..., 1] = pose[:, 1] + xy.imag
-    path[..., 2] = wrap(heading)
-    return path
+    return path_from_steps(pose, *arc_steps(pose, d_left, d_right, wheel_base))
+
+
+def final_pose(pose: np.ndarray, steps: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    xy = steps.sum(axis=0)
+    out = np.empty_like(pose)
+    out[:, 0] = pose[:, 0] + xy.real
+    out[:, 1] = pose[:, 1] + xy.imag
+    out[:, 2] = wrap(heading[-1])
+    return out
 
 
 def arc_pose(pose: np.ndarray, v, w, t: float) -> np.ndarray:

@@ -65,8 +65,8 @@ class MotorModel:
 
 @lru_cache(maxsize=512)
 def _zoh_stack(model: MotorModel, dt_us: int, k_steps: int) -> tuple[np.ndarray, ...]:
-    """Transposed Phi^j and sum_{i<j} Phi^i Gamma for j = 1..k_steps (shapes (K,3,3), (K,2,3)),
-    plus the one-step matrices, for dt_us microseconds split into k_steps equal sub-steps."""
+    """[Phi^j; sum_{i<j} Phi^i Gamma] transposed for j = 1..k_steps (shape (K, 5, 3)), the
+    one-step matrices and the locked-rotor current decay, for dt_us split into k_steps."""
     a, b = model.continuous()
     h = dt_us * 1e-6 / k_steps
     aug = np.zeros((5, 5))
@@ -81,8 +81,9 @@ def _zoh_stack(model: MotorModel, dt_us: int, k_steps: int) -> tuple[np.ndarray,
         phis[j], gams[j] = p, g
     # Electrical-only decay for a wheel held by static friction (w = 0, q fixed).
     decay = np.exp(-model.resistance_ohm / model.inductance_h * h * np.arange(1, k_steps + 1))
-    return (np.ascontiguousarray(phis.transpose(0, 2, 1)), np.ascontiguousarray(gams.transpose(0, 2, 1)),
-            phi.T.copy(), gam.T.copy(), decay)
+    # Row-vector form: [x, u] @ stack[j] = state after j + 1 sub-steps.
+    stack = np.ascontiguousarray(np.concatenate([phis.transpose(0, 2, 1), gams.transpose(0, 2, 1)], axis=1))
+    return stack, phi.T.copy(), gam.T.copy(), decay
 
 
 class DriveTrain:
@@ -91,6 +92,7 @@ class DriveTrain:
     def __init__(self, model: MotorModel, n_wheels: int):
         self.model = model
         self.x = np.zeros((n_wheels, 3))      # columns: current, shaft speed, shaft angle
+        self._z = np.zeros((n_wheels, 5))
 
     @property
     def current(self) -> np.ndarray:
@@ -110,28 +112,32 @@ class DriveTrain:
         Returns the states at the end of every sub-step, shape (k_steps, n_wheels, 3);
         the state is left at the last one."""
         m = self.model
-        phis, gams, phi1, gam1, decay = _zoh_stack(m, int(dt_us), int(k_steps))
-        volts = np.clip(duty, -1.0, 1.0) * m.battery_v
-        x0 = self.x
-        w0 = x0[:, 1]
-        # Friction direction over the step: against the motion, or against the drive
-        # when at rest and the (quasi-static) stall torque beats static friction.
-        drive = m.k * volts / m.resistance_ohm
-        moving_dir = np.sign(w0)
-        breakaway = (moving_dir == 0) & (np.abs(drive) > m.coulomb)
-        direction = np.where(breakaway, np.sign(drive), moving_dir)
-        u = np.stack([volts, -m.coulomb * direction], axis=1)
-        xs = np.matmul(x0[None], phis) + np.matmul(u[None], gams)       # (K, n, 3)
-        held = direction == 0
-        if held.any():
-            i_ss = volts / m.resistance_ohm
-            xs[:, held, 0] = i_ss[held] + (x0[held, 0] - i_ss[held]) * decay[:, None]
+        stack, phi1, gam1, decay = _zoh_stack(m, int(dt_us), int(k_steps))
+        # z = [i, w, q, V, tf] per wheel, so that one matmul gives every sub-step state.
+        z = self._z
+        z[:, :3] = self.x
+        volts = z[:, 3]
+        np.multiply(duty, m.battery_v, out=volts)
+        np.minimum(np.maximum(volts, -m.battery_v, out=volts), m.battery_v, out=volts)  # at most the battery
+        direction = np.sign(z[:, 1])
+        if not direction.all():
+            # At rest: friction opposes the (quasi-static) stall torque if it beats static friction.
+            breakaway = (direction == 0) & (np.abs(volts) * (m.k / m.resistance_ohm) > m.coulomb)
+            direction = np.where(breakaway, np.sign(volts), direction)
+        np.multiply(direction, -m.coulomb, out=z[:, 4])
+        xs = z @ stack                                             # (K, n, 3)
+        if not direction.all():
+            held = direction == 0
+            x0 = z[held]
+            i_ss = x0[:, 3] / m.resistance_ohm
+            xs[:, held, 0] = i_ss + (x0[:, 0] - i_ss) * decay[:, None]
             xs[:, held, 1] = 0.0
-            xs[:, held, 2] = x0[held, 2]
+            xs[:, held, 2] = x0[:, 2]
         # A moving wheel whose speed changes sign has met zero speed: redo it sub-step by sub-step.
-        crossed = ~held & (xs[:, :, 1] * direction < 0).any(axis=0)
-        if crossed.any():
-            xs[:, crossed] = _stick_slip(m, x0[crossed], volts[crossed], direction[crossed],
+        signed = xs[:, :, 1] * direction
+        if signed.min() < 0:
+            crossed = (signed < 0).any(axis=0)
+            xs[:, crossed] = _stick_slip(m, z[crossed, :3], volts[crossed], direction[crossed],
                                          phi1, gam1, decay[0], k_steps)
         self.x = xs[-1].copy()
         return xs

@@ -11,7 +11,7 @@ import numpy as np
 from mitotiani.robot import RobotDescription
 
 from .encoder import counts, edges_between
-from .kinematics import integrate_arcs, wrap
+from .kinematics import arc_steps, final_pose, path_from_steps, wrap
 from .motor import DriveTrain, MotorModel
 
 
@@ -28,11 +28,6 @@ class Slip:
             raise ValueError(f"slip scale must be in (0, 1.5], got {self.scale!r}")
         if not (0.0 <= self.noise < 1.0):
             raise ValueError(f"slip noise must be in [0, 1), got {self.noise!r}")
-
-
-def wrap_pose(pose: np.ndarray) -> np.ndarray:
-    pose[:, 2] = wrap(pose[:, 2])
-    return pose
 
 
 class Plant:
@@ -53,7 +48,8 @@ class Plant:
         self.substep_us = substep_s * 1e6
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._last_speed = np.zeros(2 * self.n)     # mean wheel speed over the last step
-        self.path_t_us = None
+        self._last = None
+        self._path = None
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
         self._to_ground = robot.geometry.wheel_radius_m / robot.encoder.gear_ratio
 
@@ -70,17 +66,22 @@ class Plant:
     def state_at(self, t_us: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(poses (n, 3), wheel speeds (n, 2), wheel angles (n, 2)) at a time inside the last
         step, linearly interpolated between its sub-steps (<= 1 ms apart by default)."""
-        t = self.path_t_us
-        if t is None or t_us >= t[-1]:
+        if self._last is None or t_us >= self._last[1]:
             return self.pose.copy(), self.wheel_speeds(), self.wheel_angles()
-        j = int(np.clip(np.searchsorted(t, t_us, side="right") - 1, 0, len(t) - 2))
-        f = (t_us - t[j]) / (t[j + 1] - t[j])
-        p0, p1 = self.path_pose[j], self.path_pose[j + 1]
+        t0, t1, k, pose0, steps, heading, x0, xs = self._last
+        if self._path is None:       # built on demand: most steps are never looked inside
+            path = np.concatenate([pose0[None], path_from_steps(pose0, steps, heading)], axis=0)
+            states = np.concatenate([x0[None], xs], axis=0) / self.model.gear_ratio
+            self._path = path, states
+        path, states = self._path
+        h = (t1 - t0) / k
+        j = min(max(int((t_us - t0) // h), 0), k - 1)
+        f = (t_us - t0 - j * h) / h
+        p0, p1 = path[j], path[j + 1]
         pose = p0 + f * (p1 - p0)
-        pose[:, 2] = p0[:, 2] + f * wrap(p1[:, 2] - p0[:, 2])
-        speed = self.path_speed[j] + f * (self.path_speed[j + 1] - self.path_speed[j])
-        angle = self.path_angle[j] + f * (self.path_angle[j + 1] - self.path_angle[j])
-        return wrap_pose(pose), speed.reshape(self.n, 2), angle.reshape(self.n, 2)
+        pose[:, 2] = wrap(p0[:, 2] + f * wrap(p1[:, 2] - p0[:, 2]))
+        s = states[j] + f * (states[j + 1] - states[j])
+        return pose, s[:, 1].reshape(self.n, 2), s[:, 2].reshape(self.n, 2)
 
     def rezero_encoders(self, robot: int) -> None:
         """Make robot's encoders read A = B = 0 at their present angle, as the SIL firmware
@@ -94,20 +95,18 @@ class Plant:
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
         k = max(1, math.ceil(dt_us / self.substep_us))
-        q0 = self.drive.shaft_angle.copy()
-        w0 = self.drive.shaft_speed.copy()
+        x0 = self.drive.x
         xs = self.drive.step(np.asarray(duty, dtype=float).ravel(), dt_us, k)
-        angles = np.concatenate([q0[None], xs[:, :, 2]], axis=0)      # (K+1, n_wheels)
-        travel = np.diff(angles, axis=0) * (self._to_ground * self.slip.scale)
+        angles = np.concatenate([x0[None, :, 2], xs[:, :, 2]], axis=0)      # (K+1, n_wheels)
+        travel = np.diff(angles, axis=0)
+        travel *= self._to_ground * self.slip.scale
         if self.slip.noise:
             travel *= 1.0 + self.slip.noise * self.rng.standard_normal(travel.shape)
-        path = integrate_arcs(self.pose, travel[:, 0::2], travel[:, 1::2],
-                              self.robot.geometry.wheel_base_m)
-        # Keep the sub-step path so that poses between firmware ticks can be read back.
-        self.path_t_us = t0_us + np.arange(k + 1) * (dt_us / k)
-        self.path_pose = np.concatenate([self.pose[None], path], axis=0)
-        self.path_speed = np.concatenate([w0[None], xs[:, :, 1]], axis=0) / self.model.gear_ratio
-        self.path_angle = angles / self.model.gear_ratio
-        self.pose = path[-1]
+        steps, heading = arc_steps(self.pose, travel[:, 0::2], travel[:, 1::2],
+                                   self.robot.geometry.wheel_base_m)
+        # Keep what it takes to read poses between firmware ticks back (state_at).
+        self._last = (t0_us, t0_us + dt_us, k, self.pose, steps, heading, x0, xs)
+        self._path = None
+        self.pose = final_pose(self.pose, steps, heading)
         return edges_between(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev,
                              phase=self._phase)
