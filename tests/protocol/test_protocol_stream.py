@@ -1,0 +1,166 @@
+"""The Python stream decoder on hostile input: never raises, never yields a frame that was
+not sent beyond what CRC-16 allows, resynchronises, stays bounded, ignores chunking, and
+agrees verdict by verdict with the generator's reference decoder."""
+from __future__ import annotations
+
+import random
+
+from hypothesis import given, settings, strategies as st
+
+from conftest import frames, python_verdicts, reference_verdicts
+from mitotiani import protocol as P
+
+
+def _wires(sent) -> list[bytes]:
+    return [P.encode(m, s) for m, s in sent]
+
+
+def _rewire(got) -> list[bytes]:
+    """Decoded frames back to bytes: exact, since decoded values lie on the fixed-point grid
+    (comparing messages would trip over the quantisation of what was sent)."""
+    out = []
+    for f in got:
+        try:
+            out.append(P.encode(f.msg, f.seq))
+        except P.EncodeError:  # only a frame that was never sent can hold out-of-range values
+            out.append(b"not sent: " + repr(f).encode())
+    return out
+
+
+def _mutate(stream: bytes, ops) -> bytes:
+    b = bytearray(stream)
+    for kind, pos, val in ops:
+        if not b:
+            break
+        i = pos % len(b)
+        if kind == "flip":
+            b[i] ^= 1 << (val % 8)
+        elif kind == "insert":
+            b.insert(i, val)
+        elif kind == "delete":
+            del b[i]
+        elif kind == "truncate":
+            del b[i:]
+        elif kind == "duplicate":
+            b[i:i] = b[max(0, i - val % 50):i]
+    return bytes(b)
+
+
+mutations = st.lists(st.tuples(st.sampled_from(["flip", "insert", "delete", "truncate", "duplicate"]),
+                               st.integers(0, 10_000), st.integers(0, 255)), min_size=1, max_size=6)
+streams = st.one_of(
+    st.binary(max_size=400),
+    st.lists(st.sampled_from([0, 1, 2, 0xFF, 0x10, 0x03]), max_size=300).map(bytes),
+    st.lists(frames, max_size=6).map(lambda fs: b"".join(P.encode(m, s) for m, s in fs)),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(streams, st.lists(st.integers(0, 400), max_size=8))
+def test_matches_the_reference_decoder_verdict_by_verdict(stream, cuts):
+    got = python_verdicts(stream, cuts)
+    want = reference_verdicts(stream)
+    assert [v[0] for v in got] == [v[0] for v in want]
+    for g, w in zip(got, want):
+        if g[0] == "FRAME":
+            frame = g[1]
+            assert (frame.msg.MSG_ID, frame.seq) == (w[1], w[2])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(frames, min_size=1, max_size=8), mutations)
+def test_mutated_frames_never_crash_and_never_invent_frames(sent, ops):
+    stream = _mutate(b"".join(P.encode(m, s) for m, s in sent), ops)
+    dec = P.StreamDecoder()
+    got = dec.feed(stream)
+    sent_wires = set(_wires(sent))
+    invented = [w for w in _rewire(got) if w not in sent_wires]
+    # a corrupted frame passes CRC-16 with probability 2**-16: at most one per example here;
+    # test_undetected_error_rate_is_what_crc16_allows measures the rate itself
+    assert len(invented) <= 1
+    assert dec.frames_ok == len(got)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=300), st.lists(frames, min_size=1, max_size=5))
+def test_resynchronises_after_garbage(garbage, sent):
+    stream = garbage + b"\0" + b"".join(P.encode(m, s) for m, s in sent)
+    got = P.StreamDecoder().feed(stream)
+    assert _rewire(got[-len(sent):]) == _wires(sent)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.binary(min_size=1, max_size=3000).map(lambda b: b.replace(b"\0", b"\x01")), max_size=10),
+       frames)
+def test_buffer_stays_bounded_and_overlong_frame_is_one_bad_length(chunks, sent):
+    dec = P.StreamDecoder()
+    total = sum(len(c) for c in chunks)
+    for chunk in chunks:
+        assert dec.feed(chunk) == []
+        assert len(dec._tail) <= P.MAX_ENCODED_SIZE  # what the decoder keeps between calls
+    got = dec.feed(b"\0" + P.encode(sent[0], sent[1]))
+    assert _rewire(got) == _wires([sent])
+    # the garbage is one long frame ended by that 0x00: too long -> one BAD_LENGTH, else at
+    # most one other reject
+    if total > P.MAX_ENCODED_SIZE:
+        assert dec.rejected[P.Reject.BAD_LENGTH] == 1
+    assert sum(dec.rejected.values()) == (1 if total else 0)
+
+
+def test_single_bit_to_three_bit_errors_in_a_frame_are_always_detected():
+    # CRC-16/CCITT has Hamming distance 4 at these lengths: every 1-3 bit error is caught
+    rng = random.Random(7)
+    msg = P.Telemetry(123456, -1000, 2000, 1.5, -2.5, 0.25, -0.5, P.Status.MOTORS_ENABLED, 9,
+                      0, 0, 0, 0, 0, 0, 7400, 300)
+    frame = P.cobs_decode(P.encode(msg, 42)[:-1])
+    nbits = 8 * len(frame)
+    for _ in range(3000):
+        corrupted = bytearray(frame)
+        for bit in rng.sample(range(nbits), rng.randint(1, 3)):
+            corrupted[bit // 8] ^= 1 << (bit % 8)
+        dec = P.StreamDecoder()
+        assert dec.feed(P.cobs_encode(corrupted) + b"\0") == []
+        assert dec.rejected[P.Reject.BAD_CRC] == 1
+
+
+def test_undetected_error_rate_is_what_crc16_allows():
+    # random wire-level byte errors (these also break COBS structure); a CRC-16 lets about
+    # 2**-16 of the corrupted frames through. 100k trials: expected ~1.5, Poisson P(>12) < 1e-8
+    rng = random.Random(11)
+    wires = [P.encode(P.Setpoint(rng.uniform(-30, 30), rng.uniform(-30, 30)), i % 256) for i in range(64)]
+    sent = {w for w in wires}
+    trials = invented = 0
+    for _ in range(100_000):
+        w = bytearray(rng.choice(wires))
+        i = rng.randrange(len(w) - 1)
+        w[i] = rng.randrange(1, 256)
+        if bytes(w) in sent:
+            continue
+        trials += 1
+        for f in P.StreamDecoder().feed(bytes(w)):
+            invented += 1
+    assert trials > 90_000
+    assert invented <= 12
+
+
+def test_feed_accepts_bytearray_and_memoryview_and_empty():
+    wire = P.encode(P.Ping(token=7), 3)
+    dec = P.StreamDecoder()
+    assert dec.feed(b"") == []
+    assert dec.feed(bytearray(wire[:4])) == []
+    got = dec.feed(memoryview(wire[4:]))
+    assert got == [P.Frame(3, P.Ping(token=7))]
+
+
+def test_decode_frame_reasons_and_messages():
+    good = P.encode(P.Setpoint(1.0, 2.0), 5)[:-1]
+    for seg, reason in [(b"", P.Reject.BAD_LENGTH), (b"\x09\x01", P.Reject.BAD_COBS),
+                        (good[:-1] + bytes([good[-1] ^ 0x40 or 1]), P.Reject.BAD_CRC),
+                        (good + b"\0", P.Reject.BAD_COBS), (b"\x01" * 80, P.Reject.BAD_LENGTH)]:
+        try:
+            P.decode_frame(seg)
+        except P.FrameError as exc:
+            assert exc.reason is reason, seg
+            assert reason.name in str(exc)
+        else:
+            raise AssertionError(f"{seg!r} was accepted")
