@@ -17,6 +17,7 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
+from mitotiani.control.consensus import consensus_control
 from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
                                    wheels_from_unicycle)
 from mitotiani.links.fleet import LinkManager
@@ -168,7 +169,8 @@ class Experiment:
         xi_d, xi_d_dot = self.controller.reference(t)
         safe_pose = np.where(seen[:, None], pose, 0.0)
         xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
-        u = self.controller.control(t, xi)    # unseen robots: e = 0, no pull on neighbours
+        # unseen robots: e = 0, no pull on their neighbours
+        u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
         self.links.send_wheel_speeds(np.column_stack([w_l, w_r]))

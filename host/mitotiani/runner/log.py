@@ -11,7 +11,6 @@ in one call; floats are written with repr, so a deterministic run gives a bit-id
 from __future__ import annotations
 
 import json
-import math
 import platform
 import subprocess
 from dataclasses import dataclass
@@ -65,11 +64,6 @@ def _git_commit() -> str | None:
     return res.stdout.strip() or None if res.returncode == 0 else None
 
 
-def _fmt(v: float) -> str:
-    v = float(v)
-    return "nan" if math.isnan(v) else repr(v)
-
-
 class RunLog:
     """Writer of one run's files; use as a context manager so the files are always closed."""
 
@@ -97,7 +91,8 @@ class RunLog:
         for name, value in columns.items():
             table[:, _INDEX[name]] = value
         table[:, _INDEX["robot"]] = np.arange(n)
-        self._csv.write("".join(",".join(map(_fmt, row)) + "\n" for row in table))
+        # repr of a Python float is exact and round-trips: bit-identical logs, 'nan' for NaN
+        self._csv.write("".join(",".join(map(repr, row)) + "\n" for row in table.tolist()))
         self._csv.flush()
         self.rows += n
 

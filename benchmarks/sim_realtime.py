@@ -1,0 +1,115 @@
+"""Real-time factor of simulated experiment runs (simulated seconds per wall second).
+
+Cases (targets from the simulator issue):
+  paper, rendered  4 robots, 1280x720 frames rendered and the host's ArUco localizer (>= 10x)
+  paper, fast      4 robots, noisy true poses                                       (>= 100x)
+  100 robots, fast ring of 100 on a larger floor                                    (>= 1x)
+
+Baselines, measured in the same run: the wall clock itself (1x = real time) and the world
+alone (the same robots and simulated time with the firmware, plant and links, but no host:
+no localization, control, protocol or logging), so the host's share is visible.
+
+    .venv/bin/python benchmarks/sim_realtime.py [--seconds S] [--repeat N]
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mitotiani.runner.checks import check_config
+from mitotiani.runner.config import parse_config, read_toml
+from mitotiani.runner.experiment import Experiment
+from mitotiani.runner.log import RunLog
+from mitotiani.runner.simulated import open_sim_session
+from mitotiani.runner.starts import random_starts
+
+
+def paper(pose_mode: str, seconds: float) -> dict:
+    d, _, _ = read_toml(None)
+    d = copy.deepcopy(d)
+    d.pop("variants")
+    d["experiment"].update(duration_s=seconds, name=f"paper_{pose_mode}")
+    d["simulation"]["pose_mode"] = pose_mode
+    return d
+
+
+def hundred(seconds: float) -> dict:
+    d = paper("fast", seconds)
+    n = 100
+    d["experiment"]["name"] = "ring100_fast"
+    d["workspace"].update(width_m=8.0, height_m=8.0)
+    d["camera"]["dictionary"] = "DICT_4X4_250"
+    d["controller"]["topology"] = "ring"
+    d["formation"]["radius_m"] = 2.5          # 100 robots 0.157 m apart on the circle
+    d["robots"] = [{"name": f"r{i + 1}", "marker_id": i + 1} for i in range(n)]
+    return d
+
+
+def run_host(data: dict, out: Path) -> tuple[float, float, float]:
+    """(simulated s, wall s of the run loop, wall s to connect) of one run through the runner."""
+    cfg = parse_config(data, "benchmark")
+    check_config(cfg)
+    t0 = time.perf_counter()
+    session = open_sim_session(cfg, random_starts(cfg))
+    t1 = time.perf_counter()
+    try:
+        with RunLog(out, cfg.name) as log:
+            exp = Experiment(cfg, session.source, session.observe, session.links, log,
+                             lockstep=True, time_origin=session.time_origin)
+            t_run = time.perf_counter()
+            result = exp.run()
+            wall = time.perf_counter() - t_run
+    finally:
+        session.close()
+    return result.t_end, wall, t1 - t0
+
+
+def run_world_alone(data: dict) -> tuple[float, float]:
+    """The same world advanced frame by frame with nobody driving it."""
+    from mitotiani_sim.world import World
+    cfg = parse_config(data, "benchmark")
+    with World(random_starts(cfg), robot=cfg.robots[0].description,
+               names=[r.name for r in cfg.robots], seed=cfg.seed) as world:
+        period = 1.0 / cfg.camera.fps
+        frames = int(round(cfg.duration_s / period))
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            world.advance(period)
+            world.poses()
+        return frames * period, time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per case")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per case; the fastest counts "
+                    "(other processes on the machine only ever slow a run down)")
+    args = ap.parse_args()
+    s = args.seconds
+    cases = [("paper, rendered + detector", paper("rendered", s), 10.0),
+             ("paper, fast poses", paper("fast", s), 100.0),
+             ("100 robots, fast poses", hundred(max(s / 2, 6.0)), 1.0)]
+    print(f"real-time factor = simulated seconds / wall seconds (baseline: wall clock = 1x)")
+    print(f"{'case':30s} {'sim s':>6s} {'wall s':>7s} {'RTF':>8s} {'target':>7s} "
+          f"{'world alone RTF':>16s} {'host share':>10s} {'connect s':>9s}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, data, target in cases:
+            sim_s, wall, connect = min((run_host(data, Path(tmp)) for _ in range(args.repeat)),
+                                       key=lambda r: r[1] / r[0])
+            w_sim, w_wall = min((run_world_alone(data) for _ in range(args.repeat)),
+                                key=lambda r: r[1] / r[0])
+            rtf, w_rtf = sim_s / wall, w_sim / w_wall
+            share = 1.0 - (w_wall / w_sim) / (wall / sim_s)
+            verdict = "ok" if rtf >= target else "MISSED"
+            print(f"{name:30s} {sim_s:6.1f} {wall:7.2f} {rtf:7.1f}x {target:6.0f}x "
+                  f"{w_rtf:15.1f}x {share * 100:9.0f}% {connect:9.2f}  {verdict}")
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
