@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from mitotiani.links.fleet_config import FleetConfigError, load_robots, parse_robots, robots_from_urls
 
@@ -46,3 +47,24 @@ def test_urls_become_numbered_robots_and_duplicates_are_refused():
     assert [(e.name, e.port) for e in entries] == [("robot1", "loop://"), ("robot2", "socket://127.0.0.1:7001")]
     with pytest.raises(FleetConfigError, match="twice"):
         robots_from_urls(["COM5", "COM5"])
+
+
+toml_scalars = st.one_of(st.none(), st.booleans(), st.integers(-3, 300), st.floats(allow_nan=True),
+                         st.text(max_size=12))
+robot_tables = st.dictionaries(st.sampled_from(["name", "port", "marker_id", "description", "speed"]),
+                               toml_scalars, max_size=5)
+
+
+@settings(max_examples=150, deadline=None)
+@given(data=st.one_of(st.dictionaries(st.just("robots"), st.lists(robot_tables, max_size=4)),
+                      st.dictionaries(st.just("robots"), toml_scalars)))
+def test_any_robots_table_is_accepted_or_refused_by_key(data):
+    try:
+        entries = parse_robots({k: v for k, v in data.items() if v is not None}, "fuzz.toml")
+    except FleetConfigError as exc:
+        assert str(exc).startswith("fuzz.toml: robots")
+    else:
+        names = [e.name for e in entries]
+        assert len(set(names)) == len(names) and all(isinstance(e.port, str) and e.port for e in entries)
+        markers = [e.marker_id for e in entries if e.marker_id is not None]
+        assert len(set(markers)) == len(markers) and all(m >= 0 for m in markers)

@@ -99,3 +99,18 @@ def test_out_of_range_setpoint_is_refused_before_it_reaches_the_wire(peers, cloc
         link.send_setpoint(1e3, 0.0)
     assert link.counters.setpoints_sent == 0
     link.close()
+
+
+def test_garbage_from_a_threaded_robot_is_counted_and_telemetry_keeps_flowing(peers):
+    peer = peers(telemetry_hz=100)
+    link = RobotLink(peer.url, settings=FAST)
+    link.connect(threaded=True)
+    try:
+        for burst in (b"\x13\x37" * 30 + b"\x00", b"\x00\x00\xff\x01\x00", bytes(range(1, 200)) + b"\x00"):
+            seen = link.counters.telemetry_received
+            peer.send_raw(burst)
+            assert wait_until(lambda: link.counters.telemetry_received > seen + 3)
+        assert sum(link.counters.rejected.values()) >= 3
+        assert link.state == LinkState.READY and link.counters.drops == 0
+    finally:
+        link.close()
