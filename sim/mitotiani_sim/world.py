@@ -112,6 +112,8 @@ class World:
         if not dt >= 0:
             raise ValueError(f"advance() needs dt >= 0 seconds, got {dt!r}")
         target = self._t_us + int(round(dt * 1e6))
+        if self.realtime and self._wall0 is None:
+            self._wall0 = time.monotonic() - self.now() / self.rate   # pacing starts now
         with self.lock:
             while self._next_tick <= target:
                 self._t_us = self._next_tick
@@ -121,8 +123,6 @@ class World:
             self._pace()
 
     def _pace(self) -> None:
-        if self._wall0 is None:
-            self._wall0 = time.monotonic() - self.now() / self.rate
         ahead = self._wall0 + self.now() / self.rate - time.monotonic()
         if ahead > 0:
             time.sleep(ahead)
