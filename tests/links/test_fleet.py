@@ -8,7 +8,10 @@ from hypothesis.extra.numpy import arrays
 
 from conftest import FAST, breathe, poll_until
 from mitotiani import protocol
-from mitotiani.links import FleetError, LinkManager, LinkState, RobotEntry
+from fake_robot_peer import telemetry
+from mitotiani.links import FleetError, LinkManager, LinkState, RobotEntry, RobotLink
+from mitotiani.links.link_status import LinkStatus
+from mitotiani.links.table import format_status_table
 from mitotiani.robot import load_robot
 
 DESC = load_robot()
@@ -112,3 +115,20 @@ def test_stats_table_has_a_row_per_robot_with_identity_and_counters(peers, clock
     assert [s.counters.setpoints_sent for s in statuses] == [5, 5]
     assert all(s.fingerprint_ok for s in statuses)
     fleet.close()
+
+
+def test_status_shows_the_robots_own_receive_rejects_by_reason(clock):
+    link = RobotLink("loop://", "r", clock=clock)
+    link.open()
+    link.poll()
+    link.port.write(protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
+                                                      fingerprint=protocol.FINGERPRINT, accepted=1)))
+    status = int(protocol.Status.HANDSHAKE_DONE | protocol.Status.ENCODER_FAULT_LEFT)
+    link.port.write(protocol.encode(telemetry(10, 0, status, rx_bad_crc=4, rx_unknown_id=2, loop_overruns=9), seq=1))
+    link.poll()
+    s = LinkStatus.of(link)
+    assert s.robot_rejected == {"bad_cobs": 0, "bad_length": 0, "bad_crc": 4, "unknown_id": 2, "bad_version": 0}
+    assert s.status_flags == ("handshake_done", "encoder_fault_left")
+    row = format_status_table([s]).splitlines()[1]
+    assert "bad_crc=4,unknown_id=2" in row and " 9 " in row
+    link.close()

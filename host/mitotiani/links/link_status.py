@@ -8,6 +8,9 @@ from mitotiani import protocol
 from mitotiani.links.state import LinkState
 from mitotiani.links.stats import LinkCounters, RttSummary
 
+# telemetry.rx_<reason> fields, named like the host's own reject reasons
+_ROBOT_RX_REASONS = ("bad_cobs", "bad_length", "bad_crc", "unknown_id", "bad_version")
+
 
 def status_names(bits: int) -> list[str]:
     """Schema names of the set bits of telemetry.status, in bit order."""
@@ -28,6 +31,8 @@ class LinkStatus:
     rtt_ping: RttSummary
     battery_v: float | None
     status_flags: tuple[str, ...]
+    robot_rejected: dict          # the robot's own receive rejects by reason, from telemetry
+    loop_overruns: int | None
     counters: LinkCounters
     last_error: str | None
 
@@ -47,6 +52,9 @@ class LinkStatus:
             rtt_echo=link.rtt.echo_summary(), rtt_ping=link.rtt.ping_summary(),
             battery_v=battery,
             status_flags=tuple(status_names(tm.status)) if tm is not None else (),
+            robot_rejected={} if tm is None else {
+                reason: int(getattr(tm, f"rx_{reason}")) for reason in _ROBOT_RX_REASONS},
+            loop_overruns=None if tm is None else int(tm.loop_overruns),
             counters=dataclasses.replace(link.counters, rejected=dict(link.counters.rejected)),
             last_error=None if link.last_error is None else str(link.last_error),
         )

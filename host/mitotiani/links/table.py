@@ -8,13 +8,17 @@ from mitotiani.links.link_status import LinkStatus
 
 COLUMNS = ("robot", "url", "state", "id", "firmware", "fingerprint", "rtt echo ms (med/p95)",
            "rtt ping ms (med/p95)", "battery", "status", "sent", "unechoed", "rx missing",
-           "rejected", "drops", "error")
+           "rejected", "robot rejected", "overruns", "drops", "error")
 
 
 def _ms(summary) -> str:
     if summary.count == 0 or math.isnan(summary.median_s):
         return "-"
     return f"{summary.median_s * 1e3:.1f}/{summary.p95_s * 1e3:.1f}"
+
+
+def _by_reason(counts: dict) -> str:
+    return ",".join(f"{k}={v}" for k, v in sorted(counts.items()) if v) or "0"
 
 
 def _fingerprint(s: LinkStatus) -> str:
@@ -25,7 +29,7 @@ def _fingerprint(s: LinkStatus) -> str:
 
 def status_row(s: LinkStatus) -> dict[str, str]:
     c = s.counters
-    rejected = ", ".join(f"{k}={v}" for k, v in sorted(c.rejected.items()) if v) or "0"
+    rejected = _by_reason(c.rejected)
     return {
         "robot": s.name, "url": s.url, "state": str(s.state),
         "id": "-" if s.robot_id is None else str(s.robot_id),
@@ -34,7 +38,9 @@ def status_row(s: LinkStatus) -> dict[str, str]:
         "battery": "-" if s.battery_v is None else f"{s.battery_v:.2f} V",
         "status": ",".join(s.status_flags) or "-",
         "sent": str(c.setpoints_sent), "unechoed": str(c.setpoints_unechoed),
-        "rx missing": str(c.rx_frames_missing), "rejected": rejected, "drops": str(c.drops),
+        "rx missing": str(c.rx_frames_missing), "rejected": rejected,
+        "robot rejected": _by_reason(s.robot_rejected) if s.robot_rejected else "-",
+        "overruns": "-" if s.loop_overruns is None else str(s.loop_overruns), "drops": str(c.drops),
         "error": s.last_error or "",
     }
 
