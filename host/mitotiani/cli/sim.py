@@ -63,8 +63,12 @@ def run(args: argparse.Namespace) -> int:
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    suite = run_suite(cfg, open_sim_session, args.out, config_text=config_text,
-                      show_progress=not args.quiet)
+    from mitotiani.links.errors import LinkError
+    try:
+        suite = run_suite(cfg, open_sim_session, args.out, config_text=config_text,
+                          show_progress=not args.quiet)
+    except (ConfigError, LinkError) as exc:
+        raise CommandError(str(exc)) from exc
     print((args.out / "table.md").read_text())
     for name, path in sorted(suite.outputs.items()):
         print(f"  {name:14s} {path}", file=sys.stderr)

@@ -114,6 +114,18 @@ def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, 
     return result
 
 
+def _report_partial(out: Path, log_dir: Path, names: list[str]) -> None:
+    runs = []
+    for name in names:
+        try:
+            runs.append(read_run(log_dir, name))
+        except (OSError, ValueError):
+            continue
+    runs = [r for r in runs if len(r.t)]
+    if runs:
+        write_report(out, runs)
+
+
 def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Path, *,
               config_text: str | None = None, show_progress: bool = True,
               video_run: str | None = None) -> SuiteResult:
@@ -130,11 +142,18 @@ def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Pa
     runs = cfg.runs()
     video_run = video_run or runs[0].name
     suite = SuiteResult(out)
-    for k, run in enumerate(runs):
-        video = out / "video.mp4" if run.name == video_run else None
-        suite.results.append(run_one(run, open_session, log_dir, video=video,
-                                     show_progress=show_progress,
-                                     label=f"[{k + 1}/{len(runs)}] {run.name}"))
+    done: list[str] = []
+    try:
+        for k, run in enumerate(runs):
+            video = out / "video.mp4" if run.name == video_run else None
+            done.append(run.name)
+            suite.results.append(run_one(run, open_session, log_dir, video=video,
+                                         show_progress=show_progress,
+                                         label=f"[{k + 1}/{len(runs)}] {run.name}"))
+    except KeyboardInterrupt:
+        # Ctrl-C: the robots are stopped and the logs complete; report what did run.
+        _report_partial(out, log_dir, done)
+        raise
     suite.outputs = write_report(out, [read_run(log_dir, r.name) for r in runs])
     if (out / "video.mp4").is_file():
         suite.outputs["video"] = out / "video.mp4"
