@@ -74,13 +74,13 @@ class World:
         self.links = [Link(cfg, s) for cfg, s in zip(links, seeds[1:])]
         self.lock = threading.RLock()
         self.realtime, self.rate = realtime, rate
+        opts = backend_options or {}
+        self.backend_name = backend
+        self.backends = [backends.create(backend, robot_id=int(r), **opts) for r in ids]
         self._ends = [HostEnd(nm, lk, self.now, lambda: self.realtime) for nm, lk in zip(self.names, self.links)]
         for end in self._ends:
             end.lock = self.lock              # one lock: the world and every port
             register(end)
-        opts = backend_options or {}
-        self.backend_name = backend
-        self.backends = [backends.create(backend, robot_id=int(r), **opts) for r in ids]
         # Backends with a C ABI (sil, and pil built the same way) are called directly.
         self._abi = [b.c_abi() for b in self.backends] if all(hasattr(b, "c_abi") for b in self.backends) else None
         self._duty = np.zeros((n, 2), dtype=np.float32)

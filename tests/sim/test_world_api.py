@@ -1,0 +1,74 @@
+"""World set-up errors, the sim:// port API, backend registry, wheel slip."""
+import numpy as np
+import pytest
+import serial
+from hypothesis import given, settings, strategies as st
+
+from mitotiani_sim import backends
+from mitotiani_sim.plant import Plant, Slip
+from mitotiani_sim.world import World
+
+
+@pytest.mark.parametrize("kwargs, word", [
+    (dict(initial_poses=[[0, 0]]), "shape"),
+    (dict(initial_poses=[[0, 0, 0]], names=["a/b"]), "names"),
+    (dict(initial_poses=[[0, 0, 0], [1, 0, 0]], names=["x", "x"]), "distinct"),
+    (dict(initial_poses=[[0, 0, 0]], backend="nope"), "unknown firmware backend"),
+    (dict(initial_poses=[[0, 0, 0]], rate=0), "rate"),
+])
+def test_bad_world_set_ups_are_refused_by_name(robot, kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        World(robot=robot, **kwargs)
+
+
+def test_backend_registry_lists_sil_and_pil():
+    assert {"sil", "pil"} <= set(backends.available())
+
+
+def test_sim_port_behaves_like_a_serial_port(robot):
+    with World([[0, 0, 0]], robot=robot, names=["p0"]) as world:
+        port = serial.serial_for_url("sim://p0", timeout=0)
+        assert port.is_open and port.read(10) == b""          # lockstep: nothing yet, no wait
+        from mitotiani import protocol as P
+        port.write(P.encode(P.Hello(P.FINGERPRINT)))
+        world.advance(0.2)
+        assert port.in_waiting > 0
+        port.reset_input_buffer()
+        assert port.in_waiting == 0
+        port.close()
+        with pytest.raises(serial.PortNotOpenError):
+            port.read(1)
+    with pytest.raises(serial.SerialException, match="sim://"):
+        serial.serial_for_url("sim://")
+
+
+def test_advance_rejects_negative_time(robot):
+    with World([[0, 0, 0]], robot=robot, names=["neg"]) as world:
+        with pytest.raises(ValueError, match="dt"):
+            world.advance(-0.1)
+
+
+@settings(max_examples=10, deadline=None)
+@given(scale=st.floats(0.5, 1.0))
+def test_slip_scale_shortens_the_ground_travel(robot, scale):
+    def distance(slip):
+        plant = Plant(robot, np.zeros((1, 3)), slip=slip)
+        for k in range(100):
+            plant.step(np.array([[0.6, 0.6]]), k * 10_000, 10_000)
+        return plant.pose[0, 0], plant.wheel_angles()[0, 0]
+
+    (x_ref, a_ref), (x, a) = distance(Slip()), distance(Slip(scale=scale))
+    assert a == a_ref                                           # the wheel turns the same
+    assert x == pytest.approx(scale * x_ref, rel=1e-9)
+    assert x_ref == pytest.approx(a_ref * robot.geometry.wheel_radius_m, rel=1e-9)
+
+
+def test_slip_noise_perturbs_the_path_repeatably(robot):
+    def final(seed):
+        plant = Plant(robot, np.zeros((1, 3)), slip=Slip(noise=0.1), rng=np.random.default_rng(seed))
+        for k in range(100):
+            plant.step(np.array([[0.6, 0.6]]), k * 10_000, 10_000)
+        return plant.pose[0]
+
+    assert np.array_equal(final(1), final(1))
+    assert abs(final(1)[2]) > 1e-4                              # unequal wheel travel turns it
