@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mitotiani.report.table import formation_error
+from mitotiani.robot import load_robot
 from mitotiani.runner.log import STAGE_TRACK
 
 from simcases import config, events, first_time, run_recorded
@@ -46,7 +47,7 @@ def test_formation_reaches_and_keeps_the_error_bound(converged):
 def test_measured_positions_match_the_true_world(converged):
     """The logged measurement is the control point of the true robot (fast mode: + noise)."""
     data, truth = converged.data, converged.poses
-    ell = 0.05
+    ell = load_robot().geometry.control_point_m
     p_true = truth[:, :, :2] + ell * np.stack([np.cos(truth[:, :, 2]), np.sin(truth[:, :, 2])], -1)
     err = np.linalg.norm(data.measured - p_true[: len(data.t)], axis=2)
     assert np.median(err) < 0.005
@@ -65,18 +66,22 @@ def test_same_seed_gives_the_same_log_twice(tmp_path):
     assert len(a.data.t) == len(b.data.t) > 100
 
 
-def test_occluded_marker_stops_that_robot_and_it_resumes(tmp_path):
+@pytest.mark.parametrize("pose_mode", ["fast", "rendered"])
+def test_occluded_marker_stops_that_robot_and_it_resumes(tmp_path, pose_mode):
+    """Rendered: the marker is covered in the frame and the host's localizer loses it."""
     t0, t1 = 6.0, 8.0
-    rec = run_recorded(config(12.0, faults=[{"kind": "occlude", "agent": "r2", "t0": t0, "t1": t1}]),
+    rec = run_recorded(config(11.0, pose_mode=pose_mode,
+                              faults=[{"kind": "occlude", "agent": "r2", "t0": t0, "t1": t1}]),
                        tmp_path)
     data, t = rec.data, rec.data.t
-    hidden = (t >= t0 + 0.05) & (t < t1 - 0.05)
+    # the localizer may coast a few frames before it declares the robot lost
+    hidden = (t >= t0 + 0.2) & (t < t1 - 0.05)
     assert np.all(data.col("seen")[hidden, 1] == 0)
     assert np.all(data.col("wl_cmd")[hidden, 1] == 0) and np.all(data.col("wr_cmd")[hidden, 1] == 0)
     # the true wheels of robot 2 stop within a few tenths of a second ...
     stopped = np.abs(rec.wheels[:, 1]).max(axis=1) < 0.2
-    assert first_time(rec.t, stopped, after=t0) < t0 + 0.5
-    assert np.all(stopped[(rec.t > t0 + 0.6) & (rec.t < t1)])
+    assert first_time(rec.t, stopped, after=t0) < t0 + 0.6
+    assert np.all(stopped[(rec.t > t0 + 0.7) & (rec.t < t1)])
     # ... while the others keep tracking, their error still shrinking
     others = np.delete(data.err, 1, axis=1)
     assert np.nanmean(others[(t > t1 - 0.5) & (t < t1)]) < np.nanmean(others[(t > t0) & (t < t0 + 0.5)])
