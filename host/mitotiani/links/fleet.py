@@ -96,7 +96,7 @@ class LinkManager:
         for link in self.links:
             link.open(threaded=threaded)
         if timeout_s is None:
-            timeout_s = max(l.settings.handshake_timeout_s * (l.settings.handshake_tries + 1) for l in self.links)
+            timeout_s = max(l.settings.connect_budget_s for l in self.links)
         self._wait_all(lambda l: l.state in (LinkState.READY, LinkState.FAILED), timeout_s, step)
         failures = {}
         for link in self.links:

@@ -19,6 +19,7 @@ import time
 from typing import Callable
 
 import serial
+from serial.urlhandler import protocol_socket
 
 from mitotiani import protocol
 from mitotiani.links.config_message import config_field_name
@@ -169,8 +170,7 @@ class RobotLink:
                 timeout_s: float | None = None) -> "protocol.Identity":
         """Open and handshake; raises the reason when the link does not become ready."""
         self.open(threaded=threaded)
-        s = self.settings
-        timeout_s = timeout_s if timeout_s is not None else s.handshake_timeout_s * (s.handshake_tries + 1)
+        timeout_s = timeout_s if timeout_s is not None else self.settings.connect_budget_s
         self.wait_for(lambda: self.state in (LinkState.READY, LinkState.FAILED), timeout_s, step)
         if self.state == LinkState.READY:
             return self.identity
@@ -352,7 +352,16 @@ class RobotLink:
     @staticmethod
     def _read(port: serial.SerialBase, blocking: bool) -> bytes:
         if blocking:
-            return port.read(port.in_waiting or 1)
+            data = port.read(port.in_waiting or 1)
+            if data and isinstance(port, protocol_socket.Serial):
+                # pyserial's socket in_waiting says only 0 or 1: drain the rest without
+                # blocking rather than one byte per call (its timeout setter is free).
+                block, port.timeout = port.timeout, 0
+                try:
+                    data += port.read(4096)
+                finally:
+                    port.timeout = block
+            return data
         chunks = []
         while True:  # timeout 0: each read returns what is buffered, at most 4096 bytes
             data = port.read(4096)

@@ -9,6 +9,7 @@ from mitotiani.robot import RobotDescription, load_robot
 @dataclass(frozen=True)
 class LinkSettings:
     baud: int = 38400
+    open_timeout_s: float = 10.0       # opening /dev/rfcommN makes the radio connection: seconds
     handshake_timeout_s: float = 0.5   # per hello; Bluetooth SPP adds 25-40 ms each way
     handshake_tries: int = 4
     silence_timeout_s: float = 1.0     # no valid frame for this long while ready: lost
@@ -21,7 +22,7 @@ class LinkSettings:
     rtt_window: int = 256              # samples kept for median / p95
 
     def __post_init__(self) -> None:
-        for name in ("handshake_timeout_s", "silence_timeout_s", "ping_interval_s",
+        for name in ("open_timeout_s", "handshake_timeout_s", "silence_timeout_s", "ping_interval_s",
                      "config_timeout_s", "backoff_initial_s", "backoff_max_s",
                      "read_block_s", "rtt_max_age_s"):
             if not getattr(self, name) > 0:
@@ -31,6 +32,11 @@ class LinkSettings:
                              f"ping_interval_s ({self.ping_interval_s}): pings keep a quiet link alive")
         if self.handshake_tries < 1 or self.rtt_window < 1 or self.baud <= 0:
             raise ValueError("LinkSettings: handshake_tries, rtt_window and baud must be >= 1")
+
+    @property
+    def connect_budget_s(self) -> float:
+        """How long connecting may take: the port open plus every hello try."""
+        return self.open_timeout_s + self.handshake_timeout_s * (self.handshake_tries + 1)
 
     @staticmethod
     def for_robot(robot: RobotDescription | None = None) -> "LinkSettings":
