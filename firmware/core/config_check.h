@@ -18,7 +18,8 @@ const uint8_t kNoField = 255;
 
 inline bool is_finite(float x) { return x == x && x - x == 0.0f; }  // false for NaN and inf
 
-// baud: the UART rate; telemetry may use at most half of it, leaving room for replies.
+// baud: the UART rate; telemetry may use at most 80 % of the robot-to-host direction,
+// leaving room for identity, pong and config replies.
 inline ConfigVerdict check_config(const proto::Config& c, uint32_t baud) {
   const float reals[4] = {c.kp, c.ki, c.kd, c.kff};
   for (uint8_t i = 0; i < 4; ++i) {
@@ -29,7 +30,7 @@ inline ConfigVerdict check_config(const proto::Config& c, uint32_t baud) {
   // 10 bits per byte on the wire (8N1).
   const uint32_t telemetry_bits_per_s =
       static_cast<uint32_t>(proto::Telemetry::kPayloadSize + 7u) * 10u * c.telemetry_hz;
-  if (telemetry_bits_per_s > baud / 2) {
+  if (telemetry_bits_per_s * 5u > baud * 4u) {
     return {proto::ConfigResult::kInconsistent, kConfigTelemetryHzField};
   }
   return {proto::ConfigResult::kAccepted, kNoField};
