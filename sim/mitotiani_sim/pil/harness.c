@@ -72,7 +72,10 @@ typedef struct mt_pil {
   uint64_t base_cycle; /* avr->cycle at t_us = 0 */
   uint64_t t_us;       /* unwrapped time of the last advance */
   avr_irq_t* enc_irq[2][2]; /* [wheel][A, B] */
+  char enc_port[2][2];
+  uint8_t enc_bit[2][2];
   uint8_t enc_ab[2];
+  uint8_t ext_mask[3], ext_value[3]; /* externally driven pins of ports B, C, D */
   avr_irq_t* uart_in;
   uint8_t wire[WIRE_QUEUE];
   uint32_t wire_head, wire_len;
@@ -146,11 +149,26 @@ static void attach(mt_pil* p) {
   avr_ioctl(avr, AVR_IOCTL_EEPROM_SET, &ee);
 }
 
-static void power_on_pins(mt_pil* p) {
+/* The encoder drives the pin: declared to simavr as an external level, or the
+ * firmware's pull-up (PORTx = 1 on an input) would override it at the next PORTx write;
+ * then raised, which sets PINx and fires INTn/PCINTn as a real edge does. */
+static void drive_pin(mt_pil* p, int wheel, int ch, int level) {
+  const int port = p->enc_port[wheel][ch] - 'B';
+  const uint8_t bit = (uint8_t)(1u << p->enc_bit[wheel][ch]);
+  p->ext_mask[port] |= bit;
+  p->ext_value[port] = (uint8_t)(level ? (p->ext_value[port] | bit) : (p->ext_value[port] & ~bit));
+  avr_ioport_external_t ext = {.name = (unsigned long)p->enc_port[wheel][ch] & 0x7F,
+                               .mask = p->ext_mask[port], .value = p->ext_value[port]};
+  avr_ioctl(p->avr, AVR_IOCTL_IOPORT_SET_EXTERNAL(p->enc_port[wheel][ch]), &ext);
+  avr_raise_irq(p->enc_irq[wheel][ch], (uint32_t)level);
+}
+
+/* At power-up, and after a reset (which clears the PINx registers), the pins carry the
+ * encoders' present levels: a reset does not move the wheels. */
+static void drive_encoder_pins(mt_pil* p) {
   for (int w = 0; w < 2; ++w) {
-    p->enc_ab[w] = 0;
-    avr_raise_irq(p->enc_irq[w][0], 0);
-    avr_raise_irq(p->enc_irq[w][1], 0);
+    drive_pin(p, w, 0, p->enc_ab[w] & 1);
+    drive_pin(p, w, 1, (p->enc_ab[w] >> 1) & 1);
   }
 }
 
@@ -195,15 +213,20 @@ MT_PIL_API mt_pil* mt_pil_create(const char* elf_path, uint8_t robot_id) {
   }
   p->avr = avr;
   p->robot_id = robot_id;
-  p->enc_irq[0][0] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(MT_ENC_LEFT_A_PORT), MT_ENC_LEFT_A_BIT);
-  p->enc_irq[0][1] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(MT_ENC_LEFT_B_PORT), MT_ENC_LEFT_B_BIT);
-  p->enc_irq[1][0] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(MT_ENC_RIGHT_A_PORT), MT_ENC_RIGHT_A_BIT);
-  p->enc_irq[1][1] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(MT_ENC_RIGHT_B_PORT), MT_ENC_RIGHT_B_BIT);
+  const char ports[2][2] = {{MT_ENC_LEFT_A_PORT, MT_ENC_LEFT_B_PORT}, {MT_ENC_RIGHT_A_PORT, MT_ENC_RIGHT_B_PORT}};
+  const uint8_t bits[2][2] = {{MT_ENC_LEFT_A_BIT, MT_ENC_LEFT_B_BIT}, {MT_ENC_RIGHT_A_BIT, MT_ENC_RIGHT_B_BIT}};
+  for (int w = 0; w < 2; ++w) {
+    for (int ch = 0; ch < 2; ++ch) {
+      p->enc_port[w][ch] = ports[w][ch];
+      p->enc_bit[w][ch] = bits[w][ch];
+      p->enc_irq[w][ch] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(ports[w][ch]), bits[w][ch]);
+    }
+  }
   p->uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
                           on_uart_output, p);
   attach(p);
-  power_on_pins(p);
+  drive_encoder_pins(p); /* both encoders at A = B = 0, as the plant starts */
   clear_state(p);
   return p;
 }
@@ -218,7 +241,7 @@ MT_PIL_API void mt_pil_destroy(mt_pil* p) {
 MT_PIL_API void mt_pil_reset(mt_pil* p) {
   avr_reset(p->avr);
   attach(p); /* the UART's reset restores its default flags */
-  power_on_pins(p);
+  drive_encoder_pins(p);
   clear_state(p);
 }
 
@@ -292,9 +315,9 @@ MT_PIL_API uint32_t mt_pil_advance(mt_pil* p, uint32_t t_us, const mt_pil_edge* 
     if (e->wheel > 1) continue;
     if (run_until(p, p->base_cycle + t * CYCLES_PER_US) != 0) return p->stats.ticks - ticks0;
     const uint8_t old = p->enc_ab[e->wheel], ab = e->ab & 3u;
-    if ((old ^ ab) & 1u) avr_raise_irq(p->enc_irq[e->wheel][0], ab & 1u);
-    if ((old ^ ab) & 2u) avr_raise_irq(p->enc_irq[e->wheel][1], (ab >> 1) & 1u);
     p->enc_ab[e->wheel] = ab;
+    if ((old ^ ab) & 1u) drive_pin(p, e->wheel, 0, ab & 1u);
+    if ((old ^ ab) & 2u) drive_pin(p, e->wheel, 1, (ab >> 1) & 1u);
   }
   run_until(p, p->base_cycle + target * CYCLES_PER_US);
   p->t_us = target;
