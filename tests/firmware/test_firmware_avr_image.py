@@ -1,0 +1,64 @@
+"""The ATmega328P image: builds with avr-gcc, and its size against the budgets."""
+import shutil
+import subprocess
+
+import pytest
+
+from mitotiani.firmware import (AVR_FLASH_BUDGET, AVR_RAM_BUDGET, FirmwareBuildError, build_avr,
+                                firmware_dir)
+from mitotiani.firmware.build import elf_sizes
+
+pytestmark = pytest.mark.skipif(not shutil.which("avr-g++"), reason="gcc-avr is not installed")
+
+
+@pytest.fixture(scope="module")
+def image():
+    return build_avr(check_budget=False)
+
+
+def test_image_has_elf_and_intel_hex(image):
+    assert image.elf.read_bytes()[:4] == b"\x7fELF"
+    lines = image.hex.read_text().splitlines()
+    assert lines[0].startswith(":") and lines[-1] == ":00000001FF"
+
+
+def test_image_fits_the_static_ram_budget(image):
+    assert image.ram_bytes <= AVR_RAM_BUDGET, f"{image.ram_bytes} B of static RAM"
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "flash is ~10.5 KB against the 8 KB budget: the generated protocol's float API pulls in "
+    "~1.3 KB of soft-float library and ~2.4 KB of codecs; see firmware/README.md, Budgets"))
+def test_image_fits_the_flash_budget(image):
+    assert image.flash_bytes <= AVR_FLASH_BUDGET, f"{image.flash_bytes} B of flash"
+
+
+def test_image_fits_the_chip_under_its_bootloader(image):
+    assert image.flash_bytes <= 32256  # 32 KB minus Optiboot's 512 B
+
+
+def test_sizes_agree_with_avr_size(image):
+    out = subprocess.run(["avr-size", "-A", str(image.elf)], capture_output=True, text=True).stdout
+    sections = {l.split()[0]: int(l.split()[1]) for l in out.splitlines() if l.startswith(".")}
+    assert image.flash_bytes == sections[".text"] + sections.get(".data", 0)
+    assert elf_sizes(image.elf) == (image.flash_bytes, image.ram_bytes)
+
+
+def test_budget_check_refuses_an_oversized_image(image):
+    if image.flash_bytes <= AVR_FLASH_BUDGET:
+        pytest.skip("the image fits: nothing to refuse")
+    with pytest.raises(FirmwareBuildError, match="over budget"):
+        build_avr(check_budget=True)
+
+
+def test_makefile_fails_when_over_budget(tmp_path, image):
+    """The plain `make` build (what CI and users run) enforces the budget too."""
+    proc = subprocess.run(["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"),
+                           f"BUILD={tmp_path}", "FLASH_BUDGET=1024"], capture_output=True, text=True)
+    assert proc.returncode != 0 and "OVER BUDGET" in proc.stdout + proc.stderr
+
+
+def test_baud_is_configurable_at_build_time():
+    a = build_avr(baud=57600, check_budget=False)
+    b = build_avr(check_budget=False)
+    assert a.hex != b.hex and a.hex.read_text() != b.hex.read_text()
