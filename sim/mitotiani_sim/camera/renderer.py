@@ -22,6 +22,12 @@ from .model import CameraModel
 from .textures import SIDE_GREY, PlateGeometry, floor_radiance, plate_texture
 
 JPEG_BLOCK = 8
+# Texture coordinates are exact at pixel centres and interpolated to the sub-samples, so
+# only centres far outside a tile may be marked "outside" (a marked centre spoils the
+# interpolation next to it); the atlas leaves transparent rows between tiles so that
+# centres just outside a tile read nothing from its neighbour.
+OUTSIDE_MARGIN = 8   # texels (> texels per pixel for every texture rendered here)
+TILE_GAP = 24        # transparent atlas rows between tiles
 
 
 @dataclass(frozen=True)
@@ -102,7 +108,9 @@ class Renderer:
             tex, self.texel_m = plate_texture(self.dictionary, mid, self.plate)
             tiles.append(tex)
         self._tile_size = tiles[0].shape[0] if tiles else 0
-        atlas = np.concatenate(tiles, axis=0) if tiles else np.zeros((1, 1, 2), np.float32)
+        gap = np.zeros((TILE_GAP,) + tiles[0].shape[1:], np.float32) if tiles else None
+        atlas = (np.concatenate([x for t in tiles for x in (t, gap)], axis=0) if tiles
+                 else np.zeros((1, 1, 2), np.float32))
         # 8-bit premultiplied atlas: fast fixed-point remap, 1/255 coverage steps.
         self._atlas = self._to_atlas(atlas)
         self._ideal = camera.ideal_from_pixel_map()
@@ -166,6 +174,7 @@ class Renderer:
         """Area-averaged [grey*alpha, alpha] of size x size pixel patches at origins,
         float32 (n, size, size, 2)."""
         n, ss, T = len(origins), self.supersample, self._tile_size
+        stride = T + TILE_GAP
         # Exact texture coordinates at pixel centres (one pixel of rim on each side) ...
         g = size + 2
         cols = np.clip(origins[:, 0, None] - 1 + np.arange(g), 0, self.camera.width - 1)
@@ -176,9 +185,10 @@ class Renderer:
         w = h[:, 2, 0] * u + h[:, 2, 1] * v + h[:, 2, 2]
         tu = (h[:, 0, 0] * u + h[:, 0, 1] * v + h[:, 0, 2]) / w - 0.5
         tv = (h[:, 1, 0] * u + h[:, 1, 1] * v + h[:, 1, 2]) / w - 0.5
-        outside = (tu < -1) | (tu > T) | (tv < -1) | (tv > T)
-        tu[outside] = -1e4  # beyond the atlas: transparent
-        tv += (tiles * T).astype(np.float32)[:, None, None]
+        m = OUTSIDE_MARGIN
+        outside = (tu < -m) | (tu > T + m) | (tv < -m) | (tv > T + m)
+        tu[outside] = -1e5  # beyond the atlas, and so is anything interpolated with it
+        tv += (tiles * stride).astype(np.float32)[:, None, None]
         # ... interpolated to the sub-samples: lens and perspective are smooth over a
         # pixel, and resize's half-pixel convention puts sub-sample k of pixel i at
         # i + (k + 0.5) / ss - 0.5.
@@ -207,7 +217,8 @@ class Renderer:
         occl = self.occluders + list(occluders)
         n = len(poses)
         # Bounding boxes of every robot in the distorted image.
-        outline = cam.project(self._robot_outline_points(poses).reshape(-1, 3)).reshape(n, -1, 2)
+        k = 2 * 16 + 4  # outline points per robot
+        outline = cam.project(self._robot_outline_points(poses).reshape(-1, 3)).reshape(n, k, 2)
         lo = np.floor(outline.min(axis=1)).astype(int) - 1
         hi = np.ceil(outline.max(axis=1)).astype(int) + 2
         visible = (hi[:, 0] > 0) & (hi[:, 1] > 0) & (lo[:, 0] < W) & (lo[:, 1] < Hh)
