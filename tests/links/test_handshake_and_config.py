@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import dataclasses
 import socket
+import struct
 
 import pytest
 
 from conftest import FAST, breathe, poll_until, wait_until
 from mitotiani import protocol
-from mitotiani.links import (ConfigRejected, FingerprintMismatch, HandshakeTimeout, LinkState,
-                             PortOpenError, RobotLink)
+from mitotiani.links import (ConfigRejected, FingerprintMismatch, HandshakeRefused, HandshakeTimeout,
+                             LinkState, PortOpenError, RobotLink)
 from mitotiani.links.config_message import config_from_robot
 
 
@@ -37,6 +38,17 @@ def test_fingerprint_mismatch_names_both_fingerprints_and_says_reflash(peers, cl
     assert info.value.robot_fingerprint == other
     assert link.state == LinkState.FAILED
     link.close()
+
+
+def test_a_robot_that_refuses_the_session_is_reported_not_retried(peers, clock):
+    peer = peers(accepted=0)
+    changes = []
+    link = RobotLink(peer.url, "shy", clock=clock, settings=FAST, on_state=changes.append)
+    with pytest.raises(HandshakeRefused, match="accepted = 0"):
+        link.connect(step=breathe)
+    assert [c.new for c in changes] == [LinkState.CONNECTING, LinkState.HANDSHAKING, LinkState.FAILED]
+    assert changes[-1].error is link.last_error
+    assert peer.hellos == 1
 
 
 def test_silent_robot_times_out_after_the_configured_tries_on_the_injected_clock(peers, clock):
@@ -114,3 +126,20 @@ def test_garbage_from_a_threaded_robot_is_counted_and_telemetry_keeps_flowing(pe
         assert link.state == LinkState.READY and link.counters.drops == 0
     finally:
         link.close()
+
+
+def test_an_unknown_config_verdict_is_a_rejection_naming_the_field(clock):
+    link = RobotLink("loop://", clock=clock)
+    link.open()
+    link.poll()
+    link.port.write(protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
+                                                      fingerprint=protocol.FINGERPRINT, accepted=1)))
+    link.poll()
+    link.request_config(config_from_robot())
+    # The encoder refuses verdicts the schema does not know: build the frame by hand.
+    body = bytes([protocol.PROTOCOL_VERSION << 4, protocol.ConfigReply.MSG_ID, 0, 200, 1])
+    link.port.write(protocol.cobs_encode(body + struct.pack("<H", protocol.crc16(body))) + b"\x00")
+    link.poll()
+    outcome = link.config_outcome
+    assert not outcome.accepted and outcome.field == "ki" and "unknown verdict" in outcome.result
+    link.close()

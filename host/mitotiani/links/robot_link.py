@@ -232,10 +232,12 @@ class RobotLink:
         reply = self._config_reply
         if reply is None:
             return None
-        result = protocol.ConfigResult(int(reply.result))
-        accepted = result == protocol.ConfigResult.ACCEPTED
-        return ConfigOutcome(accepted, result.name.lower(),
-                             None if accepted else config_field_name(int(reply.field_index)))
+        try:
+            name = protocol.ConfigResult(int(reply.result)).name.lower()
+        except ValueError:  # a newer firmware's verdict: refused, whatever it means
+            name = f"unknown verdict {int(reply.result)}"
+        accepted = name == "accepted"
+        return ConfigOutcome(accepted, name, None if accepted else config_field_name(int(reply.field_index)))
 
     def configure(self, config: "protocol.Config", step: Callable[[], object] | None = None,
                   timeout_s: float | None = None) -> None:
