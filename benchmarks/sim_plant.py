@@ -5,8 +5,11 @@ Measured: simulated seconds per wall second of the lockstep loop a host runs at 
 (write one setpoint frame per robot, world.advance(1/30), read what arrived).
 Baselines, measured in the same run:
   * "1 ms steps": the same world advanced in 1 ms steps (a host polling at 1 kHz);
+  * "numpy plant": the same world or plant with the numpy reference plant instead of
+    the compiled period (plant/kernel.py);
   * "Euler plant": the plant alone integrated by explicit Euler at 10 us (the step the
     0.16 ms electrical time constant needs), vs our exact zero-order-hold plant step.
+Each number is the best of 3 repetitions (the machine may be shared).
 Run: .venv/bin/python benchmarks/sim_plant.py [--seconds S]
 """
 from __future__ import annotations
@@ -23,10 +26,14 @@ from mitotiani_sim.plant import MotorModel, Plant
 from mitotiani_sim.world import World
 
 
-def world_rtf(n: int, seconds: float, dt: float) -> float:
+REPEATS = 3
+
+
+def world_rtf(n: int, seconds: float, dt: float, compiled: bool = True) -> float:
     grid = np.stack(np.meshgrid(np.linspace(-1.5, 1.5, 10), np.linspace(-0.8, 0.8, 10)), -1).reshape(-1, 2)
     poses = np.column_stack([grid[:n], np.zeros(n)])
     with World(poses, names=[f"bench{i}" for i in range(n)]) as world:
+        world.plant.use_kernel = compiled
         ports = [serial.serial_for_url(world.port_url(i), timeout=0) for i in range(n)]
         for p in ports:
             p.write(P.encode(P.Hello(P.FINGERPRINT)))
@@ -42,9 +49,11 @@ def world_rtf(n: int, seconds: float, dt: float) -> float:
                 world.advance(dt)
 
         run(1.0)                                   # handshake, spin-up
-        t0 = time.perf_counter()
-        run(seconds)
-        wall = time.perf_counter() - t0
+        wall = float("inf")
+        for _ in range(REPEATS):                   # best of: the machine may be shared
+            t0 = time.perf_counter()
+            run(seconds)
+            wall = min(wall, time.perf_counter() - t0)
         moving = np.abs(world.wheel_speeds()).min()
         assert moving > 5.0, f"robots are not driving (min wheel speed {moving:.2f} rad/s)"
     return seconds / wall
@@ -67,15 +76,17 @@ def euler_plant_rtf(n: int, seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def zoh_plant_rtf(n: int, seconds: float) -> float:
-    plant = Plant(load_robot(), np.zeros((n, 3)))
+def zoh_plant_rtf(n: int, seconds: float, compiled: bool = True) -> float:
+    plant = Plant(load_robot(), np.zeros((n, 3)), use_kernel=compiled)
     duty = np.full((n, 2), 0.5)
-    t0 = time.perf_counter()
-    t = 0
-    for _ in range(int(seconds * 100)):
-        plant.step(duty, t, 10_000)
-        t += 10_000
-    return seconds / (time.perf_counter() - t0)
+    t, wall = 0, float("inf")
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        for _ in range(int(seconds * 100)):
+            plant.step(duty, t, 10_000)
+            t += 10_000
+        wall = min(wall, time.perf_counter() - t0)
+    return seconds / wall
 
 
 def main() -> None:
@@ -86,12 +97,16 @@ def main() -> None:
     for n, sim_s in ((4, a.seconds), (100, a.seconds / 10)):
         fast = world_rtf(n, sim_s, 1 / 30)
         base = world_rtf(n, sim_s / 4, 1e-3)
-        print(f"  {n:3d} robots: {fast:8.1f}x real time   baseline '1 ms steps' {base:7.1f}x   ratio {fast / base:5.2f}")
-    print("plant only (motors + encoders + kinematics), real-time factor")
+        npy = world_rtf(n, sim_s / 2, 1 / 30, compiled=False)
+        print(f"  {n:3d} robots: {fast:7.1f}x real time | baseline '1 ms steps' {base:7.1f}x, ratio {fast / base:5.2f}"
+              f" | baseline 'numpy plant' {npy:6.1f}x, ratio {fast / npy:5.2f}")
+    print("plant only (motors + encoders + kinematics), real-time factor, 10 ms periods")
     for n in (4, 100):
         zoh = zoh_plant_rtf(n, 5.0)
+        npy = zoh_plant_rtf(n, 1.0, compiled=False)
         euler = euler_plant_rtf(n, 0.2)
-        print(f"  {n:3d} robots: exact ZOH 10 ms step {zoh:8.1f}x   baseline 'Euler plant' 10 us {euler:6.2f}x   ratio {zoh / euler:6.0f}")
+        print(f"  {n:3d} robots: compiled {zoh:7.1f}x | baseline 'numpy plant' {npy:6.1f}x, ratio {zoh / npy:5.1f}"
+              f" | baseline 'Euler plant' 10 us {euler:5.2f}x, ratio {zoh / euler:5.0f}")
 
 
 if __name__ == "__main__":

@@ -10,9 +10,10 @@ import numpy as np
 
 from mitotiani.robot import RobotDescription
 
-from .encoder import counts, edges_between
+from . import kernel
+from .encoder import EDGE_DTYPE, counts, edges_between
 from .kinematics import arc_steps, final_pose, path_from_steps, wrap
-from .motor import DriveTrain, MotorModel
+from .motor import DriveTrain, MotorModel, _zoh_stack
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class Slip:
 class Plant:
     def __init__(self, robot: RobotDescription, initial_poses: np.ndarray,
                  slip: Slip = Slip(), substep_s: float = 1e-3,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None, use_kernel: bool | None = None):
         poses = np.array(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or not np.isfinite(poses).all():
             raise ValueError(f"initial poses must be a finite (n, 3) array of x, y, theta; got shape {poses.shape}")
@@ -50,6 +51,11 @@ class Plant:
         self._last_speed = np.zeros(2 * self.n)     # mean wheel speed over the last step
         self._last = None
         self._path = None
+        # The compiled period (kernel.py) when numba is there; the numpy one otherwise.
+        self.use_kernel = kernel.period is not None if use_kernel is None else use_kernel
+        if self.use_kernel and kernel.period is None:
+            raise ValueError("the compiled plant kernel needs numba: pip install numba")
+        self._ones: dict[int, np.ndarray] = {}
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
         self._to_ground = robot.geometry.wheel_radius_m / robot.encoder.gear_ratio
 
@@ -68,11 +74,9 @@ class Plant:
         step, linearly interpolated between its sub-steps (<= 1 ms apart by default)."""
         if self._last is None or t_us >= self._last[1]:
             return self.pose.copy(), self.wheel_speeds(), self.wheel_angles()
-        t0, t1, k, pose0, steps, heading, x0, xs = self._last
-        if self._path is None:       # built on demand: most steps are never looked inside
-            path = np.concatenate([pose0[None], path_from_steps(pose0, steps, heading)], axis=0)
-            states = np.concatenate([x0[None], xs], axis=0) / self.model.gear_ratio
-            self._path = path, states
+        t0, t1, k = self._last
+        if callable(self._path):     # numpy path: built on demand, most steps are never looked inside
+            self._path = self._path()
         path, states = self._path
         h = (t1 - t0) / k
         j = min(max(int((t_us - t0) // h), 0), k - 1)
@@ -80,7 +84,7 @@ class Plant:
         p0, p1 = path[j], path[j + 1]
         pose = p0 + f * (p1 - p0)
         pose[:, 2] = wrap(p0[:, 2] + f * wrap(p1[:, 2] - p0[:, 2]))
-        s = states[j] + f * (states[j + 1] - states[j])
+        s = (states[j] + f * (states[j + 1] - states[j])) * (1.0 / self.model.gear_ratio)
         return pose, s[:, 1].reshape(self.n, 2), s[:, 2].reshape(self.n, 2)
 
     def rezero_encoders(self, robot: int) -> None:
@@ -95,18 +99,47 @@ class Plant:
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
         k = max(1, math.ceil(dt_us / self.substep_us))
+        duty = np.asarray(duty, dtype=float).ravel()
+        noise = None
+        if self.slip.noise:
+            noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
+        self._last = (t0_us, t0_us + dt_us, k)
+        if self.use_kernel:
+            return self._step_kernel(duty, t0_us, dt_us, k, noise)
+        return self._step_numpy(duty, t0_us, dt_us, k, noise)
+
+    def _step_kernel(self, duty, t0_us, dt_us, k, noise):
+        m = self.model
+        _, phi1, gam1, decay = _zoh_stack(m, int(dt_us), int(k))
+        volts = np.clip(duty, -1.0, 1.0) * m.battery_v
+        if noise is None:
+            noise = self._ones.get(k)
+            if noise is None:
+                noise = self._ones[k] = np.ones((k, 2 * self.n))
+        path = np.empty((k + 1, self.n, 3))
+        states = np.empty((k + 1, 2 * self.n, 3))
+        rows, robot = kernel.period(
+            self.drive.x, volts, phi1, gam1, float(decay[0]), m.resistance_ohm, m.coulomb,
+            m.k / m.resistance_ohm, k, self.pose, self._to_ground * self.slip.scale, noise,
+            0.5 / self.robot.geometry.wheel_base_m,
+            self.robot.encoder.counts_per_motor_rev / (2 * np.pi), int(t0_us), dt_us / k,
+            self._phase, path, states)
+        self._path = (path, states)
+        return rows.view(EDGE_DTYPE).reshape(-1), robot
+
+    def _step_numpy(self, duty, t0_us, dt_us, k, noise):
         x0 = self.drive.x
-        xs = self.drive.step(np.asarray(duty, dtype=float).ravel(), dt_us, k)
+        xs = self.drive.step(duty, dt_us, k)
         angles = np.concatenate([x0[None, :, 2], xs[:, :, 2]], axis=0)      # (K+1, n_wheels)
         travel = np.diff(angles, axis=0)
         travel *= self._to_ground * self.slip.scale
-        if self.slip.noise:
-            travel *= 1.0 + self.slip.noise * self.rng.standard_normal(travel.shape)
-        steps, heading = arc_steps(self.pose, travel[:, 0::2], travel[:, 1::2],
+        if noise is not None:
+            travel *= noise
+        pose0 = self.pose
+        steps, heading = arc_steps(pose0, travel[:, 0::2], travel[:, 1::2],
                                    self.robot.geometry.wheel_base_m)
-        # Keep what it takes to read poses between firmware ticks back (state_at).
-        self._last = (t0_us, t0_us + dt_us, k, self.pose, steps, heading, x0, xs)
-        self._path = None
-        self.pose = final_pose(self.pose, steps, heading)
+        self._path = lambda: (np.concatenate([pose0[None], path_from_steps(pose0, steps, heading)], axis=0),
+                              np.concatenate([x0[None], xs], axis=0))
+        self.pose = final_pose(pose0, steps, heading)
         return edges_between(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev,
                              phase=self._phase)
