@@ -446,11 +446,13 @@ class Frame(NamedTuple):
 
 _new_frame = tuple.__new__
 _crc_hqx = binascii.crc_hqx
+_BAD_COBS, _BAD_LENGTH, _BAD_CRC, _UNKNOWN_ID, _BAD_VERSION = (Reject.BAD_COBS, Reject.BAD_LENGTH, Reject.BAD_CRC,
+                                                              Reject.UNKNOWN_ID, Reject.BAD_VERSION)
 
 
 def _check(seg):
-    """One COBS frame without delimiter -> Frame, or the Reject reason (no exceptions: this is
-    the stream decoder's hot path). `seg` must not contain 0x00."""
+    """One COBS frame without delimiter -> Frame, or the Reject reason. StreamDecoder.feed()
+    inlines the same steps; the tests hold both to the reference decoder."""
     n = len(seg)
     if n > MAX_ENCODED_SIZE or n == 0:
         return Reject.BAD_LENGTH
@@ -532,16 +534,47 @@ class StreamDecoder:
                 self._overflow = False
                 self.rejected[Reject.BAD_LENGTH] += 1
                 parts[0] = b""
+            # _check() inlined: this loop is the host's receive hot path
             rejected = self.rejected
             append = frames.append
-            check = _check
+            decoders = _DECODERS
+            crc = _crc_hqx
             for seg in parts:
-                if seg:
-                    r = check(seg)
-                    if r.__class__ is Frame:
-                        append(r)
+                n = len(seg)
+                if not n:
+                    continue  # empty frame: 0x00 0x00
+                if n > MAX_ENCODED_SIZE:
+                    rejected[_BAD_LENGTH] += 1
+                    continue
+                i = seg[0]
+                if i < n:
+                    b = bytearray(seg)
+                    while i < n:  # no 0x00 in seg, so every step advances
+                        c = b[i]
+                        b[i] = 0
+                        i += c
+                    if i != n:
+                        rejected[_BAD_COBS] += 1
+                        continue
+                elif i == n:
+                    b = seg
+                else:
+                    rejected[_BAD_COBS] += 1
+                    continue
+                if n < 6:
+                    rejected[_BAD_LENGTH] += 1
+                elif crc(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
+                    rejected[_BAD_CRC] += 1
+                elif b[1] >> 4 != PROTOCOL_VERSION:
+                    rejected[_BAD_VERSION] += 1
+                else:
+                    entry = decoders.get(b[2])
+                    if entry is None:
+                        rejected[_UNKNOWN_ID] += 1
+                    elif n - 6 != entry[1]:
+                        rejected[_BAD_LENGTH] += 1
                     else:
-                        rejected[r] += 1
+                        append(_new_frame(Frame, (b[3], entry[0](b))))
             self.frames_ok += len(frames)
         if len(tail) > MAX_ENCODED_SIZE:
             self._overflow = True
@@ -580,11 +613,12 @@ def _encode_hello(m: Hello) -> bytes:
     )
 
 
-def _decode_hello(b, _unpack=_HELLO.unpack_from, _new=object.__new__) -> Hello:
-    v = _unpack(b, 4)
+def _decode_hello(b, _unpack=_HELLO.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, = _unpack(b, 4)
     o = _new(Hello)
-    o.__dict__.update({
-        "fingerprint": v[0],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "fingerprint": v0,
     })
     return o
 
@@ -603,16 +637,17 @@ def _encode_identity(m: Identity) -> bytes:
     )
 
 
-def _decode_identity(b, _unpack=_IDENTITY.unpack_from, _new=object.__new__) -> Identity:
-    v = _unpack(b, 4)
+def _decode_identity(b, _unpack=_IDENTITY.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, v1, v2, v3, v4, v5 = _unpack(b, 4)
     o = _new(Identity)
-    o.__dict__.update({
-        "robot_id": v[0],
-        "fw_major": v[1],
-        "fw_minor": v[2],
-        "fw_patch": v[3],
-        "fingerprint": v[4],
-        "accepted": v[5],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "robot_id": v0,
+        "fw_major": v1,
+        "fw_minor": v2,
+        "fw_patch": v3,
+        "fingerprint": v4,
+        "accepted": v5,
     })
     return o
 
@@ -627,12 +662,13 @@ def _encode_setpoint(m: Setpoint) -> bytes:
     )
 
 
-def _decode_setpoint(b, _unpack=_SETPOINT.unpack_from, _new=object.__new__) -> Setpoint:
-    v = _unpack(b, 4)
+def _decode_setpoint(b, _unpack=_SETPOINT.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, v1 = _unpack(b, 4)
     o = _new(Setpoint)
-    o.__dict__.update({
-        "left": v[0] / 1000,
-        "right": v[1] / 1000,
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "left": v0 / 1000,
+        "right": v1 / 1000,
     })
     return o
 
@@ -661,18 +697,19 @@ def _encode_config(m: Config) -> bytes:
     )
 
 
-def _decode_config(b, _unpack=_CONFIG.unpack_from, _new=object.__new__) -> Config:
-    v = _unpack(b, 4)
+def _decode_config(b, _unpack=_CONFIG.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, v1, v2, v3, v4, v5, v6, v7 = _unpack(b, 4)
     o = _new(Config)
-    o.__dict__.update({
-        "kp": v[0],
-        "ki": v[1],
-        "kd": v[2],
-        "kff": v[3],
-        "max_wheel_speed": v[4] / 1000,
-        "max_wheel_accel": v[5] / 10,
-        "watchdog_ms": v[6],
-        "telemetry_hz": v[7],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "kp": v0,
+        "ki": v1,
+        "kd": v2,
+        "kff": v3,
+        "max_wheel_speed": v4 / 1000,
+        "max_wheel_accel": v5 / 10,
+        "watchdog_ms": v6,
+        "telemetry_hz": v7,
     })
     return o
 
@@ -687,12 +724,13 @@ def _encode_config_reply(m: ConfigReply) -> bytes:
     )
 
 
-def _decode_config_reply(b, _unpack=_CONFIG_REPLY.unpack_from, _new=object.__new__) -> ConfigReply:
-    v = _unpack(b, 4)
+def _decode_config_reply(b, _unpack=_CONFIG_REPLY.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, v1 = _unpack(b, 4)
     o = _new(ConfigReply)
-    o.__dict__.update({
-        "result": _CONFIG_RESULT_BY_VALUE.get(v[0], v[0]),
-        "field_index": v[1],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "result": _CONFIG_RESULT_BY_VALUE.get(v0, v0),
+        "field_index": v1,
     })
     return o
 
@@ -722,27 +760,28 @@ def _encode_telemetry(m: Telemetry) -> bytes:
     )
 
 
-def _decode_telemetry(b, _unpack=_TELEMETRY.unpack_from, _new=object.__new__) -> Telemetry:
-    v = _unpack(b, 4)
+def _decode_telemetry(b, _unpack=_TELEMETRY.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15, v16 = _unpack(b, 4)
     o = _new(Telemetry)
-    o.__dict__.update({
-        "uptime_ms": v[0],
-        "enc_left": v[1],
-        "enc_right": v[2],
-        "speed_left": v[3] / 1000,
-        "speed_right": v[4] / 1000,
-        "duty_left": v[5] / 10000,
-        "duty_right": v[6] / 10000,
-        "status": _STATUS_VALUE(v[7]),
-        "last_setpoint_seq": v[8],
-        "rx_bad_cobs": v[9],
-        "rx_bad_length": v[10],
-        "rx_bad_crc": v[11],
-        "rx_unknown_id": v[12],
-        "rx_bad_version": v[13],
-        "loop_overruns": v[14],
-        "battery_mv": v[15],
-        "stack_free": v[16],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "uptime_ms": v0,
+        "enc_left": v1,
+        "enc_right": v2,
+        "speed_left": v3 / 1000,
+        "speed_right": v4 / 1000,
+        "duty_left": v5 / 10000,
+        "duty_right": v6 / 10000,
+        "status": _STATUS_VALUE(v7),
+        "last_setpoint_seq": v8,
+        "rx_bad_cobs": v9,
+        "rx_bad_length": v10,
+        "rx_bad_crc": v11,
+        "rx_unknown_id": v12,
+        "rx_bad_version": v13,
+        "loop_overruns": v14,
+        "battery_mv": v15,
+        "stack_free": v16,
     })
     return o
 
@@ -756,11 +795,12 @@ def _encode_ping(m: Ping) -> bytes:
     )
 
 
-def _decode_ping(b, _unpack=_PING.unpack_from, _new=object.__new__) -> Ping:
-    v = _unpack(b, 4)
+def _decode_ping(b, _unpack=_PING.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, = _unpack(b, 4)
     o = _new(Ping)
-    o.__dict__.update({
-        "token": v[0],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "token": v0,
     })
     return o
 
@@ -775,12 +815,13 @@ def _encode_pong(m: Pong) -> bytes:
     )
 
 
-def _decode_pong(b, _unpack=_PONG.unpack_from, _new=object.__new__) -> Pong:
-    v = _unpack(b, 4)
+def _decode_pong(b, _unpack=_PONG.unpack_from, _new=object.__new__, _set=object.__setattr__):
+    v0, v1 = _unpack(b, 4)
     o = _new(Pong)
-    o.__dict__.update({
-        "token": v[0],
-        "uptime_ms": v[1],
+    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
+    _set(o, "__dict__", {
+        "token": v0,
+        "uptime_ms": v1,
     })
     return o
 

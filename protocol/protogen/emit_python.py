@@ -206,11 +206,13 @@ class Frame(NamedTuple):
 
 _new_frame = tuple.__new__
 _crc_hqx = binascii.crc_hqx
+_BAD_COBS, _BAD_LENGTH, _BAD_CRC, _UNKNOWN_ID, _BAD_VERSION = (Reject.BAD_COBS, Reject.BAD_LENGTH, Reject.BAD_CRC,
+                                                              Reject.UNKNOWN_ID, Reject.BAD_VERSION)
 
 
 def _check(seg):
-    """One COBS frame without delimiter -> Frame, or the Reject reason (no exceptions: this is
-    the stream decoder's hot path). `seg` must not contain 0x00."""
+    """One COBS frame without delimiter -> Frame, or the Reject reason. StreamDecoder.feed()
+    inlines the same steps; the tests hold both to the reference decoder."""
     n = len(seg)
     if n > MAX_ENCODED_SIZE or n == 0:
         return Reject.BAD_LENGTH
@@ -292,16 +294,47 @@ class StreamDecoder:
                 self._overflow = False
                 self.rejected[Reject.BAD_LENGTH] += 1
                 parts[0] = b""
+            # _check() inlined: this loop is the host's receive hot path
             rejected = self.rejected
             append = frames.append
-            check = _check
+            decoders = _DECODERS
+            crc = _crc_hqx
             for seg in parts:
-                if seg:
-                    r = check(seg)
-                    if r.__class__ is Frame:
-                        append(r)
+                n = len(seg)
+                if not n:
+                    continue  # empty frame: 0x00 0x00
+                if n > MAX_ENCODED_SIZE:
+                    rejected[_BAD_LENGTH] += 1
+                    continue
+                i = seg[0]
+                if i < n:
+                    b = bytearray(seg)
+                    while i < n:  # no 0x00 in seg, so every step advances
+                        c = b[i]
+                        b[i] = 0
+                        i += c
+                    if i != n:
+                        rejected[_BAD_COBS] += 1
+                        continue
+                elif i == n:
+                    b = seg
+                else:
+                    rejected[_BAD_COBS] += 1
+                    continue
+                if n < 6:
+                    rejected[_BAD_LENGTH] += 1
+                elif crc(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
+                    rejected[_BAD_CRC] += 1
+                elif b[1] >> 4 != PROTOCOL_VERSION:
+                    rejected[_BAD_VERSION] += 1
+                else:
+                    entry = decoders.get(b[2])
+                    if entry is None:
+                        rejected[_UNKNOWN_ID] += 1
+                    elif n - 6 != entry[1]:
+                        rejected[_BAD_LENGTH] += 1
                     else:
-                        rejected[r] += 1
+                        append(_new_frame(Frame, (b[3], entry[0](b))))
             self.frames_ok += len(frames)
         if len(tail) > MAX_ENCODED_SIZE:
             self._overflow = True
@@ -377,7 +410,7 @@ def _encode_expr(m: Message, f: Field) -> str:
 
 
 def _decode_expr(f: Field, i: int, schema: Schema) -> str:
-    v = f"v[{i}]"
+    v = f"v{i}"
     if f.scale is not None:
         return f"{v} / {f.inverse_scale}" if f.inverse_scale else f"{v} * {f.scale!r}"
     if f.enum:
@@ -414,11 +447,13 @@ def _emit_codecs(schema: Schema) -> list[str]:
                     f"    return {const}.pack("]
             out += [f"        {_encode_expr(m, f)}," for f in m.fields]
             out.append("    )")
+            names = ", ".join(f"v{i}" for i in range(len(m.fields)))
             out += ["", "",
-                    f"def _decode_{m.name}(b, _unpack={const}.unpack_from, _new=object.__new__) -> {m.class_name}:",
-                    "    v = _unpack(b, 4)",
+                    f"def _decode_{m.name}(b, _unpack={const}.unpack_from, _new=object.__new__, _set=object.__setattr__):",
+                    f"    {names}{',' if len(m.fields) == 1 else ''} = _unpack(b, 4)",
                     f"    o = _new({m.class_name})",
-                    "    o.__dict__.update({"]
+                    "    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper",
+                    '    _set(o, "__dict__", {']
             out += [f'        "{f.name}": {_decode_expr(f, i, schema)},' for i, f in enumerate(m.fields)]
             out += ["    })", "    return o"]
         else:
