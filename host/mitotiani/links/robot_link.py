@@ -93,7 +93,6 @@ class RobotLink:
         self._write_error: Exception | None = None
         self._config: "protocol.Config | None" = None
         self._config_reply: "protocol.ConfigReply | None" = None
-        self._config_pending = False
 
         self._lock = threading.RLock()        # state, port swap and writes
         self._changed = threading.Condition(self._lock)
@@ -224,7 +223,6 @@ class RobotLink:
             frame = protocol.encode(config, seq=self._next_seq())  # validates before we keep it
             self._config = config
             self._config_reply = None
-            self._config_pending = True
             self._write(frame)
 
     @property
@@ -462,7 +460,6 @@ class RobotLink:
                 self.rtt.ping.append(now - t0)
         elif isinstance(msg, protocol.ConfigReply):
             self._config_reply = msg
-            self._config_pending = False
             outcome = self.config_outcome
             if not outcome.accepted:
                 self.last_error = ConfigRejected(
@@ -498,7 +495,6 @@ class RobotLink:
                                          f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}")
         if self._config is not None:  # the robot may have reset: give it its config again
             self._config_reply = None
-            self._config_pending = True
             self._write(protocol.encode(self._config, seq=self._next_seq()))
 
     def _on_telemetry(self, tm: "protocol.Telemetry", now: float) -> None:
