@@ -1,6 +1,8 @@
 """`mitotiani robots` against scripted robots."""
 from __future__ import annotations
 
+import pytest
+
 from mitotiani import protocol
 from mitotiani.cli.main import main
 
@@ -35,3 +37,22 @@ def test_missing_port_is_reported_in_its_row(capsys):
 def test_nothing_to_list_is_a_usage_error(capsys):
     assert main(["robots"]) == 2
     assert "--port" in capsys.readouterr().err
+
+
+def test_simulate_serves_sim_ports_from_the_sil_firmware(capsys):
+    pytest.importorskip("mitotiani_sim.world")
+    code = main(["robots", "--port", "sim://alpha", "--port", "sim://beta", "--simulate",
+                 "--configure", "--listen", "1.0"])
+    captured = capsys.readouterr()
+    if code == 2 and "cannot start the simulated world" in captured.err:
+        pytest.skip(captured.err.strip().splitlines()[0])
+    assert code == 0, captured.out + captured.err
+    rows = [line for line in captured.out.splitlines() if line.startswith("robot")][1:]
+    assert len(rows) == 2
+    for row in rows:
+        assert "ready" in row and f"0x{protocol.FINGERPRINT:08X} ok" in row and "handshake_done" in row
+
+
+def test_simulate_refuses_real_ports(capsys):
+    assert main(["robots", "--port", "/dev/rfcomm0", "--simulate"]) == 2
+    assert "sim://" in capsys.readouterr().err

@@ -19,6 +19,9 @@ def register(subparsers) -> None:
                    help="seconds to collect telemetry and pings after the handshake (default 2)")
     p.add_argument("--configure", action="store_true",
                    help="also send each robot the config from its description file (turns telemetry on)")
+    p.add_argument("--simulate", action="store_true",
+                   help="serve the sim:// ports from a simulated world running the SIL firmware, in "
+                        "lockstep (no hardware needed; every robot must have a sim:// port)")
     p.set_defaults(func=run)
 
 
@@ -39,16 +42,32 @@ def _entries(args):
     return entries + extra
 
 
-def _configure(fleet) -> None:
+def _configure(fleet, step) -> None:
     from mitotiani.links.config_message import config_from_robot
     from mitotiani.links.errors import LinkError
     from mitotiani.links.state import LinkState
     for entry, link in zip(fleet.robots, fleet.links):
         if link.state == LinkState.READY:
             try:
-                link.configure(config_from_robot(entry.description))
+                link.configure(config_from_robot(entry.description), step=step)
             except LinkError as exc:
                 link.last_error = exc  # shown in the table's error column
+
+
+def _simulated_world(entries):
+    """A world whose robots answer on the entries' sim:// ports."""
+    bad = [e.name for e in entries if not e.port.startswith("sim://")]
+    if bad:
+        raise CommandError(f"--simulate needs sim:// ports; robot(s) {bad} have real ones")
+    from mitotiani.firmware.build import FirmwareBuildError
+    from mitotiani_sim.world import World
+    names = [e.port[len("sim://"):].strip("/") for e in entries]
+    ids = [(e.marker_id if e.marker_id is not None else i) % 256 for i, e in enumerate(entries)]
+    poses = [[0.3 * i, 0.0, 0.0] for i in range(len(entries))]  # apart: nothing collides
+    try:
+        return World(poses, robot=entries[0].description, names=names, robot_ids=ids)
+    except (FirmwareBuildError, ValueError) as exc:
+        raise CommandError(f"cannot start the simulated world: {exc}") from exc
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,18 +76,32 @@ def run(args: argparse.Namespace) -> int:
 
     if args.listen < 0:
         raise CommandError(f"--listen must be >= 0 seconds, got {args.listen}")
-    fleet = LinkManager(_entries(args))
+    entries = _entries(args)
+    world = _simulated_world(entries) if args.simulate else None
+    if world is not None:  # lockstep: simulated time moves only when we advance it
+        fleet = LinkManager(entries, clock=world.now)
+        step = lambda: world.advance(0.005)  # noqa: E731
+    else:
+        fleet, step = LinkManager(entries), None
     try:
         try:
-            fleet.connect_all(threaded=True)
+            fleet.connect_all(threaded=world is None, step=step)
         except FleetError:
             pass  # each failure is listed in its robot's row; the others are still shown
         if args.configure:
-            _configure(fleet)
-        time.sleep(args.listen)  # the reader threads gather telemetry and ping RTT meanwhile
+            _configure(fleet, step)
+        if world is None:
+            time.sleep(args.listen)  # the reader threads gather telemetry and ping RTT meanwhile
+        else:
+            end = world.now() + args.listen
+            while world.now() < end:
+                step()
+                fleet.poll()
         statuses = fleet.status()
         print(fleet.stats_table())
     finally:
         fleet.close()
+        if world is not None:
+            world.close()
     ok = all(s.state == LinkState.READY and s.last_error is None for s in statuses)
     return 0 if ok else 1
