@@ -66,6 +66,14 @@ def test_same_seed_gives_the_same_log_twice(tmp_path):
     assert len(a.data.t) == len(b.data.t) > 100
 
 
+def test_same_seed_gives_the_same_log_with_rendered_frames(tmp_path):
+    """Renderer noise, JPEG artefacts and the detector are all seeded or deterministic."""
+    cfg = config(6.0, seed=4, pose_mode="rendered")
+    run_recorded(cfg, tmp_path / "a")
+    run_recorded(cfg, tmp_path / "b")
+    assert (tmp_path / "a" / "test.csv").read_bytes() == (tmp_path / "b" / "test.csv").read_bytes()
+
+
 @pytest.mark.parametrize("pose_mode", ["fast", "rendered"])
 def test_occluded_marker_stops_that_robot_and_it_resumes(tmp_path, pose_mode):
     """Rendered: the marker is covered in the frame and the host's localizer loses it."""
