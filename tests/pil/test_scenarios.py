@@ -66,6 +66,18 @@ def test_wheel_speed_step_settles_through_the_plant(world, target):
     assert np.all(np.sign(host.between(host.duty, 1.5, 2.8).mean(axis=0)) == np.sign(target))
 
 
+def test_reversing_both_wheels_follows_the_new_setpoint(world):
+    # Both direction pins flip (the right one is PB0, also Timer1's capture pin on the MCU).
+    host = Host(world)
+    host.hello()
+    host.run(1.0, setpoint=(-6.0, -9.0))
+    host.run(1.5, setpoint=(14.0, 8.0))
+    host.run(1.5, setpoint=(-10.0, 5.0))
+    assert np.all(np.abs(host.between(host.speed, 0.7, 1.0) - [-6.0, -9.0]) < 0.3)
+    assert np.all(np.abs(host.between(host.speed, 2.0, 2.5) - [14.0, 8.0]) < 0.3)
+    assert np.all(np.abs(host.between(host.speed, 3.5, 4.0) - [-10.0, 5.0]) < 0.3)
+
+
 def test_config_accepted_then_applied(world, robot):
     host = Host(world)
     host.hello()

@@ -25,9 +25,11 @@
 
 #include <avr_eeprom.h>
 #include <avr_ioport.h>
+#include <avr_timer.h>
 #include <avr_uart.h>
 #include <sim_avr.h>
 #include <sim_elf.h>
+#include <sim_io.h>
 #include <sim_irq.h>
 
 #define MT_PIL_API __attribute__((visibility("default")))
@@ -136,6 +138,22 @@ static uint64_t uart_frame_cycles(const avr_t* avr) {
   return (uint64_t)divisor * (1 + data_bits + parity + stop);
 }
 
+/* simavr 1.6 lists no Timer1 waveform modes 10 and 11 (phase-correct PWM with TOP =
+ * ICR1 or OCR1A), which the firmware uses. In a mode it does not know, simavr also keeps
+ * the input capture on ICP1 = PB0 armed, so each change of the right motor's direction
+ * pin (PB0) copied TCNT1 into ICR1 and wiped out the PWM TOP. The datasheet disables
+ * input capture whenever ICR1 is TOP. Modes 8 and 9 (phase and frequency correct) are in
+ * the table with that rule; 10 and 11 differ from them only in when OCR1x updates. */
+static void complete_timer1_modes(avr_t* avr) {
+  for (avr_io_t* io = avr->io_port; io; io = io->next) {
+    if (strcmp(io->kind, "timer") != 0) continue;
+    avr_timer_t* t = (avr_timer_t*)io;
+    if (t->name != '1') continue;
+    if (t->wgm_op[10].kind == avr_timer_wgm_none) t->wgm_op[10] = t->wgm_op[8];
+    if (t->wgm_op[11].kind == avr_timer_wgm_none) t->wgm_op[11] = t->wgm_op[9];
+  }
+}
+
 static void attach(mt_pil* p) {
   avr_t* avr = p->avr;
   avr->sleep = no_sleep;
@@ -203,6 +221,7 @@ MT_PIL_API mt_pil* mt_pil_create(const char* elf_path, uint8_t robot_id) {
   avr_load_firmware(avr, &fw);
   avr->frequency = F_CPU_HZ;
   avr->log = LOG_ERROR;
+  complete_timer1_modes(avr);
   free(fw.flash);
   free(fw.eeprom);
 
