@@ -49,6 +49,11 @@ class World:
                  link: LinkConfig | Sequence[LinkConfig] | None = None,
                  slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
                  realtime: bool = False, rate: float = 1.0):
+        """initial_poses: (n, 3) x, y, theta. robot: description (or its name/path) shared by
+        all robots. names: robot names for sim://<name> (default robot0..). backend: "sil"
+        or "pil" (backend_options go to its factory). robot_ids: firmware ids (default
+        0..n-1). link: one LinkConfig for all or one per robot (default: the robot's baud,
+        25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
@@ -61,7 +66,7 @@ class World:
         ids = list(robot_ids) if robot_ids is not None else list(range(n))
         if len(ids) != n:
             raise ValueError(f"need {n} robot ids, got {len(ids)}")
-        links = list(link) if isinstance(link, (list, tuple)) else [link or self.default_link()] * n
+        links = list(link) if isinstance(link, (list, tuple)) else [link or LinkConfig(baud=self.robot.link.baud)] * n
         if len(links) != n:
             raise ValueError(f"need one link config per robot ({n}), got {len(links)}")
         if rate <= 0:
@@ -76,7 +81,14 @@ class World:
         self.realtime, self.rate = realtime, rate
         opts = backend_options or {}
         self.backend_name = backend
-        self.backends = [backends.create(backend, robot_id=int(r), **opts) for r in ids]
+        self.backends = []
+        try:
+            for r in ids:
+                self.backends.append(backends.create(backend, robot_id=int(r), **opts))
+        except Exception:
+            for fw in self.backends:
+                fw.close()
+            raise
         self._ends = [HostEnd(nm, lk, self.now, lambda: self.realtime) for nm, lk in zip(self.names, self.links)]
         for end in self._ends:
             end.lock = self.lock              # one lock: the world and every port
@@ -93,10 +105,6 @@ class World:
         self._edges = np.zeros(0, EDGE_DTYPE)
         self._wall0: float | None = None
         self._step_plant()
-
-    @staticmethod
-    def default_link() -> LinkConfig:
-        return LinkConfig()
 
     # ---- clock -------------------------------------------------------------------------
     def now(self) -> float:
