@@ -92,7 +92,9 @@ class ConfigResult(enum.IntEnum):
 
 @dataclass(frozen=True)
 class Hello:
-    """Start of a session: the host announces its schema; the robot answers with identity (id 1, host to robot, 4-byte payload)."""
+    """Start of a session: the host announces its schema; the robot answers with identity.
+
+    Message id 1, host to robot, 4-byte payload."""
 
     MSG_ID: ClassVar[int] = 1
     NAME: ClassVar[str] = "hello"
@@ -107,7 +109,9 @@ class Hello:
 
 @dataclass(frozen=True)
 class Identity:
-    """Reply to hello: who the robot is and which schema its firmware was built from (id 2, robot to host, 9-byte payload)."""
+    """Reply to hello: who the robot is and which schema its firmware was built from.
+
+    Message id 2, robot to host, 9-byte payload."""
 
     MSG_ID: ClassVar[int] = 2
     NAME: ClassVar[str] = "identity"
@@ -137,7 +141,9 @@ class Identity:
 
 @dataclass(frozen=True)
 class Setpoint:
-    """Wheel speed setpoints; streamed, never acknowledged (telemetry echoes the sequence number) (id 3, host to robot, 4-byte payload)."""
+    """Wheel speed setpoints; streamed, never acknowledged (telemetry echoes the sequence number).
+
+    Message id 3, host to robot, 4-byte payload."""
 
     MSG_ID: ClassVar[int] = 3
     NAME: ClassVar[str] = "setpoint"
@@ -155,7 +161,9 @@ class Setpoint:
 
 @dataclass(frozen=True)
 class Stop:
-    """Motors off now; the next setpoint re-enables them (id 4, host to robot, 0-byte payload)."""
+    """Motors off now; the next setpoint re-enables them.
+
+    Message id 4, host to robot, 0-byte payload."""
 
     MSG_ID: ClassVar[int] = 4
     NAME: ClassVar[str] = "stop"
@@ -166,7 +174,9 @@ class Stop:
 
 @dataclass(frozen=True)
 class Config:
-    """Run-time configuration; all fields at once, applied only if every field is valid (id 5, host to robot, 23-byte payload)."""
+    """Run-time configuration; all fields at once, applied only if every field is valid.
+
+    Message id 5, host to robot, 23-byte payload."""
 
     MSG_ID: ClassVar[int] = 5
     NAME: ClassVar[str] = "config"
@@ -202,7 +212,9 @@ class Config:
 
 @dataclass(frozen=True)
 class ConfigReply:
-    """Verdict on a config message; on rejection the old configuration is kept (id 6, robot to host, 2-byte payload)."""
+    """Verdict on a config message; on rejection the old configuration is kept.
+
+    Message id 6, robot to host, 2-byte payload."""
 
     MSG_ID: ClassVar[int] = 6
     NAME: ClassVar[str] = "config_reply"
@@ -220,7 +232,9 @@ class ConfigReply:
 
 @dataclass(frozen=True)
 class Telemetry:
-    """Periodic robot state, at the configured rate (id 7, robot to host, 39-byte payload)."""
+    """Periodic robot state, at the configured rate.
+
+    Message id 7, robot to host, 39-byte payload."""
 
     MSG_ID: ClassVar[int] = 7
     NAME: ClassVar[str] = "telemetry"
@@ -283,7 +297,9 @@ class Telemetry:
 
 @dataclass(frozen=True)
 class Ping:
-    """Round-trip probe; answered by pong at once (id 8, host to robot, 4-byte payload)."""
+    """Round-trip probe; answered by pong at once.
+
+    Message id 8, host to robot, 4-byte payload."""
 
     MSG_ID: ClassVar[int] = 8
     NAME: ClassVar[str] = "ping"
@@ -298,7 +314,9 @@ class Ping:
 
 @dataclass(frozen=True)
 class Pong:
-    """Answer to ping (id 9, robot to host, 8-byte payload)."""
+    """Answer to ping.
+
+    Message id 9, robot to host, 8-byte payload."""
 
     MSG_ID: ClassVar[int] = 9
     NAME: ClassVar[str] = "pong"
@@ -772,7 +790,7 @@ def _decode_telemetry(b, _unpack=_TELEMETRY.unpack_from, _new=object.__new__, _s
         "speed_right": v4 / 1000,
         "duty_left": v5 / 10000,
         "duty_right": v6 / 10000,
-        "status": _STATUS_VALUE(v7),
+        "status": _STATUS_CACHE[v7] if v7 <= 511 else _STATUS_VALUE(v7),
         "last_setpoint_seq": v8,
         "rx_bad_cobs": v9,
         "rx_bad_length": v10,

@@ -381,7 +381,8 @@ def _emit_types(schema: Schema) -> list[str]:
 
 def _emit_message_class(m: Message, schema: Schema) -> list[str]:
     out = ["", "", "@dataclass(frozen=True)", f"class {m.class_name}:",
-           f'    """{m.doc} (id {m.id}, {m.direction.replace("_", " ")}, {m.payload_size}-byte payload)."""', "",
+           f'    """{m.doc}.', "",
+           f'    Message id {m.id}, {m.direction.replace("_", " ")}, {m.payload_size}-byte payload."""', "",
            f"    MSG_ID: ClassVar[int] = {m.id}",
            f'    NAME: ClassVar[str] = "{m.name}"',
            f"    PAYLOAD_SIZE: ClassVar[int] = {m.payload_size}",
@@ -416,7 +417,8 @@ def _decode_expr(f: Field, i: int, schema: Schema) -> str:
     if f.enum:
         return f"_{f.enum.upper()}_BY_VALUE.get({v}, {v})"
     if f.flags:
-        return f"_{f.flags.upper()}_VALUE({v})"
+        mask = schema.flags[f.flags].mask
+        return f"_{f.flags.upper()}_CACHE[{v}] if {v} <= {mask} else _{f.flags.upper()}_VALUE({v})"
     return v
 
 

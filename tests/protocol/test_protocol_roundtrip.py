@@ -113,3 +113,13 @@ def test_unknown_enum_value_decodes_as_int_and_flags_as_status():
     frame = P.cobs_encode(body + struct.pack("<H", binascii.crc_hqx(body, 0xFFFF)))
     odd = P.decode_frame(frame).msg
     assert odd.result == 9 and not isinstance(odd.result, P.ConfigResult)
+
+
+def test_numpy_scalars_encode_like_python_numbers():
+    np = pytest.importorskip("numpy")
+    assert P.encode(P.Setpoint(np.float64(1.25), np.float32(-2.5))) == P.encode(P.Setpoint(1.25, -2.5))
+    cfg = dict(kp=1.0, ki=2.0, kd=0.0, kff=0.5, max_wheel_speed=20.0, max_wheel_accel=100.0)
+    assert P.encode(P.Config(**cfg, watchdog_ms=np.int64(300), telemetry_hz=np.uint8(20))) == \
+        P.encode(P.Config(**cfg, watchdog_ms=300, telemetry_hz=20))
+    with pytest.raises(P.EncodeError, match="config.watchdog_ms"):
+        P.encode(P.Config(**cfg, watchdog_ms=np.int64(49), telemetry_hz=20))
