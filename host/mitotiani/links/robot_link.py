@@ -88,6 +88,7 @@ class RobotLink:
         self._hello_deadline_s = 0.0
         self._hello_tries = 0
         self._ever_ready = False
+        self._dropped = False                 # went ready -> lost and not back yet
         self._backoff_s = self.settings.backoff_initial_s
         self._next_attempt_s = 0.0
         self._write_error: Exception | None = None
@@ -115,6 +116,7 @@ class RobotLink:
             if self.state not in (LinkState.CLOSED, LinkState.FAILED):
                 return
             self._ever_ready = False
+            self._dropped = False
             self.last_error = None
             self._next_attempt_s = self.clock()
             self._set_state(LinkState.CONNECTING, "opening")
@@ -298,6 +300,7 @@ class RobotLink:
             return
         if self.state == LinkState.READY:
             self.counters.drops += 1
+            self._dropped = True
         self._next_attempt_s = now + self._backoff_s
         self._backoff_s = min(self._backoff_s * 2.0, self.settings.backoff_max_s)
         if self.state in (LinkState.READY, LinkState.HANDSHAKING):
@@ -485,8 +488,9 @@ class RobotLink:
             self._fail(str(err), err, retry=False)
             return
         self.identity = ident
-        if self._ever_ready:
+        if self._dropped:
             self.counters.reconnects += 1
+            self._dropped = False
         self._ever_ready = True
         self._backoff_s = self.settings.backoff_initial_s
         self._next_ping_s = now
