@@ -36,8 +36,9 @@ class RobotStats:
 
     name: str
     ticks: int
-    to_robot: object
+    to_robot: object           # link.ChannelStats
     to_host: object
+    rx_overflow_bytes: int     # delivered to the MCU but refused by its full receive buffer
 
 
 class World:
@@ -100,6 +101,7 @@ class World:
         self._reset_at_us = [0] * n
         self._pending_resets: set[int] = set()
         self._ticks = np.zeros(n, dtype=np.int64)
+        self._rx_lost = [0] * n
         self._t_us = 0
         self._next_tick = 0
         self._edges = np.zeros(0, EDGE_DTYPE)
@@ -145,7 +147,9 @@ class World:
             down = lk.to_robot
             fw = self.backends[i]
             if down._queue and down.next_arrival() <= ts:
-                fw.uart_write(down.receive(ts))
+                data = down.receive(ts)
+                # What the MCU's receive buffer cannot take is lost, as on the MCU.
+                self._rx_lost[i] += len(data) - fw.uart_write(data)
             t_fw = (t - self._reset_at_us[i]) & 0xFFFFFFFF
             first, n_edges = bounds[i], bounds[i + 1] - bounds[i]
             if self._abi is not None:
@@ -213,7 +217,8 @@ class World:
 
     def stats(self, i: int) -> RobotStats:
         lk = self.links[i]
-        return RobotStats(self.names[i], int(self._ticks[i]), lk.to_robot.stats, lk.to_host.stats)
+        return RobotStats(self.names[i], int(self._ticks[i]), lk.to_robot.stats, lk.to_host.stats,
+                          self._rx_lost[i])
 
     # ---- life cycle --------------------------------------------------------------------
     def close(self) -> None:

@@ -17,7 +17,7 @@ class LockstepHost:
         self.telemetry: list[tuple[float, P.Telemetry]] = []   # (arrival time, message)
         self.identity: P.Identity | None = None
         self.seq = 0
-        self.trace_t, self.trace_speed, self.trace_angle = [], [], []
+        self.trace_t, self.trace_speed, self.trace_angle, self.trace_duty = [], [], [], []
 
     def hello(self):
         self.port.write(P.encode(P.Hello(P.FINGERPRINT)))
@@ -32,6 +32,7 @@ class LockstepHost:
             self.trace_t.append(self.world.now())
             self.trace_speed.append(self.world.wheel_speeds()[index].copy())
             self.trace_angle.append(self.world.wheel_angles()[index].copy())
+            self.trace_duty.append(self.world.duties()[index].copy())
             for frame in self.decoder.feed(self.port.read(4096)):
                 if isinstance(frame.msg, P.Telemetry):
                     self.telemetry.append((self.world.now(), frame.msg))
@@ -41,3 +42,7 @@ class LockstepHost:
     def speeds_between(self, t0: float, t1: float) -> np.ndarray:
         t = np.array(self.trace_t)
         return np.array(self.trace_speed)[(t >= t0) & (t <= t1)]
+
+    def duties_between(self, t0: float, t1: float) -> np.ndarray:
+        t = np.array(self.trace_t)
+        return np.array(self.trace_duty)[(t >= t0) & (t <= t1)]

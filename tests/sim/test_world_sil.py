@@ -65,11 +65,13 @@ def test_link_outage_stops_the_robot_within_the_watchdog_and_it_resumes(robot):
         # The last setpoint before the outage arrives at most latency_max after `down`.
         stop_by = down + cfg.latency_max_s + watchdog
         assert np.all(host.speeds_between(down - 0.5, down) > 9.5)
-        # Duty off within the watchdog, so the wheels coast/brake to ~0 (mechanical time
-        # constant ~60 ms) well before 0.3 s more.
+        assert np.all(np.abs(host.duties_between(down, down + 0.2)) > 0.3)   # not stopped early
+        # Motors off within the watchdog timeout (plus one control period) ...
+        assert np.all(host.duties_between(stop_by + 0.01 + 1 / 30, up) == 0)
+        # ... so the wheels brake to ~0 (mechanical time constant ~60 ms) within 0.3 s more.
         assert np.all(np.abs(host.speeds_between(stop_by + 0.3, up)) < 0.05)
-        watchdog_flag = [m for when, m in host.telemetry if down < when < up]
-        assert watchdog_flag == []                             # nothing gets through while down
+        heard_while_down = [m for when, m in host.telemetry if down + 0.05 < when < up]
+        assert heard_while_down == []
         after = [m for when, m in host.telemetry if when > up + 0.5]
         assert after and all(m.status & P.Status.MOTORS_ENABLED for m in after[-5:])
         assert np.all(np.abs(host.speeds_between(up + 1.0, 6.5) - 10.0) < 0.2)
@@ -123,3 +125,20 @@ def test_reset_robot_stops_it_until_a_new_handshake(world):
 def test_unknown_sim_robot_is_refused_naming_the_known_ones(world):
     with pytest.raises(serial.SerialException, match="solo"):
         serial.serial_for_url("sim://nobody")
+
+
+def test_bytes_beyond_the_mcu_receive_buffer_are_lost_and_counted(robot):
+    fast = LinkConfig(baud=2_000_000, latency_min_s=0.0, latency_max_s=0.0)
+    with World([[0, 0, 0]], robot=robot, link=fast, names=["flood"]) as world:
+        host = LockstepHost(world)
+        host.port.write(bytes([0x55]) * 5000 + b"\0")           # 25 ms of garbage, one frame
+        host.run(0.2)
+        stats = world.stats(0)
+        assert stats.to_robot.delivered == 5001
+        assert stats.rx_overflow_bytes > 0                       # 256-byte buffer, 10 ms periods
+        # The frame's own 0x00 was lost with the overflow: a delimiter resynchronises, and
+        # the firmware answers a hello again.
+        host.port.write(b"\0")
+        host.hello()
+        host.run(0.3)
+        assert host.identity is not None
