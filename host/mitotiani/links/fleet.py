@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import queue
+from concurrent.futures import ThreadPoolExecutor
 import time
 from typing import Callable, Iterable, Protocol, Sequence
 
@@ -163,8 +164,13 @@ class LinkManager:
             link.stop()
 
     def close(self) -> None:
-        for link in self.links:
-            link.close()
+        """Stop and close every link; reader threads are joined in parallel, not one by one."""
+        if self._threaded and len(self.links) > 1:
+            with ThreadPoolExecutor(len(self.links)) as pool:
+                list(pool.map(RobotLink.close, self.links))
+        else:
+            for link in self.links:
+                link.close()
 
     def drain_events(self) -> list[StateChange]:
         out = []
