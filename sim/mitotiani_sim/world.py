@@ -73,6 +73,7 @@ class World:
         if rate <= 0:
             raise ValueError(f"real-time rate must be > 0, got {rate}")
 
+        self.closed = False
         self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
         seeds = np.random.SeedSequence(seed).spawn(n + 1)
         self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
@@ -94,13 +95,18 @@ class World:
         for end in self._ends:
             end.lock = self.lock              # one lock: the world and every port
             register(end)
-        # Backends with a C ABI (sil, and pil built the same way) are called directly.
-        self._abi = [b.c_abi() for b in self.backends] if all(hasattr(b, "c_abi") for b in self.backends) else None
-        self._duty = np.zeros((n, 2), dtype=np.float32)
+        self._duty = np.zeros((n, 2), dtype=np.float32)      # written in place by the firmware
+        # Per robot, what the period loop touches; backends with a C ABI (sil) are called
+        # through their raw functions, writing their duties straight into self._duty.
+        base = self._duty.ctypes.data
+        self._robots = []
+        for i, (fw, lk) in enumerate(zip(self.backends, self.links)):
+            abi = fw.c_abi() if hasattr(fw, "c_abi") else (None,) * 6
+            self._robots.append((lk.to_robot, lk.to_host, fw, *abi, base + 8 * i, base + 8 * i + 4))
         self._reset_at = np.zeros(n, dtype=np.int64)       # world µs of each firmware's reset
         self._reset_at_us = [0] * n
         self._pending_resets: set[int] = set()
-        self._ticks = np.zeros(n, dtype=np.int64)
+        self._ticks = [0] * n
         self._rx_lost = [0] * n
         self._t_us = 0
         self._next_tick = 0
@@ -121,6 +127,8 @@ class World:
         """Step everything by dt simulated seconds (rounded to whole µs)."""
         if not dt >= 0:
             raise ValueError(f"advance() needs dt >= 0 seconds, got {dt!r}")
+        if self.closed:
+            raise RuntimeError("this world is closed")
         target = self._t_us + int(round(dt * 1e6))
         if self.realtime and self._wall0 is None:
             self._wall0 = time.monotonic() - self.now() / self.rate   # pacing starts now
@@ -141,29 +149,28 @@ class World:
     def _tick(self) -> None:
         t = self._t_us
         ts = t * 1e-6
-        base = self._duty.ctypes.data
         edges_at, bounds = self._edges_addr, self._bounds
-        for i, lk in enumerate(self.links):
-            down = lk.to_robot
-            fw = self.backends[i]
+        ticks, resets = self._ticks, self._reset_at_us
+        for i, (down, up, fw, h, advance, outputs, read, rx, cap, duty_l, duty_r) in enumerate(self._robots):
             if down._queue and down.next_arrival() <= ts:
                 data = down.receive(ts)
                 # What the MCU's receive buffer cannot take is lost, as on the MCU.
                 self._rx_lost[i] += len(data) - fw.uart_write(data)
-            t_fw = (t - self._reset_at_us[i]) & 0xFFFFFFFF
+            t_fw = (t - resets[i]) & 0xFFFFFFFF
             first, n_edges = bounds[i], bounds[i + 1] - bounds[i]
-            if self._abi is not None:
-                h, advance, outputs, read, rx, cap = self._abi[i]
-                self._ticks[i] += advance(h, t_fw, edges_at + 8 * first if n_edges else None, n_edges)
-                outputs(h, base + 8 * i, base + 8 * i + 4)
+            if h is not None:          # raw C ABI: three calls, no Python wrappers
+                ticks[i] += advance(h, t_fw, edges_at + 8 * first if n_edges else None, n_edges)
+                outputs(h, duty_l, duty_r)
                 got = read(h, rx, cap)
-                out = ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"") if got else b""
+                if not got:
+                    continue
+                out = ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"")
             else:
-                self._ticks[i] += fw.advance(t_fw, self._edges[first:first + n_edges])
+                ticks[i] += fw.advance(t_fw, self._edges[first:first + n_edges])
                 self._duty[i] = fw.outputs()
                 out = fw.uart_read()
             if out:
-                lk.to_host.send(out, ts)
+                up.send(out, ts)
         if self._pending_resets:
             self._apply_resets()
         self._step_plant()
@@ -224,9 +231,11 @@ class World:
     def close(self) -> None:
         for end in self._ends:
             unregister(end)
+        self._robots = []              # holds raw firmware handles: never use them after this
         for fw in self.backends:
             fw.close()
         self.backends = []
+        self.closed = True
 
     def __enter__(self) -> "World":
         return self

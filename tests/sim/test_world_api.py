@@ -42,10 +42,12 @@ def test_sim_port_behaves_like_a_serial_port(robot):
         serial.serial_for_url("sim://")
 
 
-def test_advance_rejects_negative_time(robot):
+def test_advance_rejects_negative_time_and_a_closed_world(robot):
     with World([[0, 0, 0]], robot=robot, names=["neg"]) as world:
         with pytest.raises(ValueError, match="dt"):
             world.advance(-0.1)
+    with pytest.raises(RuntimeError, match="closed"):
+        world.advance(0.1)
 
 
 @settings(max_examples=10, deadline=None)
