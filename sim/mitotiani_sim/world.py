@@ -5,8 +5,8 @@ Time advances in firmware control periods (100 Hz on the reference robot). The f
 PWM outputs only change at its ticks, so the plant over the coming period is fully known
 once the tick has run: the world integrates it at once (exactly, in ~1 ms sub-steps), hands
 the period's encoder edges to the firmware at the next tick, and reads poses at any time in
-between by interpolating the sub-step path. That is one plant step (a few dozen numpy calls
-for all robots) and one firmware call per robot per period, whatever advance() is given.
+between by interpolating the sub-step path. That is one (compiled) plant step for all
+robots and three C calls per robot per period, whatever step advance() is given.
 
 Lockstep (default): time moves only in advance(), as fast as the machine allows, and a run
 is a pure function of its seed. Real-time: advance() also sleeps so that simulated time
