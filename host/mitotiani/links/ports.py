@@ -76,3 +76,28 @@ def close_port(port: serial.SerialBase) -> None:
             port.close()
     except OSError:
         pass  # closing a vanished device may fail; it is gone either way
+
+
+def read_available(port: serial.SerialBase, blocking: bool) -> bytes:
+    """What has arrived. ``blocking``: wait up to the port's timeout for the first byte.
+
+    Non-blocking needs a port opened with timeout 0: each read returns what is buffered.
+    """
+    if blocking:
+        data = port.read(port.in_waiting or 1)
+        if data and isinstance(port, protocol_socket.Serial):
+            # pyserial's socket in_waiting says only 0 or 1: drain the rest without
+            # blocking rather than one byte per call (its timeout setter is free).
+            block, port.timeout = port.timeout, 0
+            try:
+                data += port.read(4096)
+            finally:
+                port.timeout = block
+        return data
+    chunks = []
+    while True:
+        data = port.read(4096)
+        if data:
+            chunks.append(data)
+        if len(data) < 4096:
+            return b"".join(chunks)

@@ -19,14 +19,13 @@ import time
 from typing import Callable
 
 import serial
-from serial.urlhandler import protocol_socket
 
 from mitotiani import protocol
 from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
                                     LinkNotReady, PortOpenError)
-from mitotiani.links.ports import close_port, open_port
+from mitotiani.links.ports import close_port, open_port, read_available
 from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
 from mitotiani.links.stats import SEQ_MOD, LinkCounters, RttStats, SeqClock
@@ -352,27 +351,6 @@ class RobotLink:
         self._hello_deadline_s = now + self.settings.handshake_timeout_s
         self._write(protocol.encode(protocol.Hello(fingerprint=self.fingerprint), seq=self._next_seq()))
 
-    @staticmethod
-    def _read(port: serial.SerialBase, blocking: bool) -> bytes:
-        if blocking:
-            data = port.read(port.in_waiting or 1)
-            if data and isinstance(port, protocol_socket.Serial):
-                # pyserial's socket in_waiting says only 0 or 1: drain the rest without
-                # blocking rather than one byte per call (its timeout setter is free).
-                block, port.timeout = port.timeout, 0
-                try:
-                    data += port.read(4096)
-                finally:
-                    port.timeout = block
-            return data
-        chunks = []
-        while True:  # timeout 0: each read returns what is buffered, at most 4096 bytes
-            data = port.read(4096)
-            if data:
-                chunks.append(data)
-            if len(data) < 4096:
-                return b"".join(chunks)
-
     def _run(self) -> None:
         while not self._stop_thread.is_set():
             with self._lock:
@@ -396,7 +374,7 @@ class RobotLink:
         if port is None:
             return 0
         try:
-            data = self._read(port, blocking)
+            data = read_available(port, blocking)
         except (serial.SerialException, OSError, AttributeError, TypeError) as exc:
             # AttributeError/TypeError: pyserial's socket handler after the peer vanished
             with self._lock:
