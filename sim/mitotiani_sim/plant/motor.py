@@ -64,7 +64,7 @@ class MotorModel:
 
 
 @lru_cache(maxsize=512)
-def _zoh_stack(model: MotorModel, dt_us: int, k_steps: int) -> tuple[np.ndarray, ...]:
+def zoh_matrices(model: MotorModel, dt_us: int, k_steps: int) -> tuple[np.ndarray, ...]:
     """[Phi^j; sum_{i<j} Phi^i Gamma] transposed for j = 1..k_steps (shape (K, 5, 3)), the
     one-step matrices and the locked-rotor current decay, for dt_us split into k_steps."""
     a, b = model.continuous()
@@ -112,7 +112,7 @@ class DriveTrain:
         Returns the states at the end of every sub-step, shape (k_steps, n_wheels, 3);
         the state is left at the last one."""
         m = self.model
-        stack, phi1, gam1, decay = _zoh_stack(m, int(dt_us), int(k_steps))
+        stack, phi1, gam1, decay = zoh_matrices(m, int(dt_us), int(k_steps))
         # z = [i, w, q, V, tf] per wheel, so that one matmul gives every sub-step state.
         z = self._z
         z[:, :3] = self.x

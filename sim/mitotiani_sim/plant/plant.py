@@ -13,7 +13,7 @@ from mitotiani.robot import RobotDescription
 from . import kernel
 from .encoder import EDGE_DTYPE, counts, edges_between
 from .kinematics import arc_steps, final_pose, path_from_steps, wrap
-from .motor import DriveTrain, MotorModel, _zoh_stack
+from .motor import DriveTrain, MotorModel, zoh_matrices
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,6 @@ class Plant:
         self.slip = slip
         self.substep_us = substep_s * 1e6
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._last_speed = np.zeros(2 * self.n)     # mean wheel speed over the last step
         self._last = None
         self._path = None
         # The compiled period (kernel.py) when numba is there; the numpy one otherwise.
@@ -110,7 +109,7 @@ class Plant:
 
     def _step_kernel(self, duty, t0_us, dt_us, k, noise):
         m = self.model
-        _, phi1, gam1, decay = _zoh_stack(m, int(dt_us), int(k))
+        _, phi1, gam1, decay = zoh_matrices(m, int(dt_us), int(k))
         volts = np.clip(duty, -1.0, 1.0) * m.battery_v
         if noise is None:
             noise = self._ones.get(k)
