@@ -5,7 +5,7 @@ import pytest
 from mitotiani.vision import Frame, VisionError
 from mitotiani_sim.camera import Occluder
 
-from vision_world import make_localizer, spread_poses
+from vision_world import angle_error, make_localizer, spread_poses
 
 FPS = 30.0
 POSES = np.array([[-1.2, 0.6, 0.3], [1.1, 0.5, -1.0], [-0.9, -0.6, 2.0], [1.3, -0.7, -2.6]])
@@ -51,20 +51,32 @@ def test_lost_robot_is_found_again_by_the_full_frame_pass(renderer, mapping, rob
     assert np.hypot(*(res[-1].poses[1, :2] - moved[1, :2])) < 0.002
 
 
-def test_region_of_interest_poses_equal_full_frame_poses(renderer, mapping, robot):
+@pytest.mark.parametrize("refine", [False, True])
+def test_region_of_interest_poses_equal_full_frame_poses(renderer, mapping, robot, refine):
     rng = np.random.default_rng(5)
     poses = spread_poses(rng, 12)
-    roi = make_localizer(mapping, robot, range(12), full_frame_every=1000)
+    roi = make_localizer(mapping, robot, range(12), full_frame_every=1000, refine=refine)
     full = make_localizer(mapping, robot, range(12), use_roi=False)
     for k in range(8):
         poses = poses + [0.01, -0.005, 0.02]
         frame = Frame(k / FPS, renderer.render(poses, range(12)))
         a, b = roi.update(frame), full.update(frame)
         assert a.full_frame == (k == 0) and b.full_frame
-        # Same pixels around each marker: sub-micrometre, and headings within 0.06 deg
-        # (the contour refinement may pick a different threshold window's contour).
-        np.testing.assert_allclose(a.raw[:, :2], b.raw[:, :2], atol=1e-5)
-        np.testing.assert_allclose(a.raw[:, 2], b.raw[:, 2], atol=1e-3)
+        if not refine:
+            # Detection in the ROI mosaic sees the same pixels around each marker: sub-
+            # micrometre, headings within 0.06 deg (the contour fit may pick a different
+            # threshold window's contour).
+            np.testing.assert_allclose(a.raw[:, :2], b.raw[:, :2], atol=1e-5)
+            np.testing.assert_allclose(a.raw[:, 2], b.raw[:, 2], atol=1e-3)
+        else:
+            # Edge refinement is another estimator: equal within the accuracy budget
+            # (single-frame headings of the ~20 px markers at the image edge scatter ~1 deg
+            # in either estimator).
+            assert np.hypot(*(a.raw[:, :2] - b.raw[:, :2]).T).max() < 1e-3
+            heading_diff = np.degrees(angle_error(a.raw[:, 2], b.raw[:, 2]))
+            assert heading_diff.mean() < 0.4 and heading_diff.max() < 2.0
+            if k >= 2:  # (at k = 1 the velocity is unknown: a 3.5 px jump, detected instead)
+                assert a.stats["refined"] == 12
     assert roi.totals["full_frame_passes"] == 1
 
 
@@ -106,3 +118,14 @@ def test_outlier_far_from_prediction_is_rejected(renderer, mapping, robot):
 def test_bad_marker_ids_are_refused(mapping, robot, ids, message):
     with pytest.raises(VisionError, match=message):
         make_localizer(mapping, robot, ids)
+
+
+def test_edge_refinement_refuses_a_different_marker_in_place(renderer, mapping, robot):
+    loc = make_localizer(mapping, robot, range(4))
+    run(loc, renderer, 4)
+    assert loc.update(Frame(loc.frames / FPS, renderer.render(POSES, range(4)))).stats["refined"] == 4
+    # Same place, same outline, other cells: marker 7 belongs to nobody.
+    img = renderer.render(POSES, [7, 1, 2, 3])
+    res = loc.update(Frame(loc.frames / FPS, img))
+    assert res.stats["refined"] == 3 and not res.measured[0] and res.measured[1:].all()
+    assert res.stats["unknown_ids"] == 1  # found by the fallback detection in its region

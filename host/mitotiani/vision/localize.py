@@ -11,6 +11,7 @@ import numpy as np
 from .detect import MarkerDetector, marker_poses
 from .errors import VisionError
 from .geometry import PlaneMapping
+from .refine import MarkerRefiner
 from .sources import Frame
 from .track import Tracker, TrackerSettings
 
@@ -22,6 +23,7 @@ class LocalizerSettings:
     roi_margin_m: float = 0.05        # search region = marker + this + predicted uncertainty
     max_speed_m_s: float = 1.0        # bounds the region's growth between frames
     use_roi: bool = True              # False: full frame every time (the reference)
+    refine: bool = True               # track markers measured last frame by edge refinement
     tracker: TrackerSettings = field(default_factory=TrackerSettings)
 
 
@@ -63,10 +65,11 @@ class Localizer:
         self._robot_of = np.full(self.detector.dictionary.bytesList.shape[0], -1)
         self._robot_of[self.marker_ids] = np.arange(self.n)
         self.tracker = Tracker(self.n, settings.tracker)
+        self.refiner = MarkerRefiner(mapping, self.detector.dictionary, self.marker_ids)
         self.frames = 0
         self._since_full = 10 ** 9
         self.totals = {"frames": 0, "full_frame_passes": 0, "detections": 0,
-                       "unknown_ids": 0, "rejected": 0}
+                       "refined": 0, "unknown_ids": 0, "rejected": 0}
 
     def _search_regions(self, t: float) -> np.ndarray:
         """(n, 4) pixel boxes around each robot's predicted marker, from projecting a
@@ -81,31 +84,55 @@ class Localizer:
         px = self.mapping.project(np.nan_to_num(pts).reshape(-1, 3)).reshape(self.n, 4, 2)
         return np.c_[np.floor(px.min(axis=1)), np.ceil(px.max(axis=1)) + 1].astype(int)
 
+    def _predicted_corners(self, t: float, which: np.ndarray) -> np.ndarray:
+        """(m, 4, 2) distorted pixels of the markers' corners at the predicted poses."""
+        pose = self.tracker.predict(t)[which]
+        h = self.size_m / 2
+        local = np.array([[-h, h], [h, h], [h, -h], [-h, -h]])
+        c, s = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
+        x = pose[:, 0, None] + c * local[:, 0] - s * local[:, 1]
+        y = pose[:, 1, None] + s * local[:, 0] + c * local[:, 1]
+        pts = np.stack([x, y, np.full_like(x, self.height_m)], axis=-1).reshape(-1, 3)
+        return self.mapping.project(pts).reshape(-1, 4, 2)
+
     def update(self, frame: Frame) -> LocalizerResult:
         s, t = self.settings, frame.timestamp_s
         tracked = self.tracker.tracked
         self._since_full += 1
         full = (not s.use_roi or self._since_full >= s.full_frame_every
                 or (not tracked.all() and self._since_full >= s.lost_search_every))
+        raw = np.full((self.n, 3), np.nan)
+        refined = 0
         if full:
             corners, ids = self.detector.detect(frame.image)
             self._since_full = 0
         else:
-            corners, ids = self.detector.detect_in(frame.image, self._search_regions(t)[tracked])
+            search = tracked.copy()
+            if s.refine:
+                # Markers seen last frame: refine from the prediction, no detection.
+                grey = self.detector._grey(frame.image)
+                which = np.flatnonzero(self.tracker.missed == 0)
+                ref, ok = self.refiner.refine(grey, self._predicted_corners(t, which), which)
+                if ok.any():
+                    raw[which[ok]] = marker_poses(ref[ok], self.mapping, self.height_m)
+                    search[which[ok]] = False
+                refined = int(ok.sum())
+            corners, ids = ((self.detector.detect_in(frame.image, self._search_regions(t)[search]))
+                            if search.any() else (np.zeros((0, 4, 2)), np.zeros(0, int)))
         robot = self._robot_of[ids] if len(ids) else np.zeros(0, int)
         known = robot >= 0
-        raw = np.full((self.n, 3), np.nan)
         if known.any():
-            raw[robot[known]] = marker_poses(corners[known], self.mapping, self.height_m)
+            fresh = np.isnan(raw[robot[known], 0])  # a refined robot keeps its refinement
+            raw[robot[known][fresh]] = marker_poses(corners[known][fresh], self.mapping, self.height_m)
         accepted, rejected = self.tracker.update(t, raw)
         valid = self.tracker.tracked
-        stats = {"detections": int(known.sum()), "unknown_ids": int((~known).sum()),
+        stats = {"detections": int(known.sum()), "refined": refined, "unknown_ids": int((~known).sum()),
                  "rejected": int(rejected.sum()), "full_frame": bool(full)}
         self.frames += 1
         tot = self.totals
         tot["frames"] += 1
         tot["full_frame_passes"] += int(full)
-        for key in ("detections", "unknown_ids", "rejected"):
+        for key in ("detections", "refined", "unknown_ids", "rejected"):
             tot[key] += stats[key]
         return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid,
                                measured=accepted, raw=raw, full_frame=full, stats=stats)
