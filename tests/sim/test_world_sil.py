@@ -142,3 +142,22 @@ def test_bytes_beyond_the_mcu_receive_buffer_are_lost_and_counted(robot):
         host.hello()
         host.run(0.3)
         assert host.identity is not None
+
+
+def test_an_outage_on_one_robot_leaves_the_others_driving(robot):
+    cut = LinkConfig(outages=((1.5, 3.0),))
+    with World([[0, 0, 0], [0.4, 0, 0]], robot=robot, link=[cut, LinkConfig()],
+               names=["cut1", "ok1"]) as world:
+        ports = [serial.serial_for_url(world.port_url(i), timeout=0) for i in range(2)]
+        for p in ports:
+            p.write(P.encode(P.Hello(P.FINGERPRINT)))
+        speeds = []
+        for k in range(90):                                    # 3 s of 30 Hz setpoints
+            for p in ports:
+                p.write(P.encode(P.Setpoint(8.0, 8.0), seq=k & 0xFF))
+                p.read(4096)
+            world.advance(1 / 30)
+            speeds.append(world.wheel_speeds())
+        late = np.array(speeds[75:])                           # t > 2.5 s: robot 0 stopped
+        assert np.all(np.abs(late[:, 0]) < 0.05)
+        assert np.all(np.abs(late[:, 1] - 8.0) < 0.2)
