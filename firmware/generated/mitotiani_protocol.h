@@ -25,7 +25,7 @@
 //   uint16_t crc16(const uint8_t* p, size_t n, uint16_t crc = 0xFFFF)
 //   size_t cobs_encode(const uint8_t* in, size_t n, uint8_t* out, size_t cap)  0 if no room
 //   bool   cobs_decode_in_place(uint8_t* buf, size_t n, size_t* out_len)
-// RAM: a StreamDecoder is kMaxEncodedSize + 8 bytes; encode() needs no buffer but `out`.
+// RAM: a StreamDecoder is kMaxEncodedSize + 8 bytes on the AVR; encode() needs only `out`.
 #ifndef MITOTIANI_PROTOCOL_H_
 #define MITOTIANI_PROTOCOL_H_
 

@@ -516,7 +516,12 @@ _REASON_TEXT = {
 def decode_frame(cobs_bytes) -> Frame:
     """Decode one COBS frame given without its 0x00 delimiter; FrameError on rejection."""
     seg = bytes(cobs_bytes)
-    result = Reject.BAD_COBS if b"\0" in seg else _check(seg)
+    if len(seg) > MAX_ENCODED_SIZE:  # the same order of checks as the stream decoder's
+        result = Reject.BAD_LENGTH
+    elif b"\0" in seg:
+        result = Reject.BAD_COBS
+    else:
+        result = _check(seg)
     if result.__class__ is Frame:
         return result
     detail = _REASON_TEXT[result]

@@ -7,7 +7,7 @@ import random
 
 from hypothesis import given, settings, strategies as st
 
-from conftest import frames, python_verdicts, reference_verdicts
+from conftest import SIZES, frames, python_verdicts, reference, reference_verdicts
 from mitotiani import protocol as P
 
 
@@ -52,6 +52,10 @@ streams = st.one_of(
     st.binary(max_size=400),
     st.lists(st.sampled_from([0, 1, 2, 0xFF, 0x10, 0x03]), max_size=300).map(bytes),
     st.lists(frames, max_size=6).map(lambda fs: b"".join(P.encode(m, s) for m, s in fs)),
+    # frames, garbage, delimiters and zero-free runs around the length limit, mixed
+    st.lists(st.one_of(frames.map(lambda f: P.encode(*f)), st.binary(max_size=30), st.just(b"\0"),
+                       st.binary(min_size=40, max_size=100).map(lambda b: b.replace(b"\0", b"\x07"))),
+             max_size=10).map(b"".join),
 )
 
 
@@ -164,3 +168,20 @@ def test_decode_frame_reasons_and_messages():
             assert reason.name in str(exc)
         else:
             raise AssertionError(f"{seg!r} was accepted")
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.one_of(st.binary(max_size=80), st.binary(min_size=40, max_size=60), frames.map(lambda f: P.encode(*f)[:-1])),
+       st.integers(0, 10_000))
+def test_decode_frame_matches_the_reference_on_any_bytes(seg, flip):
+    if seg and flip % 3:
+        b = bytearray(seg)
+        b[flip % len(b)] ^= 1 << (flip % 8)  # may create a 0x00 inside: BAD_COBS
+        seg = bytes(b)
+    want = reference.reference_verdict(seg, P.PROTOCOL_VERSION, SIZES, P.MAX_ENCODED_SIZE)
+    try:
+        frame = P.decode_frame(seg)
+    except P.FrameError as exc:
+        assert exc.reason.name == want[0]
+    else:
+        assert want[0] == "FRAME" and (frame.msg.MSG_ID, frame.seq) == (want[1], want[2])
