@@ -66,6 +66,8 @@ class Localizer:
         self._robot_of[self.marker_ids] = np.arange(self.n)
         self.tracker = Tracker(self.n, settings.tracker)
         self.refiner = MarkerRefiner(mapping, self.detector.dictionary, self.marker_ids)
+        if settings.refine:
+            mapping.undistort_fast(np.zeros((1, 2)))  # build the lens map now, not mid-run
         self.frames = 0
         self._since_full = 10 ** 9
         self.totals = {"frames": 0, "full_frame_passes": 0, "detections": 0,

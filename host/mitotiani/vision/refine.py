@@ -38,12 +38,6 @@ class MarkerRefiner:
         c = (np.arange(cells) + 0.5) / cells
         self._cell_uv = np.stack(np.meshgrid(c, c), axis=-1).reshape(-1, 2)  # (cells^2, 2) x, y
 
-    def _undistort(self, px: np.ndarray) -> np.ndarray:
-        """Distorted pixels (m, 2) -> ideal pixels (m, 2)."""
-        crit = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 20, 1e-9)
-        return cv2.undistortPoints(px.reshape(-1, 1, 2), self._K, self._dist, P=self._K,
-                                   criteria=crit).reshape(-1, 2)
-
     def _distort(self, ideal: np.ndarray) -> np.ndarray:
         norm = np.c_[ideal, np.ones(len(ideal))] @ self._Kinv.T
         px, _ = cv2.projectPoints(norm, np.zeros(3), np.zeros(3), self._K, self._dist)
@@ -83,7 +77,7 @@ class MarkerRefiner:
         s_edge = self._s[0] + (k + 0.5 + offset) * PROFILE_STEP_PX
         strong = (g_max / PROFILE_STEP_PX >= MIN_STEP_GREY) & (k > 0) & (k < grad.shape[-1] - 1)
         pts = base + s_edge[..., None] * normal[:, :, None, :]  # (m, 4, E, 2) distorted
-        ideal = self._undistort(pts.reshape(-1, 2)).reshape(pts.shape)
+        ideal = self.mapping.undistort_fast(pts.reshape(-1, 2)).reshape(pts.shape)
         # Total least squares line per edge, weights 0 for weak points.
         w = strong.astype(np.float64)
         wsum = np.maximum(w.sum(axis=-1), 1e-9)
