@@ -58,10 +58,17 @@ class CameraModel:
     def from_config(cls, config: Mapping[str, Any] | None = None) -> "CameraModel":
         """Build from a mapping (e.g. a TOML table); missing keys take DEFAULTS."""
         cfg = dict(DEFAULTS)
-        for key, value in (config or {}).items():
+        given = dict(config or {})
+        for key in given:
             if key not in DEFAULTS:
                 raise CameraConfigError(f"camera.{key}: unknown key (known: {sorted(DEFAULTS)})")
-            cfg[key] = value
+        # Another resolution of the same lens: scale the default intrinsics with the width.
+        scale = float(given.get("width", DEFAULTS["width"])) / DEFAULTS["width"]
+        for key in ("fx", "fy"):
+            cfg[key] = DEFAULTS[key] * scale
+        cfg["cx"] = (float(given.get("width", DEFAULTS["width"])) - 1) / 2 + 4.0 * scale
+        cfg["cy"] = (float(given.get("height", DEFAULTS["height"])) - 1) / 2 - 1.5 * scale
+        cfg.update(given)
         try:
             width, height = int(cfg["width"]), int(cfg["height"])
             fx, fy, cx, cy = (float(cfg[k]) for k in ("fx", "fy", "cx", "cy"))
