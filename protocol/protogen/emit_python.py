@@ -287,7 +287,11 @@ class StreamDecoder:
         self._overflow = False  # the frame being received is already too long
 
     def feed(self, data) -> list[Frame]:
+        """Take the next received bytes (any length, cut anywhere); return the frames they
+        complete. Rejected frames are only counted, in `.rejected`."""
         if data.__class__ is not bytes:
+            if isinstance(data, (int, str)):  # bytes(5) would be five zero bytes
+                raise TypeError(f"StreamDecoder.feed() takes bytes-like data, got {type(data).__name__}")
             data = bytes(data)
         if self._tail:
             data = self._tail + data

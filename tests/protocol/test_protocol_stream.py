@@ -185,3 +185,15 @@ def test_decode_frame_matches_the_reference_on_any_bytes(seg, flip):
         assert exc.reason.name == want[0]
     else:
         assert want[0] == "FRAME" and (frame.msg.MSG_ID, frame.seq) == (want[1], want[2])
+
+
+def test_feed_refuses_an_int_or_str_instead_of_reading_it_as_zeros():
+    dec = P.StreamDecoder()
+    for bad in (5, "abc"):
+        try:
+            dec.feed(bad)
+        except TypeError as exc:
+            assert "bytes-like" in str(exc)
+        else:
+            raise AssertionError(f"feed({bad!r}) was accepted")
+    assert dec.rejected == dict.fromkeys(P.Reject, 0)
