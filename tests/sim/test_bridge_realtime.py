@@ -16,13 +16,17 @@ def test_robot_over_socket_url_handshakes_and_drives(robot):
             port = serial.serial_for_url(bridge.urls()[0], timeout=0.05)
             port.write(P.encode(P.Hello(P.FINGERPRINT)))
             decoder, frames = P.StreamDecoder(), []
-            t_end = time.monotonic() + 1.5
+            # Stream at ~30 Hz until the robot is at speed; the deadline only guards a hang
+            # (a loaded machine slows the wall clock's share of the simulation, not its result).
+            t_end, sim_start = time.monotonic() + 20.0, world.now()
             while time.monotonic() < t_end:
                 port.write(P.encode(P.Setpoint(6.0, 6.0)))
                 frames += decoder.feed(port.read(4096))
+                with world.lock:
+                    speeds, sim_t = world.wheel_speeds(), world.now()
+                if sim_t - sim_start > 1.5 and any(isinstance(f.msg, P.Telemetry) for f in frames):
+                    break
                 time.sleep(1 / 30)
-            with world.lock:
-                speeds = world.wheel_speeds()
             port.close()
         finally:
             bridge.stop()
