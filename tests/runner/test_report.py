@@ -75,3 +75,14 @@ def test_topdown_video_has_the_frames(tmp_path):
     while cap.read()[0]:
         count += 1
     assert count == 20
+
+
+def test_a_log_torn_by_a_crash_reads_back_whole_frames(tmp_path):
+    """A process killed mid-write leaves a partial row; the reader keeps whole frames."""
+    write_synthetic_run(tmp_path, "torn", np.array([0.01, 0.02, 0.03]))
+    path = tmp_path / "torn.csv"
+    text = path.read_text()
+    path.write_text(text + text.splitlines()[1] + "\n" + text.splitlines()[2][:17])
+    run = read_run(tmp_path, "torn")
+    assert run.table.shape[:2] == (40, 3)
+    assert np.isfinite(run.t).all()

@@ -118,6 +118,7 @@ class Experiment:
         result = RunResult(self.cfg.name)
         seen_before = np.ones(n, bool)
         t, t_start = 0.0, self.time_origin
+        self._t_start = t_start
         period = 1.0 / cfg.camera.fps
         try:
             while True:
@@ -128,6 +129,7 @@ class Experiment:
                 stamp, observation = ((item.timestamp_s, item) if hasattr(item, "timestamp_s")
                                       else item)
                 t_start = stamp if t_start is None else t_start
+                self._t_start = t_start
                 t = float(stamp - t_start)
                 if t > cfg.duration_s + 0.5 * period:
                     break
@@ -195,6 +197,10 @@ class Experiment:
         self.log.event(t, kind, robot, **detail)
 
     def _link_event(self, result: RunResult, t: float, change) -> None:
+        # The link's clock is the frame source's (world time, or monotonic with a camera):
+        # log the change when it happened, not when the loop noticed it.
+        if self._t_start is not None and np.isfinite(change.time_s):
+            t = float(change.time_s - self._t_start)
         result.link_events += 1
         self._event(result, t, f"link_{change.new}", robot=change.link,
                     detail=change.reason, previous=str(change.old),

@@ -156,13 +156,16 @@ def read_run(dir_or_csv: str | Path, run_name: str | None = None) -> RunData:
         raise LogError(f"run {name!r}: {csv_path} or {meta_path} is missing")
     meta = json.loads(meta_path.read_text())
     robots = list(meta.get("robots", []))
-    with open(csv_path) as f:
-        header = f.readline().strip().split(",")
-        if tuple(header) != COLUMNS:
-            raise LogError(f"{csv_path}: unexpected columns {header[:5]}...")
-        flat = np.loadtxt(f, delimiter=",", ndmin=2) if f.readable() else np.empty((0, 0))
+    text = csv_path.read_text()
+    header, _, body = text.partition("\n")
+    if tuple(header.split(",")) != COLUMNS:
+        raise LogError(f"{csv_path}: unexpected columns {header.split(',')[:5]}...")
+    lines = body.split("\n")
+    lines.pop()                 # the text after the last newline: empty, or a torn row
+    flat = (np.loadtxt(lines, delimiter=",", ndmin=2) if lines
+            else np.empty((0, len(COLUMNS))))
     n = len(robots) or (int(flat[:, _INDEX["robot"]].max()) + 1 if flat.size else 0)
-    frames = flat.shape[0] // n if n else 0
+    frames = flat.shape[0] // n if n else 0     # a frame cut short by a crash is left out
     table = flat[: frames * n].reshape(frames, n, len(COLUMNS)) if n else np.empty((0, 0, len(COLUMNS)))
     events_path = csv_path.with_name(f"{name}.events.jsonl")
     events = [json.loads(line) for line in _lines(events_path)]
