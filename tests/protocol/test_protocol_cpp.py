@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from conftest import BUILD, CPP_DIR, HEADER_DIR, STRICT, build, cpp_available
+from protocol_support import BUILD, CPP_DIR, HEADER_DIR, STRICT, build, cpp_available
 
 
 @pytest.mark.parametrize("compiler", ["g++", "clang++-14"])

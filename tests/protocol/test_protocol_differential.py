@@ -9,7 +9,7 @@ from pathlib import Path
 
 from hypothesis import given, settings, strategies as st
 
-from conftest import frames, python_verdicts, reference_verdicts
+from protocol_support import frames, python_verdicts, reference_verdicts
 from mitotiani import protocol as P
 
 

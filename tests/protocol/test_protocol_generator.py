@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import PROTOCOL_DIR, ROOT
+from protocol_support import PROTOCOL_DIR, ROOT
 from mitotiani import protocol as P
 
 sys.path.insert(0, str(PROTOCOL_DIR))

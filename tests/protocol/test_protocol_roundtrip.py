@@ -10,7 +10,7 @@ import struct
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from conftest import close, frames, messages_of
+from protocol_support import close, frames, messages_of
 from mitotiani import protocol as P
 
 

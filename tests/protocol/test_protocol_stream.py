@@ -7,7 +7,7 @@ import random
 
 from hypothesis import given, settings, strategies as st
 
-from conftest import SIZES, frames, python_verdicts, reference, reference_verdicts
+from protocol_support import SIZES, frames, python_verdicts, reference, reference_verdicts
 from mitotiani import protocol as P
 
 

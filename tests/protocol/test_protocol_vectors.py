@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import load_vectors, python_verdicts
+from protocol_support import load_vectors, python_verdicts
 from mitotiani import protocol as P
 
 VECTORS = load_vectors()
