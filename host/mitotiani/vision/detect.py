@@ -51,7 +51,7 @@ class MarkerDetector:
         self._rate_for = 0
 
     @staticmethod
-    def _grey(image: np.ndarray) -> np.ndarray:
+    def grey(image: np.ndarray) -> np.ndarray:
         if image.ndim == 3:
             return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         return image
@@ -70,14 +70,14 @@ class MarkerDetector:
                 np.asarray(ids, int).reshape(-1))
 
     def detect(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._run(self._grey(image))
+        return self._run(self.grey(image))
 
     def detect_in(self, image: np.ndarray, rois: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Search only the rectangles rois (m, 4) = x0, y0, x1, y1 (clipped to the frame).
         The crops are tiled into one mosaic and detected in ONE call: a call on a small
         image costs ~0.1 ms of fixed overhead, which would dominate with many robots.
         A marker seen by several overlapping rectangles is returned once."""
-        grey = self._grey(image)
+        grey = self.grey(image)
         h, w = grey.shape[:2]
         boxes = np.asarray(rois, int).reshape(-1, 4).copy()
         boxes[:, [0, 2]] = np.clip(boxes[:, [0, 2]], 0, w)

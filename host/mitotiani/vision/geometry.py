@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 
 from .errors import VisionError
+from .sampling import bilinear
 
 _UNDISTORT = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-10)
 
@@ -126,18 +127,16 @@ class PlaneMapping:
     def undistort_fast(self, pixels: np.ndarray) -> np.ndarray:
         """Distorted pixels (n, 2) -> ideal pixels (same K), by bilinear lookup in a map
         computed once (~0.3 s): the lens is smooth, so the lookup is within ~1e-4 px of
-        the iterative solution and ~20x cheaper for many points."""
+        the iterative solution and much cheaper for many points."""
         if not hasattr(self, "_ideal_map"):
             w, h = self.intrinsics.width, self.intrinsics.height
             u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
             grid = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
             ideal = cv2.undistortPoints(grid, self.intrinsics.K, self.intrinsics.dist,
                                         P=self.intrinsics.K, criteria=_UNDISTORT)
-            self._ideal_map = ideal.reshape(h, w, 2).astype(np.float32)
-        px = np.asarray(pixels, np.float32).reshape(1, -1, 2)
-        out = cv2.remap(self._ideal_map, px[..., 0], px[..., 1], cv2.INTER_LINEAR,
-                        borderMode=cv2.BORDER_REPLICATE)
-        return out.reshape(-1, 2).astype(np.float64)
+            self._ideal_map = ideal.reshape(h, w, 2)
+        px = np.asarray(pixels, np.float64).reshape(-1, 2)
+        return bilinear(self._ideal_map, px[:, 0], px[:, 1])
 
     def to_plane(self, pixels: np.ndarray, z: float | np.ndarray) -> np.ndarray:
         """Distorted pixels (n, 2) -> world (x, y) (n, 2) on the plane(s) z."""

@@ -112,7 +112,7 @@ class Localizer:
             search = tracked.copy()
             if s.refine:
                 # Markers seen last frame: refine from the prediction, no detection.
-                grey = self.detector._grey(frame.image)
+                grey = self.detector.grey(frame.image)
                 which = np.flatnonzero(self.tracker.missed == 0)
                 ref, ok = self.refiner.refine(grey, self._predicted_corners(t, which), which)
                 if ok.any():
