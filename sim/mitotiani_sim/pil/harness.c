@@ -24,6 +24,7 @@
 #include <string.h>
 
 #include <avr_eeprom.h>
+#include <avr_extint.h>
 #include <avr_ioport.h>
 #include <avr_timer.h>
 #include <avr_uart.h>
@@ -157,6 +158,13 @@ static void complete_timer1_modes(avr_t* avr) {
 static void attach(mt_pil* p) {
   avr_t* avr = p->avr;
   avr->sleep = no_sleep;
+  /* simavr's "strict" low-level INT0/INT1 starts a poll on every cycle when a pin goes
+   * low in the reset mode (ISC = 00, level) and keeps polling while it stays low, even
+   * after the firmware selects "any change": a 5x slower emulation with encoders
+   * sitting at A = B = 0, and no interrupt more or less (checked by counting vectors).
+   * The firmware uses no level-triggered interrupt. */
+  avr_extint_set_strict_lvl_trig(avr, 0, 0);
+  avr_extint_set_strict_lvl_trig(avr, 1, 0);
   uint32_t flags = 0;
   avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
   flags &= ~(uint32_t)(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
