@@ -96,6 +96,7 @@ class Experiment:
 
     def __init__(self, cfg: ExperimentConfig, source: FrameSource, observe: Observer,
                  links: LinkManager, log: RunLog, *, on_frame: FrameHook | None = None,
+                 on_event: Callable[[dict], None] | None = None,
                  progress: Callable[[float], None] | None = None,
                  after_stop: Callable[[], None] | None = None, lockstep: bool = True,
                  time_origin: float | None = None):
@@ -105,6 +106,7 @@ class Experiment:
         self.links = links
         self.log = log
         self.on_frame = on_frame
+        self.on_event = on_event          # e.g. tell the operator at once
         self.progress = progress
         self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
@@ -194,6 +196,8 @@ class Experiment:
                **detail: Any) -> None:
         record = {"t": t, "kind": kind, "robot": robot, **detail}
         result.events.append(record)
+        if self.on_event is not None:
+            self.on_event(record)
         self.log.event(t, kind, robot, **detail)
 
     def _link_event(self, result: RunResult, t: float, change) -> None:

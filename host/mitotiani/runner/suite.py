@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -26,6 +27,9 @@ from mitotiani.runner.progress import Progress
 from mitotiani.runner.starts import random_starts
 
 VIDEO_SECONDS = 10.0
+# Events worth telling the operator while the run goes on (the log has every event).
+NOTABLE = {"marker_lost", "marker_found", "link_lost", "link_reconnecting", "link_failed",
+           "interrupted", "source_ended"}
 
 
 @dataclass
@@ -89,6 +93,24 @@ class _VideoHook:
         return True
 
 
+class _Teller:
+    """Prints notable events on stderr; a link coming back only after it was lost."""
+
+    def __init__(self):
+        self.lost: set[str] = set()
+
+    def __call__(self, event: dict) -> None:
+        kind, robot = event["kind"], event.get("robot")
+        if kind == "link_lost":
+            self.lost.add(robot)
+        back = kind == "link_ready" and robot in self.lost
+        if kind in NOTABLE or back:
+            self.lost.discard(robot if back else None)
+            who = f" {robot}" if robot else ""
+            print(f"\n  t = {event['t']:.2f} s{who}: {kind} {event.get('detail') or ''}",
+                  file=sys.stderr)
+
+
 def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, *,
             video: Path | None = None, show_progress: bool = True,
             label: str = "") -> RunResult:
@@ -101,6 +123,7 @@ def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, 
             log.write_meta(run_meta(run, starts, session.mode))
             exp = Experiment(run, session.source, session.observe, session.links, log,
                              on_frame=hook, progress=progress.update,
+                             on_event=_Teller() if show_progress else None,
                              after_stop=session.after_stop, lockstep=session.lockstep,
                              time_origin=session.time_origin)
             result = exp.run()
