@@ -1,6 +1,7 @@
 // Checks the generated C++ protocol against the shared vectors (protocol/cpp/vectors.inc,
 // generated from the same data as protocol/vectors.json): exact encoded bytes, decoded
-// values, re-encoding, stream verdicts of malformed input, COBS and CRC catalogue values.
+// values, re-encoding, values each encoder must refuse, stream verdicts of malformed input,
+// COBS and CRC catalogue values.
 // Exit code 0 when everything matches; each mismatch is printed.
 #include <math.h>
 #include <stdio.h>
@@ -36,6 +37,20 @@ class Checker {
       return fail(name, "re-encoding the decoded message changed the bytes");
     }
     return true;
+  }
+
+  template <class M>
+  void refused(const char* name, const M& m, int index) {
+    uint8_t out[kMaxWireSize];
+    ++checks;
+    if (first_bad_field(m) != index) {
+      printf("FAIL %s: first_bad_field() = %d, want %d\n", name, first_bad_field(m), index);
+      ++failures;
+    }
+    if (encode(m, 0, out, sizeof out) != 0) {
+      printf("FAIL %s: an out-of-range value was encoded\n", name);
+      ++failures;
+    }
   }
 
   void same(const char* name, double got, double want, double tol) {
@@ -107,22 +122,6 @@ int main() {
   ++c.checks;
   if (crc16(check, sizeof check) != 0x29B1) {
     printf("FAIL crc16(\"123456789\") = 0x%04X, want 0x29B1\n", crc16(check, sizeof check));
-    ++c.failures;
-  }
-  // Out of range and NaN must refuse to encode, never wrap.
-  uint8_t out[kMaxWireSize];
-  Setpoint bad{};
-  bad.left = 40.0f;
-  ++c.checks;
-  if (encode(bad, 0, out, sizeof out) != 0 || first_bad_field(bad) != 0) {
-    printf("FAIL out-of-range setpoint was encoded\n");
-    ++c.failures;
-  }
-  bad.left = 0.0f;
-  bad.right = NAN;
-  ++c.checks;
-  if (encode(bad, 0, out, sizeof out) != 0 || first_bad_field(bad) != 1) {
-    printf("FAIL NaN setpoint was encoded\n");
     ++c.failures;
   }
   printf("%d checks, %d failures\n", c.checks, c.failures);

@@ -737,6 +737,583 @@ void run_vectors(Checker& c) {
       c.same("pong#4_random.uptime_ms", d.uptime_ms, m.uptime_ms, 0.0);
     }
   }
+  {  // identity.accepted_above
+    Identity m{};
+    m.robot_id = 47;
+    m.fw_major = 156;
+    m.fw_minor = 175;
+    m.fw_patch = 37;
+    m.fingerprint = 3785977670UL;
+    m.accepted = 2;
+    c.refused("identity.accepted_above", m, 5);
+  }
+  {  // setpoint.left_below
+    Setpoint m{};
+    m.left = -32.001f;
+    m.right = 30.862f;
+    c.refused("setpoint.left_below", m, 0);
+  }
+  {  // setpoint.left_above
+    Setpoint m{};
+    m.left = 32.001f;
+    m.right = 12.915f;
+    c.refused("setpoint.left_above", m, 0);
+  }
+  {  // setpoint.left_nan
+    Setpoint m{};
+    m.left = NAN;
+    m.right = -12.382f;
+    c.refused("setpoint.left_nan", m, 0);
+  }
+  {  // setpoint.right_below
+    Setpoint m{};
+    m.left = 21.489f;
+    m.right = -32.001f;
+    c.refused("setpoint.right_below", m, 1);
+  }
+  {  // setpoint.right_above
+    Setpoint m{};
+    m.left = -28.002f;
+    m.right = 32.001f;
+    c.refused("setpoint.right_above", m, 1);
+  }
+  {  // setpoint.right_nan
+    Setpoint m{};
+    m.left = 3.949f;
+    m.right = NAN;
+    c.refused("setpoint.right_nan", m, 1);
+  }
+  {  // config.kp_below
+    Config m{};
+    m.kp = -0.01f;
+    m.ki = 11.403763771057129f;
+    m.kd = 0.6162110567092896f;
+    m.kff = 0.9215682148933411f;
+    m.max_wheel_speed = 1.189f;
+    m.max_wheel_accel = 1696.9f;
+    m.watchdog_ms = 3383;
+    m.telemetry_hz = 11;
+    c.refused("config.kp_below", m, 0);
+  }
+  {  // config.kp_above
+    Config m{};
+    m.kp = 10.01f;
+    m.ki = 17.024940490722656f;
+    m.kd = 0.18697792291641235f;
+    m.kff = 0.6728127598762512f;
+    m.max_wheel_speed = 28.878f;
+    m.max_wheel_accel = 1713.0f;
+    m.watchdog_ms = 556;
+    m.telemetry_hz = 48;
+    c.refused("config.kp_above", m, 0);
+  }
+  {  // config.kp_nan
+    Config m{};
+    m.kp = NAN;
+    m.ki = 21.599058151245117f;
+    m.kd = 0.19923903048038483f;
+    m.kff = 0.6357842683792114f;
+    m.max_wheel_speed = 10.391f;
+    m.max_wheel_accel = 1485.5f;
+    m.watchdog_ms = 1811;
+    m.telemetry_hz = 11;
+    c.refused("config.kp_nan", m, 0);
+  }
+  {  // config.ki_below
+    Config m{};
+    m.kp = 8.391040802001953f;
+    m.ki = -0.1f;
+    m.kd = 0.9128401875495911f;
+    m.kff = 0.9582257270812988f;
+    m.max_wheel_speed = 12.494f;
+    m.max_wheel_accel = 681.4f;
+    m.watchdog_ms = 2804;
+    m.telemetry_hz = 39;
+    c.refused("config.ki_below", m, 1);
+  }
+  {  // config.ki_above
+    Config m{};
+    m.kp = 1.7364997863769531f;
+    m.ki = 100.1f;
+    m.kd = 0.7016633749008179f;
+    m.kff = 0.40379589796066284f;
+    m.max_wheel_speed = 25.002f;
+    m.max_wheel_accel = 408.4f;
+    m.watchdog_ms = 4489;
+    m.telemetry_hz = 16;
+    c.refused("config.ki_above", m, 1);
+  }
+  {  // config.ki_nan
+    Config m{};
+    m.kp = 7.3491387367248535f;
+    m.ki = NAN;
+    m.kd = 0.3499433994293213f;
+    m.kff = 0.7382766604423523f;
+    m.max_wheel_speed = 1.996f;
+    m.max_wheel_accel = 677.1f;
+    m.watchdog_ms = 4449;
+    m.telemetry_hz = 21;
+    c.refused("config.ki_nan", m, 1);
+  }
+  {  // config.kd_below
+    Config m{};
+    m.kp = 1.7428240776062012f;
+    m.ki = 65.15973663330078f;
+    m.kd = -0.001f;
+    m.kff = 0.5097976326942444f;
+    m.max_wheel_speed = 12.04f;
+    m.max_wheel_accel = 865.3f;
+    m.watchdog_ms = 4886;
+    m.telemetry_hz = 40;
+    c.refused("config.kd_below", m, 2);
+  }
+  {  // config.kd_above
+    Config m{};
+    m.kp = 2.6174561977386475f;
+    m.ki = 22.917720794677734f;
+    m.kd = 1.001f;
+    m.kff = 0.586395800113678f;
+    m.max_wheel_speed = 25.967f;
+    m.max_wheel_accel = 297.9f;
+    m.watchdog_ms = 2952;
+    m.telemetry_hz = 41;
+    c.refused("config.kd_above", m, 2);
+  }
+  {  // config.kd_nan
+    Config m{};
+    m.kp = 6.067062854766846f;
+    m.ki = 25.42218589782715f;
+    m.kd = NAN;
+    m.kff = 0.3995584547519684f;
+    m.max_wheel_speed = 23.671f;
+    m.max_wheel_accel = 1353.6f;
+    m.watchdog_ms = 1474;
+    m.telemetry_hz = 30;
+    c.refused("config.kd_nan", m, 2);
+  }
+  {  // config.kff_below
+    Config m{};
+    m.kp = 1.102388858795166f;
+    m.ki = 42.93901443481445f;
+    m.kd = 0.04415498301386833f;
+    m.kff = -0.001f;
+    m.max_wheel_speed = 24.325f;
+    m.max_wheel_accel = 1263.3f;
+    m.watchdog_ms = 1338;
+    m.telemetry_hz = 10;
+    c.refused("config.kff_below", m, 3);
+  }
+  {  // config.kff_above
+    Config m{};
+    m.kp = 2.76486873626709f;
+    m.ki = 45.50856018066406f;
+    m.kd = 0.442229300737381f;
+    m.kff = 1.001f;
+    m.max_wheel_speed = 9.049f;
+    m.max_wheel_accel = 996.1f;
+    m.watchdog_ms = 2150;
+    m.telemetry_hz = 23;
+    c.refused("config.kff_above", m, 3);
+  }
+  {  // config.kff_nan
+    Config m{};
+    m.kp = 5.976387023925781f;
+    m.ki = 43.432884216308594f;
+    m.kd = 0.8824275732040405f;
+    m.kff = NAN;
+    m.max_wheel_speed = 8.667f;
+    m.max_wheel_accel = 1399.4f;
+    m.watchdog_ms = 1370;
+    m.telemetry_hz = 34;
+    c.refused("config.kff_nan", m, 3);
+  }
+  {  // config.max_wheel_speed_below
+    Config m{};
+    m.kp = 1.6813172101974487f;
+    m.ki = 19.008342742919922f;
+    m.kd = 0.5386374592781067f;
+    m.kff = 0.6792700290679932f;
+    m.max_wheel_speed = 0.099f;
+    m.max_wheel_accel = 809.9f;
+    m.watchdog_ms = 2090;
+    m.telemetry_hz = 46;
+    c.refused("config.max_wheel_speed_below", m, 4);
+  }
+  {  // config.max_wheel_speed_above
+    Config m{};
+    m.kp = 5.581159591674805f;
+    m.ki = 21.296875f;
+    m.kd = 0.2301897406578064f;
+    m.kff = 0.1892518401145935f;
+    m.max_wheel_speed = 32.001f;
+    m.max_wheel_accel = 654.3f;
+    m.watchdog_ms = 1351;
+    m.telemetry_hz = 27;
+    c.refused("config.max_wheel_speed_above", m, 4);
+  }
+  {  // config.max_wheel_speed_nan
+    Config m{};
+    m.kp = 4.793937683105469f;
+    m.ki = 27.563573837280273f;
+    m.kd = 0.5371721982955933f;
+    m.kff = 0.6425525546073914f;
+    m.max_wheel_speed = NAN;
+    m.max_wheel_accel = 1684.9f;
+    m.watchdog_ms = 2120;
+    m.telemetry_hz = 12;
+    c.refused("config.max_wheel_speed_nan", m, 4);
+  }
+  {  // config.max_wheel_accel_below
+    Config m{};
+    m.kp = 4.577710151672363f;
+    m.ki = 3.1710450649261475f;
+    m.kd = 0.6084980368614197f;
+    m.kff = 0.6633771061897278f;
+    m.max_wheel_speed = 21.313f;
+    m.max_wheel_accel = 0.9f;
+    m.watchdog_ms = 3475;
+    m.telemetry_hz = 6;
+    c.refused("config.max_wheel_accel_below", m, 5);
+  }
+  {  // config.max_wheel_accel_above
+    Config m{};
+    m.kp = 9.855363845825195f;
+    m.ki = 75.01548767089844f;
+    m.kd = 0.014054153114557266f;
+    m.kff = 0.5553624033927917f;
+    m.max_wheel_speed = 22.934f;
+    m.max_wheel_accel = 2000.1f;
+    m.watchdog_ms = 1158;
+    m.telemetry_hz = 22;
+    c.refused("config.max_wheel_accel_above", m, 5);
+  }
+  {  // config.max_wheel_accel_nan
+    Config m{};
+    m.kp = 6.293944358825684f;
+    m.ki = 74.48171997070312f;
+    m.kd = 0.35480597615242004f;
+    m.kff = 0.35201016068458557f;
+    m.max_wheel_speed = 5.02f;
+    m.max_wheel_accel = NAN;
+    m.watchdog_ms = 4834;
+    m.telemetry_hz = 41;
+    c.refused("config.max_wheel_accel_nan", m, 5);
+  }
+  {  // config.watchdog_ms_below
+    Config m{};
+    m.kp = 6.460513591766357f;
+    m.ki = 79.01543426513672f;
+    m.kd = 0.449443519115448f;
+    m.kff = 0.31365570425987244f;
+    m.max_wheel_speed = 21.962f;
+    m.max_wheel_accel = 1607.6f;
+    m.watchdog_ms = 49;
+    m.telemetry_hz = 3;
+    c.refused("config.watchdog_ms_below", m, 6);
+  }
+  {  // config.watchdog_ms_above
+    Config m{};
+    m.kp = 8.99649429321289f;
+    m.ki = 57.6419792175293f;
+    m.kd = 0.7268475890159607f;
+    m.kff = 0.3957299292087555f;
+    m.max_wheel_speed = 25.602f;
+    m.max_wheel_accel = 1787.6f;
+    m.watchdog_ms = 5001;
+    m.telemetry_hz = 35;
+    c.refused("config.watchdog_ms_above", m, 6);
+  }
+  {  // config.telemetry_hz_above
+    Config m{};
+    m.kp = 1.0341156721115112f;
+    m.ki = 13.36618423461914f;
+    m.kd = 0.7519842386245728f;
+    m.kff = 0.4258376359939575f;
+    m.max_wheel_speed = 24.896f;
+    m.max_wheel_accel = 1000.2f;
+    m.watchdog_ms = 176;
+    m.telemetry_hz = 51;
+    c.refused("config.telemetry_hz_above", m, 7);
+  }
+  {  // config_reply.result_above
+    ConfigReply m{};
+    m.result = static_cast<ConfigResult>(4);
+    m.field_index = 45;
+    c.refused("config_reply.result_above", m, 0);
+  }
+  {  // telemetry.speed_left_below
+    Telemetry m{};
+    m.uptime_ms = 3668236370UL;
+    m.enc_left = static_cast<int32_t>(2030682936LL);
+    m.enc_right = static_cast<int32_t>(-958624993LL);
+    m.speed_left = -32.768f;
+    m.speed_right = 13.373f;
+    m.duty_left = 0.355f;
+    m.duty_right = 0.137f;
+    m.status = 45;
+    m.last_setpoint_seq = 88;
+    m.rx_bad_cobs = 58954;
+    m.rx_bad_length = 33726;
+    m.rx_bad_crc = 8398;
+    m.rx_unknown_id = 27009;
+    m.rx_bad_version = 12318;
+    m.loop_overruns = 53525;
+    m.battery_mv = 48057;
+    m.stack_free = 63467;
+    c.refused("telemetry.speed_left_below", m, 3);
+  }
+  {  // telemetry.speed_left_above
+    Telemetry m{};
+    m.uptime_ms = 3756460688UL;
+    m.enc_left = static_cast<int32_t>(-1272262321LL);
+    m.enc_right = static_cast<int32_t>(-1937841782LL);
+    m.speed_left = 32.768f;
+    m.speed_right = -19.375f;
+    m.duty_left = 0.8563f;
+    m.duty_right = 0.8208f;
+    m.status = 372;
+    m.last_setpoint_seq = 155;
+    m.rx_bad_cobs = 18201;
+    m.rx_bad_length = 55698;
+    m.rx_bad_crc = 59588;
+    m.rx_unknown_id = 36280;
+    m.rx_bad_version = 10976;
+    m.loop_overruns = 35928;
+    m.battery_mv = 59837;
+    m.stack_free = 59020;
+    c.refused("telemetry.speed_left_above", m, 3);
+  }
+  {  // telemetry.speed_left_nan
+    Telemetry m{};
+    m.uptime_ms = 2519189876UL;
+    m.enc_left = static_cast<int32_t>(1798743586LL);
+    m.enc_right = static_cast<int32_t>(-1273612735LL);
+    m.speed_left = NAN;
+    m.speed_right = -19.414f;
+    m.duty_left = -0.1007f;
+    m.duty_right = -0.6713f;
+    m.status = 283;
+    m.last_setpoint_seq = 33;
+    m.rx_bad_cobs = 63596;
+    m.rx_bad_length = 45176;
+    m.rx_bad_crc = 34301;
+    m.rx_unknown_id = 48074;
+    m.rx_bad_version = 32998;
+    m.loop_overruns = 38794;
+    m.battery_mv = 28041;
+    m.stack_free = 8101;
+    c.refused("telemetry.speed_left_nan", m, 3);
+  }
+  {  // telemetry.speed_right_below
+    Telemetry m{};
+    m.uptime_ms = 3005078475UL;
+    m.enc_left = static_cast<int32_t>(1074502658LL);
+    m.enc_right = static_cast<int32_t>(204464970LL);
+    m.speed_left = 20.77f;
+    m.speed_right = -32.768f;
+    m.duty_left = 0.2891f;
+    m.duty_right = 0.5759f;
+    m.status = 263;
+    m.last_setpoint_seq = 114;
+    m.rx_bad_cobs = 18270;
+    m.rx_bad_length = 60556;
+    m.rx_bad_crc = 31566;
+    m.rx_unknown_id = 48023;
+    m.rx_bad_version = 397;
+    m.loop_overruns = 23148;
+    m.battery_mv = 7281;
+    m.stack_free = 8402;
+    c.refused("telemetry.speed_right_below", m, 4);
+  }
+  {  // telemetry.speed_right_above
+    Telemetry m{};
+    m.uptime_ms = 2587773187UL;
+    m.enc_left = static_cast<int32_t>(-2071674596LL);
+    m.enc_right = static_cast<int32_t>(-1285537166LL);
+    m.speed_left = -31.454f;
+    m.speed_right = 32.768f;
+    m.duty_left = 0.161f;
+    m.duty_right = 0.5103f;
+    m.status = 300;
+    m.last_setpoint_seq = 2;
+    m.rx_bad_cobs = 15150;
+    m.rx_bad_length = 16889;
+    m.rx_bad_crc = 59967;
+    m.rx_unknown_id = 46924;
+    m.rx_bad_version = 63214;
+    m.loop_overruns = 12251;
+    m.battery_mv = 14374;
+    m.stack_free = 9330;
+    c.refused("telemetry.speed_right_above", m, 4);
+  }
+  {  // telemetry.speed_right_nan
+    Telemetry m{};
+    m.uptime_ms = 2438329369UL;
+    m.enc_left = static_cast<int32_t>(-512920782LL);
+    m.enc_right = static_cast<int32_t>(-1313375533LL);
+    m.speed_left = 4.16f;
+    m.speed_right = NAN;
+    m.duty_left = 0.2358f;
+    m.duty_right = 0.6359f;
+    m.status = 185;
+    m.last_setpoint_seq = 98;
+    m.rx_bad_cobs = 44335;
+    m.rx_bad_length = 21107;
+    m.rx_bad_crc = 15089;
+    m.rx_unknown_id = 64111;
+    m.rx_bad_version = 50290;
+    m.loop_overruns = 21445;
+    m.battery_mv = 58175;
+    m.stack_free = 51689;
+    c.refused("telemetry.speed_right_nan", m, 4);
+  }
+  {  // telemetry.duty_left_below
+    Telemetry m{};
+    m.uptime_ms = 105851158UL;
+    m.enc_left = static_cast<int32_t>(-214038263LL);
+    m.enc_right = static_cast<int32_t>(556306806LL);
+    m.speed_left = -27.925f;
+    m.speed_right = 25.228f;
+    m.duty_left = -1.0001f;
+    m.duty_right = -0.8239f;
+    m.status = 111;
+    m.last_setpoint_seq = 27;
+    m.rx_bad_cobs = 21576;
+    m.rx_bad_length = 31288;
+    m.rx_bad_crc = 4814;
+    m.rx_unknown_id = 23157;
+    m.rx_bad_version = 2693;
+    m.loop_overruns = 56164;
+    m.battery_mv = 60798;
+    m.stack_free = 52490;
+    c.refused("telemetry.duty_left_below", m, 5);
+  }
+  {  // telemetry.duty_left_above
+    Telemetry m{};
+    m.uptime_ms = 388137382UL;
+    m.enc_left = static_cast<int32_t>(1862135056LL);
+    m.enc_right = static_cast<int32_t>(-793557006LL);
+    m.speed_left = -27.251f;
+    m.speed_right = -24.822f;
+    m.duty_left = 1.0001f;
+    m.duty_right = -0.0116f;
+    m.status = 406;
+    m.last_setpoint_seq = 85;
+    m.rx_bad_cobs = 36178;
+    m.rx_bad_length = 38723;
+    m.rx_bad_crc = 64730;
+    m.rx_unknown_id = 30142;
+    m.rx_bad_version = 946;
+    m.loop_overruns = 29350;
+    m.battery_mv = 31240;
+    m.stack_free = 8923;
+    c.refused("telemetry.duty_left_above", m, 5);
+  }
+  {  // telemetry.duty_left_nan
+    Telemetry m{};
+    m.uptime_ms = 3322743296UL;
+    m.enc_left = static_cast<int32_t>(1864726270LL);
+    m.enc_right = static_cast<int32_t>(297285557LL);
+    m.speed_left = -23.256f;
+    m.speed_right = 8.098f;
+    m.duty_left = NAN;
+    m.duty_right = 0.198f;
+    m.status = 463;
+    m.last_setpoint_seq = 113;
+    m.rx_bad_cobs = 14459;
+    m.rx_bad_length = 47969;
+    m.rx_bad_crc = 37584;
+    m.rx_unknown_id = 7016;
+    m.rx_bad_version = 38082;
+    m.loop_overruns = 59777;
+    m.battery_mv = 42505;
+    m.stack_free = 49084;
+    c.refused("telemetry.duty_left_nan", m, 5);
+  }
+  {  // telemetry.duty_right_below
+    Telemetry m{};
+    m.uptime_ms = 23941378UL;
+    m.enc_left = static_cast<int32_t>(1179543212LL);
+    m.enc_right = static_cast<int32_t>(-1350576144LL);
+    m.speed_left = 27.733f;
+    m.speed_right = -8.193f;
+    m.duty_left = -0.964f;
+    m.duty_right = -1.0001f;
+    m.status = 109;
+    m.last_setpoint_seq = 180;
+    m.rx_bad_cobs = 19262;
+    m.rx_bad_length = 11691;
+    m.rx_bad_crc = 16987;
+    m.rx_unknown_id = 10555;
+    m.rx_bad_version = 61072;
+    m.loop_overruns = 10063;
+    m.battery_mv = 51391;
+    m.stack_free = 41833;
+    c.refused("telemetry.duty_right_below", m, 6);
+  }
+  {  // telemetry.duty_right_above
+    Telemetry m{};
+    m.uptime_ms = 525268542UL;
+    m.enc_left = static_cast<int32_t>(279573784LL);
+    m.enc_right = static_cast<int32_t>(967275863LL);
+    m.speed_left = 2.638f;
+    m.speed_right = -23.656f;
+    m.duty_left = -0.6331f;
+    m.duty_right = 1.0001f;
+    m.status = 30;
+    m.last_setpoint_seq = 218;
+    m.rx_bad_cobs = 7117;
+    m.rx_bad_length = 8474;
+    m.rx_bad_crc = 50251;
+    m.rx_unknown_id = 40937;
+    m.rx_bad_version = 53466;
+    m.loop_overruns = 18300;
+    m.battery_mv = 59439;
+    m.stack_free = 21617;
+    c.refused("telemetry.duty_right_above", m, 6);
+  }
+  {  // telemetry.duty_right_nan
+    Telemetry m{};
+    m.uptime_ms = 571407930UL;
+    m.enc_left = static_cast<int32_t>(-1620307362LL);
+    m.enc_right = static_cast<int32_t>(-1358997778LL);
+    m.speed_left = 22.099f;
+    m.speed_right = 5.752f;
+    m.duty_left = 0.6394f;
+    m.duty_right = NAN;
+    m.status = 125;
+    m.last_setpoint_seq = 229;
+    m.rx_bad_cobs = 52057;
+    m.rx_bad_length = 65118;
+    m.rx_bad_crc = 7136;
+    m.rx_unknown_id = 47415;
+    m.rx_bad_version = 25144;
+    m.loop_overruns = 38339;
+    m.battery_mv = 64116;
+    m.stack_free = 50969;
+    c.refused("telemetry.duty_right_nan", m, 6);
+  }
+  {  // telemetry.status_above
+    Telemetry m{};
+    m.uptime_ms = 523738733UL;
+    m.enc_left = static_cast<int32_t>(387865289LL);
+    m.enc_right = static_cast<int32_t>(1585963308LL);
+    m.speed_left = 12.454f;
+    m.speed_right = -28.0f;
+    m.duty_left = -0.9895f;
+    m.duty_right = -0.05f;
+    m.status = 512;
+    m.last_setpoint_seq = 191;
+    m.rx_bad_cobs = 10910;
+    m.rx_bad_length = 27262;
+    m.rx_bad_crc = 27009;
+    m.rx_unknown_id = 45332;
+    m.rx_bad_version = 42946;
+    m.loop_overruns = 62791;
+    m.battery_mv = 43910;
+    m.stack_free = 28490;
+    c.refused("telemetry.status_above", m, 7);
+  }
   c.stream("bad_crc", kStream0, 11, kVerdicts0, 1);
   c.stream("bad_crc_in_crc", kStream1, 11, kVerdicts1, 1);
   c.stream("bad_cobs_code_past_end", kStream2, 4, kVerdicts2, 1);

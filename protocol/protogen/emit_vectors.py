@@ -105,6 +105,28 @@ def malformed_vectors(schema: Schema) -> list[dict]:
     return out
 
 
+def out_of_range_vectors(schema: Schema) -> list[dict]:
+    """One message per field and side (just below min, just above max, NaN) that both
+    encoders must refuse; the other fields hold valid values."""
+    rng = random.Random(_SEED + 2)
+    out = []
+    for m in schema.messages:
+        for f in m.fields:
+            tlo, thi = f.type_range
+            if f.is_float:
+                step = f.scale if f.scale is not None else max(1e-3, 1e-3 * (f.hi - f.lo))
+                bad = [("below", f.lo - step), ("above", f.hi + step)]
+                bad += [("nan", "nan")]
+            else:  # a value the C++ integer type can hold
+                bad = ([("below", f.lo - 1)] if f.lo > tlo else []) + ([("above", f.hi + 1)] if f.hi < thi else [])
+            for side, value in bad:
+                fields = {g.name: _value(g, "random", rng) for g in m.fields}
+                fields[f.name] = value
+                out.append({"name": f"{m.name}.{f.name}_{side}", "message": m.name, "field": f.name,
+                            "index": f.index, "fields": fields})
+    return out
+
+
 def cobs_vectors() -> list[dict]:
     cases = [b"", b"\x00", b"\x00\x00", b"\x11\x22\x00\x33", b"\x11\x00", bytes(range(1, 255)),
              bytes(range(1, 256)), bytes(range(0, 256)), bytes([1] * 254) + b"\x00", bytes([7] * 600)]
@@ -121,6 +143,7 @@ def vectors(schema: Schema) -> dict:
         "cobs": cobs_vectors(),
         "valid": valid_vectors(schema),
         "malformed": malformed_vectors(schema),
+        "out_of_range": out_of_range_vectors(schema),
     }
 
 
@@ -135,6 +158,8 @@ def _c_bytes(data: bytes) -> str:
 
 
 def _c_value(f: Field, value, schema: Schema) -> str:
+    if value == "nan":
+        return "NAN"
     if f.enum:
         return f"static_cast<{schema.enums[f.enum].class_name}>({value})"
     if f.is_float:
@@ -181,6 +206,14 @@ def emit_vectors_inc(schema: Schema) -> str:
             else:
                 lines.append(f'      c.same("{vec["name"]}.{f.name}", d.{f.name}, m.{f.name}, {tol!r});')
         lines += ["    }", "  }"]
+    for vec in data["out_of_range"]:
+        m = by_name[vec["message"]]
+        lines.append(f"  {{  // {vec['name']}")
+        lines.append(f"    {m.class_name} m{{}};")
+        for f in m.fields:
+            lines.append(f"    m.{f.name} = {_c_value(f, vec['fields'][f.name], schema)};")
+        lines.append(f'    c.refused("{vec["name"]}", m, {vec["index"]});')
+        lines.append("  }")
     for i, vec in enumerate(data["malformed"]):
         n_stream = len(bytes.fromhex(vec["stream"]))
         lines.append(f'  c.stream("{vec["name"]}", kStream{i}, {n_stream}, kVerdicts{i}, {len(vec["verdicts"])});')

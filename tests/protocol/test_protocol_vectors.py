@@ -1,6 +1,8 @@
 """The Python module against the shared vectors (the C++ side checks the same ones)."""
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from protocol_support import load_vectors, python_verdicts
@@ -54,3 +56,23 @@ def test_cobs_vectors(vec):
 def test_crc_vectors():
     for vec in VECTORS["crc16"]:
         assert P.crc16(bytes.fromhex(vec["data"])) == vec["crc"]
+
+
+@pytest.mark.parametrize("vec", VECTORS["out_of_range"], ids=lambda v: v["name"])
+def test_out_of_range_vector_is_refused(vec):
+    # the C++ test refuses the same messages (encode() returns 0, first_bad_field() = index)
+    cls = P.MESSAGE_BY_NAME[vec["message"]]
+    fields = {k: (math.nan if v == "nan" else v) for k, v in vec["fields"].items()}
+    with pytest.raises(P.EncodeError) as info:
+        P.encode(cls(**fields))
+    assert info.value.field == f"{cls.NAME}.{vec['field']}"
+    assert cls.FIELDS[vec["index"]].name == vec["field"]
+
+
+def test_every_ranged_field_has_out_of_range_vectors():
+    covered = {(v["message"], v["field"]) for v in VECTORS["out_of_range"]}
+    for cls in P.MESSAGES:
+        for spec in cls.FIELDS:
+            full = spec.scale is None and spec.wire_type != "f32" and (spec.min, spec.max) in [
+                (0, 2**8 - 1), (0, 2**16 - 1), (0, 2**32 - 1), (-2**31, 2**31 - 1)]
+            assert full or (cls.NAME, spec.name) in covered, spec.name
