@@ -2,6 +2,7 @@
 marker comments so that the hand-written prose around them survives regeneration."""
 from __future__ import annotations
 
+from .emit_vectors import valid_vectors
 from .schema import HEADER_SIZE, Field, Schema
 
 BEGIN = "<!-- BEGIN GENERATED TABLES (protocol/generate.py; edit protocol/schema.toml instead) -->"
@@ -22,7 +23,12 @@ def _range(f: Field, schema: Schema) -> str:
     return f"{f.lo!r} … {f.hi!r}"
 
 
+def _spaced(hexstr: str) -> str:
+    return " ".join(hexstr[i:i + 2] for i in range(0, len(hexstr), 2))
+
+
 def tables(schema: Schema) -> str:
+    examples = [v for v in valid_vectors(schema) if v["name"].endswith("random") or not v["fields"]]
     out = [f"Schema fingerprint **0x{schema.fingerprint:08X}**, protocol version **{schema.protocol_version}**. "
            f"Longest frame: {schema.max_frame_size} bytes ({schema.max_encoded_size} COBS-encoded, "
            f"{schema.max_encoded_size + 1} on the wire).", "",
@@ -44,6 +50,10 @@ def tables(schema: Schema) -> str:
                        f"| {_range(f, schema)} | {f.doc} |")
         out.append(f"| {HEADER_SIZE + m.payload_size} | 2 | *CRC* | u16 | | | | CRC-16/CCITT-FALSE of bytes 0 … "
                    f"{HEADER_SIZE + m.payload_size - 1} |")
+        example = next(v for v in examples if v["message"] == m.name)
+        args = ", ".join(f"{k}={v!r}" for k, v in example["fields"].items())
+        out += ["", f"Example: `{m.class_name}({args})`, seq {example['seq']}:", "",
+                f"    frame  {_spaced(example['frame'])}", f"    wire   {_spaced(example['wire'])}"]
     for fs in schema.flags.values():
         out += ["", f"### flags `{fs.name}`", "", fs.doc, "", "| bit | value | name | meaning |", "| --- | --- | --- | --- |"]
         out += [f"| {i} | 0x{b.value:X} | `{b.name}` | {b.doc} |" for i, b in enumerate(fs.bits)]
