@@ -26,6 +26,17 @@ _CORE_STATES = {0: "limbo", 1: "stopped", 2: "running", 3: "sleeping", 4: "step"
 _libs: dict[str, ctypes.CDLL] = {}
 
 
+# ATmega328P interrupt vectors in table order (datasheet, "Reset and Interrupt Vectors").
+VECTORS = ("RESET", "INT0", "INT1", "PCINT0", "PCINT1", "PCINT2", "WDT", "TIMER2_COMPA",
+           "TIMER2_COMPB", "TIMER2_OVF", "TIMER1_CAPT", "TIMER1_COMPA", "TIMER1_COMPB",
+           "TIMER1_OVF", "TIMER0_COMPA", "TIMER0_COMPB", "TIMER0_OVF", "SPI_STC", "USART_RX",
+           "USART_UDRE", "USART_TX", "ADC", "EE_READY", "ANALOG_COMP", "TWI", "SPM_READY")
+
+
+class _IsrStats(ctypes.Structure):
+    _fields_ = [("count", ctypes.c_uint32), ("cycles", ctypes.c_uint64)]
+
+
 class _TickStats(ctypes.Structure):
     _fields_ = [("ticks", ctypes.c_uint32), ("last_cycles", ctypes.c_uint32),
                 ("max_cycles", ctypes.c_uint32), ("sum_cycles", ctypes.c_uint64)]
@@ -43,6 +54,19 @@ class TickCycles:
     def cpu_load(self, rate_hz: float) -> float:
         """Fraction of the 16 MHz core the tick takes at `rate_hz` (mean cost)."""
         return self.mean_cycles * rate_hz / F_CPU_HZ
+
+
+@dataclass(frozen=True)
+class InterruptCycles:
+    """Interrupt service time since the MCU was created, per vector name."""
+
+    count: dict[str, int]
+    cycles: dict[str, int]
+    cycles_inside_ticks: int    # part of the above that interrupted a control tick
+
+    @property
+    def total_cycles(self) -> int:
+        return sum(self.cycles.values())
 
 
 class EmulatorStopped(RuntimeError):
@@ -67,6 +91,7 @@ def _load(path: Path) -> ctypes.CDLL:
         "mt_pil_uart_read": (u32, [vp, vp, u32]),
         "mt_pil_set_tick_probe": (None, [vp, u32, u32, ctypes.c_int]),
         "mt_pil_tick_stats_get": (None, [vp, ctypes.POINTER(_TickStats)]),
+        "mt_pil_isr_stats_get": (ctypes.c_uint64, [vp, ctypes.POINTER(_IsrStats), u32]),
         "mt_pil_core_state": (ctypes.c_int, [vp, ctypes.POINTER(u32), ctypes.POINTER(ctypes.c_uint64)]),
         "mt_pil_peek": (u8, [vp, ctypes.c_uint16]),
         "mt_pil_tx_dropped": (u32, [vp]),
@@ -174,6 +199,13 @@ class PilBackend:
         self._lib.mt_pil_tick_stats_get(self._h, ctypes.byref(s))
         mean = s.sum_cycles / s.ticks if s.ticks else 0.0
         return TickCycles(int(s.ticks), mean, int(s.max_cycles), int(s.last_cycles))
+
+    def interrupt_cycles(self) -> InterruptCycles:
+        """Per-vector interrupt entries and cycles (vector to RETI) since creation."""
+        arr = (_IsrStats * len(VECTORS))()
+        inside = self._lib.mt_pil_isr_stats_get(self._h, arr, len(VECTORS))
+        used = [(name, s) for name, s in zip(VECTORS, arr) if s.count]
+        return InterruptCycles({n: int(s.count) for n, s in used}, {n: int(s.cycles) for n, s in used}, int(inside))
 
     def core_state(self) -> tuple[int, int, int]:
         """(simavr state, program counter in bytes, cycles since reset)."""

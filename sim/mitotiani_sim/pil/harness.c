@@ -69,6 +69,13 @@ typedef struct {
   uint64_t sum_cycles;
 } mt_pil_tick_stats;
 
+#define N_VECTORS 26 /* ATmega328P: 26 vectors of 4 bytes (JMP) from address 0 */
+
+typedef struct {
+  uint32_t count;       /* entries since create */
+  uint64_t cycles;      /* from the vector to the return of its RETI */
+} mt_pil_isr_stats;
+
 typedef struct mt_pil {
   avr_t* avr;
   uint8_t robot_id;
@@ -94,6 +101,13 @@ typedef struct mt_pil {
   uint16_t ret_sp;
   uint64_t tick_start_cycle;
   mt_pil_tick_stats stats;
+  /* interrupt accounting */
+  int isr_vector; /* vector being serviced, -1 when none */
+  uint32_t isr_ret_pc;
+  uint16_t isr_ret_sp;
+  uint64_t isr_start_cycle;
+  mt_pil_isr_stats isr[N_VECTORS];
+  uint64_t isr_cycles_in_ticks;
 } mt_pil;
 
 static void no_sleep(avr_t* avr, avr_cycle_count_t how_long) {
@@ -206,6 +220,7 @@ static void clear_state(mt_pil* p) {
   p->tx_len = 0;
   p->probe_seen_start = 0;
   p->tick_open = p->ret_armed = 0;
+  p->isr_vector = -1;
 }
 
 MT_PIL_API uint32_t mt_pil_abi_version(void) { return MT_PIL_ABI_VERSION; }
@@ -306,6 +321,30 @@ static void probe(mt_pil* p) {
   }
 }
 
+/* Interrupt time: the core only reaches a vector address (other than reset) by taking
+ * that interrupt; it is over when the RETI lands back on the pushed return address with
+ * the stack as before. The firmware's ISRs do not re-enable interrupts, so one level. */
+static void account_isr(mt_pil* p) {
+  avr_t* avr = p->avr;
+  const uint32_t pc = avr->pc;
+  if (p->isr_vector >= 0) {
+    if (pc == p->isr_ret_pc && reg16(avr, R_SPL) == p->isr_ret_sp) {
+      const uint64_t cycles = avr->cycle - p->isr_start_cycle;
+      p->isr[p->isr_vector].cycles += cycles;
+      if (p->tick_open) p->isr_cycles_in_ticks += cycles;
+      p->isr_vector = -1;
+    }
+    return;
+  }
+  if (pc == 0 || pc >= 4 * N_VECTORS || (pc & 3)) return;
+  const uint16_t sp = reg16(avr, R_SPL);
+  p->isr_vector = (int)(pc >> 2);
+  p->isr_ret_pc = (uint32_t)((avr->data[sp + 1] << 8) | avr->data[sp + 2]) << 1;
+  p->isr_ret_sp = (uint16_t)(sp + 2);
+  p->isr_start_cycle = avr->cycle;
+  p->isr[p->isr_vector].count++;
+}
+
 /* Runs to `stop` (absolute cycle), feeding the wire queue into the UART on time.
  * Returns 0, or -1 when the core stopped (crash or sleep with interrupts off). */
 static int run_until(mt_pil* p, uint64_t stop) {
@@ -322,6 +361,7 @@ static int run_until(mt_pil* p, uint64_t stop) {
     uint64_t limit = stop;
     if (p->wire_len && p->next_rx_cycle < limit) limit = p->next_rx_cycle;
     while (avr->cycle < limit) {
+      account_isr(p);
       if (probing) probe(p);
       const int state = avr_run(avr);
       if (state == cpu_Done || state == cpu_Crashed) return -1;
@@ -421,6 +461,13 @@ MT_PIL_API void mt_pil_set_tick_probe(mt_pil* p, uint32_t start_pc, uint32_t end
 }
 
 MT_PIL_API void mt_pil_tick_stats_get(const mt_pil* p, mt_pil_tick_stats* out) { *out = p->stats; }
+
+/* Per-vector interrupt counts and cycles since create (out: N_VECTORS entries); returns
+ * the interrupt cycles that fell inside control ticks (already in the tick figures). */
+MT_PIL_API uint64_t mt_pil_isr_stats_get(const mt_pil* p, mt_pil_isr_stats* out, uint32_t n) {
+  for (uint32_t i = 0; i < n && i < N_VECTORS; ++i) out[i] = p->isr[i];
+  return p->isr_cycles_in_ticks;
+}
 
 /* Core state (simavr cpu_* value), program counter (bytes) and cycles since reset. */
 MT_PIL_API int mt_pil_core_state(const mt_pil* p, uint32_t* pc, uint64_t* cycles) {
