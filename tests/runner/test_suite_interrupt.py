@@ -21,11 +21,9 @@ def test_ctrl_c_in_the_second_run_reports_both(tmp_path):
     d["simulation"]["pose_mode"] = "fast"
     d["variants"] = [{"name": "first"}, {"name": "second", "consensus": False}]
     cfg = parse_config(d, "test.toml")
-    opened = []
 
     def interrupting_session(run, starts):
         session = open_sim_session(run, starts)
-        opened.append(session)
         if run.name == "second":
             read = session.source.read
 
