@@ -220,3 +220,32 @@ def test_a_stopped_core_is_reported(tmp_path):
 def test_robot_id_255_is_refused():
     with pytest.raises(ValueError, match="EEPROM"):
         PilBackend(robot_id=255)
+
+
+def test_every_encoder_edge_takes_one_interrupt():
+    """A edges reach INT0 (left) / INT1 (right), B edges PCINT2: one entry each when the
+    edges are far enough apart for the ISR to finish in between."""
+    b = PilBackend(robot_id=1)
+    b.advance(5000, NONE)
+    gray = [0, 1, 3, 2]
+    rows = []
+    t = 6000
+    for k in range(1, 41):                             # left forward 40 edges, 300 µs apart
+        rows.append((t, 0, gray[k % 4]))
+        t += 300
+    for k in range(1, 21):                             # right backward 20 edges
+        rows.append((t, 1, gray[-k % 4]))
+        t += 300
+    e = np.zeros(len(rows), EDGE_DTYPE)
+    e["t_us"], e["wheel"], e["ab"] = zip(*rows)
+    before = b.interrupt_cycles().count
+    b.advance(t + 1000, e)
+    after = b.interrupt_cycles().count
+    delta = {k: after.get(k, 0) - before.get(k, 0) for k in ("INT0", "INT1", "PCINT2")}
+    assert delta == {"INT0": 20, "INT1": 10, "PCINT2": 30}
+    b.uart_write(P.encode(P.Hello(P.FINGERPRINT)))     # counts reach telemetry as +40 / -20
+    b.advance(t + 200_000, NONE)
+    last = [m for m in drain(b, P.StreamDecoder()) if isinstance(m, P.Telemetry)][-1]
+    assert (last.enc_left, last.enc_right) == (40, -20)
+    assert not last.status & (P.Status.ENCODER_FAULT_LEFT | P.Status.ENCODER_FAULT_RIGHT)
+    b.close()
