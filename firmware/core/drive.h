@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 #include "../hal/hal.h"
+#include "hot_path.h"
 #include "pid.h"
 #include "robot_defaults.h"
 #include "setpoint_shaper.h"
@@ -71,15 +72,14 @@ class Drive {
   }
 
   // The control tick; duties (+-kDutyFullScale) are then available from duty().
-  void tick(const EncoderReading readings[kWheels], uint32_t now_us) {
+  // The hot path: < 2,000 cycles on the ATmega328P (benchmarks/firmware_tick_cycles.py).
+  MT_HOT_FUNCTION void tick(const EncoderReading readings[kWheels], uint32_t now_us) {
     if (enabled_ && now_us - last_command_us_ >= watchdog_us_) {
       stop();
       watchdog_stopped_ = true;
     }
-    for (uint8_t w = 0; w < kWheels; ++w) {
-      const int16_t speed = estimators_[w].update(readings[w].count, readings[w].last_edge_us, now_us);
-      duty_[w] = enabled_ ? pids_[w].update(tuning_, shapers_[w].step(), speed) : 0;
-    }
+    step_wheel(kLeft, readings[kLeft], now_us);
+    step_wheel(kRight, readings[kRight], now_us);
   }
 
   bool enabled() const { return enabled_; }
@@ -93,6 +93,13 @@ class Drive {
   const VelocityPid& pid(uint8_t w) const { return pids_[w]; }
 
  private:
+  // One wheel's estimate -> setpoint -> PID, inlined twice into tick() (see hot_path.h:
+  // at -O2 with constant wheel indices this is ~25 % faster than a loop or a call).
+  MT_HOT_INLINE void step_wheel(uint8_t w, const EncoderReading& r, uint32_t now_us) {
+    const int16_t speed = estimators_[w].update(r.count, r.last_edge_us, now_us);
+    duty_[w] = enabled_ ? pids_[w].update(tuning_, shapers_[w].step(), speed) : 0;
+  }
+
   PidTuning tuning_;
   SpeedEstimator estimators_[kWheels];
   SetpointShaper shapers_[kWheels];

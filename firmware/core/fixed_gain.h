@@ -1,50 +1,49 @@
-// A constant multiplier in block floating point: value = mantissa * 2^-shift, with a
-// 16-bit mantissa. Applying it is one 16x16->32 multiply and a shift, which the
-// ATmega328P does in tens of cycles where a float multiply takes ~150. Gains are
-// converted from float once, when a configuration is applied, never on the hot path.
+// A constant multiplier in fixed point: value = mantissa / 2^kShift, the shift fixed at
+// compile time and a multiple of 8: on the AVR a byte shift is register moves, while any
+// other shift compiles (at -Os) to a loop of ~6 cycles per bit. Applying a gain is then
+// one widening multiply, a rounding add and moves: ~30 cycles, where a float multiply
+// takes ~150. Gains are converted from float once, when a configuration is applied.
 #pragma once
 #include <stdint.h>
 
+#include "hot_path.h"
+
 namespace mitotiani {
 
+// Mantissa is int16_t (16x16->32 multiply) or int32_t for gains whose range needs it
+// (32x16 multiply; the caller keeps mantissa * x within 32 bits).
+template <uint8_t kShift, typename Mantissa = int16_t>
 class FixedGain {
- public:
-  FixedGain() = default;
+  static_assert(kShift % 8 == 0 && kShift <= 16, "byte-aligned shifts only (see above)");
 
-  // g >= 0. The largest shift keeping the mantissa in int16 gives ~15 bits of
-  // precision; values beyond 32767 saturate (the config ranges keep them far below).
-  static FixedGain from(float g) {
-    FixedGain out;
-    if (!(g > 0.0f)) return out;  // zero, negative or NaN: no gain
-    if (g >= 32767.0f) {
-      out.mantissa_ = 32767;
-      return out;
+ public:
+  static constexpr float kScale = static_cast<float>(1UL << kShift);
+  static constexpr float kMax = (sizeof(Mantissa) == 2 ? 32767.0f : 2147483520.0f) / kScale;
+
+  // g in [0, kMax]; larger values saturate, zero/negative/NaN give a zero gain.
+  void set(float g) {
+    if (!(g > 0.0f)) {
+      mantissa_ = 0;
+    } else if (g >= kMax) {
+      mantissa_ = sizeof(Mantissa) == 2 ? 32767 : static_cast<Mantissa>(2147483520L);
+    } else {
+      mantissa_ = static_cast<Mantissa>(g * kScale + 0.5f);
     }
-    uint8_t shift = 0;
-    float scaled = g;
-    while (shift < 30 && scaled * 2.0f < 32767.0f) {
-      scaled *= 2.0f;
-      ++shift;
-    }
-    out.mantissa_ = static_cast<int16_t>(scaled + 0.5f);
-    out.shift_ = shift;
-    return out;
   }
 
-  // Rounded to nearest; an arithmetic right shift alone would bias negative inputs.
-  int32_t apply(int16_t x) const {
+  // x * value, rounded to nearest (an arithmetic shift alone would bias negatives).
+  MT_HOT_INLINE int32_t apply(int16_t x) const {
     const int32_t product = static_cast<int32_t>(mantissa_) * x;
-    if (shift_ == 0) return product;
-    return (product + (static_cast<int32_t>(1) << (shift_ - 1))) >> shift_;
+    return kShift == 0 ? product : (product + kHalf) >> kShift;
   }
 
   bool is_zero() const { return mantissa_ == 0; }
-  int16_t mantissa() const { return mantissa_; }
-  uint8_t shift() const { return shift_; }
+  Mantissa mantissa() const { return mantissa_; }
+  float value() const { return static_cast<float>(mantissa_) / kScale; }
 
  private:
-  int16_t mantissa_ = 0;
-  uint8_t shift_ = 0;
+  static constexpr int32_t kHalf = kShift == 0 ? 0 : (static_cast<int32_t>(1) << (kShift - 1));
+  Mantissa mantissa_;
 };
 
 }  // namespace mitotiani

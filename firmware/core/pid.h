@@ -14,6 +14,7 @@
 #include <stdint.h>
 
 #include "fixed_gain.h"
+#include "hot_path.h"
 #include "robot_defaults.h"
 
 namespace mitotiani {
@@ -27,7 +28,16 @@ struct PidGains {
 
 const int16_t kPidFullScale = 10000;  // duty 1.0
 
-// Gains in the loop's integer units, shared by both wheels' PIDs.
+// Gains in the loop's integer units, shared by both wheels' PIDs, each with a format
+// that fits the schema's range for it (config message):
+//   P   kp in [0, 10]  -> kp*10 duty-units per mrad/s             in [0, 100]:   Q8, 16 bit
+//   FF  kff in [0, 1]  -> kff*10                                   in [0, 10]:    Q8, 16 bit
+//   I   ki in [0, 100] -> ki*10*dt*256 (the integral has 8 fraction bits)
+//                                                                   in [0, 2560]:  Q8, 32 bit
+//   D   kd in [0, 1]   -> kd*10*rate per mrad/s of change per tick  in [0, 1000]:  Q8, 32 bit
+//                         (the change is clamped to +-8 rad/s per tick to stay in 32 bits)
+// Precision is ~0.3 % for P and FF at the reference gains, worse only near zero
+// (kp = 0.01 is applied as 0.0098); I and D are exact to 1/256.
 class PidTuning {
  public:
   // The sample rate is fixed at build time (robot_defaults.h), so every factor below is a
@@ -38,18 +48,26 @@ class PidTuning {
   // output_limit in (0, 1].
   void configure(const PidGains& g, float output_limit) {
     // mrad/s -> duty*1e-4 is a factor 1e4 / 1e3 = 10 on every gain.
-    p = FixedGain::from(g.kp * 10.0f);
-    i = FixedGain::from(g.ki * (10.0f * 256.0f * kDt));
-    d = FixedGain::from(g.kd * (10.0f * kRateHz));
-    ff = FixedGain::from(g.kff * 10.0f);
+    p.set(g.kp * 10.0f);
+    i.set(g.ki * (10.0f * 256.0f * kDt));
+    d.set(g.kd * (10.0f * kRateHz));
+    ff.set(g.kff * 10.0f);
     float lim = output_limit * kPidFullScale;
     if (!(lim <= kPidFullScale)) lim = kPidFullScale;
     if (!(lim >= 0.0f)) lim = 0.0f;
     limit = static_cast<int16_t>(lim + 0.5f);
+    integral_limit = static_cast<int32_t>(limit) << 8;
+    const float e_max = i.is_zero() ? 32767.0f : 2147483000.0f / static_cast<float>(i.mantissa());
+    i_error_limit = e_max >= 32767.0f ? 32767 : static_cast<int16_t>(e_max);
   }
 
-  FixedGain p, i, d, ff;
-  int16_t limit;  // duty*1e-4
+  FixedGain<8> p;
+  FixedGain<8, int32_t> i;
+  FixedGain<8, int32_t> d;
+  FixedGain<8> ff;
+  int16_t limit;           // duty*1e-4
+  int32_t integral_limit;  // limit with the integral's 8 fraction bits
+  int16_t i_error_limit;   // |error| the I product takes without leaving 32 bits
 };
 
 class VelocityPid {
@@ -61,14 +79,23 @@ class VelocityPid {
     saturated_ = false;
   }
 
-  int16_t update(const PidTuning& t, int16_t setpoint, int16_t measurement) {
+  MT_HOT_INLINE int16_t update(const PidTuning& t, int16_t setpoint, int16_t measurement) {
     const int16_t error = clamp16(static_cast<int32_t>(setpoint) - measurement);
     int32_t base = t.ff.apply(setpoint) + t.p.apply(error);
-    if (!t.d.is_zero()) base -= t.d.apply(clamp16(static_cast<int32_t>(measurement) - previous_));
+    if (!t.d.is_zero()) {
+      int32_t change = static_cast<int32_t>(measurement) - previous_;
+      if (change > kMaxChange) change = kMaxChange;
+      if (change < -kMaxChange) change = -kMaxChange;
+      base -= t.d.apply(static_cast<int16_t>(change));
+    }
     previous_ = measurement;
 
-    const int32_t increment = t.i.apply(error);
-    const int32_t i_limit = static_cast<int32_t>(t.limit) << 8;
+    // The error the I product can take without overflow (only binds for huge ki).
+    int16_t i_error = error;
+    if (i_error > t.i_error_limit) i_error = t.i_error_limit;
+    if (i_error < -t.i_error_limit) i_error = static_cast<int16_t>(-t.i_error_limit);
+    const int32_t increment = t.i.apply(i_error);
+    const int32_t i_limit = t.integral_limit;
     int32_t integral = integral_ + increment;
     if (integral > i_limit) integral = i_limit;
     if (integral < -i_limit) integral = -i_limit;
@@ -94,7 +121,9 @@ class VelocityPid {
   int32_t integral() const { return integral_; }  // duty*1e-4 with 8 fraction bits
 
  private:
-  static int16_t clamp16(int32_t x) {
+  static const int16_t kMaxChange = 8000;  // mrad/s per tick, keeps the D product in 32 bits
+
+  MT_HOT_INLINE static int16_t clamp16(int32_t x) {
     return static_cast<int16_t>(x > 32767 ? 32767 : (x < -32767 ? -32767 : x));
   }
 

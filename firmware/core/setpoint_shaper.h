@@ -4,6 +4,8 @@
 #pragma once
 #include <stdint.h>
 
+#include "hot_path.h"
+
 namespace mitotiani {
 
 class SetpointShaper {
@@ -24,7 +26,7 @@ class SetpointShaper {
 
   void set_target(int16_t target) { target_ = clamp(target); }
 
-  int16_t step() {
+  MT_HOT_INLINE int16_t step() {
     const int32_t diff = static_cast<int32_t>(target_) - current_;
     if (diff > max_step_) {
       current_ = static_cast<int16_t>(current_ + max_step_);

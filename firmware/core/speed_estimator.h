@@ -8,11 +8,13 @@
 // estimate decays to that bound, and to zero after the timeout.
 //
 // Units: counts in, milli-rad/s out (the protocol's speed unit), integer arithmetic
-// only, at most one 32-bit division per tick (the control tick budget is 2,000 cycles
-// for both wheels on the ATmega328P).
+// only, at most one 32/16 division per wheel and tick (the control tick budget is 2,000
+// cycles for both wheels on the ATmega328P).
 #pragma once
 #include <stdint.h>
 
+#include "fast_divide.h"
+#include "hot_path.h"
 #include "robot_defaults.h"
 
 namespace mitotiani {
@@ -32,7 +34,7 @@ class SpeedEstimator {
   }
 
   // One estimate per control tick; returns the speed in mrad/s (saturated to int16).
-  int16_t update(int32_t count, uint32_t last_edge_us, uint32_t now_us) {
+  MT_HOT_INLINE int16_t update(int32_t count, uint32_t last_edge_us, uint32_t now_us) {
     const int32_t delta = count - count_;
     if (delta != 0) {
       uint32_t dt = last_edge_us - edge_us_;
@@ -56,11 +58,12 @@ class SpeedEstimator {
 
  private:
   // counts * k / dt in mrad/s, saturated.
-  int16_t ratio(int32_t counts, uint32_t dt_us) const {
+  MT_HOT_INLINE int16_t ratio(int32_t counts, uint32_t dt_us) const {
     const bool negative = counts < 0;
     uint32_t n = static_cast<uint32_t>(negative ? -counts : counts);
     if (n > kMaxCounts) n = kMaxCounts;
-    uint32_t q = (n * kMradUsPerCount) / dt_us;
+    // n < 2^16 here, so this is a 32x16 multiply, not a full 32x32 one.
+    uint16_t q = divide_saturated(kMradUsPerCount * static_cast<uint16_t>(n), dt_us);
     if (q > 32767u) q = 32767u;
     const int16_t s = static_cast<int16_t>(q);
     return negative ? static_cast<int16_t>(-s) : s;

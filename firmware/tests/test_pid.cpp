@@ -86,13 +86,16 @@ TEST(VelocityPid, DerivativeActsOnMeasurementNotOnSetpointSteps) {
   VelocityPid pid;
   pid.start(0, 0);
   const int16_t out = pid.update(t, 5000, 0);  // 5 rad/s step, wheel still at rest
-  const double expected = (g.kff * 5.0 + g.kp * 5.0 + g.ki * 5.0 / kRate) * 10000.0;
-  EXPECT_NEAR(out, expected, 3.0);
+  // The sum of feed-forward, P and one step of I with the gains as quantised: no D kick.
+  const double expected = t.ff.value() * 5000 + t.p.value() * 5000 + t.i.value() * 5000 / 256.0;
+  EXPECT_NEAR(out, expected, 2.0);
+  EXPECT_NEAR(expected, (g.kff * 5.0 + g.kp * 5.0 + g.ki * 5.0 / kRate) * 10000.0, 15.0);
   // A change of measurement does act: the wheel speeding up by 1 rad/s in a tick.
   const int16_t out2 = pid.update(t, 5000, 1000);
-  const double expected2 = (g.kff * 5.0 + g.kp * 4.0 - g.kd * 1.0 * kRate) * 10000.0 +
+  const double expected2 = t.ff.value() * 5000 + t.p.value() * 4000 - t.d.value() * 1000 +
                            pid.integral() / 256.0;
-  EXPECT_NEAR(out2, expected2, 3.0);
+  EXPECT_NEAR(out2, expected2, 2.0);
+  EXPECT_NEAR(t.d.value(), g.kd * 10.0 * kRate, 0.05);
 }
 
 TEST(VelocityPid, GainChangeAtRunTimeDoesNotBump) {
@@ -112,7 +115,8 @@ TEST(VelocityPid, BumplessStartFromAMovingWheel) {
   VelocityPid pid;
   pid.start(4000, 0);  // wheel coasting at 4 rad/s, motor was off
   const int16_t out = pid.update(t, 4000, 4000);
-  EXPECT_NEAR(out, d::kKff * 4.0 * 10000.0, 2.0);  // feed-forward only: no P, I or D kick
+  EXPECT_NEAR(out, t.ff.value() * 4000.0, 1.0);  // feed-forward only: no P, I or D kick
+  EXPECT_NEAR(t.ff.value(), d::kKff * 10.0, 0.005);  // (as quantised to Q8)
 }
 
 TEST(VelocityPid, OutputStaysWithinTheLimit) {

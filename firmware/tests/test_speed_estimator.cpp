@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "core/robot_defaults.h"
+#include "core/fast_divide.h"
 #include "core/speed_estimator.h"
 #include "wheel_model.h"
 
@@ -65,4 +66,23 @@ TEST(SpeedEstimator, SaturatesInsteadOfOverflowing) {
   est.reset(0, 0);
   EXPECT_EQ(est.update(100000, 10, 10000), 32767);
   EXPECT_EQ(est.update(-100000, 20, 20000), -32767);
+}
+
+TEST(FastDivide, MatchesIntegerDivisionAndSaturates) {
+  uint32_t seed = 12345;
+  for (int i = 0; i < 200000; ++i) {
+    seed = seed * 1664525u + 1013904223u;
+    const uint32_t n = seed;
+    seed = seed * 1664525u + 1013904223u;
+    const uint32_t d = (seed >> (seed & 15)) | 1u;
+    const uint32_t exact = n / d;
+    const uint16_t q = mitotiani::divide_saturated(n, d);
+    if (exact >= 0xFFFF) {
+      ASSERT_EQ(q, 0xFFFF) << n << " / " << d;
+    } else if (d <= 0x7FFF) {
+      ASSERT_EQ(q, exact) << n << " / " << d;  // exact for 15-bit divisors
+    } else {
+      ASSERT_NEAR(q, exact, exact * 1e-4 + 1.0) << n << " / " << d;  // scaled divisors
+    }
+  }
 }

@@ -27,8 +27,9 @@ def test_image_fits_the_static_ram_budget(image):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "flash is ~10.5 KB against the 8 KB budget: the generated protocol's float API pulls in "
-    "~1.3 KB of soft-float library and ~2.4 KB of codecs; see firmware/README.md, Budgets"))
+    "flash is ~12.2 KB against the 8 KB budget: the generated protocol's float API costs "
+    "~1.3 KB of soft-float library and ~2.4 KB of codecs, and the -O2 control tick (needed for "
+    "its 2,000-cycle budget) ~1.3 KB; see firmware/README.md, Budgets"))
 def test_image_fits_the_flash_budget(image):
     assert image.flash_bytes <= AVR_FLASH_BUDGET, f"{image.flash_bytes} B of flash"
 

@@ -33,7 +33,7 @@ SRCS := $(wildcard $(ROOT)/targets/avr/*.cpp)
 OBJS := $(patsubst $(ROOT)/targets/avr/%.cpp,$(BUILD)/%.o,$(SRCS))
 HDRS := $(wildcard $(ROOT)/core/*.h $(ROOT)/hal/*.h $(ROOT)/generated/*.h $(ROOT)/targets/avr/*.h)
 
-.PHONY: all size check flash clean
+.PHONY: all size check flash clean bench
 all: $(BUILD)/mitotiani.hex size $(if $(filter 1,$(CHECK_BUDGET)),check)
 
 $(BUILD)/%.o: $(ROOT)/targets/avr/%.cpp $(HDRS) | $(BUILD)
@@ -60,6 +60,11 @@ check: size
 
 flash: $(BUILD)/mitotiani.hex
 	avrdude -c arduino -p m328p -P $(PORT) -b 115200 -D -U flash:w:$<:i
+
+# Cycle counts of the control tick's pieces (benchmarks/firmware_tick_cycles.py).
+bench: $(BUILD)/tick_bench.elf
+$(BUILD)/tick_bench.elf: $(ROOT)/targets/avr/bench/tick_bench.cpp $(HDRS) | $(BUILD)
+	$(CXX) $(CXXFLAGS) $(LDFLAGS) $< -o $@
 
 clean:
 	rm -rf $(BUILD)

@@ -169,3 +169,16 @@ def build_avr(baud: int | None = None, robot_id: int = 0, extra_defines: tuple[s
             f"AVR image over budget: flash {flash} B (budget {AVR_FLASH_BUDGET}), "
             f"static RAM {ram} B (budget {AVR_RAM_BUDGET}); see firmware/README.md")
     return image
+
+
+def build_tick_bench() -> Path:
+    """The cycle-count benchmark ELF (firmware/targets/avr/bench), not a robot image."""
+    _require("avr-g++", "gcc-avr")
+    files = _sources("core", "hal", "generated", "targets/avr")
+    out = cache_dir() / f"avr-bench-{_digest(files)}"
+    elf = out / "tick_bench.elf"
+    if not elf.exists():
+        out.mkdir(parents=True, exist_ok=True)
+        _run(["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"), f"BUILD={out}", "bench"],
+             "building the tick benchmark")
+    return elf
