@@ -10,8 +10,11 @@ import struct
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from protocol_support import close, frames, messages_of
 from mitotiani import protocol as P
+from protocol_support import PROTOCOL_DIR, close, frames, messages_of, reference
+from protogen.schema import load_schema  # importable once protocol_support put protocol/ on sys.path
+
+SCHEMA = load_schema(PROTOCOL_DIR / "schema.toml")
 
 
 @pytest.mark.parametrize("cls", P.MESSAGES, ids=lambda c: c.NAME)
@@ -123,3 +126,13 @@ def test_numpy_scalars_encode_like_python_numbers():
         P.encode(P.Config(**cfg, watchdog_ms=300, telemetry_hz=20))
     with pytest.raises(P.EncodeError, match="config.watchdog_ms"):
         P.encode(P.Config(**cfg, watchdog_ms=np.int64(49), telemetry_hz=20))
+
+
+@settings(max_examples=300, deadline=None)
+@given(frames)
+def test_encode_matches_the_generators_reference_encoder(frame):
+    msg, seq = frame
+    schema_msg = next(m for m in SCHEMA.messages if m.id == msg.MSG_ID)
+    values = {f.name: getattr(msg, f.name) for f in msg.FIELDS}
+    want = reference.wire_bytes(reference.frame_bytes(schema_msg, values, seq, P.PROTOCOL_VERSION))
+    assert P.encode(msg, seq) == want
