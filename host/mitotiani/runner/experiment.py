@@ -111,6 +111,7 @@ class Experiment:
         self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
         self.time_origin = time_origin    # source time of t = 0; None: the first frame
+        self._t_start = time_origin
         self.controller = build_controller(cfg)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
