@@ -20,8 +20,9 @@ from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 # After the last setpoint (Ctrl-C or the end), let the stops reach the robots.
 SETTLE_S = 0.3
 CONNECT_STEP_S = 0.01
-# Heading noise in fast mode: position noise over the marker's half side (two corners).
-_HEADING_NOISE_PER_M = 2.0
+# Heading noise in fast mode: position noise over the marker side (the heading comes from
+# corners a marker side apart): 1 mm on an 80 mm marker gives 0.7 degrees.
+_HEADING_NOISE_PER_M = 1.0
 
 
 def _world_classes():
