@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -58,11 +59,15 @@ def cpp_available(compiler: str) -> bool:
 
 
 def build(sources: list[Path], output: str, compiler: str, flags: list[str]) -> Path:
+    """Compile into build/protocol/<output>. Built under a private name and renamed into
+    place, so that test runs sharing the build folder never run a half-written binary."""
     BUILD.mkdir(parents=True, exist_ok=True)
     exe = BUILD / output
-    cmd = [compiler, *flags, f"-I{HEADER_DIR}", f"-I{CPP_DIR}", *map(str, sources), "-o", str(exe)]
+    tmp = BUILD / f".{output}.{os.getpid()}"
+    cmd = [compiler, *flags, f"-I{HEADER_DIR}", f"-I{CPP_DIR}", *map(str, sources), "-o", str(tmp)]
     res = subprocess.run(cmd, capture_output=True, text=True)
     assert res.returncode == 0, f"{' '.join(cmd)}\n{res.stdout}\n{res.stderr}"
+    os.replace(tmp, exe)
     return exe
 
 

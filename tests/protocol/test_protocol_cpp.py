@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from protocol_support import BUILD, CPP_DIR, HEADER_DIR, STRICT, build, cpp_available
+from protocol_support import CPP_DIR, STRICT, build, cpp_available
 
 
 @pytest.mark.parametrize("compiler", ["g++", "clang++-14"])
@@ -31,12 +31,8 @@ def test_vectors_pass_under_sanitizers():
 def test_header_builds_for_the_atmega328p():
     if not cpp_available("avr-g++"):
         pytest.skip("avr-g++ not installed (gcc-avr in scripts/apt-packages.txt)")
-    BUILD.mkdir(parents=True, exist_ok=True)
-    elf = BUILD / "avr_size_check.elf"
-    cmd = ["avr-g++", "-std=gnu++14", "-Os", "-mmcu=atmega328p", "-Wall", "-Wextra", "-Werror",
-           f"-I{HEADER_DIR}", str(CPP_DIR / "avr_size_check.cpp"), "-o", str(elf)]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    assert res.returncode == 0, res.stderr
+    elf = build([CPP_DIR / "avr_size_check.cpp"], "avr_size_check.elf", "avr-g++",
+                ["-std=gnu++14", "-Os", "-mmcu=atmega328p", "-Wall", "-Wextra", "-Werror"])
     size = subprocess.run(["avr-size", str(elf)], capture_output=True, text=True, check=True)
     text, data, bss = (int(x) for x in size.stdout.splitlines()[1].split()[:3])
     # the firmware's whole budget is 8 KB flash / 512 B static RAM; the protocol must leave
