@@ -2,10 +2,15 @@
 
 Baseline: OpenCV's ArucoDetector with default parameters on every full frame (corners
 only, no pose: the cheapest thing a user could call). Measured on the same frames in the
-same run, interleaved, median of several rounds. Also: our detector on full frames, and
-the renderer's own cost per frame.
+same run, interleaved, best of several rounds (the least disturbed by other processes;
+the median is printed too). Also: our detector on full frames, our ROI path without edge
+refinement, and the renderer's own cost per frame.
 
-    .venv/bin/python benchmarks/vision_localize.py [--frames 90] [--rounds 5]
+    .venv/bin/python benchmarks/vision_localize.py [--frames 90] [--rounds 5] [--threads 1]
+
+OpenCV runs on one thread by default here (--threads 1): per-core cost, as DESIGN §6 quotes
+it. Times are CPU time of this process (time.process_time), which other processes on a
+shared machine disturb far less than wall time; wall-time ratios are printed as well.
 """
 from __future__ import annotations
 
@@ -36,11 +41,13 @@ def trajectories(n: int, frames: int) -> np.ndarray:
     return np.concatenate([xy, np.angle(np.exp(1j * (a + np.pi / 2)))[..., None]], axis=-1)
 
 
-def per_frame_ms(fn, images) -> float:
-    t0 = time.perf_counter()
+def per_frame_ms(fn, images) -> tuple[float, float]:
+    """(CPU ms, wall ms) per frame."""
+    c0, w0 = time.process_time(), time.perf_counter()
     for k, img in enumerate(images):
         fn(k, img)
-    return (time.perf_counter() - t0) / len(images) * 1e3
+    n = len(images)
+    return (time.process_time() - c0) / n * 1e3, (time.perf_counter() - w0) / n * 1e3
 
 
 def errors(est: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -52,23 +59,25 @@ def errors(est: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def run(n: int, frames: int, rounds: int, robot, camera, mapping) -> None:
     renderer = Renderer(camera, range(n), robot=robot, seed=n)
     truth = trajectories(n, frames)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     images = [renderer.render(p, range(n)) for p in truth]
-    render_ms = (time.perf_counter() - t0) / frames * 1e3
+    render_ms = (time.process_time() - t0) / frames * 1e3
     g = robot.geometry
     default = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
 
-    def localizer(use_roi: bool) -> Localizer:
+    def localizer(use_roi: bool = True, refine: bool = True) -> Localizer:
         return Localizer(mapping, range(n), marker_height_m=g.height_m, marker_size_m=g.marker_size_m,
-                         settings=LocalizerSettings(use_roi=use_roi))
+                         settings=LocalizerSettings(use_roi=use_roi, refine=refine))
 
-    times = {"default": [], "ours_full": [], "ours_roi": []}
+    variants = {"ours_full": (False, False), "ours_roi_detect": (True, False), "ours_roi": (True, True)}
+    times = {"default": [], **{k: [] for k in variants}}
     for _ in range(rounds):
         times["default"].append(per_frame_ms(lambda k, img: default.detectMarkers(img), images))
-        for name, use_roi in (("ours_full", False), ("ours_roi", True)):
-            loc = localizer(use_roi)
+        for name, (use_roi, refine) in variants.items():
+            loc = localizer(use_roi, refine)
             times[name].append(per_frame_ms(lambda k, img: loc.update(Frame(k / FPS, img)), images))
-    med = {k: statistics.median(v) for k, v in times.items()}
+    best = {k: min(c for c, _ in v) for k, v in times.items()}
+    wall = {k: statistics.median(w for _, w in v) for k, v in times.items()}
 
     # Accuracy: raw marker poses (this frame's detection) and filtered poses.
     loc = localizer(True)
@@ -91,13 +100,17 @@ def run(n: int, frames: int, rounds: int, robot, camera, mapping) -> None:
         base_est.append(est)
     b_pos, b_head = errors(np.array(base_est), truth)
 
-    print(f"\n== {n} robots, {frames} frames 1280x720, median of {rounds} rounds ==")
-    print(f"render (simulator camera)        {render_ms:7.3f} ms/frame  ({render_ms / 5.0:.2f} x the 5 ms budget)")
-    print(f"baseline ArucoDetector default   {med['default']:7.3f} ms/frame  (1.00)")
-    print(f"ours, full frame every frame     {med['ours_full']:7.3f} ms/frame  "
-          f"({med['ours_full'] / med['default']:.3f} x baseline)")
-    print(f"ours, ROI tracking (+full/30)    {med['ours_roi']:7.3f} ms/frame  "
-          f"({med['ours_roi'] / med['default']:.3f} x baseline = 1/{med['default'] / med['ours_roi']:.1f})")
+    print(f"\n== {n} robots, {frames} frames 1280x720, CPU ms/frame best of {rounds} rounds "
+          f"(wall-time median in brackets) ==")
+    print(f"render (simulator camera)               {render_ms:7.3f} ms CPU  ({render_ms / 5.0:.2f} x the 5 ms budget)")
+    labels = {"default": "baseline ArucoDetector, default params",
+              "ours_full": "ours, full-frame detection every frame",
+              "ours_roi_detect": "ours, ROI detection (+full frame /30)",
+              "ours_roi": "ours, edge tracking + ROI (+full /30)"}
+    for key, label in labels.items():
+        ratio, wratio = best[key] / best["default"], wall[key] / wall["default"]
+        print(f"{label:39s} {best[key]:7.3f} ms ({wall[key]:7.3f})  "
+              f"{ratio:.3f} x baseline = 1/{1 / ratio:.1f}  (wall 1/{1 / wratio:.1f})")
     print(f"detections accepted {measured}/{n * frames}")
     for name, pos, head in (("ours raw", raw_pos, raw_head), ("ours filtered", f_pos, f_head),
                             ("baseline corners, same plane mapping", b_pos, b_head)):
@@ -111,7 +124,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=90)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=1, help="cv2.setNumThreads (0: OpenCV's default)")
     args = ap.parse_args()
+    if args.threads:
+        cv2.setNumThreads(args.threads)
     robot = load_robot()
     camera = CameraModel.from_config()
     mapping = PlaneMapping(Intrinsics(camera.K, camera.dist, camera.width, camera.height),

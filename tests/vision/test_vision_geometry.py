@@ -37,4 +37,6 @@ def test_fast_undistortion_matches_the_iterative_one(mapping):
     exact = cv2.undistortPoints(px.reshape(-1, 1, 2), mapping.intrinsics.K, mapping.intrinsics.dist,
                                 P=mapping.intrinsics.K,
                                 criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-10))
-    assert np.abs(mapping.undistort_fast(px) - exact.reshape(-1, 2)).max() < 1e-3
+    err = mapping.undistort_fast(px) - exact.reshape(-1, 2)
+    # remap's 1/32 px position steps: small, and unbiased over many points.
+    assert np.abs(err).max() < 0.03 and np.abs(err.mean(axis=0)).max() < 3e-3

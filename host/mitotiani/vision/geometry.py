@@ -10,7 +10,6 @@ import cv2
 import numpy as np
 
 from .errors import VisionError
-from .sampling import bilinear
 
 _UNDISTORT = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-10)
 
@@ -125,18 +124,21 @@ class PlaneMapping:
         return px.reshape(-1, 2)
 
     def undistort_fast(self, pixels: np.ndarray) -> np.ndarray:
-        """Distorted pixels (n, 2) -> ideal pixels (same K), by bilinear lookup in a map
-        computed once (~0.3 s): the lens is smooth, so the lookup is within ~1e-4 px of
-        the iterative solution and much cheaper for many points."""
+        """Distorted pixels (n, 2) -> ideal pixels (same K), by bilinear lookup (cv2.remap)
+        in a map computed once (~0.3 s). remap quantizes positions to 1/32 px, so single
+        points are off by up to ~0.02 px, without bias; for many points (edge fits) that
+        averages out, and it costs a few microseconds instead of an iteration per point."""
         if not hasattr(self, "_ideal_map"):
             w, h = self.intrinsics.width, self.intrinsics.height
             u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
             grid = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
             ideal = cv2.undistortPoints(grid, self.intrinsics.K, self.intrinsics.dist,
                                         P=self.intrinsics.K, criteria=_UNDISTORT)
-            self._ideal_map = ideal.reshape(h, w, 2)
-        px = np.asarray(pixels, np.float64).reshape(-1, 2)
-        return bilinear(self._ideal_map, px[:, 0], px[:, 1])
+            self._ideal_map = ideal.reshape(h, w, 2).astype(np.float32)
+        px = np.asarray(pixels, np.float32).reshape(1, -1, 2)
+        out = cv2.remap(self._ideal_map, px[..., 0], px[..., 1], cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_REPLICATE)
+        return out.reshape(-1, 2).astype(np.float64)
 
     def to_plane(self, pixels: np.ndarray, z: float | np.ndarray) -> np.ndarray:
         """Distorted pixels (n, 2) -> world (x, y) (n, 2) on the plane(s) z."""

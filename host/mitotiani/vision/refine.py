@@ -12,7 +12,6 @@ import cv2
 import numpy as np
 
 from .geometry import PlaneMapping
-from .sampling import bilinear
 
 EDGE_POINTS = 16         # sample points along each edge, away from the corners
 PROFILE_HALF_PX = 3.0    # search this far either side of the predicted edge...
@@ -61,7 +60,11 @@ class MarkerRefiner:
         normal *= outward                                       # (m, 4, 2)
         base = a[:, :, None, :] + self._f[None, None, :, None] * d[:, :, None, :]  # (m,4,E,2)
         prof = base[..., None, :] + self._s[:, None] * normal[:, :, None, None, :]  # (m,4,E,S,2)
-        vals = bilinear(grey, prof[..., 0], prof[..., 1])
+        # cv2.remap quantizes positions to 1/32 px; over 16 points x 9 samples per edge that
+        # averages out (measured: no change in accuracy), and it is ~5x cheaper here.
+        flat = prof.reshape(1, -1, 2).astype(np.float32)
+        vals = cv2.remap(grey, flat[..., 0], flat[..., 1], cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE).reshape(prof.shape[:-1]).astype(np.float32)
         grad = np.diff(vals, axis=-1)                           # dark (in) -> bright (out)
         k = np.argmax(grad, axis=-1)
         g_max = np.take_along_axis(grad, k[..., None], -1)[..., 0]
@@ -109,8 +112,9 @@ class MarkerRefiner:
         u, v = self._cell_uv[:, 0], self._cell_uv[:, 1]
         wts = np.stack([(1 - u) * (1 - v), u * (1 - v), u * v, (1 - u) * v], axis=-1)  # (C, 4)
         centres = np.einsum("ck,mkd->mcd", wts, corners_ideal)
-        px = self._distort(centres.reshape(-1, 2))
-        vals = bilinear(grey, px[:, 0], px[:, 1]).reshape(m, -1)
+        px = self._distort(centres.reshape(-1, 2)).astype(np.float32).reshape(1, -1, 2)
+        vals = cv2.remap(grey, px[..., 0], px[..., 1], cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE).astype(np.float32).reshape(m, -1)
         white = self._bits[which].reshape(m, -1)
         hi = (vals * white).sum(1) / np.maximum(white.sum(1), 1)
         lo = (vals * ~white).sum(1) / np.maximum((~white).sum(1), 1)
