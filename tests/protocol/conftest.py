@@ -1,6 +1,7 @@
 """Session fixtures of the protocol tests: the C++ programs, compiled once into build/protocol/."""
 from __future__ import annotations
 
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -29,6 +30,9 @@ def fuzz_corpus() -> Path:
                  "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all"])
     corpus, seeds = BUILD / "fuzz_corpus", BUILD / "fuzz_seeds"
     corpus.mkdir(exist_ok=True)
+    if sum(1 for _ in corpus.iterdir()) > 4000:  # it grows every run; start afresh now and then
+        shutil.rmtree(corpus)
+        corpus.mkdir()
     seeds.mkdir(exist_ok=True)
     vectors = load_vectors()
     for i, v in enumerate(vectors["valid"]):
