@@ -198,9 +198,9 @@ class Renderer:
         m1, m2 = cv2.convertMaps(mu, mv, cv2.CV_16SC2)
         tex = cv2.remap(self._atlas, m1, m2, cv2.INTER_LINEAR,
                         borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        tex = tex.reshape(n, g * ss, g * ss, 2)[:, ss:-ss, ss:-ss]
-        small = cv2.resize(tex.reshape(n * size * ss, size * ss, 2), (size, n * size),
-                           interpolation=cv2.INTER_AREA)
+        tex = np.ascontiguousarray(tex.reshape(n, g * ss, g * ss, 4)[:, ss:-ss, ss:-ss])
+        small = cv2.resize(tex.reshape(n * size * ss, size * ss, 4), (size, n * size),
+                           interpolation=cv2.INTER_AREA)[..., :2]
         return small.reshape(n, size, size, 2).astype(np.float32) * np.array([1, 1 / 255], np.float32)
 
     def render(self, poses: np.ndarray, marker_ids: Sequence[int],
@@ -314,8 +314,11 @@ class Renderer:
 
     @staticmethod
     def _to_atlas(premultiplied: np.ndarray) -> np.ndarray:
+        """uint8 [grey*alpha, alpha, 0, 0]: OpenCV's remap is ~1.5x faster on 4 channels
+        than on 2 (vectorised paths)."""
         scale = np.array([1.0, 255.0], np.float32)  # grey*alpha already in 0..255
-        return np.clip(np.rint(premultiplied * scale), 0, 255).astype(np.uint8)
+        two = np.clip(np.rint(premultiplied * scale), 0, 255).astype(np.uint8)
+        return np.concatenate([two, np.zeros_like(two)], axis=-1)
 
     @staticmethod
     def _composite(canvas, origin, patch) -> None:
