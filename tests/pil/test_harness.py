@@ -11,6 +11,7 @@ from mitotiani import protocol as P
 from mitotiani.robot import load_robot
 from mitotiani_sim import backends
 from mitotiani_sim.pil.backend import EmulatorStopped, PilBackend
+from mitotiani_sim.pil.pins import read_pin_map
 from mitotiani_sim.plant import EDGE_DTYPE
 
 NONE = np.zeros(0, EDGE_DTYPE)
@@ -205,11 +206,18 @@ def test_a_file_that_is_not_an_avr_elf_is_refused(tmp_path):
         PilBackend(elf=bad)
 
 
-@pytest.mark.skipif(not shutil.which("avr-gcc"), reason="avr-gcc (gcc-avr) not installed")
+def build_fixture(tmp_path, name: str) -> Path:
+    if not shutil.which("avr-gcc"):
+        pytest.skip("avr-gcc (gcc-avr) not installed")
+    elf = tmp_path / f"{name}.elf"
+    src = Path(__file__).with_name("fixtures") / f"{name}.c"
+    subprocess.run(["avr-gcc", "-mmcu=atmega328p", "-DF_CPU=16000000UL", "-Os", "-o", str(elf), str(src)],
+                   check=True)
+    return elf
+
+
 def test_a_stopped_core_is_reported(tmp_path):
-    elf = tmp_path / "halt.elf"
-    src = Path(__file__).with_name("fixtures") / "halt.c"
-    subprocess.run(["avr-gcc", "-mmcu=atmega328p", "-Os", "-o", str(elf), str(src)], check=True)
+    elf = build_fixture(tmp_path, "halt")
     b = PilBackend(elf=elf)
     assert b.probe is None                             # no firmware symbols: ticks not counted
     with pytest.raises(EmulatorStopped, match="halt.elf"):
@@ -248,4 +256,28 @@ def test_every_encoder_edge_takes_one_interrupt():
     last = [m for m in drain(b, P.StreamDecoder()) if isinstance(m, P.Telemetry)][-1]
     assert (last.enc_left, last.enc_right) == (40, -20)
     assert not last.status & (P.Status.ENCODER_FAULT_LEFT | P.Status.ENCODER_FAULT_RIGHT)
+    b.close()
+
+
+def test_hardware_watchdog_resets_keep_the_encoder_levels(tmp_path, capfd):
+    """The fixture prints PIND at every start and is reset by the hardware watchdog every
+    15 ms. A reset clears PINx in simavr; the harness puts the encoders' levels back, as
+    the wheels do not move when the MCU resets."""
+    pins = read_pin_map()
+    enc = [pins[n] for n in ("ENC_LEFT_A", "ENC_LEFT_B", "ENC_RIGHT_A", "ENC_RIGHT_B")]
+    assert {p.port for p in enc} == {"D"}, "the fixture reads PIND only"
+    b = PilBackend(elf=build_fixture(tmp_path, "watchdog_loop"))
+    e = np.zeros(2, EDGE_DTYPE)
+    e["t_us"], e["wheel"], e["ab"] = [1000, 2000], [0, 1], [0b11, 0b01]   # left A = B = 1, right A = 1
+    b.advance(200_000, e)
+    out = b.uart_read()
+    lines = out.split(b"\n")[:-1]
+    # 15 ms nominal watchdog period over 200 ms (simavr times it from the nominal value).
+    assert 8 <= len(lines) <= 14
+    assert all(len(line) == 2 and line[:1] == b"S" for line in lines)
+    expected = (1 << enc[0].bit) | (1 << enc[1].bit) | (1 << enc[2].bit)
+    mask = sum(1 << p.bit for p in enc)
+    assert lines[0][1] & mask == 0                        # first start: before the edges
+    assert all(line[1] & mask == expected for line in lines[1:])
+    assert "S" not in capfd.readouterr().out              # no console echo of the UART
     b.close()

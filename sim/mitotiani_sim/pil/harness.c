@@ -207,8 +207,15 @@ static void drive_pin(mt_pil* p, int wheel, int ch, int level) {
  * encoders' present levels: a reset does not move the wheels. */
 static void drive_encoder_pins(mt_pil* p) {
   for (int w = 0; w < 2; ++w) {
-    drive_pin(p, w, 0, p->enc_ab[w] & 1);
-    drive_pin(p, w, 1, (p->enc_ab[w] >> 1) & 1);
+    for (int ch = 0; ch < 2; ++ch) {
+      const int level = (p->enc_ab[w] >> ch) & 1;
+      drive_pin(p, w, ch, level);
+      /* A reset zeroed PINx, and simavr does not notify a raise to the level the pin
+       * already had: write the level into PINx as the input synchroniser would. */
+      uint8_t* pin = &p->avr->data[port_reg(p->enc_port[w][ch]) - 2];
+      const uint8_t bit = (uint8_t)(1u << p->enc_bit[w][ch]);
+      *pin = (uint8_t)(level ? (*pin | bit) : (*pin & ~bit));
+    }
   }
 }
 
@@ -324,9 +331,15 @@ static void probe(mt_pil* p) {
 /* Interrupt time: the core only reaches a vector address (other than reset) by taking
  * that interrupt; it is over when the RETI lands back on the pushed return address with
  * the stack as before. The firmware's ISRs do not re-enable interrupts, so one level. */
+static void core_restarted(mt_pil* p);
+
 static void account_isr(mt_pil* p) {
   avr_t* avr = p->avr;
   const uint32_t pc = avr->pc;
+  if (pc == 0) {
+    core_restarted(p); /* power-up, or simavr's own reset (hardware watchdog) */
+    return;
+  }
   if (p->isr_vector >= 0) {
     if (pc == p->isr_ret_pc && reg16(avr, R_SPL) == p->isr_ret_sp) {
       const uint64_t cycles = avr->cycle - p->isr_start_cycle;
@@ -343,6 +356,18 @@ static void account_isr(mt_pil* p) {
   p->isr_ret_sp = (uint16_t)(sp + 2);
   p->isr_start_cycle = avr->cycle;
   p->isr[p->isr_vector].count++;
+}
+
+/* The core is at its reset vector: after a hardware-watchdog reset simavr has cleared the
+ * I/O registers and restored the UART's default flags, so set up the MCU's surroundings
+ * again, as the board around a real MCU stays. Time is not restarted: the host's clock
+ * (t_us) runs on; the firmware's own clock restarts, as on the MCU. */
+static void core_restarted(mt_pil* p) {
+  attach(p);
+  drive_encoder_pins(p);
+  p->probe_seen_start = 0;
+  p->tick_open = p->ret_armed = 0;
+  p->isr_vector = -1;
 }
 
 /* Runs to `stop` (absolute cycle), feeding the wire queue into the UART on time.
