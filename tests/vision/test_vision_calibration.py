@@ -1,6 +1,7 @@
 """Calibration round trips on rendered views: ChArUco intrinsics, floor pose, FileStorage."""
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from mitotiani.vision import CameraPose, Intrinsics, PlaneMapping, VisionError
 from mitotiani.vision.calibration import (BoardSpec, FloorMarker, FloorPoints, calibrate_charuco,
@@ -118,3 +119,26 @@ def test_bad_calibration_inputs_are_refused(tmp_path, camera):
         calibrate_charuco([np.full((720, 1280), 128, np.uint8)] * 3, SPEC)
     with pytest.raises(VisionError, match="smaller than the square"):
         BoardSpec(marker_m=0.05, square_m=0.04)
+
+
+marker_rows = st.lists(st.tuples(st.integers(0, 49), st.floats(-2.0, 2.0), st.floats(-1.1, 1.1),
+                                 st.sampled_from([0, 90, 180, -90, 33.5]), st.floats(0.05, 0.3)),
+                       min_size=1, max_size=8, unique_by=lambda r: r[0])
+
+
+@settings(max_examples=30, deadline=None)
+@given(rows=marker_rows)
+def test_points_file_round_trip(tmp_path_factory, rows):
+    path = tmp_path_factory.mktemp("pts") / "points.toml"
+    text = "".join(f"[[marker]]\nid = {i}\nx = {x!r}\ny = {y!r}\ntheta_deg = {t!r}\nsize_m = {s!r}\n"
+                   for i, x, y, t, s in rows)
+    path.write_text(text)
+    got = load_floor_points(path)
+    assert [m.marker_id for m in got.markers] == [r[0] for r in rows]
+    for m, (i, x, y, t, s) in zip(got.markers, rows):
+        c = m.corners()
+        np.testing.assert_allclose(c.mean(axis=0), [x, y, 0.0], atol=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(c[1] - c[0]), s)
+        edge = c[1] - c[0]
+        assert np.isclose(np.arctan2(edge[1], edge[0]), np.radians(t), atol=1e-9) or \
+            np.isclose(abs(np.radians(t)), np.pi)
