@@ -198,3 +198,23 @@ def test_garbage_on_the_line_is_counted_and_moves_nothing(robot, backend_name, g
                    P.Reject.BAD_VERSION: last.rx_bad_version}
         assert counted == {r: 2 * n for r, n in expected.items()}   # as the host's decoder counts
         assert not last.status & P.Status.MOTORS_ENABLED
+
+
+def test_reset_stops_the_robot_until_a_new_handshake(world):
+    host = Host(world)
+    host.hello()
+    host.run(1.5, setpoint=(8.0, 8.0))
+    world.reset_robot(0)
+    host.run(1.0, setpoint=(8.0, 8.0))                 # setpoints alone do not restart it
+    assert np.all(np.abs(host.between(host.speed, 2.2, 2.5)) < 0.05)
+    host.hello()
+    host.run(1.5, setpoint=(8.0, 8.0))
+    assert np.all(np.abs(host.between(host.speed, 3.6, 4.0) - 8.0) < 0.2)
+    # The wheels stopped wherever they were; the firmware starts from the pins' levels, so
+    # no illegal transition and no backwards count after the reset.
+    after = [(when, m) for when, m in host.received if isinstance(m, P.Telemetry) and when > 1.6]
+    faults = P.Status.ENCODER_FAULT_LEFT | P.Status.ENCODER_FAULT_RIGHT
+    assert after and not any(m.status & faults for _, m in after)
+    assert min(min(m.enc_left, m.enc_right) for _, m in after) >= 0
+    restarted = [m for _, m in after if m.uptime_ms < 1000]
+    assert restarted                                   # its clock restarted at the reset
