@@ -37,7 +37,7 @@ def test_plant_at_steady_wheel_speeds_follows_the_arc(robot):
     plant = Plant(robot, np.array([[0.0, 0.0, 0.5], [1.0, 1.0, -2.0]]))
     duty = np.array([[0.5, 0.7], [0.6, 0.6]])
     t = 0
-    for _ in range(100):                       # 1 s: steady state reached
+    for _ in range(300):                       # 3 s: steady state reached (~20 mechanical time constants)
         plant.step(duty, t, 10_000)
         t += 10_000
     start, w = plant.pose.copy(), plant.wheel_speeds()

@@ -9,6 +9,11 @@ from mitotiani_sim.plant import DriveTrain, MotorModel
 from .conftest import robot_with
 
 
+def settle_s(m):
+    """Twenty mechanical time constants (J R / k^2, rotor plus reflected load): steady to ~1e-9."""
+    return 20 * m.inertia * m.resistance_ohm / m.k ** 2
+
+
 def run(model, duty, seconds, step_us=10_000, k=10, wheels=1, x0=None):
     drive = DriveTrain(model, wheels)
     if x0 is not None:
@@ -25,14 +30,14 @@ def test_steady_speed_matches_analytic(robot, duty):
     # k i = b w + tau_c with i = (V - k w) / R, solved by hand for w:
     v = duty * m.battery_v
     expected = (m.k * v / m.resistance_ohm - m.coulomb) / (m.k ** 2 / m.resistance_ohm + m.viscous)
-    drive = run(m, duty, 1.0)              # 16 mechanical time constants
+    drive = run(m, duty, settle_s(m))
     assert drive.shaft_speed[0] == pytest.approx(expected, rel=1e-6)
     assert drive.current[0] == pytest.approx((v - m.k * expected) / m.resistance_ohm, rel=1e-6)
 
 
 def test_no_load_speed_and_negative_duty_are_symmetric(robot):
     m = MotorModel.from_robot(robot)
-    fwd, rev = run(m, 1.0, 1.0), run(m, -1.0, 1.0)
+    fwd, rev = run(m, 1.0, settle_s(m)), run(m, -1.0, settle_s(m))
     assert fwd.shaft_speed[0] == pytest.approx(m.steady_speed(1.0), rel=1e-6)
     assert rev.shaft_speed[0] == pytest.approx(-fwd.shaft_speed[0], rel=1e-9)
     # Reference robot: ~21 rad/s at the wheel with no load at 7.4 V.
@@ -84,7 +89,7 @@ def test_reversal_passes_through_zero_and_reaches_opposite_speed(robot):
     m = MotorModel.from_robot(robot)
     drive = run(m, 0.7, 0.5)
     speeds = []
-    for _ in range(100):
+    for _ in range(int(settle_s(m) / 0.01) + 1):
         xs = drive.step(np.full(1, -0.7), 10_000, 10)
         speeds.extend(xs[:, 0, 1])
     assert min(speeds) == pytest.approx(-m.steady_speed(0.7), rel=1e-4)
