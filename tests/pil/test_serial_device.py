@@ -23,8 +23,9 @@ def bridged_pil():
             bridge.stop()
 
 
-def handshake(port: serial.SerialBase, timeout_s: float = 5.0) -> P.Identity:
-    dec = P.StreamDecoder()
+def handshake(port: serial.SerialBase, dec: P.StreamDecoder | None = None,
+              timeout_s: float = 5.0) -> P.Identity:
+    dec = dec if dec is not None else P.StreamDecoder()
     deadline = time.monotonic() + timeout_s
     last_hello = 0.0
     while time.monotonic() < deadline:
@@ -47,15 +48,18 @@ def test_pil_robot_as_a_pty_device(bridged_pil):
     with PtyRelay(bridged_pil) as relay:
         assert relay.path.startswith("/dev/pts/")
         with serial.Serial(relay.path, baudrate=load_robot().link.baud, timeout=0.05) as port:
-            ident = handshake(port)
+            dec = P.StreamDecoder()                      # one decoder for the whole stream
+            ident = handshake(port, dec)
             assert ident.robot_id == 5 and ident.fingerprint == P.FINGERPRINT
             # Binary-safe: zero bytes and 0x0A/0x0D cross the raw pty unchanged, so telemetry
-            # frames decode without errors.
-            dec = P.StreamDecoder()
+            # frames decode without errors. (Opening a port may start in the middle of a frame:
+            # count from the handshake on.)
+            ok0, bad0 = dec.frames_ok, sum(dec.rejected.values())
             t_end = time.monotonic() + 0.6
             while time.monotonic() < t_end:
                 dec.feed(port.read(4096))
-            assert dec.frames_ok >= 3 and not any(dec.rejected.values())
+            assert dec.frames_ok - ok0 >= 3
+            assert sum(dec.rejected.values()) == bad0
 
 
 @pytest.mark.parametrize("url", ["tcp://127.0.0.1:7001", "socket://127.0.0.1", "/dev/rfcomm0"])
