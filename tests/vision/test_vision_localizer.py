@@ -129,3 +129,16 @@ def test_edge_refinement_refuses_a_different_marker_in_place(renderer, mapping, 
     res = loc.update(Frame(loc.frames / FPS, img))
     assert res.stats["refined"] == 3 and not res.measured[0] and res.measured[1:].all()
     assert res.stats["unknown_ids"] == 1  # found by the fallback detection in its region
+
+
+def test_lost_robot_is_found_at_once_where_it_vanished(renderer, mapping, robot):
+    # No full-frame passes at all: only the search region around the last position.
+    loc = make_localizer(mapping, robot, range(4), full_frame_every=10**6, lost_search_every=10**6)
+    x, y = POSES[2, :2]
+    box = Occluder.world_rect(x - 0.1, y - 0.1, x + 0.1, y + 0.1, z=0.4)
+    coast = loc.settings.tracker.max_coast_frames
+    res = run(loc, renderer, 5 + coast + 10, occluders_at=lambda k: [box] if k >= 5 else [])
+    assert res[-1].lost[2]
+    back = run(loc, renderer, 1)[0]
+    assert back.measured.all() and not back.full_frame
+    assert np.hypot(*(back.poses[2, :2] - POSES[2, :2])) < 0.002

@@ -22,6 +22,8 @@ class LocalizerSettings:
     lost_search_every: int = 3        # frames between full-frame passes while one is lost
     roi_margin_m: float = 0.05        # search region = marker + this + predicted uncertainty
     max_speed_m_s: float = 1.0        # bounds the region's growth between frames
+    max_growth_m: float = 0.25        # ... and over time: a lost robot is looked for near
+                                      # where it vanished, the full frame covers the rest
     use_roi: bool = True              # False: full frame every time (the reference)
     refine: bool = True               # track markers measured last frame by edge refinement
     tracker: TrackerSettings = field(default_factory=TrackerSettings)
@@ -78,7 +80,8 @@ class Localizer:
         square of half-side (marker half-diagonal + margin + uncertainty)."""
         pred = self.tracker.predict(t)
         dt = self.tracker.elapsed(t)
-        grow = np.minimum(3 * self.tracker.position_sigma(t), self.settings.max_speed_m_s * dt)
+        grow = np.minimum(np.minimum(3 * self.tracker.position_sigma(t), self.settings.max_speed_m_s * dt),
+                          self.settings.max_growth_m)
         half = self.size_m / np.sqrt(2) + self.settings.roi_margin_m + grow
         sq = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
         xy = pred[:, None, :2] + half[:, None, None] * sq
@@ -109,7 +112,9 @@ class Localizer:
             corners, ids = self.detector.detect(frame.image)
             self._since_full = 0
         else:
-            search = tracked.copy()
+            # Tracked robots, and lost ones where they were last seen (an occluder that
+            # moves away: found again on the first frame, not at the next full pass).
+            search = tracked | ~np.isnan(self.tracker.value[:, 0])
             if s.refine:
                 # Markers seen last frame: refine from the prediction, no detection.
                 grey = self.detector.grey(frame.image)

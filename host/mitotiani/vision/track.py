@@ -110,6 +110,8 @@ class Tracker:
         self.rate, self.p00, self.p01, self.p11 = rate, p00, p01, p11
         self.time = np.where(live, t, self.time)
         self.missed = np.where(accept, 0, np.minimum(self.missed + 1, s.max_coast_frames + 1))
+        # A lost robot's last velocity means nothing any more: keep its last position.
+        self.rate[~self.tracked] = 0.0
         return accept, rejected
 
     def poses(self) -> np.ndarray:
