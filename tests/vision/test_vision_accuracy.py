@@ -49,3 +49,26 @@ def test_filtered_poses_follow_moving_robots(renderer, mapping, robot):
         if k >= 10:
             errs.append(np.hypot(*(res.poses[:, :2] - truth[:, :2]).T))
     assert np.mean(errs) < 0.002
+
+
+def test_dim_blurred_noisy_frames_still_localize(camera, mapping, robot):
+    """60 % exposure, 2 px motion blur, 1.5x the noise, JPEG 70: the 10 mm white margin
+    blurs into the dark body, the harshest case here; most frames still measure."""
+    from mitotiani_sim.camera import Effects, Renderer
+    harsh = Effects(blur_sigma_px=0.8, motion_blur_px=2.0, motion_blur_angle_rad=0.4,
+                    noise_sigma=3.0, exposure_gain=0.6, jpeg_quality=70)
+    r = Renderer(camera, range(6), robot=robot, effects=harsh, seed=2)
+    truth = spread_poses(np.random.default_rng(8), 6)
+    loc = make_localizer(mapping, robot, range(6))
+    measured, refined, pos, head = 0, 0, [], []
+    for k in range(20):
+        truth = truth + [0.004, 0.002, 0.01]
+        res = loc.update(Frame(k / 30.0, r.render(truth, range(6))))
+        assert res.valid.all()  # a missed frame coasts; nobody is lost
+        measured += int(res.measured.sum())
+        refined += res.stats["refined"]
+        ok = res.measured
+        pos += list(np.hypot(*(res.raw[ok, :2] - truth[ok, :2]).T))
+        head += list(angle_error(res.raw[ok, 2], truth[ok, 2]))
+    assert measured >= 0.9 * 20 * 6 and refined >= 0.75 * 20 * 6
+    assert np.percentile(pos, 95) < 0.002 and np.degrees(np.mean(head)) < 0.5
