@@ -8,6 +8,8 @@ measured two ways in simavr:
    and the PWM writes).
 
 Baseline (same run): the tick with the motors off (estimation only, PID skipped).
+Also the encoder interrupt's cycles per edge (same benchmark build), and the load it adds
+at a few wheel speeds (937.5 edges per wheel revolution).
 Budgets: tick <= 2,000 cycles, load <= 5 %, flash <= 8 KB, static RAM <= 512 B.
 
     .venv/bin/python benchmarks/firmware_tick_cycles.py
@@ -99,10 +101,20 @@ def main() -> int:
     print(f"{'case':28s} {'n':>5s} {'mean cyc':>9s} {'max cyc':>8s} {'x base':>7s} {'max/budget':>10s} {'CPU load':>9s}")
     for name, (n, mean, mx) in iso.items():
         load = mean * rate / F_CPU
+        if not name.startswith(("tick", "pid", "estimator", "shaper")):
+            continue
         if name.startswith("tick"):
             ok &= mx <= TICK_BUDGET_CYCLES and load <= LOAD_BUDGET
         ratio = f"{mean / base[1]:7.2f}" if base and name.startswith("tick") else f"{'':7s}"
         print(f"{name:28s} {n:5d} {mean:9d} {mx:8d} {ratio} {mx / TICK_BUDGET_CYCLES:10.0%} {load:9.2%}")
+    isr = iso.get("encoder_isr_per_edge")
+    if isr:
+        counts_per_rad = 1.0 / load_robot().encoder.rad_per_count
+        print(f"\nencoder interrupt: {isr[1]} cycles per edge (max {isr[2]}); load with both wheels at")
+        for w in (1.0, 5.0, 10.0, 25.0):
+            edges = 2 * w * counts_per_rad
+            print(f"  {w:4.0f} rad/s: {edges:6.0f} edges/s -> {isr[1] * edges / F_CPU:6.2%} CPU"
+                  f"  (+ tick {iso['tick_driving_5'][1] * rate / F_CPU:.2%})")
     print()
     image = build_avr(check_budget=False)
     print(f"AVR image {image.elf}")

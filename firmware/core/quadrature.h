@@ -15,6 +15,8 @@
 #pragma once
 #include <stdint.h>
 
+#include "hot_path.h"
+
 namespace mitotiani {
 
 class QuadratureDecoder {
@@ -29,7 +31,14 @@ class QuadratureDecoder {
 
   // New pin levels at time t_us. Levels that did not change are ignored, so one
   // interrupt handler may feed both channels of both wheels.
-  void update(uint8_t ab, uint32_t t_us) {
+  MT_HOT_INLINE void update(uint8_t ab, uint32_t t_us) {
+    update_timed(ab, [t_us] { return t_us; });
+  }
+
+  // The same, with the time read by now() only for a counted edge: the interrupt
+  // handler sees both wheels per edge and the clock read is most of its cost.
+  template <class Now>
+  MT_HOT_INLINE void update_timed(uint8_t ab, Now now) {
     const uint8_t position = gray_to_binary(ab);
     const uint8_t step = static_cast<uint8_t>((position - position_) & 3u);
     if (step == 0) return;
@@ -42,7 +51,7 @@ class QuadratureDecoder {
       if (errors_ != 0xFF) ++errors_;
       return;  // an illegal transition is not an edge we can time
     }
-    last_edge_us_ = t_us;
+    last_edge_us_ = now();
   }
 
   int32_t count() const { return count_; }
@@ -51,9 +60,8 @@ class QuadratureDecoder {
 
  private:
   // Gray code (A leading B) to a position 0..3 along the cycle.
-  static uint8_t gray_to_binary(uint8_t ab) {
-    const uint8_t a = ab & 1u, b = (ab >> 1) & 1u;
-    return static_cast<uint8_t>((b << 1) | (a ^ b));
+  MT_HOT_INLINE static uint8_t gray_to_binary(uint8_t ab) {
+    return static_cast<uint8_t>(ab ^ (ab >> 1));  // 00,01,11,10 -> 0,1,2,3
   }
 
   int32_t count_ = 0;

@@ -63,8 +63,9 @@ flash: $(BUILD)/mitotiani.hex
 
 # Cycle counts of the control tick's pieces (benchmarks/firmware_tick_cycles.py).
 bench: $(BUILD)/tick_bench.elf
-$(BUILD)/tick_bench.elf: $(ROOT)/targets/avr/bench/tick_bench.cpp $(HDRS) | $(BUILD)
-	$(CXX) $(CXXFLAGS) $(LDFLAGS) $< -o $@
+BENCH_SRCS := $(ROOT)/targets/avr/bench/tick_bench.cpp $(ROOT)/targets/avr/clock.cpp $(ROOT)/targets/avr/encoders.cpp
+$(BUILD)/tick_bench.elf: $(BENCH_SRCS) $(HDRS) | $(BUILD)
+	$(CXX) $(CXXFLAGS) $(LDFLAGS) $(BENCH_SRCS) -o $@
 
 clean:
 	rm -rf $(BUILD)

@@ -14,7 +14,7 @@ void clock_init();
 uint32_t clock_micros();
 
 // The same, inline, for interrupt handlers only (interrupts already disabled).
-inline uint32_t clock_micros_in_isr() {
+inline __attribute__((always_inline)) uint32_t clock_micros_in_isr() {
   uint32_t overflows = g_clock_overflows;
   const uint8_t count = TCNT0;
   // An overflow that happened after entering the handler is pending, not yet counted.

@@ -14,11 +14,12 @@ namespace {
 // restore, whose memory clobbers keep the compiler from caching them.
 QuadratureDecoder g_decoders[kWheels];
 
+// Bit tests, not shifts: avr-gcc does variable-looking shifts of promoted ints bit by bit.
 inline uint8_t left_ab(uint8_t pins) {
-  return static_cast<uint8_t>(((pins >> MT_ENC_LEFT_A) & 1u) | (((pins >> MT_ENC_LEFT_B) & 1u) << 1));
+  return static_cast<uint8_t>(((pins & _BV(MT_ENC_LEFT_A)) ? 1u : 0u) | ((pins & _BV(MT_ENC_LEFT_B)) ? 2u : 0u));
 }
 inline uint8_t right_ab(uint8_t pins) {
-  return static_cast<uint8_t>(((pins >> MT_ENC_RIGHT_A) & 1u) | (((pins >> MT_ENC_RIGHT_B) & 1u) << 1));
+  return static_cast<uint8_t>(((pins & _BV(MT_ENC_RIGHT_A)) ? 1u : 0u) | ((pins & _BV(MT_ENC_RIGHT_B)) ? 2u : 0u));
 }
 }  // namespace
 
@@ -56,11 +57,12 @@ using mitotiani::avr::g_decoders;
 // All three vectors share one handler that feeds both decoders (the one whose levels
 // did not change ignores the call): one copy of the code, and an edge on any pin is
 // handled the same way. The clock is read inline, interrupts being already off.
-ISR(PCINT2_vect) {
+// -O2: this runs on every edge (up to ~7,500 per second at full speed).
+ISR(PCINT2_vect, __attribute__((optimize("O2")))) {
   const uint8_t pins = PIND;
-  const uint32_t now = mitotiani::avr::clock_micros_in_isr();
-  g_decoders[mitotiani::kLeft].update(mitotiani::avr::left_ab(pins), now);
-  g_decoders[mitotiani::kRight].update(mitotiani::avr::right_ab(pins), now);
+  const auto now = [] { return mitotiani::avr::clock_micros_in_isr(); };
+  g_decoders[mitotiani::kLeft].update_timed(mitotiani::avr::left_ab(pins), now);
+  g_decoders[mitotiani::kRight].update_timed(mitotiani::avr::right_ab(pins), now);
 }
 ISR(INT0_vect, ISR_ALIASOF(PCINT2_vect));
 ISR(INT1_vect, ISR_ALIASOF(PCINT2_vect));

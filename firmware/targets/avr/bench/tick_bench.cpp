@@ -9,6 +9,9 @@
 
 #include "../../../core/drive.h"
 #include "../../../core/robot_defaults.h"
+#include "../board.h"
+#include "../clock.h"
+#include "../encoders.h"
 
 using namespace mitotiani;
 
@@ -153,6 +156,25 @@ void pieces() {
   shaper.print("shaper_step");
 }
 
+// The encoder interrupt: drive the B pin of the left encoder as an output (a pin-change
+// interrupt also fires on output changes) and time the toggle plus the handler.
+void encoder_isr() {
+  avr::clock_init();
+  avr::encoders_init();
+  Stats isr;
+  DDRD |= _BV(MT_ENC_LEFT_B);
+  for (uint8_t k = 0; k < 100; ++k) {
+    sei();
+    start();
+    PIND = _BV(MT_ENC_LEFT_B);  // writing PINx toggles the pin
+    __asm__ __volatile__("nop\n\tnop\n\tnop");
+    const uint16_t c = stop();
+    cli();
+    isr.add(c);
+  }
+  isr.print("encoder_isr_per_edge");
+}
+
 }  // namespace
 
 int main() {
@@ -168,6 +190,7 @@ int main() {
   run("tick_driving_5", 5.0f, 5.0f, true);
   run("tick_driving_20", 20.0f, -20.0f, true);
   pieces();
+  encoder_isr();
   put_str("done\n");
   while (!(UCSR0A & _BV(TXC0))) {
   }
