@@ -17,6 +17,11 @@
  * tick runs from the entry of `start_pc` to the return of the next call of `end_pc`
  * (byte addresses from the ELF symbol table). The first start after a reset is the
  * firmware's begin(), not a tick, when skip_first is set.
+ *
+ * Interrupts: each vector entry is timed to its RETI, per vector (mt_pil_isr_stats_get).
+ *
+ * Where simavr 1.6 differs from the datasheet, the fix sits next to its cause:
+ * complete_timer1_modes(), attach() (strict level interrupts), drive_pin() (pull-ups).
  */
 #include <stdint.h>
 #include <stdio.h>
