@@ -142,3 +142,9 @@ def test_lost_robot_is_found_at_once_where_it_vanished(renderer, mapping, robot)
     back = run(loc, renderer, 1)[0]
     assert back.measured.all() and not back.full_frame
     assert np.hypot(*(back.poses[2, :2] - POSES[2, :2])) < 0.002
+
+
+def test_frame_of_another_resolution_is_refused(mapping, robot):
+    loc = make_localizer(mapping, robot, range(2))
+    with pytest.raises(VisionError, match="calibrated at 1280x720"):
+        loc.update(Frame(0.0, np.zeros((480, 640), np.uint8)))

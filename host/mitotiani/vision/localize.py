@@ -40,9 +40,9 @@ class LocalizerResult:
     stats: dict
 
 
-def check_marker_ids(marker_ids: Sequence[int], dictionary: MarkerDetector) -> np.ndarray:
+def check_marker_ids(marker_ids: Sequence[int], detector: MarkerDetector) -> np.ndarray:
     ids = np.asarray(list(marker_ids))
-    size = dictionary.dictionary.bytesList.shape[0]
+    size = detector.dictionary.bytesList.shape[0]
     if ids.ndim != 1 or len(ids) == 0:
         raise VisionError("marker ids: need one marker id per robot")
     for k, i in enumerate(ids):
@@ -102,6 +102,11 @@ class Localizer:
 
     def update(self, frame: Frame) -> LocalizerResult:
         s, t = self.settings, frame.timestamp_s
+        intr = self.mapping.intrinsics
+        if frame.image.shape[:2] != (intr.height, intr.width):
+            raise VisionError(f"frame is {frame.image.shape[1]}x{frame.image.shape[0]} but the camera "
+                              f"was calibrated at {intr.width}x{intr.height}; set the camera to "
+                              "that resolution or calibrate it at this one")
         tracked = self.tracker.tracked
         self._since_full += 1
         full = (not s.use_roi or self._since_full >= s.full_frame_every
