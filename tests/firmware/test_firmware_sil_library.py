@@ -138,3 +138,37 @@ def test_uart_write_reports_how_many_bytes_fit(robot):
     assert robot.write(b"\x01" * 1000) == 256
     robot.advance(1000)  # processed: room again
     assert robot.write(b"\x01" * 10) == 10
+
+
+def _last_telemetry(robot):
+    tel = [f for f in robot.read_frames() if isinstance(f, proto.Telemetry)]
+    assert tel, "no telemetry"
+    return tel[-1]
+
+
+def test_edges_are_applied_up_to_the_target_time_only(robot):
+    # one forward edge on each side of t_us = 10 ms, a reverse one on the right wheel,
+    # and an edge for a wheel that does not exist
+    robot.advance(10_000, [(4_000, 0, 0b01), (6_000, 1, 0b10), (7_000, 5, 0b01), (15_000, 0, 0b11)])
+    robot.advance(100_000)
+    t = _last_telemetry(robot)
+    assert (t.enc_left, t.enc_right) == (1, -1)
+    assert not t.status & (proto.Status.ENCODER_FAULT_LEFT | proto.Status.ENCODER_FAULT_RIGHT)
+
+
+def test_illegal_transition_sets_the_encoder_fault_flag(robot):
+    robot.advance(10_000, [(1_000, 0, 0b11)])  # 00 -> 11: both channels at once
+    robot.advance(100_000)
+    t = _last_telemetry(robot)
+    assert t.status & proto.Status.ENCODER_FAULT_LEFT
+    assert not t.status & proto.Status.ENCODER_FAULT_RIGHT
+    assert t.enc_left == 0
+
+
+def test_telemetry_counts_rejected_frames(robot):
+    frame = bytearray(proto.encode(proto.Ping(token=1)))
+    frame[-3] ^= 0x55  # corrupt the CRC, keep the COBS structure
+    robot.write(bytes(frame) + b"\x07\x07\x00")
+    robot.advance(100_000)
+    t = _last_telemetry(robot)
+    assert t.rx_bad_crc + t.rx_bad_cobs + t.rx_bad_length >= 2
