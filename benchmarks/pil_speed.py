@@ -89,6 +89,29 @@ def bare_emulator_speed(seconds: float, wheel_speed: float) -> float:
     return seconds / wall
 
 
+def threaded_speedup(seconds: float, n: int = 4, threads: int = 2) -> float:
+    """n MCUs advanced period by period from `threads` threads against one thread (ctypes
+    releases the GIL during mt_pil_advance): what a world stepping robots in parallel
+    would gain."""
+    from concurrent.futures import ThreadPoolExecutor
+    none = np.zeros(0, EDGE_DTYPE)
+    fws = [PilBackend(robot_id=i) for i in range(n)]
+    steps = int(seconds * 100)
+    t0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        for fw in fws:
+            fw.advance(k * 10_000, none)
+    one = time.perf_counter() - t0
+    with ThreadPoolExecutor(threads) as pool:
+        t0 = time.perf_counter()
+        for k in range(steps + 1, 2 * steps + 1):
+            list(pool.map(lambda fw: fw.advance(k * 10_000, none), fws))
+        many = time.perf_counter() - t0
+    for fw in fws:
+        fw.close()
+    return one / many
+
+
 def cpu_budget(seconds: float, setpoint):
     """(tick cycles, interrupt cycles, emulated cycles) of one robot driven at `setpoint`."""
     _, cycles = world_speed("pil", 1, seconds, setpoint)
@@ -112,6 +135,8 @@ def main() -> int:
     for speed in (0.0, 25.0):
         bare = bare_emulator_speed(s, speed)
         print(f"  emulator alone, wheels at {speed:4.1f} rad/s: {bare:6.2f}x real time per MCU")
+    print(f"  4 MCUs stepped from 2 threads: {threaded_speedup(min(s, 2.0)):4.2f}x faster than from one "
+          "(baseline: the same 4 MCUs from one thread)")
 
     period = F_CPU_HZ / rate
     print(f"== CPU on the real image (baseline: the 16 MHz core; tick period {period:,.0f} cycles at {rate:g} Hz)")
