@@ -1,6 +1,7 @@
 """Fixtures for the link tests: a settable clock, scripted robot peers, a lockstep poll helper."""
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import pytest
@@ -12,6 +13,10 @@ from mitotiani.links import LinkSettings
 FAST = LinkSettings(handshake_timeout_s=0.2, handshake_tries=3, silence_timeout_s=0.5,
                     ping_interval_s=0.1, backoff_initial_s=0.02, backoff_max_s=0.1,
                     read_block_s=0.01, config_timeout_s=1.0)
+
+# Threaded tests on a loaded machine: a healthy link must not look silent because the test
+# process was descheduled; drops there come from closed sockets, detected at once.
+THREADED = dataclasses.replace(FAST, silence_timeout_s=3.0)
 
 
 class FakeClock:

@@ -7,7 +7,7 @@ import struct
 
 import pytest
 
-from conftest import FAST, breathe, poll_until, wait_until
+from conftest import FAST, THREADED, breathe, poll_until, wait_until
 from mitotiani import protocol
 from mitotiani.links import (ConfigRejected, FingerprintMismatch, HandshakeRefused, HandshakeTimeout,
                              LinkState, PortOpenError, RobotLink)
@@ -115,7 +115,7 @@ def test_out_of_range_setpoint_is_refused_before_it_reaches_the_wire(peers, cloc
 
 def test_garbage_from_a_threaded_robot_is_counted_and_telemetry_keeps_flowing(peers):
     peer = peers(telemetry_hz=100)
-    link = RobotLink(peer.url, settings=FAST)
+    link = RobotLink(peer.url, settings=THREADED)
     link.connect(threaded=True)
     try:
         for burst in (b"\x13\x37" * 30 + b"\x00", b"\x00\x00\xff\x01\x00", bytes(range(1, 200)) + b"\x00"):

@@ -5,7 +5,7 @@ import threading
 
 import numpy as np
 
-from conftest import FAST, wait_until
+from conftest import THREADED, wait_until
 from mitotiani.links import LinkManager, LinkState, RobotEntry
 from mitotiani.robot import load_robot
 
@@ -13,7 +13,7 @@ from mitotiani.robot import load_robot
 def test_peer_closes_then_returns_and_the_other_robot_never_stops(peers):
     a, b = peers(telemetry_hz=50), peers(telemetry_hz=50)
     desc = load_robot()
-    fleet = LinkManager([RobotEntry("a", a.url, 1, desc), RobotEntry("b", b.url, 2, desc)], settings=FAST)
+    fleet = LinkManager([RobotEntry("a", a.url, 1, desc), RobotEntry("b", b.url, 2, desc)], settings=THREADED)
     fleet.connect_all(threaded=True)
     link_a, link_b = fleet["a"], fleet["b"]
     streaming = threading.Event()
