@@ -1,5 +1,7 @@
-"""`mitotiani calibrate`: print a ChArUco board, calibrate the camera's intrinsics from
-views of it, and calibrate the camera's pose over the floor from known markers/points."""
+"""Calibrate the overhead camera: lens intrinsics from a ChArUco board, pose over the floor.
+
+`mitotiani calibrate board` writes a printable board, `camera` calibrates the intrinsics
+from views of it, `floor` the camera's pose from markers/points at known positions."""
 from __future__ import annotations
 
 import argparse
