@@ -6,7 +6,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
-from conftest import FAST, breathe, poll_until
+from link_support import FAST, breathe, poll_until
 from mitotiani import protocol
 from fake_robot_peer import telemetry
 from mitotiani.links import FleetError, LinkManager, LinkState, RobotEntry, RobotLink

@@ -7,7 +7,7 @@ import struct
 
 import pytest
 
-from conftest import FAST, THREADED, breathe, poll_until, wait_until
+from link_support import FAST, THREADED, breathe, poll_until, wait_until
 from mitotiani import protocol
 from mitotiani.links import (ConfigRejected, FingerprintMismatch, HandshakeRefused, HandshakeTimeout,
                              LinkState, PortOpenError, RobotLink)

@@ -5,7 +5,7 @@ import threading
 
 import numpy as np
 
-from conftest import THREADED, wait_until
+from link_support import THREADED, wait_until
 from mitotiani.links import LinkManager, LinkState, RobotEntry
 from mitotiani.robot import load_robot
 

@@ -6,7 +6,7 @@ import dataclasses
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from conftest import FAST, poll_until
+from link_support import FAST, poll_until
 from mitotiani.links import LinkState, RobotLink
 
 # Pings only when the link becomes ready, so that every frame is one the test asked for.

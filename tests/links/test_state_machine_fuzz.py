@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from hypothesis import event, given, settings, strategies as st
 
-from conftest import FAST, FakeClock
+from link_support import FAST, FakeClock
 from fake_robot_peer import MemoryRobotPort, ScriptedRobot
 from mitotiani.links import LinkState, RobotLink
 
