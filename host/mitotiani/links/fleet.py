@@ -142,6 +142,18 @@ class LinkManager:
         w = np.asarray(wheels, dtype=float)
         if w.shape != (len(self.links), 2):
             raise ValueError(f"wheel speeds must have shape ({len(self.links)}, 2), got {w.shape}")
+        # One check for the usual case (NaN fails both comparisons); the reasons after.
+        if not ((w >= _SETPOINT_LO) & (w <= _SETPOINT_HI)).all():
+            self._refuse(w)
+        seqs = [-1] * len(self.links)
+        for i, (link, (left, right)) in enumerate(zip(self.links, w.tolist())):
+            seq = link.send_setpoint(left, right)
+            if seq is not None:
+                seqs[i] = seq
+        return np.array(seqs, dtype=int)
+
+    def _refuse(self, w: np.ndarray) -> None:
+        """Raise the error naming the robots whose setpoints cannot be sent."""
         if not np.isfinite(w).all():
             bad = [self.links[i].name for i in np.flatnonzero(~np.isfinite(w).all(axis=1))]
             raise ValueError(f"wheel speeds are not finite for robot(s) {bad}")
@@ -152,12 +164,6 @@ class LinkManager:
             raise ValueError(f"robot {self.links[i].name}: setpoint.{field.name} = {float(w[i, j])!r} {field.unit} "
                              f"outside [{field.min}, {field.max}]; saturate the wheel speeds first "
                              f"({int(outside.any(axis=1).sum())} robot(s) out of range, nothing was sent)")
-        seqs = np.full(len(self.links), -1, dtype=int)
-        for i, (link, (left, right)) in enumerate(zip(self.links, w.tolist())):
-            seq = link.send_setpoint(left, right)
-            if seq is not None:
-                seqs[i] = seq
-        return seqs
 
     def stop_all(self) -> None:
         for link in self.links:

@@ -35,6 +35,9 @@ Clock = Callable[[], float]
 _HOST_TO_ROBOT = (protocol.Hello, protocol.Setpoint, protocol.Stop, protocol.Config, protocol.Ping)
 
 _HANDSHAKE_DONE = int(protocol.Status.HANDSHAKE_DONE)
+_REASON_KEYS = {reason: reason.name.lower() for reason in protocol.Reject}
+_Setpoint = protocol.Setpoint
+_encode = protocol.encode
 
 
 def _hex(fp: int) -> str:
@@ -76,6 +79,7 @@ class RobotLink:
         self._port: serial.SerialBase | None = None
         self._decoder = protocol.StreamDecoder()
         self._rejected_before: dict[str, int] = {}
+        self._rejected_total = -1             # decoder rejects already in counters.rejected
         self._seq = 0
         self._setpoint_sent = SeqClock(self.settings.rtt_max_age_s)
         self._pings: dict[int, float] = {}
@@ -182,13 +186,13 @@ class RobotLink:
     # ------------------------------------------------------------------ sending
     def send_setpoint(self, left_rad_s: float, right_rad_s: float) -> int | None:
         """Stream one wheel-speed setpoint; never waits. Returns its seq, or None when not ready."""
-        msg = protocol.Setpoint(left=float(left_rad_s), right=float(right_rad_s))
+        msg = _Setpoint(float(left_rad_s), float(right_rad_s))
         with self._lock:
             if self.state != LinkState.READY:
                 self.counters.setpoints_not_ready += 1
                 return None
             seq = self._next_seq()
-            frame = protocol.encode(msg, seq=seq)  # EncodeError (a ValueError) names the field
+            frame = _encode(msg, seq)  # EncodeError (a ValueError) names the field
             self._setpoint_sent.sent(seq, self.clock())
             if self._write(frame):
                 self.counters.setpoints_sent += 1
@@ -342,9 +346,10 @@ class RobotLink:
 
     def _decoder_reset(self) -> None:
         for reason, n in self._decoder.rejected.items():
-            key = reason.name.lower()
+            key = _REASON_KEYS[reason]
             self._rejected_before[key] = self._rejected_before.get(key, 0) + n
         self._decoder = protocol.StreamDecoder()
+        self._rejected_total = -1
 
     def _send_hello(self, now: float) -> None:
         self._hello_tries += 1
@@ -390,14 +395,19 @@ class RobotLink:
                 self._handle(frame.seq, frame.msg, now)
             self._update_rejected()
             self._check_timers(now)
-            if frames:
+            if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
         return len(frames)
 
     def _update_rejected(self) -> None:
+        rejected = self._decoder.rejected
+        total = sum(rejected.values())
+        if total == self._rejected_total:   # counts only grow: nothing new
+            return
+        self._rejected_total = total
         merged = dict(self._rejected_before)
-        for reason, n in self._decoder.rejected.items():
-            key = reason.name.lower()
+        for reason, n in rejected.items():
+            key = _REASON_KEYS[reason]
             merged[key] = merged.get(key, 0) + n
         self.counters.rejected = merged
 

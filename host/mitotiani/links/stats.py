@@ -33,15 +33,17 @@ class SeqClock:
     """
 
     def __init__(self, max_age_s: float):
-        self._sent_at = np.full(SEQ_MOD, np.nan)
+        # A plain list: one item per setpoint and per telemetry frame, where numpy's
+        # per-call cost would dominate.
+        self._sent_at: list[float | None] = [None] * SEQ_MOD
         self.max_age_s = max_age_s
 
     def sent(self, seq: int, t: float) -> None:
-        self._sent_at[seq % SEQ_MOD] = t
+        self._sent_at[seq % SEQ_MOD] = float(t)
 
     def rtt(self, seq: int, now: float) -> float | None:
         t0 = self._sent_at[seq % SEQ_MOD]
-        if np.isnan(t0):
+        if t0 is None:
             return None
         dt = now - t0
         if dt < 0 or dt > self.max_age_s:
@@ -49,7 +51,7 @@ class SeqClock:
         return float(dt)
 
     def clear(self) -> None:
-        self._sent_at.fill(np.nan)
+        self._sent_at = [None] * SEQ_MOD
 
 
 @dataclass

@@ -69,26 +69,25 @@ class _Wheels:
         return w_l, w_r
 
 
+_LINK_COLUMNS = ("link_ok", "speed_l", "speed_r", "status", "ack_seq", "rtt_ms",
+                 "setpoints_sent", "telemetry_rx", "rx_rejected", "drops", "reconnects")
+_NO_TELEMETRY = (float("nan"),) * 4
+
+
 def _link_columns(links: LinkManager) -> dict[str, np.ndarray]:
-    cols: dict[str, list[float]] = {k: [] for k in (
-        "link_ok", "speed_l", "speed_r", "status", "ack_seq", "rtt_ms", "setpoints_sent",
-        "telemetry_rx", "rx_rejected", "drops", "reconnects")}
-    nan = float("nan")
+    rows = []
+    ready = LinkState.READY
     for link in links.links:
-        tm, c = link.telemetry, link.counters
-        cols["link_ok"].append(1.0 if link.state == LinkState.READY else 0.0)
-        cols["speed_l"].append(float(tm.speed_left) if tm else nan)
-        cols["speed_r"].append(float(tm.speed_right) if tm else nan)
-        cols["status"].append(float(int(tm.status)) if tm else nan)
-        cols["ack_seq"].append(float(tm.last_setpoint_seq) if tm else nan)
-        rtt = link.rtt.echo[-1] if link.rtt.echo else nan
-        cols["rtt_ms"].append(rtt * 1000.0)
-        cols["setpoints_sent"].append(c.setpoints_sent)
-        cols["telemetry_rx"].append(c.telemetry_received)
-        cols["rx_rejected"].append(sum(c.rejected.values()))
-        cols["drops"].append(c.drops)
-        cols["reconnects"].append(c.reconnects)
-    return {k: np.asarray(v, float) for k, v in cols.items()}
+        tm, c, echo = link.telemetry, link.counters, link.rtt.echo
+        rows.append((
+            1.0 if link.state == ready else 0.0,
+            *((tm.speed_left, tm.speed_right, int(tm.status), tm.last_setpoint_seq)
+              if tm else _NO_TELEMETRY),
+            echo[-1] * 1000.0 if echo else float("nan"),
+            c.setpoints_sent, c.telemetry_received, sum(c.rejected.values()), c.drops,
+            c.reconnects))
+    table = np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
+    return dict(zip(_LINK_COLUMNS, table.T))
 
 
 class Experiment:

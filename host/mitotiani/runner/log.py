@@ -10,6 +10,7 @@ in one call; floats are written with repr, so a deterministic run gives a bit-id
 """
 from __future__ import annotations
 
+import functools
 import json
 import platform
 import subprocess
@@ -31,6 +32,12 @@ COLUMNS = (
 )
 STAGE_CONVERGE, STAGE_TRACK = 0, 1
 _INDEX = {c: i for i, c in enumerate(COLUMNS)}
+
+
+@functools.lru_cache(maxsize=8)
+def _row_format(n: int) -> str:
+    """printf format of one frame: n rows of every column."""
+    return (",".join(["%r"] * len(COLUMNS)) + "\n") * n
 
 
 def versions() -> dict[str, Any]:
@@ -86,13 +93,13 @@ class RunLog:
     def frame(self, columns: dict[str, np.ndarray | float]) -> None:
         """One camera frame: every column is a scalar (same for all robots) or an (n,) array."""
         n = max(np.size(v) for v in columns.values())
-        table = np.empty((n, len(COLUMNS)))
-        table.fill(np.nan)
+        table = np.full((n, len(COLUMNS)), np.nan)
         for name, value in columns.items():
             table[:, _INDEX[name]] = value
         table[:, _INDEX["robot"]] = np.arange(n)
-        # repr of a Python float is exact and round-trips: bit-identical logs, 'nan' for NaN
-        self._csv.write("".join(",".join(map(repr, row)) + "\n" for row in table.tolist()))
+        # '%r' of a Python float is its repr: exact and round-tripping (bit-identical logs,
+        # 'nan' for NaN); one format call and one write per frame keep the loop cheap.
+        self._csv.write(_row_format(n) % tuple(table.ravel().tolist()))
         self._csv.flush()
         self.rows += n
 
