@@ -5,6 +5,7 @@
 #include <stdint.h>
 
 #include "../generated/mitotiani_protocol.h"
+#include "f32_fixed.h"
 
 namespace mitotiani {
 
@@ -16,14 +17,13 @@ struct ConfigVerdict {
 const uint8_t kConfigTelemetryHzField = 7;
 const uint8_t kNoField = 255;
 
-inline bool is_finite(float x) { return x == x && x - x == 0.0f; }  // false for NaN and inf
-
 // baud: the UART rate; telemetry may use at most 80 % of the robot-to-host direction,
-// leaving room for identity, pong and config replies.
-inline ConfigVerdict check_config(const proto::Config& c, uint32_t baud) {
-  const float reals[4] = {c.kp, c.ki, c.kd, c.kff};
+// leaving room for identity, pong and config replies. The raw message: gains as float
+// bits, checked without float arithmetic.
+inline ConfigVerdict check_config(const proto::raw::Config& c, uint32_t baud) {
+  const uint32_t gains[4] = {c.kp, c.ki, c.kd, c.kff};
   for (uint8_t i = 0; i < 4; ++i) {
-    if (!is_finite(reals[i])) return {proto::ConfigResult::kNotFinite, i};
+    if (!f32_is_finite(gains[i])) return {proto::ConfigResult::kNotFinite, i};
   }
   const int bad = proto::first_bad_field(c);
   if (bad >= 0) return {proto::ConfigResult::kOutOfRange, static_cast<uint8_t>(bad)};

@@ -14,17 +14,22 @@
 
 namespace mitotiani {
 
+// The power-up speed and slew limits in the config message's units (mrad/s, 0.1 rad/s^2).
+constexpr int16_t kDefaultMaxSpeedMradS = static_cast<int16_t>(defaults::kMaxWheelSpeedRadS * 1000.0f + 0.5f);
+constexpr uint16_t kDefaultMaxAccelDeciRadS2 = static_cast<uint16_t>(defaults::kMaxWheelAccelRadS2 * 10.0f + 0.5f);
+
 struct DriveSettings {
   PidGains gains;
   float output_limit;          // duty, (0, 1]
-  float max_wheel_speed;       // rad/s
-  float max_wheel_accel;       // rad/s^2
+  int16_t max_wheel_speed;     // mrad/s (the config message's unit)
+  uint16_t max_wheel_accel;    // 0.1 rad/s^2 (the config message's unit)
   uint16_t watchdog_ms;        // link silence -> motors off
 };
 
 class Drive {
  public:
   static constexpr uint32_t kPeriodUs = static_cast<uint32_t>(1e6f / defaults::kPidRateHz + 0.5f);
+  static constexpr uint32_t kRateHz = static_cast<uint32_t>(defaults::kPidRateHz + 0.5f);
 
   void begin(const EncoderReading readings[kWheels]) {
     for (uint8_t w = 0; w < kWheels; ++w) {
@@ -42,9 +47,10 @@ class Drive {
 
   void configure(const DriveSettings& s) {
     tuning_.configure(s.gains, s.output_limit);
-    const int16_t max_speed = static_cast<int16_t>(s.max_wheel_speed * 1000.0f + 0.5f);
-    const int16_t max_step = static_cast<int16_t>(s.max_wheel_accel * (1000.0f / defaults::kPidRateHz) + 0.5f);
-    for (uint8_t w = 0; w < kWheels; ++w) shapers_[w].configure(max_speed, max_step);
+    // 0.1 rad/s^2 -> mrad/s per tick: * 100 / rate, rounded (integers: no float library).
+    const uint32_t step = (static_cast<uint32_t>(s.max_wheel_accel) * 100u + kRateHz / 2) / kRateHz;
+    const int16_t max_step = static_cast<int16_t>(step > 32767u ? 32767u : step);
+    for (uint8_t w = 0; w < kWheels; ++w) shapers_[w].configure(s.max_wheel_speed, max_step);
     // Stop at the last tick that still keeps the silence under watchdog_ms.
     const uint32_t timeout_us = static_cast<uint32_t>(s.watchdog_ms) * 1000UL;
     watchdog_us_ = timeout_us > kPeriodUs ? timeout_us - kPeriodUs : 0;

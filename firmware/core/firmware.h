@@ -17,6 +17,7 @@
 #include "command_link.h"
 #include "config_check.h"
 #include "drive.h"
+#include "f32_fixed.h"
 #include "periodic_task.h"
 #include "robot_defaults.h"
 #include "version.h"
@@ -44,12 +45,12 @@ class Firmware {
     robot_id_ = robot_id;
     baud_ = baud;
     const uint32_t now = hal_.micros();
-    config_.kp = defaults::kKp;
-    config_.ki = defaults::kKi;
-    config_.kd = defaults::kKd;
-    config_.kff = defaults::kKff;
-    config_.max_wheel_speed = defaults::kMaxWheelSpeedRadS;
-    config_.max_wheel_accel = defaults::kMaxWheelAccelRadS2;
+    config_.kp = f32_bits(defaults::kKp);
+    config_.ki = f32_bits(defaults::kKi);
+    config_.kd = f32_bits(defaults::kKd);
+    config_.kff = f32_bits(defaults::kKff);
+    config_.max_wheel_speed = static_cast<uint16_t>(kDefaultMaxSpeedMradS);
+    config_.max_wheel_accel = kDefaultMaxAccelDeciRadS2;
     config_.watchdog_ms = defaults::kWatchdogMs;
     config_.telemetry_hz = defaults::kTelemetryHz;
     read_encoders();
@@ -106,7 +107,7 @@ class Firmware {
     return s;
   }
 
-  const proto::Config& config() const { return config_; }
+  const proto::raw::Config& config() const { return config_; }
   const Drive& drive() const { return drive_; }
   const CommandLink& link() const { return link_; }
   const LinkStats& stats() const { return stats_; }
@@ -130,10 +131,12 @@ class Firmware {
     hal_.set_duty(kRight, drive_.duty(kRight));
   }
 
-  void apply(const proto::Config& c, uint32_t now) {
+  void apply(const proto::raw::Config& c, uint32_t now) {
     config_ = c;
-    const DriveSettings s = {{c.kp, c.ki, c.kd, c.kff}, defaults::kOutputLimit,
-                             c.max_wheel_speed, c.max_wheel_accel, c.watchdog_ms};
+    const PidGains gains = {f32_from_bits(c.kp), f32_from_bits(c.ki), f32_from_bits(c.kd),
+                            f32_from_bits(c.kff)};
+    const DriveSettings s = {gains, defaults::kOutputLimit, static_cast<int16_t>(c.max_wheel_speed),
+                             c.max_wheel_accel, c.watchdog_ms};
     drive_.configure(s);
     telemetry_.start(now, c.telemetry_hz ? 1000000UL / c.telemetry_hz : 0);
   }
@@ -159,15 +162,14 @@ class Firmware {
         break;
       }
       case proto::Setpoint::kId: {
-        proto::Setpoint sp;
+        proto::raw::Setpoint sp;  // mrad/s, the drive's unit
         if (!proto::decode(f, &sp)) break;  // cannot fail after the decoder's checks
         if (!handshake_done_) {
           count(stats_.motion_refused);
         } else if (proto::first_bad_field(sp) >= 0) {
           count(stats_.bad_setpoints);
         } else {
-          drive_.command(static_cast<int16_t>(proto::detail::round_fixed(sp.left * 1000.0f)),
-                         static_cast<int16_t>(proto::detail::round_fixed(sp.right * 1000.0f)), now);
+          drive_.command(sp.left, sp.right, now);
           last_setpoint_seq_ = f.seq;
         }
         break;
@@ -177,7 +179,7 @@ class Firmware {
         set_outputs();
         break;
       case proto::Config::kId: {
-        proto::Config c;
+        proto::raw::Config c;
         if (!proto::decode(f, &c)) break;  // cannot fail after the decoder's checks
         const ConfigVerdict v = check_config(c, baud_);
         if (v.result == proto::ConfigResult::kAccepted) apply(c, now);
@@ -203,14 +205,14 @@ class Firmware {
   }
 
   void send_telemetry() {
-    proto::Telemetry t;
+    proto::raw::Telemetry t;  // integers in the wire's steps: mrad/s, duty * 1e-4
     t.uptime_ms = uptime_ms_;
     t.enc_left = readings_[kLeft].count;
     t.enc_right = readings_[kRight].count;
     t.speed_left = to_speed(drive_.speed(kLeft));
     t.speed_right = to_speed(drive_.speed(kRight));
-    t.duty_left = drive_.duty(kLeft) * 1e-4f;
-    t.duty_right = drive_.duty(kRight) * 1e-4f;
+    t.duty_left = drive_.duty(kLeft);
+    t.duty_right = drive_.duty(kRight);
     t.status = status();
     t.last_setpoint_seq = last_setpoint_seq_;
     t.rx_bad_cobs = link_.rejected(proto::Verdict::kBadCobs);
@@ -224,13 +226,9 @@ class Firmware {
     link_.send(hal_, t);
   }
 
-  // mrad/s -> rad/s. 32767 * 0.001f rounds just above the schema's 32.767 limit, so
-  // the extreme is pulled in by one step rather than losing the whole telemetry frame.
-  static float to_speed(int16_t mrad_s) {
-    if (mrad_s > 32766) mrad_s = 32766;
-    if (mrad_s < -32766) mrad_s = -32766;
-    return mrad_s * 1e-3f;
-  }
+  // The estimator saturates at +-32767 mrad/s, the schema's range; -32768 would lose
+  // the whole telemetry frame, so it is pulled in by one step.
+  static int16_t to_speed(int16_t mrad_s) { return mrad_s < -32767 ? -32767 : mrad_s; }
 
   static void count(uint16_t& n) {
     if (n != 0xFFFF) ++n;
@@ -239,7 +237,7 @@ class Firmware {
   Hal hal_;
   uint8_t robot_id_;
   uint32_t baud_;
-  proto::Config config_;
+  proto::raw::Config config_;
   Drive drive_;
   CommandLink link_;
   PeriodicTask control_;

@@ -2,10 +2,12 @@
 // compile time and a multiple of 8: on the AVR a byte shift is register moves, while any
 // other shift compiles (at -Os) to a loop of ~6 cycles per bit. Applying a gain is then
 // one widening multiply, a rounding add and moves: ~30 cycles, where a float multiply
-// takes ~150. Gains are converted from float once, when a configuration is applied.
+// takes ~150. Gains are converted from float bits once, when a configuration is applied,
+// in integer arithmetic (f32_fixed.h: no float library on the MCU).
 #pragma once
 #include <stdint.h>
 
+#include "f32_fixed.h"
 #include "hot_path.h"
 
 namespace mitotiani {
@@ -18,17 +20,12 @@ class FixedGain {
 
  public:
   static constexpr float kScale = static_cast<float>(1UL << kShift);
-  static constexpr float kMax = (sizeof(Mantissa) == 2 ? 32767.0f : 2147483520.0f) / kScale;
+  static constexpr uint32_t kMaxMantissa = sizeof(Mantissa) == 2 ? 32767UL : 2147483520UL;
 
-  // g in [0, kMax]; larger values saturate, zero/negative/NaN give a zero gain.
-  void set(float g) {
-    if (!(g > 0.0f)) {
-      mantissa_ = 0;
-    } else if (g >= kMax) {
-      mantissa_ = sizeof(Mantissa) == 2 ? 32767 : static_cast<Mantissa>(2147483520L);
-    } else {
-      mantissa_ = static_cast<Mantissa>(g * kScale + 0.5f);
-    }
+  // The gain g * unit, g given by its float bits; to_mantissa = unit * 2^kShift (a
+  // make_factor() constant). Large values saturate; zero, negative or NaN give zero.
+  void set(uint32_t g_bits, Factor to_mantissa) {
+    mantissa_ = static_cast<Mantissa>(f32_scale(g_bits, to_mantissa, kMaxMantissa));
   }
 
   // x * value, rounded to nearest (an arithmetic shift alone would bias negatives).

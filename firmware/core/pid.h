@@ -13,12 +13,14 @@
 #pragma once
 #include <stdint.h>
 
+#include "f32_fixed.h"
 #include "fixed_gain.h"
 #include "hot_path.h"
 #include "robot_defaults.h"
 
 namespace mitotiani {
 
+// Held as floats but only copied: configure() converts them from their bits.
 struct PidGains {
   float kp;   // duty per rad/s of error
   float ki;   // duty per rad of integrated error
@@ -38,27 +40,29 @@ const int16_t kPidFullScale = 10000;  // duty 1.0
 //                         (the change is clamped to +-8 rad/s per tick to stay in 32 bits)
 // Precision is ~0.3 % for P and FF at the reference gains, worse only near zero
 // (kp = 0.01 is applied as 0.0098); I and D are exact to 1/256.
+// Gain units -> Q8 mantissas, computed by the compiler (the sample rate is fixed at build
+// time): P and FF 10 * 256, I 10 * 256 * dt * 256 (the integral's fraction bits), D
+// 10 * rate * 256; the output limit 1 -> kPidFullScale.
+constexpr Factor kPFactor = make_factor(2560.0f);
+constexpr Factor kIFactor = make_factor(655360.0f / defaults::kPidRateHz);
+constexpr Factor kDFactor = make_factor(2560.0f * defaults::kPidRateHz);
+constexpr Factor kLimitFactor = make_factor(static_cast<float>(kPidFullScale));
+
 class PidTuning {
  public:
-  // The sample rate is fixed at build time (robot_defaults.h), so every factor below is a
-  // constant: no float division, which would pull ~250 bytes of library into 8 KB.
   static constexpr float kRateHz = defaults::kPidRateHz;
-  static constexpr float kDt = 1.0f / kRateHz;
 
-  // output_limit in (0, 1].
+  // output_limit in (0, 1]. Integer arithmetic on the floats' bits only (f32_fixed.h).
   void configure(const PidGains& g, float output_limit) {
-    // mrad/s -> duty*1e-4 is a factor 1e4 / 1e3 = 10 on every gain.
-    p.set(g.kp * 10.0f);
-    i.set(g.ki * (10.0f * 256.0f * kDt));
-    d.set(g.kd * (10.0f * kRateHz));
-    ff.set(g.kff * 10.0f);
-    float lim = output_limit * kPidFullScale;
-    if (!(lim <= kPidFullScale)) lim = kPidFullScale;
-    if (!(lim >= 0.0f)) lim = 0.0f;
-    limit = static_cast<int16_t>(lim + 0.5f);
+    // mrad/s -> duty*1e-4 is a factor 1e4 / 1e3 = 10 on every gain; then Q8.
+    p.set(f32_bits(g.kp), kPFactor);
+    i.set(f32_bits(g.ki), kIFactor);
+    d.set(f32_bits(g.kd), kDFactor);
+    ff.set(f32_bits(g.kff), kPFactor);
+    limit = static_cast<int16_t>(f32_scale(f32_bits(output_limit), kLimitFactor, kPidFullScale));
     integral_limit = static_cast<int32_t>(limit) << 8;
-    const float e_max = i.is_zero() ? 32767.0f : 2147483000.0f / static_cast<float>(i.mantissa());
-    i_error_limit = e_max >= 32767.0f ? 32767 : static_cast<int16_t>(e_max);
+    const uint32_t e_max = i.is_zero() ? 32767UL : 2147483000UL / static_cast<uint32_t>(i.mantissa());
+    i_error_limit = static_cast<int16_t>(e_max >= 32767UL ? 32767UL : e_max);
   }
 
   FixedGain<8> p;

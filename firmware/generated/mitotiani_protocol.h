@@ -22,6 +22,12 @@
 //          (kBadLength at its delimiter): the decoder always resynchronises at 0x00.
 //   bool   decode(const Frame& f, M* m)  false when f is another message
 //   Verdict decode_frame_in_place(uint8_t* buf, size_t n, Frame* f)  one frame, no 0x00
+//   raw::<Message>  the same messages as their wire integers, for the firmware: fixed-point
+//          fields in steps of their scale (raw::Setpoint::left in mrad/s), f32 fields as
+//          their IEEE-754 bits; first_bad_field/encode/decode have raw overloads that do no
+//          float arithmetic at all, so an MCU build links no float library (a message
+//          without such fields is the same type in both namespaces)
+//   detail::f32_key(bits)  orders float bit patterns as the floats they encode
 //   uint16_t crc16(const uint8_t* p, size_t n, uint16_t crc = 0xFFFF)
 //   size_t cobs_encode(const uint8_t* in, size_t n, uint8_t* out, size_t cap)  0 if no room
 //   bool   cobs_decode_in_place(uint8_t* buf, size_t n, size_t* out_len)
@@ -176,6 +182,52 @@ struct Pong {
   uint32_t uptime_ms;  // milliseconds since reset: [0, 4294967295] ms
 };
 
+// The same messages as wire integers (see the top comment): what the firmware uses.
+namespace raw {
+using Hello = proto::Hello;
+using Identity = proto::Identity;
+struct Setpoint {
+  enum : uint8_t { kId = 3, kPayloadSize = 4 };
+  int16_t left;  // left wheel speed: steps of 0.001 rad/s: [-32000, 32000]
+  int16_t right;  // right wheel speed: steps of 0.001 rad/s: [-32000, 32000]
+};
+using Stop = proto::Stop;
+struct Config {
+  enum : uint8_t { kId = 5, kPayloadSize = 23 };
+  uint32_t kp;  // PID proportional gain, duty per rad/s: IEEE-754 bits of 1/(rad/s): [0.0, 10.0]
+  uint32_t ki;  // PID integral gain, duty per rad: IEEE-754 bits of 1/rad: [0.0, 100.0]
+  uint32_t kd;  // PID derivative gain (on measurement): IEEE-754 bits of s/rad: [0.0, 1.0]
+  uint32_t kff;  // feed-forward, duty per rad/s of setpoint: IEEE-754 bits of 1/(rad/s): [0.0, 1.0]
+  uint16_t max_wheel_speed;  // setpoints are clamped to this magnitude: steps of 0.001 rad/s: [100, 32000]
+  uint16_t max_wheel_accel;  // slew limit on the setpoint: steps of 0.1 rad/s^2: [10, 20000]
+  uint16_t watchdog_ms;  // link silence after which the motors stop: [50, 5000] ms
+  uint8_t telemetry_hz;  // telemetry rate; 0 turns telemetry off: [0, 50] Hz
+};
+using ConfigReply = proto::ConfigReply;
+struct Telemetry {
+  enum : uint8_t { kId = 7, kPayloadSize = 39 };
+  uint32_t uptime_ms;  // milliseconds since reset: [0, 4294967295] ms
+  int32_t enc_left;  // left encoder count since reset: [-2147483648, 2147483647] count
+  int32_t enc_right;  // right encoder count since reset: [-2147483648, 2147483647] count
+  int16_t speed_left;  // measured left wheel speed: steps of 0.001 rad/s: [-32767, 32767]
+  int16_t speed_right;  // measured right wheel speed: steps of 0.001 rad/s: [-32767, 32767]
+  int16_t duty_left;  // left PWM duty, signed: steps of 0.0001 1: [-10000, 10000]
+  int16_t duty_right;  // right PWM duty, signed: steps of 0.0001 1: [-10000, 10000]
+  uint16_t status;  // status and fault flags: [0, 511] 1
+  uint8_t last_setpoint_seq;  // sequence number of the last setpoint applied: [0, 255] 1
+  uint16_t rx_bad_cobs;  // frames rejected: bad COBS: [0, 65535] frame
+  uint16_t rx_bad_length;  // frames rejected: bad length: [0, 65535] frame
+  uint16_t rx_bad_crc;  // frames rejected: bad CRC: [0, 65535] frame
+  uint16_t rx_unknown_id;  // frames rejected: unknown message id: [0, 65535] frame
+  uint16_t rx_bad_version;  // frames rejected: wrong protocol version: [0, 65535] frame
+  uint16_t loop_overruns;  // control ticks that started late: [0, 65535] 1
+  uint16_t battery_mv;  // battery voltage (0 when not measured): [0, 65535] mV
+  uint16_t stack_free;  // stack never used since reset (painted high-water mark): [0, 65535] byte
+};
+using Ping = proto::Ping;
+using Pong = proto::Pong;
+}  // namespace raw
+
 // ---------------------------------------------------------------- CRC and COBS
 
 // CRC-16/CCITT-FALSE, table-free (crc16("123456789") == 0x29B1).
@@ -263,6 +315,12 @@ inline float getf(const uint8_t* p) {
   float v;
   __builtin_memcpy(&v, &u, 4);
   return v;
+}
+// A key that orders IEEE-754 bit patterns as the floats they encode, -0 as +0; a NaN falls
+// outside every range [key(lo), key(hi)] of finite bounds. Range checks on raw f32 fields
+// compare keys, so they need no float library.
+constexpr uint32_t f32_key(uint32_t bits) {
+  return bits == 0x80000000UL ? 0x80000000UL : ((bits & 0x80000000UL) ? ~bits : (bits | 0x80000000UL));
 }
 // Half away from zero, as the Python encoder rounds.
 inline int32_t round_fixed(float x) {
@@ -610,6 +668,128 @@ inline bool decode(const Frame& f, Pong* m) {
   const uint8_t* p = f.payload;
   m->token = detail::get32(p + 0);
   m->uptime_ms = detail::get32(p + 4);
+  return true;
+}
+
+// ---------------------------------------------------------------- raw messages
+
+inline int first_bad_field(const raw::Setpoint& m) {
+  if (m.left < -32000 || m.left > 32000) return 0;
+  if (m.right < -32000 || m.right > 32000) return 1;
+  return -1;
+}
+
+inline size_t encode(const raw::Setpoint& m, uint8_t seq, uint8_t* out, size_t cap) {
+  if (cap < raw::Setpoint::kPayloadSize + 7u) return 0;
+  if (first_bad_field(m) >= 0) return 0;
+  uint8_t* p = out + 1 + kHeaderSize;
+  detail::put16(p + 0, static_cast<uint16_t>(m.left));
+  detail::put16(p + 2, static_cast<uint16_t>(m.right));
+  return detail::finish(raw::Setpoint::kId, seq, raw::Setpoint::kPayloadSize, out);
+}
+
+inline bool decode(const Frame& f, raw::Setpoint* m) {
+  if (f.id != raw::Setpoint::kId || f.payload_size != raw::Setpoint::kPayloadSize) return false;
+  const uint8_t* p = f.payload;
+  m->left = static_cast<int16_t>(detail::get16(p + 0));
+  m->right = static_cast<int16_t>(detail::get16(p + 2));
+  return true;
+}
+
+inline int first_bad_field(const raw::Config& m) {
+  if (detail::f32_key(m.kp) < 0x80000000UL || detail::f32_key(m.kp) > 0xC1200000UL) return 0;
+  if (detail::f32_key(m.ki) < 0x80000000UL || detail::f32_key(m.ki) > 0xC2C80000UL) return 1;
+  if (detail::f32_key(m.kd) < 0x80000000UL || detail::f32_key(m.kd) > 0xBF800000UL) return 2;
+  if (detail::f32_key(m.kff) < 0x80000000UL || detail::f32_key(m.kff) > 0xBF800000UL) return 3;
+  if (m.max_wheel_speed < 100 || m.max_wheel_speed > 32000) return 4;
+  if (m.max_wheel_accel < 10 || m.max_wheel_accel > 20000) return 5;
+  if (m.watchdog_ms < 50 || m.watchdog_ms > 5000) return 6;
+  if (m.telemetry_hz > 50) return 7;
+  return -1;
+}
+
+inline size_t encode(const raw::Config& m, uint8_t seq, uint8_t* out, size_t cap) {
+  if (cap < raw::Config::kPayloadSize + 7u) return 0;
+  if (first_bad_field(m) >= 0) return 0;
+  uint8_t* p = out + 1 + kHeaderSize;
+  detail::put32(p + 0, static_cast<uint32_t>(m.kp));
+  detail::put32(p + 4, static_cast<uint32_t>(m.ki));
+  detail::put32(p + 8, static_cast<uint32_t>(m.kd));
+  detail::put32(p + 12, static_cast<uint32_t>(m.kff));
+  detail::put16(p + 16, static_cast<uint16_t>(m.max_wheel_speed));
+  detail::put16(p + 18, static_cast<uint16_t>(m.max_wheel_accel));
+  detail::put16(p + 20, static_cast<uint16_t>(m.watchdog_ms));
+  p[22] = static_cast<uint8_t>(m.telemetry_hz);
+  return detail::finish(raw::Config::kId, seq, raw::Config::kPayloadSize, out);
+}
+
+inline bool decode(const Frame& f, raw::Config* m) {
+  if (f.id != raw::Config::kId || f.payload_size != raw::Config::kPayloadSize) return false;
+  const uint8_t* p = f.payload;
+  m->kp = detail::get32(p + 0);
+  m->ki = detail::get32(p + 4);
+  m->kd = detail::get32(p + 8);
+  m->kff = detail::get32(p + 12);
+  m->max_wheel_speed = detail::get16(p + 16);
+  m->max_wheel_accel = detail::get16(p + 18);
+  m->watchdog_ms = detail::get16(p + 20);
+  m->telemetry_hz = p[22];
+  return true;
+}
+
+inline int first_bad_field(const raw::Telemetry& m) {
+  if (m.speed_left < -32767) return 3;
+  if (m.speed_right < -32767) return 4;
+  if (m.duty_left < -10000 || m.duty_left > 10000) return 5;
+  if (m.duty_right < -10000 || m.duty_right > 10000) return 6;
+  if (m.status > 511) return 7;
+  return -1;
+}
+
+inline size_t encode(const raw::Telemetry& m, uint8_t seq, uint8_t* out, size_t cap) {
+  if (cap < raw::Telemetry::kPayloadSize + 7u) return 0;
+  if (first_bad_field(m) >= 0) return 0;
+  uint8_t* p = out + 1 + kHeaderSize;
+  detail::put32(p + 0, static_cast<uint32_t>(m.uptime_ms));
+  detail::put32(p + 4, static_cast<uint32_t>(m.enc_left));
+  detail::put32(p + 8, static_cast<uint32_t>(m.enc_right));
+  detail::put16(p + 12, static_cast<uint16_t>(m.speed_left));
+  detail::put16(p + 14, static_cast<uint16_t>(m.speed_right));
+  detail::put16(p + 16, static_cast<uint16_t>(m.duty_left));
+  detail::put16(p + 18, static_cast<uint16_t>(m.duty_right));
+  detail::put16(p + 20, static_cast<uint16_t>(m.status));
+  p[22] = static_cast<uint8_t>(m.last_setpoint_seq);
+  detail::put16(p + 23, static_cast<uint16_t>(m.rx_bad_cobs));
+  detail::put16(p + 25, static_cast<uint16_t>(m.rx_bad_length));
+  detail::put16(p + 27, static_cast<uint16_t>(m.rx_bad_crc));
+  detail::put16(p + 29, static_cast<uint16_t>(m.rx_unknown_id));
+  detail::put16(p + 31, static_cast<uint16_t>(m.rx_bad_version));
+  detail::put16(p + 33, static_cast<uint16_t>(m.loop_overruns));
+  detail::put16(p + 35, static_cast<uint16_t>(m.battery_mv));
+  detail::put16(p + 37, static_cast<uint16_t>(m.stack_free));
+  return detail::finish(raw::Telemetry::kId, seq, raw::Telemetry::kPayloadSize, out);
+}
+
+inline bool decode(const Frame& f, raw::Telemetry* m) {
+  if (f.id != raw::Telemetry::kId || f.payload_size != raw::Telemetry::kPayloadSize) return false;
+  const uint8_t* p = f.payload;
+  m->uptime_ms = detail::get32(p + 0);
+  m->enc_left = static_cast<int32_t>(detail::get32(p + 4));
+  m->enc_right = static_cast<int32_t>(detail::get32(p + 8));
+  m->speed_left = static_cast<int16_t>(detail::get16(p + 12));
+  m->speed_right = static_cast<int16_t>(detail::get16(p + 14));
+  m->duty_left = static_cast<int16_t>(detail::get16(p + 16));
+  m->duty_right = static_cast<int16_t>(detail::get16(p + 18));
+  m->status = detail::get16(p + 20);
+  m->last_setpoint_seq = p[22];
+  m->rx_bad_cobs = detail::get16(p + 23);
+  m->rx_bad_length = detail::get16(p + 25);
+  m->rx_bad_crc = detail::get16(p + 27);
+  m->rx_unknown_id = detail::get16(p + 29);
+  m->rx_bad_version = detail::get16(p + 31);
+  m->loop_overruns = detail::get16(p + 33);
+  m->battery_mv = detail::get16(p + 35);
+  m->stack_free = detail::get16(p + 37);
   return true;
 }
 

@@ -97,7 +97,7 @@ TEST(CommandLink, ValidConfigIsAcceptedAndApplied) {
   ASSERT_EQ(replies.size(), 1u);
   EXPECT_EQ(replies[0].result, proto::ConfigResult::kAccepted);
   EXPECT_EQ(replies[0].field_index, 255);
-  EXPECT_FLOAT_EQ(rig.fw.config().kp, 0.1f);
+  EXPECT_EQ(rig.fw.config().kp, f32_bits(0.1f));
   EXPECT_EQ(rig.fw.drive().max_speed(), 4000);
 }
 
@@ -151,7 +151,7 @@ TEST(CommandLink, BadConfigIsRejectedNamingTheFieldAndTheOldValuesStay) {
     ASSERT_EQ(replies.size(), 1u) << bad.what;
     EXPECT_EQ(replies[0].result, bad.result) << bad.what;
     EXPECT_EQ(replies[0].field_index, bad.field) << bad.what;
-    EXPECT_FLOAT_EQ(rig.fw.config().kp, 0.2f) << bad.what;  // the old configuration stays
+    EXPECT_EQ(rig.fw.config().kp, f32_bits(0.2f)) << bad.what;  // the old configuration stays
   }
 }
 

@@ -13,8 +13,8 @@ struct Rig {
   Rig(uint16_t watchdog_ms) {
     drive.begin(enc);
     DriveSettings s = {{defaults::kKp, defaults::kKi, defaults::kKd, defaults::kKff},
-                       defaults::kOutputLimit, defaults::kMaxWheelSpeedRadS,
-                       defaults::kMaxWheelAccelRadS2, watchdog_ms};
+                       defaults::kOutputLimit, kDefaultMaxSpeedMradS,
+                       kDefaultMaxAccelDeciRadS2, watchdog_ms};
     drive.configure(s);
   }
 };

@@ -6,6 +6,8 @@ place in the caller's buffer. It also compiles warning-free as C++14 with host g
 """
 from __future__ import annotations
 
+import struct
+
 from .schema import Field, Message, Schema
 
 _CTYPE = {"u8": "uint8_t", "u16": "uint16_t", "u32": "uint32_t", "i8": "int8_t",
@@ -37,6 +39,12 @@ _TOP = """\
 //          (kBadLength at its delimiter): the decoder always resynchronises at 0x00.
 //   bool   decode(const Frame& f, M* m)  false when f is another message
 //   Verdict decode_frame_in_place(uint8_t* buf, size_t n, Frame* f)  one frame, no 0x00
+//   raw::<Message>  the same messages as their wire integers, for the firmware: fixed-point
+//          fields in steps of their scale (raw::Setpoint::left in mrad/s), f32 fields as
+//          their IEEE-754 bits; first_bad_field/encode/decode have raw overloads that do no
+//          float arithmetic at all, so an MCU build links no float library (a message
+//          without such fields is the same type in both namespaces)
+//   detail::f32_key(bits)  orders float bit patterns as the floats they encode
 //   uint16_t crc16(const uint8_t* p, size_t n, uint16_t crc = 0xFFFF)
 //   size_t cobs_encode(const uint8_t* in, size_t n, uint8_t* out, size_t cap)  0 if no room
 //   bool   cobs_decode_in_place(uint8_t* buf, size_t n, size_t* out_len)
@@ -171,6 +179,12 @@ inline float getf(const uint8_t* p) {
   float v;
   __builtin_memcpy(&v, &u, 4);
   return v;
+}
+// A key that orders IEEE-754 bit patterns as the floats they encode, -0 as +0; a NaN falls
+// outside every range [key(lo), key(hi)] of finite bounds. Range checks on raw f32 fields
+// compare keys, so they need no float library.
+constexpr uint32_t f32_key(uint32_t bits) {
+  return bits == 0x80000000UL ? 0x80000000UL : ((bits & 0x80000000UL) ? ~bits : (bits | 0x80000000UL));
 }
 // Half away from zero, as the Python encoder rounds.
 inline int32_t round_fixed(float x) {
@@ -389,6 +403,104 @@ def _emit_functions(m: Message, schema: Schema) -> list[str]:
     return out
 
 
+# ---------------------------------------------------------------- raw (integer) messages
+
+def _has_raw(m: Message) -> bool:
+    """Whether the raw form of a message differs from the float one."""
+    return any(f.is_float for f in m.fields)
+
+
+def _raw_type(f: Field, schema: Schema) -> str:
+    if f.enum:
+        return schema.enums[f.enum].class_name
+    if f.type == "f32":
+        return "uint32_t"
+    return _CTYPE[f.type]
+
+
+def _f32_key(x: float) -> int:
+    """detail::f32_key() of the float32 nearest x, as the C++ compiler rounds the literal."""
+    bits = struct.unpack("<I", struct.pack("<f", x))[0]
+    if bits == 0x80000000:
+        bits = 0
+    return (~bits & 0xFFFFFFFF) if bits & 0x80000000 else bits | 0x80000000
+
+
+def _raw_range_check(f: Field, schema: Schema) -> str | None:
+    v = f"m.{f.name}"
+    if f.type == "f32":
+        key = f"detail::f32_key({v})"
+        return f"{key} < 0x{_f32_key(f.lo):08X}UL || {key} > 0x{_f32_key(f.hi):08X}UL"
+    if f.scale is None:
+        return _range_check(f, schema)
+    lo, hi = f.raw_range
+    tlo, thi = f.type_range
+    parts = []
+    if lo != tlo:
+        parts.append(f"{v} < {lo}")
+    if hi != thi:
+        parts.append(f"{v} > {hi}")
+    return " || ".join(parts) if parts else None
+
+
+def _emit_raw_struct(m: Message, schema: Schema) -> list[str]:
+    if not _has_raw(m):
+        return [f"using {m.class_name} = proto::{m.class_name};"]
+    out = [f"struct {m.class_name} {{",
+           f"  enum : uint8_t {{ kId = {m.id}, kPayloadSize = {m.payload_size} }};"]
+    for f in m.fields:
+        if f.type == "f32":
+            note = f"IEEE-754 bits of {f.unit}: [{f.lo!r}, {f.hi!r}]"
+        elif f.scale is not None:
+            lo, hi = f.raw_range
+            note = f"steps of {f.scale!r} {f.unit}: [{lo}, {hi}]"
+        else:
+            note = f"[{f.lo!r}, {f.hi!r}] {f.unit}"
+        out.append(f"  {_raw_type(f, schema)} {f.name};  // {f.doc}: {note}")
+    out.append("};")
+    return out
+
+
+def _raw_put(f: Field) -> str:
+    value = f"static_cast<{_UTYPE[f.size]}>(m.{f.name})"
+    if f.size == 1:
+        return f"p[{f.offset}] = {value};"
+    return f"detail::put{8 * f.size}(p + {f.offset}, {value});"
+
+
+def _raw_get(f: Field, schema: Schema) -> str:
+    raw = f"p[{f.offset}]" if f.size == 1 else f"detail::get{8 * f.size}(p + {f.offset})"
+    if f.type.startswith("i"):
+        return f"static_cast<{_CTYPE[f.type]}>({raw})"
+    if f.enum:
+        return f"static_cast<{schema.enums[f.enum].class_name}>({raw})"
+    return raw
+
+
+def _emit_raw_functions(m: Message, schema: Schema) -> list[str]:
+    if not _has_raw(m):
+        return []
+    cls = f"raw::{m.class_name}"
+    out = ["", f"inline int first_bad_field(const {cls}& m) {{"]
+    for f in m.fields:
+        check = _raw_range_check(f, schema)
+        if check:
+            out.append(f"  if ({check}) return {f.index};")
+    out += ["  return -1;", "}", "",
+            f"inline size_t encode(const {cls}& m, uint8_t seq, uint8_t* out, size_t cap) {{",
+            f"  if (cap < {cls}::kPayloadSize + 7u) return 0;",
+            "  if (first_bad_field(m) >= 0) return 0;",
+            "  uint8_t* p = out + 1 + kHeaderSize;"]
+    out += [f"  {_raw_put(f)}" for f in m.fields]
+    out += [f"  return detail::finish({cls}::kId, seq, {cls}::kPayloadSize, out);", "}", "",
+            f"inline bool decode(const Frame& f, {cls}* m) {{",
+            f"  if (f.id != {cls}::kId || f.payload_size != {cls}::kPayloadSize) return false;",
+            "  const uint8_t* p = f.payload;"]
+    out += [f"  m->{f.name} = {_raw_get(f, schema)};" for f in m.fields]
+    out += ["  return true;", "}"]
+    return out
+
+
 def emit_cpp(schema: Schema) -> str:
     text = _TOP.format(fp=schema.fingerprint, ver=schema.protocol_version,
                        max_payload=schema.max_payload_size, max_frame=schema.max_frame_size,
@@ -398,12 +510,20 @@ def emit_cpp(schema: Schema) -> str:
     lines += ["", "// ---------------------------------------------------------------- messages"]
     for m in schema.messages:
         lines += _emit_struct(m, schema)
+    lines += ["", "// The same messages as wire integers (see the top comment): what the firmware uses.",
+              "namespace raw {"]
+    for m in schema.messages:
+        lines += _emit_raw_struct(m, schema)
+    lines.append("}  // namespace raw")
     lines.append(_COMMON.rstrip("\n"))
     cases = "\n".join(f"    case {m.id}: return {m.payload_size};  // {m.name}" for m in schema.messages)
     lines.append((_DECODER % {"cases": cases}).rstrip("\n"))
     lines += ["", "// ---------------------------------------------------------------- per message"]
     for m in schema.messages:
         lines += _emit_functions(m, schema)
+    lines += ["", "// ---------------------------------------------------------------- raw messages"]
+    for m in schema.messages:
+        lines += _emit_raw_functions(m, schema)
     lines += ["", "}  // namespace proto", "}  // namespace mitotiani", "",
               "// X-macro over every message type, e.g. for a dispatch: #define X(M) ... ",
               "#define MITOTIANI_PROTO_FOR_EACH_MESSAGE(X) " + " ".join(f"X({m.class_name})" for m in schema.messages),

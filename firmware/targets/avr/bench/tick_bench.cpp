@@ -104,8 +104,8 @@ void run(const char* name, float left, float right, bool drive) {
   wheels.begin(left, right);
   g_drive.begin(wheels.r);
   const DriveSettings s = {{defaults::kKp, defaults::kKi, defaults::kKd, defaults::kKff},
-                           defaults::kOutputLimit, defaults::kMaxWheelSpeedRadS,
-                           defaults::kMaxWheelAccelRadS2, 60000};
+                           defaults::kOutputLimit, kDefaultMaxSpeedMradS,
+                           kDefaultMaxAccelDeciRadS2, 60000};
   g_drive.configure(s);
   Stats stats;
   uint32_t t = 0;
