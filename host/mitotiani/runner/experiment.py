@@ -24,7 +24,7 @@ from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller
 from mitotiani.runner.config import ExperimentConfig
-from mitotiani.runner.log import STAGE_CONVERGE, STAGE_TRACK, RunLog
+from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
 
 
 class FrameSource(Protocol):
@@ -72,9 +72,16 @@ class _Wheels:
 _LINK_COLUMNS = ("link_ok", "speed_l", "speed_r", "status", "ack_seq", "rtt_ms",
                  "setpoints_sent", "telemetry_rx", "rx_rejected", "drops", "reconnects")
 _NO_TELEMETRY = (float("nan"),) * 4
+# Log columns by position: the frame's table is filled with slices, not one name at a time.
+_C = {name: i for i, name in enumerate(COLUMNS)}
+_LINKS0 = _C[_LINK_COLUMNS[0]]
+assert COLUMNS[_LINKS0:_LINKS0 + len(_LINK_COLUMNS)] == _LINK_COLUMNS
+assert all(_C[b] == _C[a] + 1 for a, b in (("xd", "yd"), ("vxd", "vyd"), ("x", "y"),
+                                            ("ex", "ey"), ("ux", "uy")))
 
 
-def _link_columns(links: LinkManager) -> dict[str, np.ndarray]:
+def _link_table(links: LinkManager) -> np.ndarray:
+    """The link columns of the log, (n, len(_LINK_COLUMNS))."""
     rows = []
     ready = LinkState.READY
     for link in links.links:
@@ -86,8 +93,7 @@ def _link_columns(links: LinkManager) -> dict[str, np.ndarray]:
             echo[-1] * 1000.0 if echo else float("nan"),
             c.setpoints_sent, c.telemetry_received, sum(c.rejected.values()), c.drops,
             c.reconnects))
-    table = np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
-    return dict(zip(_LINK_COLUMNS, table.T))
+    return np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
 
 
 class Experiment:
@@ -171,24 +177,43 @@ class Experiment:
         seen_before[:] = seen
 
         xi_d, xi_d_dot = self.controller.reference(t)
-        safe_pose = np.where(seen[:, None], pose, 0.0)
-        xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
+        # Every robot seen (the usual frame): the masks below would change nothing.
+        all_seen = bool(seen.all())
+        if all_seen:
+            safe_pose = pose
+            xi = self.mapper.point(pose)
+        else:
+            safe_pose = np.where(seen[:, None], pose, 0.0)
+            xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
         # unseen robots: e = 0, no pull on their neighbours
         u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
         w_l, w_r = self.mapper.wheels(safe_pose, u)
-        w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
+        if not all_seen:
+            w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
         self.links.send_wheel_speeds(np.column_stack([w_l, w_r]))
 
-        e = np.where(seen[:, None], xi - xi_d, np.nan)
-        meas = np.where(seen[:, None], xi, np.nan)
-        self.log.frame({
-            "t": t, "stage": STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE,
-            "xd": xi_d[:, 0], "yd": xi_d[:, 1], "vxd": xi_d_dot[:, 0], "vyd": xi_d_dot[:, 1],
-            "x": meas[:, 0], "y": meas[:, 1], "theta": np.where(seen, pose[:, 2], np.nan),
-            "seen": seen.astype(float), "ex": e[:, 0], "ey": e[:, 1],
-            "err": np.hypot(e[:, 0], e[:, 1]), "ux": u[:, 0], "uy": u[:, 1],
-            "wl_cmd": w_l, "wr_cmd": w_r, "stopped": (~seen).astype(float),
-            **_link_columns(self.links)})
+        if all_seen:
+            e, meas, theta = xi - xi_d, xi, pose[:, 2]
+        else:
+            e = np.where(seen[:, None], xi - xi_d, np.nan)
+            meas = np.where(seen[:, None], xi, np.nan)
+            theta = np.where(seen, pose[:, 2], np.nan)
+        row = np.empty((len(seen), len(COLUMNS)))
+        row[:, _C["t"]] = t
+        row[:, _C["stage"]] = STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE
+        row[:, _C["xd"]:_C["yd"] + 1] = xi_d
+        row[:, _C["vxd"]:_C["vyd"] + 1] = xi_d_dot
+        row[:, _C["x"]:_C["y"] + 1] = meas
+        row[:, _C["theta"]] = theta
+        row[:, _C["seen"]] = seen
+        row[:, _C["ex"]:_C["ey"] + 1] = e
+        row[:, _C["err"]] = np.hypot(e[:, 0], e[:, 1])
+        row[:, _C["ux"]:_C["uy"] + 1] = u
+        row[:, _C["wl_cmd"]] = w_l
+        row[:, _C["wr_cmd"]] = w_r
+        row[:, _C["stopped"]] = ~seen
+        row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)] = _link_table(self.links)
+        self.log.frame_table(row)
         if self.on_frame is not None:
             self.on_frame(t, observation, xi_d, meas)
 

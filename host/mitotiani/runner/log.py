@@ -96,6 +96,11 @@ class RunLog:
         table = np.full((n, len(COLUMNS)), np.nan)
         for name, value in columns.items():
             table[:, _INDEX[name]] = value
+        self.frame_table(table)
+
+    def frame_table(self, table: np.ndarray) -> None:
+        """One camera frame as an (n, len(COLUMNS)) array in COLUMNS order (robot filled in)."""
+        n = len(table)
         table[:, _INDEX["robot"]] = np.arange(n)
         # '%r' of a Python float is its repr: exact and round-tripping (bit-identical logs,
         # 'nan' for NaN); one format call and one write per frame keep the loop cheap.
