@@ -11,10 +11,11 @@ not range-check (the receiver decides, e.g. a config reply names the rejected fi
 from __future__ import annotations
 
 import binascii
+import collections
+import dataclasses
 import enum
 import operator
 import struct
-from dataclasses import dataclass
 from typing import ClassVar, NamedTuple, Union
 
 PROTOCOL_VERSION = 1
@@ -67,6 +68,69 @@ class FieldSpec(NamedTuple):
     doc: str
 
 
+_tuple_eq = tuple.__eq__
+_tuple_ne = tuple.__ne__
+
+
+class _Message(tuple):
+    """What every message type shares.
+
+    A message is an immutable tuple of its field values in schema order: decoding builds it
+    with one tuple.__new__ call, the cheapest object Python has (a frozen dataclass costs
+    several times more, and telemetry is the host's hottest object). It behaves as a frozen
+    dataclass would: keyword construction, equality and hash only between messages of the
+    same type, always true (even with no fields), no ordering, FrozenInstanceError on
+    assignment, and dataclasses.fields()/replace()/asdict() and vars() work. Being a tuple,
+    len(), iteration and indexing give the field values in schema order.
+    """
+
+    __slots__ = ()
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        # publish the fields the way the dataclasses module reads them, from a real frozen
+        # dataclass of the same shape
+        twin = dataclasses.make_dataclass(cls.__name__, [(f, cls.__annotations__[f]) for f in cls._fields],
+                                          frozen=True)
+        cls.__dataclass_fields__ = twin.__dataclass_fields__
+        cls.__dataclass_params__ = twin.__dataclass_params__
+        for spec in cls.FIELDS:  # help() shows the schema's doc line and range of each field
+            getattr(cls, spec.name).__doc__ = _field_doc(spec)
+
+    def __eq__(self, other):
+        return _tuple_eq(self, other) if other.__class__ is self.__class__ else NotImplemented
+
+    def __ne__(self, other):
+        return _tuple_ne(self, other) if other.__class__ is self.__class__ else NotImplemented
+
+    __hash__ = tuple.__hash__
+
+    def __bool__(self) -> bool:
+        return True
+
+    def __lt__(self, other):
+        return NotImplemented
+
+    __le__ = __gt__ = __ge__ = __lt__
+
+    def __setattr__(self, name, value):
+        raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r}: messages are immutable "
+                                              f"(make a changed copy with dataclasses.replace())")
+
+    def __delattr__(self, name):
+        raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r}: messages are immutable")
+
+    @property
+    def __dict__(self) -> dict:
+        """The fields by name (what vars() and a dataclass's __dict__ give)."""
+        return dict(zip(self._fields, self))
+
+
+def _field_doc(spec: FieldSpec) -> str:
+    step = f", step {spec.scale!r}" if spec.scale is not None else ""
+    return f"{spec.doc}: [{spec.min!r}, {spec.max!r}] {spec.unit}{step}"
+
+
 class Status(enum.IntFlag):
     """Robot status and fault flags"""
 
@@ -90,12 +154,12 @@ class ConfigResult(enum.IntEnum):
     INCONSISTENT = 3
 
 
-@dataclass(frozen=True)
-class Hello:
+class Hello(_Message, collections.namedtuple("Hello", ("fingerprint",), module=__name__)):
     """Start of a session: the host announces its schema; the robot answers with identity.
 
     Message id 1, host to robot, 4-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 1
     NAME: ClassVar[str] = "hello"
     PAYLOAD_SIZE: ClassVar[int] = 4
@@ -107,12 +171,12 @@ class Hello:
     """host's schema fingerprint: [0, 4294967295] 1"""
 
 
-@dataclass(frozen=True)
-class Identity:
+class Identity(_Message, collections.namedtuple("Identity", ("robot_id", "fw_major", "fw_minor", "fw_patch", "fingerprint", "accepted"), module=__name__)):
     """Reply to hello: who the robot is and which schema its firmware was built from.
 
     Message id 2, robot to host, 9-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 2
     NAME: ClassVar[str] = "identity"
     PAYLOAD_SIZE: ClassVar[int] = 9
@@ -139,12 +203,12 @@ class Identity:
     """1 when the host's fingerprint matched and motion is allowed: [0, 1] 1"""
 
 
-@dataclass(frozen=True)
-class Setpoint:
+class Setpoint(_Message, collections.namedtuple("Setpoint", ("left", "right"), module=__name__)):
     """Wheel speed setpoints; streamed, never acknowledged (telemetry echoes the sequence number).
 
     Message id 3, host to robot, 4-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 3
     NAME: ClassVar[str] = "setpoint"
     PAYLOAD_SIZE: ClassVar[int] = 4
@@ -159,12 +223,12 @@ class Setpoint:
     """right wheel speed: [-32.0, 32.0] rad/s, step 0.001"""
 
 
-@dataclass(frozen=True)
-class Stop:
+class Stop(_Message, collections.namedtuple("Stop", (), module=__name__)):
     """Motors off now; the next setpoint re-enables them.
 
     Message id 4, host to robot, 0-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 4
     NAME: ClassVar[str] = "stop"
     PAYLOAD_SIZE: ClassVar[int] = 0
@@ -172,12 +236,12 @@ class Stop:
     )
 
 
-@dataclass(frozen=True)
-class Config:
+class Config(_Message, collections.namedtuple("Config", ("kp", "ki", "kd", "kff", "max_wheel_speed", "max_wheel_accel", "watchdog_ms", "telemetry_hz"), module=__name__)):
     """Run-time configuration; all fields at once, applied only if every field is valid.
 
     Message id 5, host to robot, 23-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 5
     NAME: ClassVar[str] = "config"
     PAYLOAD_SIZE: ClassVar[int] = 23
@@ -210,12 +274,12 @@ class Config:
     """telemetry rate; 0 turns telemetry off: [0, 50] Hz"""
 
 
-@dataclass(frozen=True)
-class ConfigReply:
+class ConfigReply(_Message, collections.namedtuple("ConfigReply", ("result", "field_index"), module=__name__)):
     """Verdict on a config message; on rejection the old configuration is kept.
 
     Message id 6, robot to host, 2-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 6
     NAME: ClassVar[str] = "config_reply"
     PAYLOAD_SIZE: ClassVar[int] = 2
@@ -230,12 +294,12 @@ class ConfigReply:
     """index of the rejected field in config (255 when accepted): [0, 255] 1"""
 
 
-@dataclass(frozen=True)
-class Telemetry:
+class Telemetry(_Message, collections.namedtuple("Telemetry", ("uptime_ms", "enc_left", "enc_right", "speed_left", "speed_right", "duty_left", "duty_right", "status", "last_setpoint_seq", "rx_bad_cobs", "rx_bad_length", "rx_bad_crc", "rx_unknown_id", "rx_bad_version", "loop_overruns", "battery_mv", "stack_free"), module=__name__)):
     """Periodic robot state, at the configured rate.
 
     Message id 7, robot to host, 39-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 7
     NAME: ClassVar[str] = "telemetry"
     PAYLOAD_SIZE: ClassVar[int] = 39
@@ -295,12 +359,12 @@ class Telemetry:
     """stack never used since reset (painted high-water mark): [0, 65535] byte"""
 
 
-@dataclass(frozen=True)
-class Ping:
+class Ping(_Message, collections.namedtuple("Ping", ("token",), module=__name__)):
     """Round-trip probe; answered by pong at once.
 
     Message id 8, host to robot, 4-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 8
     NAME: ClassVar[str] = "ping"
     PAYLOAD_SIZE: ClassVar[int] = 4
@@ -312,12 +376,12 @@ class Ping:
     """echoed back in pong: [0, 4294967295] 1"""
 
 
-@dataclass(frozen=True)
-class Pong:
+class Pong(_Message, collections.namedtuple("Pong", ("token", "uptime_ms"), module=__name__)):
     """Answer to ping.
 
     Message id 9, robot to host, 8-byte payload."""
 
+    __slots__ = ()
     MSG_ID: ClassVar[int] = 9
     NAME: ClassVar[str] = "pong"
     PAYLOAD_SIZE: ClassVar[int] = 8
@@ -462,46 +526,61 @@ class Frame(NamedTuple):
     msg: "Message"
 
 
-_new_frame = tuple.__new__
+_new = tuple.__new__
 _crc_hqx = binascii.crc_hqx
+_from_bytes = int.from_bytes
 _BAD_COBS, _BAD_LENGTH, _BAD_CRC, _UNKNOWN_ID, _BAD_VERSION = (Reject.BAD_COBS, Reject.BAD_LENGTH, Reject.BAD_CRC,
                                                               Reject.UNKNOWN_ID, Reject.BAD_VERSION)
 
 
 def _check(seg):
-    """One COBS frame without delimiter -> Frame, or the Reject reason. StreamDecoder.feed()
-    inlines the same steps; the tests hold both to the reference decoder."""
+    """One COBS frame without its delimiter and with no 0x00 in it -> (decoded, build) or the
+    Reject reason, checked in the reference decoder's order. `decoded` is the frame with its
+    zeros restored behind one junk byte (where the first code byte was); build(decoded) makes
+    the Frame."""
     n = len(seg)
     if n > MAX_ENCODED_SIZE or n == 0:
-        return Reject.BAD_LENGTH
+        return _BAD_LENGTH
     i = seg[0]
-    if i < n:
-        # every code byte of a short frame stands for one zero: walk the chain and put them back
-        b = bytearray(seg)
-        while i < n:
-            c = b[i]
-            if not c:
-                return Reject.BAD_COBS
-            b[i] = 0
-            i += c
-        if i != n:
-            return Reject.BAD_COBS
-    elif i == n:
-        b = seg
-    else:
-        return Reject.BAD_COBS
+    if i > n:
+        return _BAD_COBS
+    # a frame is one COBS block, so every code byte after the first stands for one zero:
+    # walk the chain and put them back (no 0x00 in seg, so every step advances)
+    b = bytearray(seg)
+    while i < n:
+        c = b[i]
+        b[i] = 0
+        i += c
+    if i != n:
+        return _BAD_COBS
     if n < 6:
-        return Reject.BAD_LENGTH
+        return _BAD_LENGTH
     if _crc_hqx(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
-        return Reject.BAD_CRC
+        return _BAD_CRC
     if b[1] >> 4 != PROTOCOL_VERSION:
-        return Reject.BAD_VERSION
+        return _BAD_VERSION
     entry = _DECODERS.get(b[2])
     if entry is None:
-        return Reject.UNKNOWN_ID
+        return _UNKNOWN_ID
     if n - 6 != entry[1]:
-        return Reject.BAD_LENGTH
-    return _new_frame(Frame, (b[3], entry[0](b)))
+        return _BAD_LENGTH
+    return b, entry[0]
+
+
+_DATA_BYTES = bytes([0]) + bytes([0xFF]) * 255  # translate(): restored zero -> 0x00, any other byte -> 0xFF
+
+
+def _layout(seg: bytes, decoded: bytearray, build) -> tuple:
+    """What StreamDecoder's fast path needs to know about an accepted frame, as integers over
+    its bytes (little-endian): (mask of its code bytes, version byte and id; their values;
+    mask of its data bytes; bit offset of the CRC; build). A frame of the same length whose
+    bytes under the first mask have the same values has the same COBS chain, so it is valid
+    COBS with zeros exactly there, of this version, id and (right) length: only its CRC is left
+    to check."""
+    n = len(seg)
+    data = _from_bytes(decoded.translate(_DATA_BYTES), "little") & ~0xFF  # byte 0 is a code byte
+    mask = ((1 << 8 * n) - 1) ^ data | 0xFFFF00
+    return mask, _from_bytes(seg, "little") & mask, data, 8 * (n - 2), build
 
 
 _REASON_TEXT = {
@@ -522,8 +601,9 @@ def decode_frame(cobs_bytes) -> Frame:
         result = Reject.BAD_COBS
     else:
         result = _check(seg)
-    if result.__class__ is Frame:
-        return result
+    if result.__class__ is tuple:
+        decoded, build = result
+        return build(decoded)
     detail = _REASON_TEXT[result]
     if result in (Reject.UNKNOWN_ID, Reject.BAD_VERSION):
         raw = cobs_decode(seg)
@@ -534,15 +614,22 @@ def decode_frame(cobs_bytes) -> Frame:
 class StreamDecoder:
     """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
     MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
-    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored."""
+    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
 
-    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow")
+    Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
+    counters, high bytes of small numbers), so the decoder remembers the layout of the last
+    accepted frame of each length and checks a new frame against it with a few integer
+    operations instead of walking its COBS chain byte by byte. The verdicts are the same
+    either way (the tests hold them to the reference decoder)."""
+
+    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow", "_layouts")
 
     def __init__(self) -> None:
         self.rejected: dict[Reject, int] = dict.fromkeys(Reject, 0)
         self.frames_ok = 0
         self._tail = b""
         self._overflow = False  # the frame being received is already too long
+        self._layouts: dict[int, tuple] = {}  # COBS length -> _layout() of the last frame accepted at that length
 
     def feed(self, data) -> list[Frame]:
         """Take the next received bytes (any length, cut anywhere); return the frames they
@@ -561,47 +648,33 @@ class StreamDecoder:
                 self._overflow = False
                 self.rejected[Reject.BAD_LENGTH] += 1
                 parts[0] = b""
-            # _check() inlined: this loop is the host's receive hot path
             rejected = self.rejected
             append = frames.append
-            decoders = _DECODERS
+            layouts = self._layouts
             crc = _crc_hqx
+            from_bytes = _from_bytes
             for seg in parts:
                 n = len(seg)
+                known = layouts.get(n)
+                if known is not None:
+                    x = from_bytes(seg, "little")
+                    if x & known[0] == known[1]:  # the layout of the last frame of this length
+                        x &= known[2]  # the code bytes become the zeros they stand for
+                        decoded = x.to_bytes(n, "little")
+                        if crc(decoded[1:-2], 0xFFFF) == x >> known[3]:
+                            append(known[4](decoded))
+                        else:
+                            rejected[_BAD_CRC] += 1
+                        continue
                 if not n:
                     continue  # empty frame: 0x00 0x00
-                if n > MAX_ENCODED_SIZE:
-                    rejected[_BAD_LENGTH] += 1
-                    continue
-                i = seg[0]
-                if i < n:
-                    b = bytearray(seg)
-                    while i < n:  # no 0x00 in seg, so every step advances
-                        c = b[i]
-                        b[i] = 0
-                        i += c
-                    if i != n:
-                        rejected[_BAD_COBS] += 1
-                        continue
-                elif i == n:
-                    b = seg
+                result = _check(seg)
+                if result.__class__ is tuple:
+                    decoded, build = result
+                    append(build(decoded))
+                    layouts[n] = _layout(seg, decoded, build)
                 else:
-                    rejected[_BAD_COBS] += 1
-                    continue
-                if n < 6:
-                    rejected[_BAD_LENGTH] += 1
-                elif crc(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
-                    rejected[_BAD_CRC] += 1
-                elif b[1] >> 4 != PROTOCOL_VERSION:
-                    rejected[_BAD_VERSION] += 1
-                else:
-                    entry = decoders.get(b[2])
-                    if entry is None:
-                        rejected[_UNKNOWN_ID] += 1
-                    elif n - 6 != entry[1]:
-                        rejected[_BAD_LENGTH] += 1
-                    else:
-                        append(_new_frame(Frame, (b[3], entry[0](b))))
+                    rejected[result] += 1
             self.frames_ok += len(frames)
         if len(tail) > MAX_ENCODED_SIZE:
             self._overflow = True
@@ -632,230 +705,175 @@ _CONFIG_RESULT_BY_VALUE = {int(v): v for v in ConfigResult}  # unknown values st
 
 
 _HELLO = struct.Struct("<I")
+_HELLO_FRAME = struct.Struct("<3xBI")  # seq and payload of a decoded frame
 
 
 def _encode_hello(m: Hello) -> bytes:
+    fingerprint, = m
     return _HELLO.pack(
-        _integer(m.fingerprint, 0, 4294967295, "hello.fingerprint", "1"),
+        _integer(fingerprint, 0, 4294967295, "hello.fingerprint", "1"),
     )
 
 
-def _decode_hello(b, _unpack=_HELLO.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, = _unpack(b, 4)
-    o = _new(Hello)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "fingerprint": v0,
-    })
-    return o
+def _frame_hello(d, _unpack=_HELLO_FRAME.unpack_from) -> Frame:
+    seq, v0 = _unpack(d)
+    return _new(Frame, (seq, _new(Hello, (v0,))))
 
 
 _IDENTITY = struct.Struct("<BBBBIB")
+_IDENTITY_FRAME = struct.Struct("<3xBBBBBIB")  # seq and payload of a decoded frame
 
 
 def _encode_identity(m: Identity) -> bytes:
+    robot_id, fw_major, fw_minor, fw_patch, fingerprint, accepted = m
     return _IDENTITY.pack(
-        _integer(m.robot_id, 0, 255, "identity.robot_id", "1"),
-        _integer(m.fw_major, 0, 255, "identity.fw_major", "1"),
-        _integer(m.fw_minor, 0, 255, "identity.fw_minor", "1"),
-        _integer(m.fw_patch, 0, 255, "identity.fw_patch", "1"),
-        _integer(m.fingerprint, 0, 4294967295, "identity.fingerprint", "1"),
-        _integer(m.accepted, 0, 1, "identity.accepted", "1"),
+        _integer(robot_id, 0, 255, "identity.robot_id", "1"),
+        _integer(fw_major, 0, 255, "identity.fw_major", "1"),
+        _integer(fw_minor, 0, 255, "identity.fw_minor", "1"),
+        _integer(fw_patch, 0, 255, "identity.fw_patch", "1"),
+        _integer(fingerprint, 0, 4294967295, "identity.fingerprint", "1"),
+        _integer(accepted, 0, 1, "identity.accepted", "1"),
     )
 
 
-def _decode_identity(b, _unpack=_IDENTITY.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, v1, v2, v3, v4, v5 = _unpack(b, 4)
-    o = _new(Identity)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "robot_id": v0,
-        "fw_major": v1,
-        "fw_minor": v2,
-        "fw_patch": v3,
-        "fingerprint": v4,
-        "accepted": v5,
-    })
-    return o
+def _frame_identity(d, _unpack=_IDENTITY_FRAME.unpack_from) -> Frame:
+    seq, v0, v1, v2, v3, v4, v5 = _unpack(d)
+    return _new(Frame, (seq, _new(Identity, (v0, v1, v2, v3, v4, v5))))
 
 
 _SETPOINT = struct.Struct("<hh")
+_SETPOINT_FRAME = struct.Struct("<3xBhh")  # seq and payload of a decoded frame
 
 
 def _encode_setpoint(m: Setpoint) -> bytes:
+    left, right = m
     return _SETPOINT.pack(
-        _fixed(m.left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
-        _fixed(m.right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
+        _fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
+        _fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
     )
 
 
-def _decode_setpoint(b, _unpack=_SETPOINT.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, v1 = _unpack(b, 4)
-    o = _new(Setpoint)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "left": v0 / 1000,
-        "right": v1 / 1000,
-    })
-    return o
+def _frame_setpoint(d, _unpack=_SETPOINT_FRAME.unpack_from) -> Frame:
+    seq, v0, v1 = _unpack(d)
+    return _new(Frame, (seq, _new(Setpoint, (v0 / 1000, v1 / 1000))))
 
 
 def _encode_stop(m: Stop) -> bytes:
     return b""
 
 
-def _decode_stop(b) -> Stop:
-    return Stop()
+def _frame_stop(d) -> Frame:
+    return _new(Frame, (d[3], Stop()))
 
 
 _CONFIG = struct.Struct("<ffffHHHB")
+_CONFIG_FRAME = struct.Struct("<3xBffffHHHB")  # seq and payload of a decoded frame
 
 
 def _encode_config(m: Config) -> bytes:
+    kp, ki, kd, kff, max_wheel_speed, max_wheel_accel, watchdog_ms, telemetry_hz = m
     return _CONFIG.pack(
-        _real(m.kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
-        _real(m.ki, 0.0, 100.0, "config.ki", "1/rad"),
-        _real(m.kd, 0.0, 1.0, "config.kd", "s/rad"),
-        _real(m.kff, 0.0, 1.0, "config.kff", "1/(rad/s)"),
-        _fixed(m.max_wheel_speed, 1000, 0.001, 0.1, 32.0, "config.max_wheel_speed", "rad/s"),
-        _fixed(m.max_wheel_accel, 10, 0.1, 1.0, 2000.0, "config.max_wheel_accel", "rad/s^2"),
-        _integer(m.watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
-        _integer(m.telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
+        _real(kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
+        _real(ki, 0.0, 100.0, "config.ki", "1/rad"),
+        _real(kd, 0.0, 1.0, "config.kd", "s/rad"),
+        _real(kff, 0.0, 1.0, "config.kff", "1/(rad/s)"),
+        _fixed(max_wheel_speed, 1000, 0.001, 0.1, 32.0, "config.max_wheel_speed", "rad/s"),
+        _fixed(max_wheel_accel, 10, 0.1, 1.0, 2000.0, "config.max_wheel_accel", "rad/s^2"),
+        _integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
+        _integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
     )
 
 
-def _decode_config(b, _unpack=_CONFIG.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, v1, v2, v3, v4, v5, v6, v7 = _unpack(b, 4)
-    o = _new(Config)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "kp": v0,
-        "ki": v1,
-        "kd": v2,
-        "kff": v3,
-        "max_wheel_speed": v4 / 1000,
-        "max_wheel_accel": v5 / 10,
-        "watchdog_ms": v6,
-        "telemetry_hz": v7,
-    })
-    return o
+def _frame_config(d, _unpack=_CONFIG_FRAME.unpack_from) -> Frame:
+    seq, v0, v1, v2, v3, v4, v5, v6, v7 = _unpack(d)
+    return _new(Frame, (seq, _new(Config, (v0, v1, v2, v3, v4 / 1000, v5 / 10, v6, v7))))
 
 
 _CONFIG_REPLY = struct.Struct("<BB")
+_CONFIG_REPLY_FRAME = struct.Struct("<3xBBB")  # seq and payload of a decoded frame
 
 
 def _encode_config_reply(m: ConfigReply) -> bytes:
+    result, field_index = m
     return _CONFIG_REPLY.pack(
-        _integer(m.result, 0, 3, "config_reply.result", "1"),
-        _integer(m.field_index, 0, 255, "config_reply.field_index", "1"),
+        _integer(result, 0, 3, "config_reply.result", "1"),
+        _integer(field_index, 0, 255, "config_reply.field_index", "1"),
     )
 
 
-def _decode_config_reply(b, _unpack=_CONFIG_REPLY.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, v1 = _unpack(b, 4)
-    o = _new(ConfigReply)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "result": _CONFIG_RESULT_BY_VALUE.get(v0, v0),
-        "field_index": v1,
-    })
-    return o
+def _frame_config_reply(d, _unpack=_CONFIG_REPLY_FRAME.unpack_from) -> Frame:
+    seq, v0, v1 = _unpack(d)
+    return _new(Frame, (seq, _new(ConfigReply, (_CONFIG_RESULT_BY_VALUE.get(v0, v0), v1))))
 
 
 _TELEMETRY = struct.Struct("<IiihhhhHBHHHHHHHH")
+_TELEMETRY_FRAME = struct.Struct("<3xBIiihhhhHBHHHHHHHH")  # seq and payload of a decoded frame
 
 
 def _encode_telemetry(m: Telemetry) -> bytes:
+    uptime_ms, enc_left, enc_right, speed_left, speed_right, duty_left, duty_right, status, last_setpoint_seq, rx_bad_cobs, rx_bad_length, rx_bad_crc, rx_unknown_id, rx_bad_version, loop_overruns, battery_mv, stack_free = m
     return _TELEMETRY.pack(
-        _integer(m.uptime_ms, 0, 4294967295, "telemetry.uptime_ms", "ms"),
-        _integer(m.enc_left, -2147483648, 2147483647, "telemetry.enc_left", "count"),
-        _integer(m.enc_right, -2147483648, 2147483647, "telemetry.enc_right", "count"),
-        _fixed(m.speed_left, 1000, 0.001, -32.767, 32.767, "telemetry.speed_left", "rad/s"),
-        _fixed(m.speed_right, 1000, 0.001, -32.767, 32.767, "telemetry.speed_right", "rad/s"),
-        _fixed(m.duty_left, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_left", "1"),
-        _fixed(m.duty_right, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_right", "1"),
-        _integer(m.status, 0, 511, "telemetry.status", "1"),
-        _integer(m.last_setpoint_seq, 0, 255, "telemetry.last_setpoint_seq", "1"),
-        _integer(m.rx_bad_cobs, 0, 65535, "telemetry.rx_bad_cobs", "frame"),
-        _integer(m.rx_bad_length, 0, 65535, "telemetry.rx_bad_length", "frame"),
-        _integer(m.rx_bad_crc, 0, 65535, "telemetry.rx_bad_crc", "frame"),
-        _integer(m.rx_unknown_id, 0, 65535, "telemetry.rx_unknown_id", "frame"),
-        _integer(m.rx_bad_version, 0, 65535, "telemetry.rx_bad_version", "frame"),
-        _integer(m.loop_overruns, 0, 65535, "telemetry.loop_overruns", "1"),
-        _integer(m.battery_mv, 0, 65535, "telemetry.battery_mv", "mV"),
-        _integer(m.stack_free, 0, 65535, "telemetry.stack_free", "byte"),
+        _integer(uptime_ms, 0, 4294967295, "telemetry.uptime_ms", "ms"),
+        _integer(enc_left, -2147483648, 2147483647, "telemetry.enc_left", "count"),
+        _integer(enc_right, -2147483648, 2147483647, "telemetry.enc_right", "count"),
+        _fixed(speed_left, 1000, 0.001, -32.767, 32.767, "telemetry.speed_left", "rad/s"),
+        _fixed(speed_right, 1000, 0.001, -32.767, 32.767, "telemetry.speed_right", "rad/s"),
+        _fixed(duty_left, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_left", "1"),
+        _fixed(duty_right, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_right", "1"),
+        _integer(status, 0, 511, "telemetry.status", "1"),
+        _integer(last_setpoint_seq, 0, 255, "telemetry.last_setpoint_seq", "1"),
+        _integer(rx_bad_cobs, 0, 65535, "telemetry.rx_bad_cobs", "frame"),
+        _integer(rx_bad_length, 0, 65535, "telemetry.rx_bad_length", "frame"),
+        _integer(rx_bad_crc, 0, 65535, "telemetry.rx_bad_crc", "frame"),
+        _integer(rx_unknown_id, 0, 65535, "telemetry.rx_unknown_id", "frame"),
+        _integer(rx_bad_version, 0, 65535, "telemetry.rx_bad_version", "frame"),
+        _integer(loop_overruns, 0, 65535, "telemetry.loop_overruns", "1"),
+        _integer(battery_mv, 0, 65535, "telemetry.battery_mv", "mV"),
+        _integer(stack_free, 0, 65535, "telemetry.stack_free", "byte"),
     )
 
 
-def _decode_telemetry(b, _unpack=_TELEMETRY.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15, v16 = _unpack(b, 4)
-    o = _new(Telemetry)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "uptime_ms": v0,
-        "enc_left": v1,
-        "enc_right": v2,
-        "speed_left": v3 / 1000,
-        "speed_right": v4 / 1000,
-        "duty_left": v5 / 10000,
-        "duty_right": v6 / 10000,
-        "status": _STATUS_CACHE[v7] if v7 <= 511 else _STATUS_VALUE(v7),
-        "last_setpoint_seq": v8,
-        "rx_bad_cobs": v9,
-        "rx_bad_length": v10,
-        "rx_bad_crc": v11,
-        "rx_unknown_id": v12,
-        "rx_bad_version": v13,
-        "loop_overruns": v14,
-        "battery_mv": v15,
-        "stack_free": v16,
-    })
-    return o
+def _frame_telemetry(d, _unpack=_TELEMETRY_FRAME.unpack_from) -> Frame:
+    seq, v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15, v16 = _unpack(d)
+    return _new(Frame, (seq, _new(Telemetry, (v0, v1, v2, v3 / 1000, v4 / 1000, v5 / 10000, v6 / 10000, _STATUS_CACHE[v7] if v7 <= 511 else _STATUS_VALUE(v7), v8, v9, v10, v11, v12, v13, v14, v15, v16))))
 
 
 _PING = struct.Struct("<I")
+_PING_FRAME = struct.Struct("<3xBI")  # seq and payload of a decoded frame
 
 
 def _encode_ping(m: Ping) -> bytes:
+    token, = m
     return _PING.pack(
-        _integer(m.token, 0, 4294967295, "ping.token", "1"),
+        _integer(token, 0, 4294967295, "ping.token", "1"),
     )
 
 
-def _decode_ping(b, _unpack=_PING.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, = _unpack(b, 4)
-    o = _new(Ping)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "token": v0,
-    })
-    return o
+def _frame_ping(d, _unpack=_PING_FRAME.unpack_from) -> Frame:
+    seq, v0 = _unpack(d)
+    return _new(Frame, (seq, _new(Ping, (v0,))))
 
 
 _PONG = struct.Struct("<II")
+_PONG_FRAME = struct.Struct("<3xBII")  # seq and payload of a decoded frame
 
 
 def _encode_pong(m: Pong) -> bytes:
+    token, uptime_ms = m
     return _PONG.pack(
-        _integer(m.token, 0, 4294967295, "pong.token", "1"),
-        _integer(m.uptime_ms, 0, 4294967295, "pong.uptime_ms", "ms"),
+        _integer(token, 0, 4294967295, "pong.token", "1"),
+        _integer(uptime_ms, 0, 4294967295, "pong.uptime_ms", "ms"),
     )
 
 
-def _decode_pong(b, _unpack=_PONG.unpack_from, _new=object.__new__, _set=object.__setattr__):
-    v0, v1 = _unpack(b, 4)
-    o = _new(Pong)
-    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper
-    _set(o, "__dict__", {
-        "token": v0,
-        "uptime_ms": v1,
-    })
-    return o
+def _frame_pong(d, _unpack=_PONG_FRAME.unpack_from) -> Frame:
+    seq, v0, v1 = _unpack(d)
+    return _new(Frame, (seq, _new(Pong, (v0, v1))))
 
 
 _ENCODERS = {Hello: _encode_hello, Identity: _encode_identity, Setpoint: _encode_setpoint, Stop: _encode_stop, Config: _encode_config, ConfigReply: _encode_config_reply, Telemetry: _encode_telemetry, Ping: _encode_ping, Pong: _encode_pong}
-# message id -> (payload decoder, payload size)
-_DECODERS = {1: (_decode_hello, 4), 2: (_decode_identity, 9), 3: (_decode_setpoint, 4), 4: (_decode_stop, 0), 5: (_decode_config, 23), 6: (_decode_config_reply, 2), 7: (_decode_telemetry, 39), 8: (_decode_ping, 4), 9: (_decode_pong, 8)}
+# message id -> (Frame builder from a decoded frame, payload size)
+_DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 9), 3: (_frame_setpoint, 4), 4: (_frame_stop, 0), 5: (_frame_config, 23), 6: (_frame_config_reply, 2), 7: (_frame_telemetry, 39), 8: (_frame_ping, 4), 9: (_frame_pong, 8)}
 
 __all__ = [
     "PROTOCOL_VERSION",

@@ -22,10 +22,11 @@ not range-check (the receiver decides, e.g. a config reply names the rejected fi
 from __future__ import annotations
 
 import binascii
+import collections
+import dataclasses
 import enum
 import operator
 import struct
-from dataclasses import dataclass
 from typing import ClassVar, NamedTuple, Union
 
 PROTOCOL_VERSION = {ver}
@@ -76,6 +77,71 @@ class FieldSpec(NamedTuple):
     min: float
     max: float
     doc: str
+'''
+
+_MESSAGE_BASE = '''
+
+_tuple_eq = tuple.__eq__
+_tuple_ne = tuple.__ne__
+
+
+class _Message(tuple):
+    """What every message type shares.
+
+    A message is an immutable tuple of its field values in schema order: decoding builds it
+    with one tuple.__new__ call, the cheapest object Python has (a frozen dataclass costs
+    several times more, and telemetry is the host's hottest object). It behaves as a frozen
+    dataclass would: keyword construction, equality and hash only between messages of the
+    same type, always true (even with no fields), no ordering, FrozenInstanceError on
+    assignment, and dataclasses.fields()/replace()/asdict() and vars() work. Being a tuple,
+    len(), iteration and indexing give the field values in schema order.
+    """
+
+    __slots__ = ()
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        # publish the fields the way the dataclasses module reads them, from a real frozen
+        # dataclass of the same shape
+        twin = dataclasses.make_dataclass(cls.__name__, [(f, cls.__annotations__[f]) for f in cls._fields],
+                                          frozen=True)
+        cls.__dataclass_fields__ = twin.__dataclass_fields__
+        cls.__dataclass_params__ = twin.__dataclass_params__
+        for spec in cls.FIELDS:  # help() shows the schema's doc line and range of each field
+            getattr(cls, spec.name).__doc__ = _field_doc(spec)
+
+    def __eq__(self, other):
+        return _tuple_eq(self, other) if other.__class__ is self.__class__ else NotImplemented
+
+    def __ne__(self, other):
+        return _tuple_ne(self, other) if other.__class__ is self.__class__ else NotImplemented
+
+    __hash__ = tuple.__hash__
+
+    def __bool__(self) -> bool:
+        return True
+
+    def __lt__(self, other):
+        return NotImplemented
+
+    __le__ = __gt__ = __ge__ = __lt__
+
+    def __setattr__(self, name, value):
+        raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r}: messages are immutable "
+                                              f"(make a changed copy with dataclasses.replace())")
+
+    def __delattr__(self, name):
+        raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r}: messages are immutable")
+
+    @property
+    def __dict__(self) -> dict:
+        """The fields by name (what vars() and a dataclass's __dict__ give)."""
+        return dict(zip(self._fields, self))
+
+
+def _field_doc(spec: FieldSpec) -> str:
+    step = f", step {spec.scale!r}" if spec.scale is not None else ""
+    return f"{spec.doc}: [{spec.min!r}, {spec.max!r}] {spec.unit}{step}"
 '''
 
 _HELPERS = '''
@@ -204,46 +270,61 @@ class Frame(NamedTuple):
     msg: "Message"
 
 
-_new_frame = tuple.__new__
+_new = tuple.__new__
 _crc_hqx = binascii.crc_hqx
+_from_bytes = int.from_bytes
 _BAD_COBS, _BAD_LENGTH, _BAD_CRC, _UNKNOWN_ID, _BAD_VERSION = (Reject.BAD_COBS, Reject.BAD_LENGTH, Reject.BAD_CRC,
                                                               Reject.UNKNOWN_ID, Reject.BAD_VERSION)
 
 
 def _check(seg):
-    """One COBS frame without delimiter -> Frame, or the Reject reason. StreamDecoder.feed()
-    inlines the same steps; the tests hold both to the reference decoder."""
+    """One COBS frame without its delimiter and with no 0x00 in it -> (decoded, build) or the
+    Reject reason, checked in the reference decoder's order. `decoded` is the frame with its
+    zeros restored behind one junk byte (where the first code byte was); build(decoded) makes
+    the Frame."""
     n = len(seg)
     if n > MAX_ENCODED_SIZE or n == 0:
-        return Reject.BAD_LENGTH
+        return _BAD_LENGTH
     i = seg[0]
-    if i < n:
-        # every code byte of a short frame stands for one zero: walk the chain and put them back
-        b = bytearray(seg)
-        while i < n:
-            c = b[i]
-            if not c:
-                return Reject.BAD_COBS
-            b[i] = 0
-            i += c
-        if i != n:
-            return Reject.BAD_COBS
-    elif i == n:
-        b = seg
-    else:
-        return Reject.BAD_COBS
+    if i > n:
+        return _BAD_COBS
+    # a frame is one COBS block, so every code byte after the first stands for one zero:
+    # walk the chain and put them back (no 0x00 in seg, so every step advances)
+    b = bytearray(seg)
+    while i < n:
+        c = b[i]
+        b[i] = 0
+        i += c
+    if i != n:
+        return _BAD_COBS
     if n < 6:
-        return Reject.BAD_LENGTH
+        return _BAD_LENGTH
     if _crc_hqx(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
-        return Reject.BAD_CRC
+        return _BAD_CRC
     if b[1] >> 4 != PROTOCOL_VERSION:
-        return Reject.BAD_VERSION
+        return _BAD_VERSION
     entry = _DECODERS.get(b[2])
     if entry is None:
-        return Reject.UNKNOWN_ID
+        return _UNKNOWN_ID
     if n - 6 != entry[1]:
-        return Reject.BAD_LENGTH
-    return _new_frame(Frame, (b[3], entry[0](b)))
+        return _BAD_LENGTH
+    return b, entry[0]
+
+
+_DATA_BYTES = bytes([0]) + bytes([0xFF]) * 255  # translate(): restored zero -> 0x00, any other byte -> 0xFF
+
+
+def _layout(seg: bytes, decoded: bytearray, build) -> tuple:
+    """What StreamDecoder's fast path needs to know about an accepted frame, as integers over
+    its bytes (little-endian): (mask of its code bytes, version byte and id; their values;
+    mask of its data bytes; bit offset of the CRC; build). A frame of the same length whose
+    bytes under the first mask have the same values has the same COBS chain, so it is valid
+    COBS with zeros exactly there, of this version, id and (right) length: only its CRC is left
+    to check."""
+    n = len(seg)
+    data = _from_bytes(decoded.translate(_DATA_BYTES), "little") & ~0xFF  # byte 0 is a code byte
+    mask = ((1 << 8 * n) - 1) ^ data | 0xFFFF00
+    return mask, _from_bytes(seg, "little") & mask, data, 8 * (n - 2), build
 
 
 _REASON_TEXT = {
@@ -264,8 +345,9 @@ def decode_frame(cobs_bytes) -> Frame:
         result = Reject.BAD_COBS
     else:
         result = _check(seg)
-    if result.__class__ is Frame:
-        return result
+    if result.__class__ is tuple:
+        decoded, build = result
+        return build(decoded)
     detail = _REASON_TEXT[result]
     if result in (Reject.UNKNOWN_ID, Reject.BAD_VERSION):
         raw = cobs_decode(seg)
@@ -276,15 +358,22 @@ def decode_frame(cobs_bytes) -> Frame:
 class StreamDecoder:
     """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
     MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
-    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored."""
+    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
 
-    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow")
+    Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
+    counters, high bytes of small numbers), so the decoder remembers the layout of the last
+    accepted frame of each length and checks a new frame against it with a few integer
+    operations instead of walking its COBS chain byte by byte. The verdicts are the same
+    either way (the tests hold them to the reference decoder)."""
+
+    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow", "_layouts")
 
     def __init__(self) -> None:
         self.rejected: dict[Reject, int] = dict.fromkeys(Reject, 0)
         self.frames_ok = 0
         self._tail = b""
         self._overflow = False  # the frame being received is already too long
+        self._layouts: dict[int, tuple] = {}  # COBS length -> _layout() of the last frame accepted at that length
 
     def feed(self, data) -> list[Frame]:
         """Take the next received bytes (any length, cut anywhere); return the frames they
@@ -303,47 +392,33 @@ class StreamDecoder:
                 self._overflow = False
                 self.rejected[Reject.BAD_LENGTH] += 1
                 parts[0] = b""
-            # _check() inlined: this loop is the host's receive hot path
             rejected = self.rejected
             append = frames.append
-            decoders = _DECODERS
+            layouts = self._layouts
             crc = _crc_hqx
+            from_bytes = _from_bytes
             for seg in parts:
                 n = len(seg)
+                known = layouts.get(n)
+                if known is not None:
+                    x = from_bytes(seg, "little")
+                    if x & known[0] == known[1]:  # the layout of the last frame of this length
+                        x &= known[2]  # the code bytes become the zeros they stand for
+                        decoded = x.to_bytes(n, "little")
+                        if crc(decoded[1:-2], 0xFFFF) == x >> known[3]:
+                            append(known[4](decoded))
+                        else:
+                            rejected[_BAD_CRC] += 1
+                        continue
                 if not n:
                     continue  # empty frame: 0x00 0x00
-                if n > MAX_ENCODED_SIZE:
-                    rejected[_BAD_LENGTH] += 1
-                    continue
-                i = seg[0]
-                if i < n:
-                    b = bytearray(seg)
-                    while i < n:  # no 0x00 in seg, so every step advances
-                        c = b[i]
-                        b[i] = 0
-                        i += c
-                    if i != n:
-                        rejected[_BAD_COBS] += 1
-                        continue
-                elif i == n:
-                    b = seg
+                result = _check(seg)
+                if result.__class__ is tuple:
+                    decoded, build = result
+                    append(build(decoded))
+                    layouts[n] = _layout(seg, decoded, build)
                 else:
-                    rejected[_BAD_COBS] += 1
-                    continue
-                if n < 6:
-                    rejected[_BAD_LENGTH] += 1
-                elif crc(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
-                    rejected[_BAD_CRC] += 1
-                elif b[1] >> 4 != PROTOCOL_VERSION:
-                    rejected[_BAD_VERSION] += 1
-                else:
-                    entry = decoders.get(b[2])
-                    if entry is None:
-                        rejected[_UNKNOWN_ID] += 1
-                    elif n - 6 != entry[1]:
-                        rejected[_BAD_LENGTH] += 1
-                    else:
-                        append(_new_frame(Frame, (b[3], entry[0](b))))
+                    rejected[result] += 1
             self.frames_ok += len(frames)
         if len(tail) > MAX_ENCODED_SIZE:
             self._overflow = True
@@ -389,9 +464,11 @@ def _emit_types(schema: Schema) -> list[str]:
 
 
 def _emit_message_class(m: Message, schema: Schema) -> list[str]:
-    out = ["", "", "@dataclass(frozen=True)", f"class {m.class_name}:",
+    names = ", ".join(f'"{f.name}"' for f in m.fields) + ("," if len(m.fields) == 1 else "")
+    out = ["", "", f'class {m.class_name}(_Message, collections.namedtuple("{m.class_name}", ({names}), module=__name__)):',
            f'    """{m.doc}.', "",
            f'    Message id {m.id}, {m.direction.replace("_", " ")}, {m.payload_size}-byte payload."""', "",
+           "    __slots__ = ()",
            f"    MSG_ID: ClassVar[int] = {m.id}",
            f'    NAME: ClassVar[str] = "{m.name}"',
            f"    PAYLOAD_SIZE: ClassVar[int] = {m.payload_size}",
@@ -412,11 +489,11 @@ def _encode_expr(m: Message, f: Field) -> str:
     where = f'"{m.name}.{f.name}"'
     unit = f'"{f.unit}"'
     if f.scale is not None:
-        return (f"_fixed(m.{f.name}, {f.inverse_scale or 0}, {f.scale!r}, {_pyrepr(f.lo)}, "
+        return (f"_fixed({f.name}, {f.inverse_scale or 0}, {f.scale!r}, {_pyrepr(f.lo)}, "
                 f"{_pyrepr(f.hi)}, {where}, {unit})")
     if f.type == "f32":
-        return f"_real(m.{f.name}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
-    return f"_integer(m.{f.name}, {f.lo}, {f.hi}, {where}, {unit})"
+        return f"_real({f.name}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
+    return f"_integer({f.name}, {f.lo}, {f.hi}, {where}, {unit})"
 
 
 def _decode_expr(f: Field, i: int, schema: Schema) -> str:
@@ -453,23 +530,23 @@ def _emit_codecs(schema: Schema) -> list[str]:
         const = f"_{m.name.upper()}"
         out += ["", ""]
         if m.fields:
-            out.append(f'{const} = struct.Struct("{m.struct_format}")')
-            out += ["", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:",
+            names = ", ".join(f.name for f in m.fields) + ("," if len(m.fields) == 1 else "")
+            out += [f'{const} = struct.Struct("{m.struct_format}")',
+                    f'{const}_FRAME = struct.Struct("<3xB{m.struct_format[1:]}")  # seq and payload of a decoded frame',
+                    "", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:",
+                    f"    {names} = m",
                     f"    return {const}.pack("]
             out += [f"        {_encode_expr(m, f)}," for f in m.fields]
             out.append("    )")
-            names = ", ".join(f"v{i}" for i in range(len(m.fields)))
+            values = ", ".join(f"v{i}" for i in range(len(m.fields)))
+            converted = ", ".join(_decode_expr(f, i, schema) for i, f in enumerate(m.fields))
             out += ["", "",
-                    f"def _decode_{m.name}(b, _unpack={const}.unpack_from, _new=object.__new__, _set=object.__setattr__):",
-                    f"    {names}{',' if len(m.fields) == 1 else ''} = _unpack(b, 4)",
-                    f"    o = _new({m.class_name})",
-                    "    # a frozen dataclass's __init__ sets fields one by one; one dict is much cheaper",
-                    '    _set(o, "__dict__", {']
-            out += [f'        "{f.name}": {_decode_expr(f, i, schema)},' for i, f in enumerate(m.fields)]
-            out += ["    })", "    return o"]
+                    f"def _frame_{m.name}(d, _unpack={const}_FRAME.unpack_from) -> Frame:",
+                    f"    seq, {values} = _unpack(d)",
+                    f"    return _new(Frame, (seq, _new({m.class_name}, ({converted}{',' if len(m.fields) == 1 else ''}))))"]
         else:
             out += [f"def _encode_{m.name}(m: {m.class_name}) -> bytes:", '    return b""', "", "",
-                    f"def _decode_{m.name}(b) -> {m.class_name}:", f"    return {m.class_name}()"]
+                    f"def _frame_{m.name}(d) -> Frame:", f"    return _new(Frame, (d[3], {m.class_name}()))"]
     return out
 
 
@@ -478,6 +555,7 @@ def emit_python(schema: Schema) -> str:
                         max_payload=schema.max_payload_size, max_frame=schema.max_frame_size,
                         max_encoded=schema.max_encoded_size, max_wire=schema.max_encoded_size + 1)
     lines = [head.rstrip("\n")]
+    lines.append(_MESSAGE_BASE.rstrip("\n"))
     lines += _emit_types(schema)
     for m in schema.messages:
         lines += _emit_message_class(m, schema)
@@ -490,8 +568,8 @@ def emit_python(schema: Schema) -> str:
     lines += _emit_codecs(schema)
     lines += ["", "",
               "_ENCODERS = {" + ", ".join(f"{m.class_name}: _encode_{m.name}" for m in schema.messages) + "}",
-              "# message id -> (payload decoder, payload size)",
-              "_DECODERS = {" + ", ".join(f"{m.id}: (_decode_{m.name}, {m.payload_size})" for m in schema.messages) + "}"]
+              "# message id -> (Frame builder from a decoded frame, payload size)",
+              "_DECODERS = {" + ", ".join(f"{m.id}: (_frame_{m.name}, {m.payload_size})" for m in schema.messages) + "}"]
     exports = (["PROTOCOL_VERSION", "FINGERPRINT", "HEADER_SIZE", "CRC_SIZE", "MAX_PAYLOAD_SIZE",
                 "MAX_FRAME_SIZE", "MAX_ENCODED_SIZE", "MAX_WIRE_SIZE", "Reject", "EncodeError",
                 "FrameError", "FieldSpec", "Frame", "Message", "MESSAGES", "MESSAGE_BY_ID",
