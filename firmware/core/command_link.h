@@ -45,7 +45,14 @@ class CommandLink {
   // Encode msg and hand it to the HAL if it fits; false (counted) when it does not.
   template <class Hal, class Msg>
   bool send(Hal& hal, const Msg& msg) {
-    const size_t n = proto::encode(msg, seq_, tx_, sizeof(tx_));
+    return transmit(hal, proto::encode(msg, seq_, tx_, sizeof(tx_)));
+  }
+
+ private:
+  // The encoded frame (n bytes in tx_, 0 if it could not be encoded) to the HAL: one copy
+  // of this for every message type.
+  template <class Hal>
+  __attribute__((noinline)) bool transmit(Hal& hal, size_t n) {
     if (n == 0 || hal.write_space() < n) {
       if (tx_dropped_ != 0xFFFF) ++tx_dropped_;
       return false;
@@ -55,7 +62,6 @@ class CommandLink {
     return true;
   }
 
- private:
   proto::StreamDecoder decoder_;
   uint8_t tx_[proto::kMaxWireSize];
   uint16_t rejected_[kReasons];

@@ -33,11 +33,11 @@ class Drive {
 
   void begin(const EncoderReading readings[kWheels]) {
     for (uint8_t w = 0; w < kWheels; ++w) {
-      estimators_[w].reset(readings[w].count, readings[w].last_edge_us);
-      shapers_[w].configure(0, 1);  // until configure(): no motion allowed at all
-      shapers_[w].start(0);
-      pids_[w].start(0, 0);
-      duty_[w] = 0;
+      wheels_[w].estimator.reset(readings[w].count, readings[w].last_edge_us);
+      wheels_[w].shaper.configure(0, 1);  // until configure(): no motion allowed at all
+      wheels_[w].shaper.start(0);
+      wheels_[w].pid.start(0, 0);
+      wheels_[w].duty = 0;
     }
     enabled_ = false;
     watchdog_stopped_ = false;
@@ -50,7 +50,7 @@ class Drive {
     // 0.1 rad/s^2 -> mrad/s per tick: * 100 / rate, rounded (integers: no float library).
     const uint32_t step = (static_cast<uint32_t>(s.max_wheel_accel) * 100u + kRateHz / 2) / kRateHz;
     const int16_t max_step = static_cast<int16_t>(step > 32767u ? 32767u : step);
-    for (uint8_t w = 0; w < kWheels; ++w) shapers_[w].configure(s.max_wheel_speed, max_step);
+    for (uint8_t w = 0; w < kWheels; ++w) wheels_[w].shaper.configure(s.max_wheel_speed, max_step);
     // Stop at the last tick that still keeps the silence under watchdog_ms.
     const uint32_t timeout_us = static_cast<uint32_t>(s.watchdog_ms) * 1000UL;
     watchdog_us_ = timeout_us > kPeriodUs ? timeout_us - kPeriodUs : 0;
@@ -60,21 +60,21 @@ class Drive {
   void command(int16_t left, int16_t right, uint32_t now_us) {
     if (!enabled_) {
       for (uint8_t w = 0; w < kWheels; ++w) {
-        const int16_t measured = estimators_[w].speed();
-        shapers_[w].start(measured);
-        pids_[w].start(measured, 0);
+        const int16_t measured = wheels_[w].estimator.speed();
+        wheels_[w].shaper.start(measured);
+        wheels_[w].pid.start(measured, 0);
       }
       enabled_ = true;
     }
-    shapers_[kLeft].set_target(left);
-    shapers_[kRight].set_target(right);
+    wheels_[kLeft].shaper.set_target(left);
+    wheels_[kRight].shaper.set_target(right);
     last_command_us_ = now_us;
     watchdog_stopped_ = false;
   }
 
   void stop() {
     enabled_ = false;
-    duty_[kLeft] = duty_[kRight] = 0;
+    wheels_[kLeft].duty = wheels_[kRight].duty = 0;
   }
 
   // The control tick; duties (+-kDutyFullScale) are then available from duty().
@@ -84,33 +84,41 @@ class Drive {
       stop();
       watchdog_stopped_ = true;
     }
-    step_wheel(kLeft, readings[kLeft], now_us);
-    step_wheel(kRight, readings[kRight], now_us);
+    step_wheel(wheels_[kLeft], tuning_, enabled_, readings[kLeft], now_us);
+    step_wheel(wheels_[kRight], tuning_, enabled_, readings[kRight], now_us);
   }
 
   bool enabled() const { return enabled_; }
   bool watchdog_stopped() const { return watchdog_stopped_; }
-  bool saturated(uint8_t w) const { return enabled_ && pids_[w].saturated(); }
-  int16_t duty(uint8_t w) const { return duty_[w]; }
-  int16_t speed(uint8_t w) const { return estimators_[w].speed(); }      // mrad/s
-  int16_t setpoint(uint8_t w) const { return shapers_[w].current(); }     // mrad/s
-  int16_t max_speed() const { return shapers_[kLeft].max_speed(); }       // mrad/s
+  bool saturated(uint8_t w) const { return enabled_ && wheels_[w].pid.saturated(); }
+  int16_t duty(uint8_t w) const { return wheels_[w].duty; }
+  int16_t speed(uint8_t w) const { return wheels_[w].estimator.speed(); }      // mrad/s
+  int16_t setpoint(uint8_t w) const { return wheels_[w].shaper.current(); }     // mrad/s
+  int16_t max_speed() const { return wheels_[kLeft].shaper.max_speed(); }       // mrad/s
   const PidTuning& tuning() const { return tuning_; }
-  const VelocityPid& pid(uint8_t w) const { return pids_[w]; }
+  const VelocityPid& pid(uint8_t w) const { return wheels_[w].pid; }
 
  private:
-  // One wheel's estimate -> setpoint -> PID, inlined twice into tick() (see hot_path.h:
-  // at -O2 with constant wheel indices this is ~25 % faster than a loop or a call).
-  MT_HOT_INLINE void step_wheel(uint8_t w, const EncoderReading& r, uint32_t now_us) {
-    const int16_t speed = estimators_[w].update(r.count, r.last_edge_us, now_us);
-    duty_[w] = enabled_ ? pids_[w].update(tuning_, shapers_[w].step(), speed) : 0;
+  // One wheel's state, together: the step below reaches it through one pointer with
+  // constant displacements (cheap on the AVR), where per-part arrays indexed by a wheel
+  // number cost an address computation per access.
+  struct WheelLoop {
+    SpeedEstimator estimator;
+    SetpointShaper shaper;
+    VelocityPid pid;
+    int16_t duty;
+  };
+
+  // One wheel's estimate -> setpoint -> PID: one -O2 copy called twice (see hot_path.h;
+  // inlining it twice would cost ~1 KB of flash for ~5 % of the tick).
+  MT_HOT_FUNCTION static void step_wheel(WheelLoop& w, const PidTuning& tuning, bool enabled,
+                                         const EncoderReading& r, uint32_t now_us) {
+    const int16_t speed = w.estimator.update(r.count, r.last_edge_us, now_us);
+    w.duty = enabled ? w.pid.update(tuning, w.shaper.step(), speed) : 0;
   }
 
   PidTuning tuning_;
-  SpeedEstimator estimators_[kWheels];
-  SetpointShaper shapers_[kWheels];
-  VelocityPid pids_[kWheels];
-  int16_t duty_[kWheels];
+  WheelLoop wheels_[kWheels];
   uint32_t watchdog_us_;
   uint32_t last_command_us_;
   bool enabled_;

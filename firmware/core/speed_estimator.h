@@ -36,21 +36,24 @@ class SpeedEstimator {
   // One estimate per control tick; returns the speed in mrad/s (saturated to int16).
   MT_HOT_INLINE int16_t update(int32_t count, uint32_t last_edge_us, uint32_t now_us) {
     const int32_t delta = count - count_;
+    int32_t counts;
+    uint32_t dt;
     if (delta != 0) {
-      uint32_t dt = last_edge_us - edge_us_;
-      if (dt == 0) dt = 1;
+      dt = last_edge_us - edge_us_;
       count_ = count;
       edge_us_ = last_edge_us;
-      speed_ = ratio(delta, dt);
+      counts = delta;
     } else {
-      const uint32_t since = now_us - edge_us_;
-      if (since >= kTimeoutUs) {
-        speed_ = 0;
-      } else if (speed_ != 0) {
-        const int16_t bound = ratio(speed_ > 0 ? 1 : -1, since == 0 ? 1 : since);
-        if ((speed_ > 0 && speed_ > bound) || (speed_ < 0 && speed_ < bound)) speed_ = bound;
-      }
+      dt = now_us - edge_us_;
+      if (dt >= kTimeoutUs) speed_ = 0;
+      if (speed_ == 0) return 0;
+      counts = speed_ > 0 ? 1 : -1;
     }
+    if (dt == 0) dt = 1;
+    // One division per tick, one copy of it in the code: a new count replaces the
+    // estimate; without one, "one count since the last edge" only bounds it.
+    const int16_t s = ratio(counts, dt);
+    if (delta != 0 || (speed_ > 0 && speed_ > s) || (speed_ < 0 && speed_ < s)) speed_ = s;
     return speed_;
   }
 

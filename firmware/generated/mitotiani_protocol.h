@@ -316,6 +316,15 @@ inline float getf(const uint8_t* p) {
   __builtin_memcpy(&v, &u, 4);
   return v;
 }
+// Where the machine is little-endian and an integer-only struct has no padding (the AVR:
+// alignment 1), its bytes ARE the payload: encode and decode are one copy, a fraction of
+// the byte-wise code (which stays for every other machine).
+constexpr bool kLittleEndian = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
+template <class M>
+constexpr bool is_wire_image() {
+  return kLittleEndian && sizeof(M) == static_cast<size_t>(M::kPayloadSize);
+}
+
 // A key that orders IEEE-754 bit patterns as the floats they encode, -0 as +0; a NaN falls
 // outside every range [key(lo), key(hi)] of finite bounds. Range checks on raw f32 fields
 // compare keys, so they need no float library.
@@ -434,14 +443,22 @@ inline size_t encode(const Hello& m, uint8_t seq, uint8_t* out, size_t cap) {
   if (cap < Hello::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  detail::put32(p + 0, static_cast<uint32_t>(m.fingerprint));
+  if (detail::is_wire_image<Hello>()) {
+    __builtin_memcpy(p, &m, Hello::kPayloadSize);
+  } else {
+    detail::put32(p + 0, static_cast<uint32_t>(m.fingerprint));
+  }
   return detail::finish(Hello::kId, seq, Hello::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Hello* m) {
   if (f.id != Hello::kId || f.payload_size != Hello::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->fingerprint = detail::get32(p + 0);
+  if (detail::is_wire_image<Hello>()) {
+    __builtin_memcpy(m, p, Hello::kPayloadSize);
+  } else {
+    m->fingerprint = detail::get32(p + 0);
+  }
   return true;
 }
 
@@ -454,24 +471,32 @@ inline size_t encode(const Identity& m, uint8_t seq, uint8_t* out, size_t cap) {
   if (cap < Identity::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  p[0] = static_cast<uint8_t>(m.robot_id);
-  p[1] = static_cast<uint8_t>(m.fw_major);
-  p[2] = static_cast<uint8_t>(m.fw_minor);
-  p[3] = static_cast<uint8_t>(m.fw_patch);
-  detail::put32(p + 4, static_cast<uint32_t>(m.fingerprint));
-  p[8] = static_cast<uint8_t>(m.accepted);
+  if (detail::is_wire_image<Identity>()) {
+    __builtin_memcpy(p, &m, Identity::kPayloadSize);
+  } else {
+    p[0] = static_cast<uint8_t>(m.robot_id);
+    p[1] = static_cast<uint8_t>(m.fw_major);
+    p[2] = static_cast<uint8_t>(m.fw_minor);
+    p[3] = static_cast<uint8_t>(m.fw_patch);
+    detail::put32(p + 4, static_cast<uint32_t>(m.fingerprint));
+    p[8] = static_cast<uint8_t>(m.accepted);
+  }
   return detail::finish(Identity::kId, seq, Identity::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Identity* m) {
   if (f.id != Identity::kId || f.payload_size != Identity::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->robot_id = p[0];
-  m->fw_major = p[1];
-  m->fw_minor = p[2];
-  m->fw_patch = p[3];
-  m->fingerprint = detail::get32(p + 4);
-  m->accepted = p[8];
+  if (detail::is_wire_image<Identity>()) {
+    __builtin_memcpy(m, p, Identity::kPayloadSize);
+  } else {
+    m->robot_id = p[0];
+    m->fw_major = p[1];
+    m->fw_minor = p[2];
+    m->fw_patch = p[3];
+    m->fingerprint = detail::get32(p + 4);
+    m->accepted = p[8];
+  }
   return true;
 }
 
@@ -562,16 +587,24 @@ inline size_t encode(const ConfigReply& m, uint8_t seq, uint8_t* out, size_t cap
   if (cap < ConfigReply::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  p[0] = static_cast<uint8_t>(m.result);
-  p[1] = static_cast<uint8_t>(m.field_index);
+  if (detail::is_wire_image<ConfigReply>()) {
+    __builtin_memcpy(p, &m, ConfigReply::kPayloadSize);
+  } else {
+    p[0] = static_cast<uint8_t>(m.result);
+    p[1] = static_cast<uint8_t>(m.field_index);
+  }
   return detail::finish(ConfigReply::kId, seq, ConfigReply::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, ConfigReply* m) {
   if (f.id != ConfigReply::kId || f.payload_size != ConfigReply::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->result = static_cast<ConfigResult>(p[0]);
-  m->field_index = p[1];
+  if (detail::is_wire_image<ConfigReply>()) {
+    __builtin_memcpy(m, p, ConfigReply::kPayloadSize);
+  } else {
+    m->result = static_cast<ConfigResult>(p[0]);
+    m->field_index = p[1];
+  }
   return true;
 }
 
@@ -639,14 +672,22 @@ inline size_t encode(const Ping& m, uint8_t seq, uint8_t* out, size_t cap) {
   if (cap < Ping::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  detail::put32(p + 0, static_cast<uint32_t>(m.token));
+  if (detail::is_wire_image<Ping>()) {
+    __builtin_memcpy(p, &m, Ping::kPayloadSize);
+  } else {
+    detail::put32(p + 0, static_cast<uint32_t>(m.token));
+  }
   return detail::finish(Ping::kId, seq, Ping::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Ping* m) {
   if (f.id != Ping::kId || f.payload_size != Ping::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->token = detail::get32(p + 0);
+  if (detail::is_wire_image<Ping>()) {
+    __builtin_memcpy(m, p, Ping::kPayloadSize);
+  } else {
+    m->token = detail::get32(p + 0);
+  }
   return true;
 }
 
@@ -658,16 +699,24 @@ inline size_t encode(const Pong& m, uint8_t seq, uint8_t* out, size_t cap) {
   if (cap < Pong::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  detail::put32(p + 0, static_cast<uint32_t>(m.token));
-  detail::put32(p + 4, static_cast<uint32_t>(m.uptime_ms));
+  if (detail::is_wire_image<Pong>()) {
+    __builtin_memcpy(p, &m, Pong::kPayloadSize);
+  } else {
+    detail::put32(p + 0, static_cast<uint32_t>(m.token));
+    detail::put32(p + 4, static_cast<uint32_t>(m.uptime_ms));
+  }
   return detail::finish(Pong::kId, seq, Pong::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Pong* m) {
   if (f.id != Pong::kId || f.payload_size != Pong::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->token = detail::get32(p + 0);
-  m->uptime_ms = detail::get32(p + 4);
+  if (detail::is_wire_image<Pong>()) {
+    __builtin_memcpy(m, p, Pong::kPayloadSize);
+  } else {
+    m->token = detail::get32(p + 0);
+    m->uptime_ms = detail::get32(p + 4);
+  }
   return true;
 }
 
@@ -683,16 +732,24 @@ inline size_t encode(const raw::Setpoint& m, uint8_t seq, uint8_t* out, size_t c
   if (cap < raw::Setpoint::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  detail::put16(p + 0, static_cast<uint16_t>(m.left));
-  detail::put16(p + 2, static_cast<uint16_t>(m.right));
+  if (detail::is_wire_image<raw::Setpoint>()) {
+    __builtin_memcpy(p, &m, raw::Setpoint::kPayloadSize);
+  } else {
+    detail::put16(p + 0, static_cast<uint16_t>(m.left));
+    detail::put16(p + 2, static_cast<uint16_t>(m.right));
+  }
   return detail::finish(raw::Setpoint::kId, seq, raw::Setpoint::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, raw::Setpoint* m) {
   if (f.id != raw::Setpoint::kId || f.payload_size != raw::Setpoint::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->left = static_cast<int16_t>(detail::get16(p + 0));
-  m->right = static_cast<int16_t>(detail::get16(p + 2));
+  if (detail::is_wire_image<raw::Setpoint>()) {
+    __builtin_memcpy(m, p, raw::Setpoint::kPayloadSize);
+  } else {
+    m->left = static_cast<int16_t>(detail::get16(p + 0));
+    m->right = static_cast<int16_t>(detail::get16(p + 2));
+  }
   return true;
 }
 
@@ -712,28 +769,36 @@ inline size_t encode(const raw::Config& m, uint8_t seq, uint8_t* out, size_t cap
   if (cap < raw::Config::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  detail::put32(p + 0, static_cast<uint32_t>(m.kp));
-  detail::put32(p + 4, static_cast<uint32_t>(m.ki));
-  detail::put32(p + 8, static_cast<uint32_t>(m.kd));
-  detail::put32(p + 12, static_cast<uint32_t>(m.kff));
-  detail::put16(p + 16, static_cast<uint16_t>(m.max_wheel_speed));
-  detail::put16(p + 18, static_cast<uint16_t>(m.max_wheel_accel));
-  detail::put16(p + 20, static_cast<uint16_t>(m.watchdog_ms));
-  p[22] = static_cast<uint8_t>(m.telemetry_hz);
+  if (detail::is_wire_image<raw::Config>()) {
+    __builtin_memcpy(p, &m, raw::Config::kPayloadSize);
+  } else {
+    detail::put32(p + 0, static_cast<uint32_t>(m.kp));
+    detail::put32(p + 4, static_cast<uint32_t>(m.ki));
+    detail::put32(p + 8, static_cast<uint32_t>(m.kd));
+    detail::put32(p + 12, static_cast<uint32_t>(m.kff));
+    detail::put16(p + 16, static_cast<uint16_t>(m.max_wheel_speed));
+    detail::put16(p + 18, static_cast<uint16_t>(m.max_wheel_accel));
+    detail::put16(p + 20, static_cast<uint16_t>(m.watchdog_ms));
+    p[22] = static_cast<uint8_t>(m.telemetry_hz);
+  }
   return detail::finish(raw::Config::kId, seq, raw::Config::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, raw::Config* m) {
   if (f.id != raw::Config::kId || f.payload_size != raw::Config::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->kp = detail::get32(p + 0);
-  m->ki = detail::get32(p + 4);
-  m->kd = detail::get32(p + 8);
-  m->kff = detail::get32(p + 12);
-  m->max_wheel_speed = detail::get16(p + 16);
-  m->max_wheel_accel = detail::get16(p + 18);
-  m->watchdog_ms = detail::get16(p + 20);
-  m->telemetry_hz = p[22];
+  if (detail::is_wire_image<raw::Config>()) {
+    __builtin_memcpy(m, p, raw::Config::kPayloadSize);
+  } else {
+    m->kp = detail::get32(p + 0);
+    m->ki = detail::get32(p + 4);
+    m->kd = detail::get32(p + 8);
+    m->kff = detail::get32(p + 12);
+    m->max_wheel_speed = detail::get16(p + 16);
+    m->max_wheel_accel = detail::get16(p + 18);
+    m->watchdog_ms = detail::get16(p + 20);
+    m->telemetry_hz = p[22];
+  }
   return true;
 }
 
@@ -750,46 +815,54 @@ inline size_t encode(const raw::Telemetry& m, uint8_t seq, uint8_t* out, size_t 
   if (cap < raw::Telemetry::kPayloadSize + 7u) return 0;
   if (first_bad_field(m) >= 0) return 0;
   uint8_t* p = out + 1 + kHeaderSize;
-  detail::put32(p + 0, static_cast<uint32_t>(m.uptime_ms));
-  detail::put32(p + 4, static_cast<uint32_t>(m.enc_left));
-  detail::put32(p + 8, static_cast<uint32_t>(m.enc_right));
-  detail::put16(p + 12, static_cast<uint16_t>(m.speed_left));
-  detail::put16(p + 14, static_cast<uint16_t>(m.speed_right));
-  detail::put16(p + 16, static_cast<uint16_t>(m.duty_left));
-  detail::put16(p + 18, static_cast<uint16_t>(m.duty_right));
-  detail::put16(p + 20, static_cast<uint16_t>(m.status));
-  p[22] = static_cast<uint8_t>(m.last_setpoint_seq);
-  detail::put16(p + 23, static_cast<uint16_t>(m.rx_bad_cobs));
-  detail::put16(p + 25, static_cast<uint16_t>(m.rx_bad_length));
-  detail::put16(p + 27, static_cast<uint16_t>(m.rx_bad_crc));
-  detail::put16(p + 29, static_cast<uint16_t>(m.rx_unknown_id));
-  detail::put16(p + 31, static_cast<uint16_t>(m.rx_bad_version));
-  detail::put16(p + 33, static_cast<uint16_t>(m.loop_overruns));
-  detail::put16(p + 35, static_cast<uint16_t>(m.battery_mv));
-  detail::put16(p + 37, static_cast<uint16_t>(m.stack_free));
+  if (detail::is_wire_image<raw::Telemetry>()) {
+    __builtin_memcpy(p, &m, raw::Telemetry::kPayloadSize);
+  } else {
+    detail::put32(p + 0, static_cast<uint32_t>(m.uptime_ms));
+    detail::put32(p + 4, static_cast<uint32_t>(m.enc_left));
+    detail::put32(p + 8, static_cast<uint32_t>(m.enc_right));
+    detail::put16(p + 12, static_cast<uint16_t>(m.speed_left));
+    detail::put16(p + 14, static_cast<uint16_t>(m.speed_right));
+    detail::put16(p + 16, static_cast<uint16_t>(m.duty_left));
+    detail::put16(p + 18, static_cast<uint16_t>(m.duty_right));
+    detail::put16(p + 20, static_cast<uint16_t>(m.status));
+    p[22] = static_cast<uint8_t>(m.last_setpoint_seq);
+    detail::put16(p + 23, static_cast<uint16_t>(m.rx_bad_cobs));
+    detail::put16(p + 25, static_cast<uint16_t>(m.rx_bad_length));
+    detail::put16(p + 27, static_cast<uint16_t>(m.rx_bad_crc));
+    detail::put16(p + 29, static_cast<uint16_t>(m.rx_unknown_id));
+    detail::put16(p + 31, static_cast<uint16_t>(m.rx_bad_version));
+    detail::put16(p + 33, static_cast<uint16_t>(m.loop_overruns));
+    detail::put16(p + 35, static_cast<uint16_t>(m.battery_mv));
+    detail::put16(p + 37, static_cast<uint16_t>(m.stack_free));
+  }
   return detail::finish(raw::Telemetry::kId, seq, raw::Telemetry::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, raw::Telemetry* m) {
   if (f.id != raw::Telemetry::kId || f.payload_size != raw::Telemetry::kPayloadSize) return false;
   const uint8_t* p = f.payload;
-  m->uptime_ms = detail::get32(p + 0);
-  m->enc_left = static_cast<int32_t>(detail::get32(p + 4));
-  m->enc_right = static_cast<int32_t>(detail::get32(p + 8));
-  m->speed_left = static_cast<int16_t>(detail::get16(p + 12));
-  m->speed_right = static_cast<int16_t>(detail::get16(p + 14));
-  m->duty_left = static_cast<int16_t>(detail::get16(p + 16));
-  m->duty_right = static_cast<int16_t>(detail::get16(p + 18));
-  m->status = detail::get16(p + 20);
-  m->last_setpoint_seq = p[22];
-  m->rx_bad_cobs = detail::get16(p + 23);
-  m->rx_bad_length = detail::get16(p + 25);
-  m->rx_bad_crc = detail::get16(p + 27);
-  m->rx_unknown_id = detail::get16(p + 29);
-  m->rx_bad_version = detail::get16(p + 31);
-  m->loop_overruns = detail::get16(p + 33);
-  m->battery_mv = detail::get16(p + 35);
-  m->stack_free = detail::get16(p + 37);
+  if (detail::is_wire_image<raw::Telemetry>()) {
+    __builtin_memcpy(m, p, raw::Telemetry::kPayloadSize);
+  } else {
+    m->uptime_ms = detail::get32(p + 0);
+    m->enc_left = static_cast<int32_t>(detail::get32(p + 4));
+    m->enc_right = static_cast<int32_t>(detail::get32(p + 8));
+    m->speed_left = static_cast<int16_t>(detail::get16(p + 12));
+    m->speed_right = static_cast<int16_t>(detail::get16(p + 14));
+    m->duty_left = static_cast<int16_t>(detail::get16(p + 16));
+    m->duty_right = static_cast<int16_t>(detail::get16(p + 18));
+    m->status = detail::get16(p + 20);
+    m->last_setpoint_seq = p[22];
+    m->rx_bad_cobs = detail::get16(p + 23);
+    m->rx_bad_length = detail::get16(p + 25);
+    m->rx_bad_crc = detail::get16(p + 27);
+    m->rx_unknown_id = detail::get16(p + 29);
+    m->rx_bad_version = detail::get16(p + 31);
+    m->loop_overruns = detail::get16(p + 33);
+    m->battery_mv = detail::get16(p + 35);
+    m->stack_free = detail::get16(p + 37);
+  }
   return true;
 }
 

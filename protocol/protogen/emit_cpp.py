@@ -180,6 +180,15 @@ inline float getf(const uint8_t* p) {
   __builtin_memcpy(&v, &u, 4);
   return v;
 }
+// Where the machine is little-endian and an integer-only struct has no padding (the AVR:
+// alignment 1), its bytes ARE the payload: encode and decode are one copy, a fraction of
+// the byte-wise code (which stays for every other machine).
+constexpr bool kLittleEndian = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
+template <class M>
+constexpr bool is_wire_image() {
+  return kLittleEndian && sizeof(M) == static_cast<size_t>(M::kPayloadSize);
+}
+
 // A key that orders IEEE-754 bit patterns as the floats they encode, -0 as +0; a NaN falls
 // outside every range [key(lo), key(hi)] of finite bounds. Range checks on raw f32 fields
 // compare keys, so they need no float library.
@@ -376,6 +385,16 @@ def _get(f: Field, schema: Schema) -> str:
     return raw
 
 
+def _image_or(cls: str, statements: list[str], integers_only: bool, encode: bool) -> list[str]:
+    """The field statements, behind a one-copy path where the struct is the payload's image."""
+    if not integers_only:
+        return [f"  {s}" for s in statements]
+    copy = (f"__builtin_memcpy(p, &m, {cls}::kPayloadSize);" if encode
+            else f"__builtin_memcpy(m, p, {cls}::kPayloadSize);")
+    return [f"  if (detail::is_wire_image<{cls}>()) {{", f"    {copy}", "  } else {"] + \
+        [f"    {s}" for s in statements] + ["  }"]
+
+
 def _emit_functions(m: Message, schema: Schema) -> list[str]:
     cls = m.class_name
     arg = "m" if any(_range_check(f, schema) for f in m.fields) else "/*m*/"
@@ -391,14 +410,15 @@ def _emit_functions(m: Message, schema: Schema) -> list[str]:
     if m.fields:
         out.append("  if (first_bad_field(m) >= 0) return 0;")
         out.append("  uint8_t* p = out + 1 + kHeaderSize;")
-        out += [f"  {_put(f, schema)}" for f in m.fields]
+        out += _image_or(cls, [_put(f, schema) for f in m.fields], not _has_raw(m), encode=True)
     out += [f"  return detail::finish({cls}::kId, seq, {cls}::kPayloadSize, out);", "}", ""]
     marg = "m" if m.fields else "/*m*/"
     out += [f"inline bool decode(const Frame& f, {cls}* {marg}) {{",
             f"  if (f.id != {cls}::kId || f.payload_size != {cls}::kPayloadSize) return false;"]
     if m.fields:
         out.append("  const uint8_t* p = f.payload;")
-        out += [f"  m->{f.name} = {_get(f, schema)};" for f in m.fields]
+        out += _image_or(cls, [f"m->{f.name} = {_get(f, schema)};" for f in m.fields], not _has_raw(m),
+                         encode=False)
     out += ["  return true;", "}"]
     return out
 
@@ -491,12 +511,12 @@ def _emit_raw_functions(m: Message, schema: Schema) -> list[str]:
             f"  if (cap < {cls}::kPayloadSize + 7u) return 0;",
             "  if (first_bad_field(m) >= 0) return 0;",
             "  uint8_t* p = out + 1 + kHeaderSize;"]
-    out += [f"  {_raw_put(f)}" for f in m.fields]
+    out += _image_or(cls, [_raw_put(f) for f in m.fields], True, encode=True)
     out += [f"  return detail::finish({cls}::kId, seq, {cls}::kPayloadSize, out);", "}", "",
             f"inline bool decode(const Frame& f, {cls}* m) {{",
             f"  if (f.id != {cls}::kId || f.payload_size != {cls}::kPayloadSize) return false;",
             "  const uint8_t* p = f.payload;"]
-    out += [f"  m->{f.name} = {_raw_get(f, schema)};" for f in m.fields]
+    out += _image_or(cls, [f"m->{f.name} = {_raw_get(f, schema)};" for f in m.fields], True, encode=False)
     out += ["  return true;", "}"]
     return out
 

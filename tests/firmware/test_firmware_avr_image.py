@@ -26,12 +26,18 @@ def test_image_fits_the_static_ram_budget(image):
     assert image.ram_bytes <= AVR_RAM_BUDGET, f"{image.ram_bytes} B of static RAM"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "flash is ~12.2 KB against the 8 KB budget: the generated protocol's float API costs "
-    "~1.3 KB of soft-float library and ~2.4 KB of codecs, and the -O2 control tick (needed for "
-    "its 2,000-cycle budget) ~1.3 KB; see firmware/README.md, Budgets"))
 def test_image_fits_the_flash_budget(image):
     assert image.flash_bytes <= AVR_FLASH_BUDGET, f"{image.flash_bytes} B of flash"
+
+
+def test_image_links_no_float_library(image):
+    """The budget holds because the firmware does no float arithmetic: the protocol's raw
+    messages and integer gain conversion (core/f32_fixed.h). Any soft-float routine is
+    ~1.2 KB of library that 8 KB cannot carry."""
+    out = subprocess.run(["avr-nm", str(image.elf)], capture_output=True, text=True, check=True).stdout
+    names = {line.split()[-1] for line in out.splitlines() if line.strip()}
+    soft_float = sorted(n for n in names if n.endswith(("sf3", "sf3x", "sfsi", "sisf", "sf2")) or n.startswith("__fp_"))
+    assert not soft_float, f"soft-float routines linked: {soft_float}"
 
 
 def test_image_fits_the_chip_under_its_bootloader(image):
@@ -45,11 +51,12 @@ def test_sizes_agree_with_avr_size(image):
     assert elf_sizes(image.elf) == (image.flash_bytes, image.ram_bytes)
 
 
-def test_budget_check_refuses_an_oversized_image(image):
-    if image.flash_bytes <= AVR_FLASH_BUDGET:
-        pytest.skip("the image fits: nothing to refuse")
-    with pytest.raises(FirmwareBuildError, match="over budget"):
-        build_avr(check_budget=True)
+def test_budget_check_follows_the_image_size(image):
+    if image.flash_bytes <= AVR_FLASH_BUDGET and image.ram_bytes <= AVR_RAM_BUDGET:
+        assert build_avr(check_budget=True).flash_bytes == image.flash_bytes
+    else:
+        with pytest.raises(FirmwareBuildError, match="over budget"):
+            build_avr(check_budget=True)
 
 
 def test_makefile_fails_when_over_budget(tmp_path, image):

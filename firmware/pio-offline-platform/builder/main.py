@@ -14,7 +14,7 @@ env.Replace(
     SIZEDATAREGEXP=r"^(?:\.data|\.bss|\.noinit)\s+(\d+).*",
     SIZECHECKCMD="$SIZETOOL -A -d $TARGET",
 )
-common = ["-mmcu=%s" % mcu, "-Os", "-flto", "-mcall-prologues", "-mrelax"]
+common = ["-mmcu=%s" % mcu, "-Os", "-flto", "-mrelax"]  # as firmware/targets/avr/Makefile
 env.Append(
     CPPDEFINES=[("F_CPU", f_cpu)],
     CCFLAGS=common + ["-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra", "-Werror"],

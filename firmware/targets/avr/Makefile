@@ -21,9 +21,11 @@ CXX     := avr-g++
 OBJCOPY := avr-objcopy
 SIZE    := avr-size
 # -fno-threadsafe-statics / -fno-exceptions / -fno-rtti: nothing of the C++ runtime is
-# wanted; -mcall-prologues, -mrelax and LTO trade a few cycles for a smaller image.
+# wanted; -mrelax and LTO make the image smaller. No -mcall-prologues: its shared
+# register save/restore costs ~90 cycles per call of the control tick's wheel step (the
+# tick would miss its 2,000-cycle budget) for ~150 B of flash.
 # With LTO the code is generated at link time, so the link gets the same options.
-OPT      := -Os -flto -mcall-prologues -mrelax
+OPT      := -Os -flto -mrelax
 CXXFLAGS := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -std=gnu++14 $(OPT) -ffunction-sections \
             -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics \
             -Wall -Wextra -Werror $(EXTRA_DEFINES)
