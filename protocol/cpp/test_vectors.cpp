@@ -1,7 +1,8 @@
 // Checks the generated C++ protocol against the shared vectors (protocol/cpp/vectors.inc,
 // generated from the same data as protocol/vectors.json): exact encoded bytes, decoded
 // values, re-encoding, values each encoder must refuse, stream verdicts of malformed input,
-// COBS and CRC catalogue values.
+// COBS and CRC catalogue values; and the raw:: (integer) messages the firmware uses against
+// the float ones: same bytes, same range verdicts.
 // Exit code 0 when everything matches; each mismatch is printed.
 #include <math.h>
 #include <stdio.h>
@@ -36,8 +37,41 @@ class Checker {
     if (encode(*decoded, seq, out, sizeof out) != n || memcmp(out, wire, n) != 0) {
       return fail(name, "re-encoding the decoded message changed the bytes");
     }
+    if (!raw_round_trip(d.frame(), out, sizeof out) || memcmp(out, wire, n) != 0) {
+      return fail(name, "the raw message did not re-encode to the vector");
+    }
     return true;
   }
+
+  // Decode f as its raw message and encode that again into out; false if either step fails.
+  static bool raw_round_trip(const Frame& f, uint8_t* out, size_t cap) {
+    switch (f.id) {
+#define MT_RAW_CASE(M)                                       \
+  case raw::M::kId: {                                        \
+    raw::M m;                                                \
+    return decode(f, &m) && encode(m, f.seq, out, cap) != 0; \
+  }
+      MITOTIANI_PROTO_FOR_EACH_MESSAGE(MT_RAW_CASE)
+#undef MT_RAW_CASE
+      default:
+        return false;
+    }
+  }
+
+  // The raw range check (integers, ordered float keys) and the float one agree on every
+  // payload: decode the same frame both ways and compare first_bad_field().
+  template <class M>
+  void same_verdict(const char* name, const uint8_t* payload) {
+    ++checks;
+    const Frame f{0, M::kId, 0, static_cast<uint8_t>(M::kPayloadSize), payload};
+    M m;
+    typename RawOf<M>::type r;
+    if (!decode(f, &m) || !decode(f, &r) || first_bad_field(m) != first_bad_field(r)) {
+      printf("FAIL %s: raw first_bad_field() %d, float %d\n", name, first_bad_field(r), first_bad_field(m));
+      ++failures;
+    }
+  }
+  template <class M> struct RawOf;
 
   template <class M>
   void refused(const char* name, const M& m, int index) {
@@ -111,6 +145,49 @@ class Checker {
   }
 };
 
+#define MT_RAW_OF(M) \
+  template <>          \
+  struct Checker::RawOf<M> { using type = raw::M; };
+MITOTIANI_PROTO_FOR_EACH_MESSAGE(MT_RAW_OF)
+#undef MT_RAW_OF
+
+// Random payloads for every message, then config gains at and around their bounds, both
+// zeros, NaNs and infinities (the cases an ordered bit key could get wrong).
+void raw_verdicts(Checker& c) {
+  uint32_t state = 12345;
+  uint8_t p[kMaxPayloadSize];
+  for (int i = 0; i < 20000; ++i) {
+    for (uint8_t& b : p) {
+      state = state * 1664525u + 1013904223u;
+      b = static_cast<uint8_t>(state >> 24);
+    }
+#define MT_SAME(M) c.same_verdict<M>(#M " random", p);
+    MITOTIANI_PROTO_FOR_EACH_MESSAGE(MT_SAME)
+#undef MT_SAME
+  }
+  const float specials[] = {0.0f, -0.0f, 1.0f, 10.0f, nextafterf(10.0f, 20.0f), nextafterf(10.0f, 0.0f),
+                            100.0f, nextafterf(100.0f, 200.0f), nextafterf(1.0f, 2.0f), -1e-45f, 1e-45f,
+                            -5.0f, INFINITY, -INFINITY, NAN, -NAN, 3.0e38f};
+  Config cfg{};
+  cfg.max_wheel_speed = 25.0f;
+  cfg.max_wheel_accel = 120.0f;
+  cfg.watchdog_ms = 300;
+  for (float x : specials) {
+    for (int field = 0; field < 4; ++field) {
+      Config m = cfg;
+      float* gains[4] = {&m.kp, &m.ki, &m.kd, &m.kff};
+      *gains[field] = x;
+      // the payload as a host could send it, bypassing encode()'s range check
+      for (int g = 0; g < 4; ++g) memcpy(p + 4 * g, gains[g], 4);
+      detail::put16(p + 16, 25000);
+      detail::put16(p + 18, 1200);
+      detail::put16(p + 20, 300);
+      p[22] = 20;
+      c.same_verdict<Config>("Config special gain", p);
+    }
+  }
+}
+
 }  // namespace proto
 }  // namespace mitotiani
 
@@ -118,6 +195,7 @@ int main() {
   using namespace mitotiani::proto;
   Checker c;
   run_vectors(c);
+  raw_verdicts(c);
   const uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
   ++c.checks;
   if (crc16(check, sizeof check) != 0x29B1) {
