@@ -1,15 +1,17 @@
 // What the firmware needs from the generated header, built for the ATmega328P: the stream
-// decoder, decode() of every host-to-robot message and encode() of every robot-to-host one.
+// decoder, decode() of every host-to-robot message and encode() of every robot-to-host one,
+// through the raw:: (integer) messages as the firmware uses them, so no float library.
 // The tests build it with avr-g++ -std=gnu++14 -Os -Wall -Wextra -Werror;
 // benchmarks/protocol_wire_size.py reports its flash and RAM (avr-size).
 #include "mitotiani_protocol.h"
 
 using namespace mitotiani::proto;
+namespace r = mitotiani::proto::raw;
 
 static StreamDecoder decoder;
 volatile uint8_t uart_rx;  // stand-ins for the UART data registers
 volatile uint8_t uart_tx;
-volatile float sink;
+volatile uint32_t sink;
 static uint8_t tx_frame[kMaxWireSize];
 
 template <class M>
@@ -23,35 +25,35 @@ int main() {
   for (;;) {
     if (decoder.feed(uart_rx) != Verdict::kFrame) continue;
     const Frame& f = decoder.frame();
-    Hello hello;
-    Setpoint setpoint;
-    Config config;
-    Ping ping;
-    Stop stop;
+    r::Hello hello;
+    r::Setpoint setpoint;
+    r::Config config;
+    r::Ping ping;
+    r::Stop stop;
     if (decode(f, &hello)) {
-      Identity id{};
+      r::Identity id{};
       id.fingerprint = kFingerprint;
       id.accepted = hello.fingerprint == kFingerprint;
       send(id, seq++);
     } else if (decode(f, &setpoint)) {
-      Telemetry t{};
+      r::Telemetry t{};
       t.speed_left = setpoint.left;
       t.speed_right = setpoint.right;
       t.last_setpoint_seq = f.seq;
       send(t, seq++);
     } else if (decode(f, &config)) {
-      ConfigReply r{};
+      r::ConfigReply reply{};
       const int bad = first_bad_field(config);
-      r.result = bad < 0 ? ConfigResult::kAccepted : ConfigResult::kOutOfRange;
-      r.field_index = static_cast<uint8_t>(bad < 0 ? 255 : bad);
+      reply.result = bad < 0 ? ConfigResult::kAccepted : ConfigResult::kOutOfRange;
+      reply.field_index = static_cast<uint8_t>(bad < 0 ? 255 : bad);
       sink = config.kp;
-      send(r, seq++);
+      send(reply, seq++);
     } else if (decode(f, &ping)) {
-      Pong p{};
+      r::Pong p{};
       p.token = ping.token;
       send(p, seq++);
     } else if (decode(f, &stop)) {
-      sink = 0.0f;
+      sink = 0;
     }
   }
 }
