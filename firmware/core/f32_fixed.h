@@ -44,18 +44,20 @@ constexpr Factor make_factor(float f) {
 
 // round(x * k) (half up) for the float x with these bits, saturated at max; 0 for
 // negative numbers, NaN, zero and denormals (too small for any gain here).
-inline uint32_t f32_scale(uint32_t bits, Factor k, uint32_t max) {
+// (The factor's parts are passed as scalars so that constant factors become immediates
+// instead of RAM copies.)
+inline uint32_t f32_scale(uint32_t bits, uint32_t k_mantissa, int8_t k_shift, uint32_t max) {
   const uint8_t exponent = static_cast<uint8_t>(bits >> 23);
   if ((bits & 0x80000000UL) || exponent == 0) return 0;
   if (exponent == 0xFF) return (bits & 0x7FFFFFUL) ? 0 : max;  // NaN : infinity
   const uint32_t m = (bits & 0x7FFFFFUL) | 0x800000UL;
-  // v = m * k.mantissa / 2^16 (< 2^32) from three 24x8-bit products; the dropped
+  // v = m * k_mantissa / 2^16 (< 2^32) from three 24x8-bit products; the dropped
   // fraction is below 2 units of v, and v has at least 30 significant bits.
-  const uint32_t v = m * static_cast<uint8_t>(k.mantissa >> 16) +
-                     ((m * static_cast<uint8_t>(k.mantissa >> 8)) >> 8) +
-                     ((m * static_cast<uint8_t>(k.mantissa)) >> 16);
-  // x * k = v * 2^(exponent - 150 + 16 - k.shift)
-  int16_t s = static_cast<int16_t>(exponent) - 134 - k.shift;
+  const uint32_t v = m * static_cast<uint8_t>(k_mantissa >> 16) +
+                     ((m * static_cast<uint8_t>(k_mantissa >> 8)) >> 8) +
+                     ((m * static_cast<uint8_t>(k_mantissa)) >> 16);
+  // x * k = v * 2^(exponent - 150 + 16 - k_shift)
+  int16_t s = static_cast<int16_t>(exponent) - 134 - k_shift;
   if (s >= 0) {
     if (s >= 32 || v > (max >> s)) return max;
     return v << s;
@@ -64,6 +66,10 @@ inline uint32_t f32_scale(uint32_t bits, Factor k, uint32_t max) {
   if (s > 32) return 0;
   const uint32_t r = ((v >> (s - 1)) + 1) >> 1;
   return r > max ? max : r;
+}
+
+inline uint32_t f32_scale(uint32_t bits, Factor k, uint32_t max) {
+  return f32_scale(bits, k.mantissa, k.shift, max);
 }
 
 }  // namespace mitotiani
