@@ -63,7 +63,7 @@ def run_host(data: dict, out: Path) -> tuple[float, float, float]:
                              lockstep=True, time_origin=session.time_origin)
             t_run = time.perf_counter()
             result = exp.run()
-            wall = time.perf_counter() - t_run
+        wall = time.perf_counter() - t_run      # until the log is complete on disk
     finally:
         session.close()
     return result.t_end, wall, t1 - t0

@@ -7,10 +7,10 @@ Three files per run, side by side:
 
 The CSV is all numbers (robot by index, NaN when not measured) so that numpy reads it back
 in one call; floats are written with repr, so a deterministic run gives a bit-identical log.
+The rows are formatted and written by a helper process (runner.csv_sink), off the run loop.
 """
 from __future__ import annotations
 
-import functools
 import json
 import platform
 import subprocess
@@ -19,6 +19,8 @@ from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
+
+from mitotiani.runner.csv_sink import open_sink
 
 COLUMNS = (
     "t", "stage", "robot",
@@ -32,12 +34,6 @@ COLUMNS = (
 )
 STAGE_CONVERGE, STAGE_TRACK = 0, 1
 _INDEX = {c: i for i, c in enumerate(COLUMNS)}
-
-
-@functools.lru_cache(maxsize=8)
-def _row_format(n: int) -> str:
-    """printf format of one frame: n rows of every column."""
-    return (",".join(["%r"] * len(COLUMNS)) + "\n") * n
 
 
 def versions() -> dict[str, Any]:
@@ -81,10 +77,10 @@ class RunLog:
         self.csv_path = self.dir / f"{run_name}.csv"
         self.events_path = self.dir / f"{run_name}.events.jsonl"
         self.meta_path = self.dir / f"{run_name}.meta.json"
-        self._csv = open(self.csv_path, "w", newline="")
+        # The header here, so that a directory we cannot write fails now, with its name.
+        self.csv_path.write_text(",".join(COLUMNS) + "\n")
         self._events = open(self.events_path, "w")
-        self._csv.write(",".join(COLUMNS) + "\n")
-        self._csv.flush()
+        self._csv = open_sink(self.csv_path, len(COLUMNS))
         self.rows = 0
 
     def write_meta(self, meta: dict[str, Any]) -> None:
@@ -102,10 +98,7 @@ class RunLog:
         """One camera frame as an (n, len(COLUMNS)) array in COLUMNS order (robot filled in)."""
         n = len(table)
         table[:, _INDEX["robot"]] = np.arange(n)
-        # '%r' of a Python float is its repr: exact and round-tripping (bit-identical logs,
-        # 'nan' for NaN); one format call and one write per frame keep the loop cheap.
-        self._csv.write(_row_format(n) % tuple(table.ravel().tolist()))
-        self._csv.flush()
+        self._csv.write(table)
         self.rows += n
 
     def event(self, t: float, kind: str, robot: str | None = None, **detail: Any) -> None:
@@ -114,8 +107,11 @@ class RunLog:
         self._events.flush()
 
     def close(self) -> None:
-        self._csv.close()
-        self._events.close()
+        """Close both files; the CSV is complete when this returns."""
+        try:
+            self._csv.close()
+        finally:
+            self._events.close()
 
     def __enter__(self) -> "RunLog":
         return self
