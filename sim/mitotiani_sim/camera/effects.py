@@ -61,8 +61,12 @@ class Effects:
         if kernel is not None:
             img = cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REFLECT)
         if self.noise_sigma > 0:
-            img = img + rng.standard_normal(img.shape, dtype=np.float32) * np.float32(self.noise_sigma)
-        out = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+            noise = rng.standard_normal(img.shape, dtype=np.float32)
+            noise *= np.float32(self.noise_sigma)
+            noise += img                       # in place: the same sums, no temporaries
+            img = noise
+        img += np.float32(0.5)                 # img is always a new array here
+        out = np.clip(img, 0, 255, out=img).astype(np.uint8)
         if self.jpeg_quality is not None:
             ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, int(self.jpeg_quality)])
             out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
