@@ -110,7 +110,7 @@ class Drive {
   };
 
   // One wheel's estimate -> setpoint -> PID: one -O2 copy called twice (see hot_path.h;
-  // inlining it twice would cost ~1 KB of flash for ~5 % of the tick).
+  // inlining it per wheel costs ~1.7 KB of flash for ~5 % of the tick).
   MT_HOT_FUNCTION static void step_wheel(WheelLoop& w, const PidTuning& tuning, bool enabled,
                                          const EncoderReading& r, uint32_t now_us) {
     const int16_t speed = w.estimator.update(r.count, r.last_edge_us, now_us);
