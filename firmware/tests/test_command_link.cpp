@@ -117,6 +117,11 @@ const BadConfig kBadConfigs[] = {
     {"speed limit 0", [](proto::Config& c) { c.max_wheel_speed = 0.0f; }, proto::ConfigResult::kOutOfRange, 4},
     {"watchdog 10 ms", [](proto::Config& c) { c.watchdog_ms = 10; }, proto::ConfigResult::kOutOfRange, 6},
     {"telemetry 51 Hz", [](proto::Config& c) { c.telemetry_hz = 51; }, proto::ConfigResult::kOutOfRange, 7},
+    // The gains are checked on their bits (ordered keys): the edges a key could get wrong.
+    {"kp one ulp above 10", [](proto::Config& c) { c.kp = nextafterf(10.0f, 11.0f); }, proto::ConfigResult::kOutOfRange, 0},
+    {"smallest negative ki", [](proto::Config& c) { c.ki = -1e-45f; }, proto::ConfigResult::kOutOfRange, 1},
+    {"negative NaN kd", [](proto::Config& c) { c.kd = -NAN; }, proto::ConfigResult::kNotFinite, 2},
+    {"negative infinite kff", [](proto::Config& c) { c.kff = -INFINITY; }, proto::ConfigResult::kNotFinite, 3},
 };
 }  // namespace
 
@@ -153,6 +158,27 @@ TEST(CommandLink, BadConfigIsRejectedNamingTheFieldAndTheOldValuesStay) {
     EXPECT_EQ(replies[0].field_index, bad.field) << bad.what;
     EXPECT_EQ(rig.fw.config().kp, f32_bits(0.2f)) << bad.what;  // the old configuration stays
   }
+}
+
+TEST(CommandLink, GainsAtTheirBoundsAndNegativeZeroAreAccepted) {
+  // As the float comparisons of the schema's range would: -0.0 >= 0.0, and 10.0 <= 10.0.
+  FirmwareRig rig;
+  proto::Config c = default_config();
+  c.kp = 10.0f;
+  c.ki = 100.0f;
+  c.kd = -0.0f;
+  c.kff = 1.0f;
+  rig.send(c);
+  rig.run_for(1000);
+  const auto replies = rig.take<proto::ConfigReply>();
+  ASSERT_EQ(replies.size(), 1u);
+  EXPECT_EQ(replies[0].result, proto::ConfigResult::kAccepted);
+  EXPECT_EQ(rig.fw.config().kp, f32_bits(10.0f));
+  // pid.h's formats: kp * 10 in Q8; ki * 10 * dt * 256 (the integral's fraction) in Q8
+  EXPECT_EQ(rig.fw.drive().tuning().p.mantissa(), 10 * 10 * 256);
+  EXPECT_EQ(rig.fw.drive().tuning().i.mantissa(), lround(100.0 * 10.0 / defaults::kPidRateHz * 256.0 * 256.0));
+  EXPECT_TRUE(rig.fw.drive().tuning().d.is_zero());
+  EXPECT_EQ(rig.fw.drive().tuning().ff.mantissa(), 2560);
 }
 
 TEST(CommandLink, TelemetryTheLinkCannotCarryIsInconsistent) {
