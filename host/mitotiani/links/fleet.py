@@ -180,11 +180,12 @@ class LinkManager:
 
     def drain_events(self) -> list[StateChange]:
         out = []
-        while True:
+        while not self.events.empty():   # the usual frame: nothing, and no exception raised
             try:
                 out.append(self.events.get_nowait())
             except queue.Empty:
-                return out
+                break
+        return out
 
     # -------------------------------------------------------------- reporting
     def ready_mask(self) -> np.ndarray:

@@ -20,7 +20,8 @@ _WRITER = Path(csv_writer.__file__)
 CLOSE_TIMEOUT_S = 60.0
 # Frames are sent in batches: a hard crash of the host (not an exception, not Ctrl-C: those
 # close the log) loses at most the last SEND_EVERY_S of wall time.
-SEND_BYTES = 32 * 1024    # half a pipe buffer
+SEND_BYTES = 32 * 1024
+PIPE_BYTES = 1024 * 1024  # Linux's default limit for an unprivileged process
 SEND_EVERY_S = 0.02
 
 
@@ -48,6 +49,16 @@ class InlineSink:
         self._file.close()
 
 
+def _grow_pipe(fd: int) -> None:
+    """Let the pipe hold the first second or so of a run: the writer takes tens of
+    milliseconds to start, and the run loop must not wait for it meanwhile."""
+    try:
+        import fcntl
+        fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+    except (ImportError, AttributeError, OSError):
+        pass   # not Linux, or above the system's limit: the default pipe works, a bit slower
+
+
 class ProcessSink:
     """Rows sent as bytes to a csv_writer process that appends them to the file."""
 
@@ -62,6 +73,7 @@ class ProcessSink:
             start_new_session=posix,
             creationflags=0 if posix else subprocess.CREATE_NEW_PROCESS_GROUP)
         self._pipe = self._proc.stdin
+        _grow_pipe(self._pipe.fileno())
         self._pending: list[bytes] = []
         self._pending_bytes = 0
         self._sent_at = time.monotonic()

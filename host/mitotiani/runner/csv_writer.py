@@ -14,6 +14,7 @@ A frame cut short (the host was killed mid-write) is dropped, as a torn row woul
 from __future__ import annotations
 
 import array
+import os
 import signal
 import struct
 import sys
@@ -50,6 +51,10 @@ def main() -> None:
     # Ctrl-C is the host's to handle: it stops the robots and closes the log, which ends
     # this process after the last frame is written.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Second in line for a core: on a busy machine the run loop should not be preempted
+    # by its own log; whatever is left is written while the host closes the log.
+    if hasattr(os, "nice"):
+        os.nice(10)
     run(sys.argv[1], int(sys.argv[2]), sys.stdin.buffer)
 
 
