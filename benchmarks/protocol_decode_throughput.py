@@ -7,7 +7,10 @@ Baseline: pymavlink's MAVLink(...).parse_buffer() (robust parsing on) on SERVO_O
 frames (18 fields, 49 bytes on the wire) against our telemetry (17 fields, 46 bytes), and on
 MAVLink PING frames against our pong (the same job, 26 vs 15 bytes). Both
 streams are fed in the same chunk sizes, every decoded message is touched, the runs are
-interleaved and the best of R repeats is kept (the machine is shared; the ratio is what counts).
+interleaved and the best of R repeats is kept. Times are this thread's CPU time, so other jobs
+on a shared machine do not decide the ratio (both decoders are single-threaded and CPU-bound).
+The baseline line says which CRC pymavlink uses (the C `fastcrc` package when installed, as
+pymavlink 2.4.50 requires; else its pure-Python x25crc).
 """
 from __future__ import annotations
 
@@ -63,24 +66,24 @@ def mavlink_stream(n: int, kind: str):
 def run_ours(stream: bytes, chunk: int) -> tuple[int, float]:
     dec = P.StreamDecoder()
     n = 0
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     for k in range(0, len(stream), chunk):
         for frame in dec.feed(stream[k:k + chunk]):
             frame.msg.MSG_ID  # touch it, as a consumer would
             n += 1
-    return n, time.perf_counter() - t0
+    return n, time.thread_time() - t0
 
 
 def run_mavlink(mavlink, stream: bytes, chunk: int) -> tuple[int, float]:
     parser = mavlink.MAVLink(None)
     parser.robust_parsing = True
     n = 0
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     for k in range(0, len(stream), chunk):
         for msg in parser.parse_buffer(stream[k:k + chunk]) or ():
             msg.get_msgId()
             n += 1
-    return n, time.perf_counter() - t0
+    return n, time.thread_time() - t0
 
 
 def main() -> None:
@@ -89,6 +92,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--chunks", type=int, nargs="+", default=[4096, 256, 46])
     args = ap.parse_args()
+    from importlib.metadata import version
+    from pymavlink.generator import mavcrc
+    print(f"baseline: pymavlink {version('pymavlink')}, robust_parsing on, CRC "
+          f"{'fastcrc (C)' if mavcrc.mcrf4xx else 'pure Python (fastcrc not installed)'}")
     cases = [("telemetry", telemetry_stream(args.frames), "SERVO_OUTPUT_RAW", mavlink_stream(args.frames, "telemetry")),
              ("pong", pong_stream(args.frames), "PING", mavlink_stream(args.frames, "ping"))]
     for label, (ours, n_ours), mav_name, (theirs, n_theirs, mav_size, mavlink) in cases:

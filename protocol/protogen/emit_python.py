@@ -111,10 +111,15 @@ class _Message(tuple):
             getattr(cls, spec.name).__doc__ = _field_doc(spec)
 
     def __eq__(self, other):
-        return _tuple_eq(self, other) if other.__class__ is self.__class__ else NotImplemented
+        if other.__class__ is self.__class__:
+            return _tuple_eq(self, other)
+        # answered here, or tuple.__eq__ would compare the values of another type or a plain tuple
+        return False if isinstance(other, tuple) else NotImplemented
 
     def __ne__(self, other):
-        return _tuple_ne(self, other) if other.__class__ is self.__class__ else NotImplemented
+        if other.__class__ is self.__class__:
+            return _tuple_ne(self, other)
+        return True if isinstance(other, tuple) else NotImplemented
 
     __hash__ = tuple.__hash__
 
@@ -297,34 +302,48 @@ def _check(seg):
         i += c
     if i != n:
         return _BAD_COBS
+    result = _verdict(b, n)
+    return result if result.__class__ is Reject else (b, result)
+
+
+def _verdict(decoded, n: int):
+    """The checks after COBS on a decoded frame of COBS length n -> its Frame builder, or the
+    Reject reason."""
     if n < 6:
         return _BAD_LENGTH
-    if _crc_hqx(b[1:-2], 0xFFFF) != b[-2] | (b[-1] << 8):
+    if _crc_hqx(decoded[1:-2], 0xFFFF) != decoded[-2] | (decoded[-1] << 8):
         return _BAD_CRC
-    if b[1] >> 4 != PROTOCOL_VERSION:
+    if decoded[1] >> 4 != PROTOCOL_VERSION:
         return _BAD_VERSION
-    entry = _DECODERS.get(b[2])
+    entry = _DECODERS.get(decoded[2])
     if entry is None:
         return _UNKNOWN_ID
     if n - 6 != entry[1]:
         return _BAD_LENGTH
-    return b, entry[0]
+    return entry[0]
 
 
+# Frames as little-endian integers over their COBS bytes, for StreamDecoder's fast path: a
+# "data mask" is 0xFF over the data bytes and 0x00 over the code bytes (byte 0 included),
+# so `seg & data` puts the zeros back.
+_ONES = [(1 << 8 * k) - 1 for k in range(MAX_ENCODED_SIZE + 1)]  # 0xFF over bytes 0..k-1
 _DATA_BYTES = bytes([0]) + bytes([0xFF]) * 255  # translate(): restored zero -> 0x00, any other byte -> 0xFF
 
 
-def _layout(seg: bytes, decoded: bytearray, build) -> tuple:
-    """What StreamDecoder's fast path needs to know about an accepted frame, as integers over
-    its bytes (little-endian): (mask of its code bytes, version byte and id; their values;
-    mask of its data bytes; bit offset of the CRC; build). A frame of the same length whose
-    bytes under the first mask have the same values has the same COBS chain, so it is valid
-    COBS with zeros exactly there, of this version, id and (right) length: only its CRC is left
-    to check."""
-    n = len(seg)
-    data = _from_bytes(decoded.translate(_DATA_BYTES), "little") & ~0xFF  # byte 0 is a code byte
-    mask = ((1 << 8 * n) - 1) ^ data | 0xFFFF00
-    return mask, _from_bytes(seg, "little") & mask, data, 8 * (n - 2), build
+def _data_mask(decoded) -> int:
+    """The data mask of a frame decoded by _check()."""
+    return _from_bytes(decoded.translate(_DATA_BYTES), "little") & ~0xFF
+
+
+def _layout(n: int, x: int, data: int, build) -> tuple:
+    """What the fast path needs to know about an accepted frame of COBS length n, bytes x and
+    data mask `data`: (mask of its code bytes, version byte and id; their values in x; data;
+    bit offset of the CRC; build). A frame of the same length with the same values under that
+    mask has the same COBS chain, so it is valid COBS with its zeros exactly there, and has
+    this version byte and id, whose payload size the length already matched: only its CRC is
+    left to check."""
+    mask = _ONES[n] ^ data | 0xFFFF00
+    return mask, x & mask, data, 8 * (n - 2), build
 
 
 _REASON_TEXT = {
@@ -361,19 +380,21 @@ class StreamDecoder:
     and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
 
     Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
-    counters, high bytes of small numbers), so the decoder remembers the layout of the last
-    accepted frame of each length and checks a new frame against it with a few integer
-    operations instead of walking its COBS chain byte by byte. The verdicts are the same
-    either way (the tests hold them to the reference decoder)."""
+    counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
+    length and checks a new frame against them with a few integer operations instead of
+    walking its COBS chain byte by byte. The verdicts are the same either way (the tests hold
+    them to the reference decoder)."""
 
-    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow", "_layouts")
+    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow", "_layouts", "_spares")
 
     def __init__(self) -> None:
         self.rejected: dict[Reject, int] = dict.fromkeys(Reject, 0)
         self.frames_ok = 0
         self._tail = b""
         self._overflow = False  # the frame being received is already too long
-        self._layouts: dict[int, tuple] = {}  # COBS length -> _layout() of the last frame accepted at that length
+        # COBS length -> _layout() of accepted frames: the usual one and a spare
+        self._layouts: dict[int, tuple] = {}
+        self._spares: dict[int, tuple] = {}
 
     def feed(self, data) -> list[Frame]:
         """Take the next received bytes (any length, cut anywhere); return the frames they
@@ -395,36 +416,45 @@ class StreamDecoder:
             rejected = self.rejected
             append = frames.append
             layouts = self._layouts
-            crc = _crc_hqx
-            from_bytes = _from_bytes
             for seg in parts:
                 n = len(seg)
-                known = layouts.get(n)
-                if known is not None:
-                    x = from_bytes(seg, "little")
-                    if x & known[0] == known[1]:  # the layout of the last frame of this length
-                        x &= known[2]  # the code bytes become the zeros they stand for
-                        decoded = x.to_bytes(n, "little")
-                        if crc(decoded[1:-2], 0xFFFF) == x >> known[3]:
-                            append(known[4](decoded))
-                        else:
-                            rejected[_BAD_CRC] += 1
-                        continue
-                if not n:
-                    continue  # empty frame: 0x00 0x00
-                result = _check(seg)
-                if result.__class__ is tuple:
-                    decoded, build = result
-                    append(build(decoded))
-                    layouts[n] = _layout(seg, decoded, build)
-                else:
-                    rejected[result] += 1
+                layout = layouts.get(n)
+                if layout is not None:
+                    x = _from_bytes(seg, "little")
+                    if x & layout[0] != layout[1]:  # not the usual layout of this length
+                        spare = self._spares.get(n)
+                        if spare is None or x & spare[0] != spare[1]:
+                            self._walk(seg, n, self._spares, append)
+                            continue
+                        self._spares[n] = layout
+                        layouts[n] = layout = spare
+                    x &= layout[2]  # the code bytes become the zeros they stand for
+                    decoded = x.to_bytes(n, "little")
+                    if _crc_hqx(decoded[1:-2], 0xFFFF) == x >> layout[3]:
+                        append(layout[4](decoded))
+                    else:
+                        rejected[_BAD_CRC] += 1
+                elif n:  # (an empty frame, 0x00 0x00, is skipped)
+                    self._walk(seg, n, layouts, append)
             self.frames_ok += len(frames)
         if len(tail) > MAX_ENCODED_SIZE:
             self._overflow = True
             tail = b""
         self._tail = tail
         return frames
+
+    def _walk(self, seg: bytes, n: int, keep: dict, append) -> None:
+        """The slow path: a frame that matches no known layout. An accepted frame's layout
+        goes into `keep`: the usual layouts for the first frame of its length, else the spares
+        (so that after a one-off zero, a counter's low byte passing 0, the usual layout is
+        still the first one tried)."""
+        result = _check(seg)
+        if result.__class__ is tuple:
+            decoded, build = result
+            append(build(decoded))
+            keep[n] = _layout(n, _from_bytes(seg, "little"), _data_mask(decoded), build)
+        else:
+            self.rejected[result] += 1
 
     def reset(self) -> None:
         """Forget a partly received frame (counters stay)."""
