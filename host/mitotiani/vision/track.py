@@ -92,19 +92,24 @@ class Tracker:
         restart = accept & fresh
         upd = accept & ~fresh
         k0, k1 = p00 / S, p01 / S
-        iu = np.where(upd[:, None], innov, 0.0)
+        every = bool(upd.all())   # the usual frame: every robot updated, no masks needed
+        iu = innov if every else np.where(upd[:, None], innov, 0.0)
         v = v + k0 * iu
         rate = self.rate + k1 * iu
-        m = upd[:, None]
-        p00, p01, p11 = (np.where(m, (1 - k0) * p00, p00), np.where(m, (1 - k0) * p01, p01),
-                         np.where(m, p11 - k1 * p01, p11))
-        # Restarted tracks: at the measurement, unknown velocity.
-        r = restart[:, None]
-        v = np.where(r, z, v)
-        rate = np.where(r, 0.0, rate)
-        p00 = np.where(r, self.r, p00)
-        p01 = np.where(r, 0.0, p01)
-        p11 = np.where(r, np.array([0.5, 0.5, 4.0]) ** 2, p11)
+        if every:
+            p00, p01, p11 = (1 - k0) * p00, (1 - k0) * p01, p11 - k1 * p01
+        else:
+            m = upd[:, None]
+            p00, p01, p11 = (np.where(m, (1 - k0) * p00, p00), np.where(m, (1 - k0) * p01, p01),
+                             np.where(m, p11 - k1 * p01, p11))
+        if restart.any():
+            # Restarted tracks: at the measurement, unknown velocity.
+            r = restart[:, None]
+            v = np.where(r, z, v)
+            rate = np.where(r, 0.0, rate)
+            p00 = np.where(r, self.r, p00)
+            p01 = np.where(r, 0.0, p01)
+            p11 = np.where(r, np.array([0.5, 0.5, 4.0]) ** 2, p11)
         live = ~np.isnan(self.time) | restart
         self.value = np.where(live[:, None], v, self.value)
         self.rate, self.p00, self.p01, self.p11 = rate, p00, p01, p11

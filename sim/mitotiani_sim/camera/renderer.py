@@ -9,6 +9,7 @@ rendered and degraded each frame; the rest comes from a cached, degraded backgro
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -138,9 +139,10 @@ class Renderer:
         H = cam.K @ M @ A
         return np.linalg.inv(H)
 
-    def _robot_outline_points(self, poses: np.ndarray, k: int = 16) -> np.ndarray:
-        """Body circle at floor and at plate height plus the card corners, (n, 2k+4, 3)."""
-        n = len(poses)
+    @functools.cached_property
+    def _outline_local(self) -> tuple[np.ndarray, np.ndarray]:
+        """Outline points in the robot frame (2k+4, 2) and their heights, k = 16."""
+        k = 16
         a = np.linspace(0, 2 * np.pi, k, endpoint=False)
         r = self.plate.body_radius_m
         circ = np.c_[r * np.cos(a), r * np.sin(a)]
@@ -148,6 +150,11 @@ class Renderer:
         card = np.array([[hc, hc], [-hc, hc], [-hc, -hc], [hc, -hc]])
         local = np.concatenate([circ, circ, card])  # (2k+4, 2)
         z = np.r_[np.zeros(k), np.full(k + 4, self.plate.height_m)]
+        return local, z
+
+    def _robot_outline_points(self, poses: np.ndarray) -> np.ndarray:
+        """Body circle at floor and at plate height plus the card corners, (n, 2k+4, 3)."""
+        local, z = self._outline_local
         cos, sin = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
         X = poses[:, 0, None] + cos * local[:, 0] - sin * local[:, 1]
         Y = poses[:, 1, None] + sin * local[:, 0] + cos * local[:, 1]
