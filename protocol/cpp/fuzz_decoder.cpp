@@ -2,7 +2,9 @@
 // undefined). Invariants checked on every input, besides "no crash, no UB":
 //  - a verdict only at a 0x00, and at most one per 0x00;
 //  - a valid frame decodes as exactly one message, and when that message is in range,
-//    re-encoding it and decoding again gives the same id, seq and payload bytes.
+//    re-encoding it and decoding again gives the same id, seq and payload bytes;
+//  - its raw:: (integer) form, which the firmware uses, has the same range verdict and,
+//    when in range, re-encodes to the same wire bytes as the float message.
 #include <stdint.h>
 #include <string.h>
 
@@ -33,11 +35,30 @@ void round_trip(const Frame& f) {
   CHECK(memcmp(g.payload, f.payload, f.payload_size) == 0);
 }
 
+template <class M> struct RawOf;
+#define MITOTIANI_RAW_OF(M) \
+  template <>               \
+  struct RawOf<M> { using type = raw::M; };
+MITOTIANI_PROTO_FOR_EACH_MESSAGE(MITOTIANI_RAW_OF)
+#undef MITOTIANI_RAW_OF
+
+template <class M>
+void same_as_raw(const Frame& f, const M& m) {
+  typename RawOf<M>::type r;
+  CHECK(decode(f, &r));
+  CHECK(first_bad_field(r) == first_bad_field(m));
+  uint8_t a[kMaxWireSize], b[kMaxWireSize];
+  const size_t n = encode(m, f.seq, a, sizeof a);
+  CHECK(encode(r, f.seq, b, sizeof b) == n);
+  CHECK(memcmp(a, b, n) == 0);
+}
+
 template <class M>
 int accepts(const Frame& f) {
   M m;
   if (!decode(f, &m)) return 0;
   round_trip<M>(f);
+  same_as_raw(f, m);
   return 1;
 }
 
