@@ -51,10 +51,14 @@ def main() -> None:
     # Ctrl-C is the host's to handle: it stops the robots and closes the log, which ends
     # this process after the last frame is written.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # Second in line for a core: on a busy machine the run loop should not be preempted
-    # by its own log; whatever is left is written while the host closes the log.
-    if hasattr(os, "nice"):
-        os.nice(10)
+    # Only spare CPU: the run loop must not be preempted by its own log (a writer woken by
+    # new rows would be, at normal priority); what is left is written while the host
+    # closes the log, when a core is free anyway.
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    except (AttributeError, OSError):
+        if hasattr(os, "nice"):
+            os.nice(19)
     run(sys.argv[1], int(sys.argv[2]), sys.stdin.buffer)
 
 
