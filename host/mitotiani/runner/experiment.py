@@ -60,7 +60,9 @@ class _Wheels:
 
     def point(self, pose: np.ndarray) -> np.ndarray:
         theta = pose[:, 2]
-        return pose[:, :2] + self.ell[:, None] * np.column_stack([np.cos(theta), np.sin(theta)])
+        heading = np.empty((len(theta), 2))
+        heading[:, 0], heading[:, 1] = np.cos(theta), np.sin(theta)
+        return pose[:, :2] + self.ell[:, None] * heading
 
     def wheels(self, pose: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, omega = unicycle_from_point_velocity(u, pose[:, 2], self.ell)
@@ -164,17 +166,19 @@ class Experiment:
               result: RunResult) -> None:
         pose, seen = self.observe(stamp, observation)
         pose = np.asarray(pose, float)
-        seen = np.asarray(seen, bool) & np.all(np.isfinite(pose), axis=1)
+        seen = np.asarray(seen, bool) & np.isfinite(pose).all(axis=1)
         if self.lockstep:
             self.links.poll()
         for change in self.links.drain_events():
             self._link_event(result, t, change)
-        for i in np.flatnonzero(seen != seen_before):
-            kind = "marker_found" if seen[i] else "marker_lost"
-            result.lost_events += kind == "marker_lost"
-            self._event(result, t, kind, robot=self.names[i],
-                        detail="resuming" if seen[i] else "commanded to stop")
-        seen_before[:] = seen
+        changed = seen != seen_before
+        if changed.any():
+            for i in np.flatnonzero(changed):
+                kind = "marker_found" if seen[i] else "marker_lost"
+                result.lost_events += kind == "marker_lost"
+                self._event(result, t, kind, robot=self.names[i],
+                            detail="resuming" if seen[i] else "commanded to stop")
+            seen_before[:] = seen
 
         xi_d, xi_d_dot = self.controller.reference(t)
         # Every robot seen (the usual frame): the masks below would change nothing.
@@ -190,7 +194,9 @@ class Experiment:
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         if not all_seen:
             w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
-        self.links.send_wheel_speeds(np.column_stack([w_l, w_r]))
+        wheels = np.empty((len(seen), 2))
+        wheels[:, 0], wheels[:, 1] = w_l, w_r
+        self.links.send_wheel_speeds(wheels)
 
         if all_seen:
             e, meas, theta = xi - xi_d, xi, pose[:, 2]

@@ -57,8 +57,12 @@ class _SimSource:
         self.noise = np.array([sigma, sigma, sigma * _HEADING_NOISE_PER_M /
                                run.robots[0].description.geometry.marker_size_m])
         self.frames = 0
+        self._none_hidden = np.zeros(run.n, bool)   # read only
+        self._none_hidden.flags.writeable = False
 
     def hidden(self, t: float) -> np.ndarray:
+        if not self.occlusions:
+            return self._none_hidden
         mask = np.zeros(self.run.n, bool)
         for f in self.occlusions:
             if f.t0 <= t < f.t1:
@@ -86,7 +90,7 @@ class _SimSource:
 
 
 def _fast_observe(stamp, poses):
-    return poses, np.all(np.isfinite(poses), axis=1)
+    return poses, np.isfinite(poses).all(axis=1)
 
 
 def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
