@@ -3,6 +3,7 @@ exact mapping between pixels and any horizontal plane z = h (rays through the le
 intersected with the plane: no parallax error for markers above the floor)."""
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,6 +13,19 @@ import numpy as np
 from .errors import VisionError
 
 _UNDISTORT = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-10)
+
+
+@functools.lru_cache(maxsize=4)
+def _ideal_map(K: bytes, dist: bytes, width: int, height: int) -> np.ndarray:
+    """Distorted pixel -> ideal pixel map of one calibration, (h, w, 2) float32, shared by
+    every mapping of it in this process (it takes ~0.3 s; a suite builds one per run)."""
+    K_, dist_ = np.frombuffer(K).reshape(3, 3), np.frombuffer(dist)
+    u, v = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
+    grid = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
+    ideal = cv2.undistortPoints(grid, K_, dist_, P=K_, criteria=_UNDISTORT)
+    out = ideal.reshape(height, width, 2).astype(np.float32)
+    out.flags.writeable = False
+    return out
 
 
 def _open_storage(path: str | Path, what: str) -> cv2.FileStorage:
@@ -129,12 +143,10 @@ class PlaneMapping:
         points are off by up to ~0.02 px, without bias; for many points (edge fits) that
         averages out, and it costs a few microseconds instead of an iteration per point."""
         if not hasattr(self, "_ideal_map"):
-            w, h = self.intrinsics.width, self.intrinsics.height
-            u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-            grid = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
-            ideal = cv2.undistortPoints(grid, self.intrinsics.K, self.intrinsics.dist,
-                                        P=self.intrinsics.K, criteria=_UNDISTORT)
-            self._ideal_map = ideal.reshape(h, w, 2).astype(np.float32)
+            intr = self.intrinsics
+            self._ideal_map = _ideal_map(np.asarray(intr.K, np.float64).tobytes(),
+                                         np.asarray(intr.dist, np.float64).tobytes(),
+                                         int(intr.width), int(intr.height))
         px = np.asarray(pixels, np.float32).reshape(1, -1, 2)
         out = cv2.remap(self._ideal_map, px[..., 0], px[..., 1], cv2.INTER_LINEAR,
                         borderMode=cv2.BORDER_REPLICATE)

@@ -3,6 +3,7 @@ placed above the workspace. It is the ground truth the vision tests compare agai
 projects with cv2.projectPoints: exactly the model the calibration estimates."""
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -112,10 +113,21 @@ class CameraModel:
         ideal (distortion-free) pinhole image with the same K. Computed once: the
         renderer warps textures into the ideal image and reads them through this map."""
         if "ideal" not in self._cache:
-            u, v = np.meshgrid(np.arange(self.width, dtype=np.float64),
-                               np.arange(self.height, dtype=np.float64))
-            pix = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
-            crit = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-9)
-            ideal = cv2.undistortPoints(pix, self.K, self.dist, P=self.K, criteria=crit)
-            self._cache["ideal"] = ideal.reshape(self.height, self.width, 2).astype(np.float32)
+            self._cache["ideal"] = _ideal_map(np.asarray(self.K, np.float64).tobytes(),
+                                              np.asarray(self.dist, np.float64).tobytes(),
+                                              self.width, self.height)
         return self._cache["ideal"]
+
+
+@functools.lru_cache(maxsize=4)
+def _ideal_map(K: bytes, dist: bytes, width: int, height: int) -> np.ndarray:
+    """The lens map of one camera, shared by every model of it in this process (it takes
+    ~0.3 s, and a suite of runs builds a renderer per run); read only."""
+    K_, dist_ = np.frombuffer(K).reshape(3, 3), np.frombuffer(dist)
+    u, v = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
+    pix = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
+    crit = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 50, 1e-9)
+    ideal = cv2.undistortPoints(pix, K_, dist_, P=K_, criteria=crit)
+    out = ideal.reshape(height, width, 2).astype(np.float32)
+    out.flags.writeable = False
+    return out
