@@ -52,7 +52,9 @@ class World:
                  realtime: bool = False, rate: float = 1.0):
         """initial_poses: (n, 3) x, y, theta. robot: description (or its name/path) shared by
         all robots. names: robot names for sim://<name> (default robot0..). backend: "sil"
-        or "pil" (backend_options go to its factory). robot_ids: firmware ids (default
+        or "pil" (its factory gets robot_id, robot=this description unless backend_options
+        name one, and backend_options; PIL builds its image for the description's baud
+        unless backend_options give `baud` or `elf`). robot_ids: firmware ids (default
         0..n-1). link: one LinkConfig for all or one per robot (default: the robot's baud,
         25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
@@ -86,7 +88,7 @@ class World:
         self.backends = []
         try:
             for r in ids:
-                self.backends.append(backends.create(backend, robot_id=int(r), **opts))
+                self.backends.append(backends.create(backend, robot_id=int(r), **{"robot": self.robot, **opts}))
         except Exception:
             for fw in self.backends:
                 fw.close()
@@ -96,12 +98,12 @@ class World:
             end.lock = self.lock              # one lock: the world and every port
             register(end)
         self._duty = np.zeros((n, 2), dtype=np.float32)      # written in place by the firmware
-        # Per robot, what the period loop touches; backends with a C ABI (sil) are called
-        # through their raw functions, writing their duties straight into self._duty.
+        # Per robot, what the period loop touches; backends whose c_abi() gives their raw
+        # calls (sil) are called through them, writing duties straight into self._duty.
         base = self._duty.ctypes.data
         self._robots = []
         for i, (fw, lk) in enumerate(zip(self.backends, self.links)):
-            abi = fw.c_abi() if hasattr(fw, "c_abi") else (None,) * 6
+            abi = (fw.c_abi() if hasattr(fw, "c_abi") else None) or (None,) * 6
             self._robots.append((lk.to_robot, lk.to_host, fw, *abi, base + 8 * i, base + 8 * i + 4))
         self._reset_at = np.zeros(n, dtype=np.int64)       # world µs of each firmware's reset
         self._reset_at_us = [0] * n

@@ -13,17 +13,16 @@ from pathlib import Path
 
 import numpy as np
 
-from mitotiani_sim.plant import EDGE_DTYPE
+from mitotiani.robot import RobotDescription
+from mitotiani_sim.backends.ctypes_backend import COMMON_SIGNATURES, AbiMismatch, CtypesBackend, load_library
 
 from .build import build_harness
 from .symbols import TickProbe, tick_probe
 
 ABI_VERSION = 1
 F_CPU_HZ = 16_000_000
-_UART_CAP = 512
 _CORE_STATES = {0: "limbo", 1: "stopped", 2: "running", 3: "sleeping", 4: "step", 5: "step done",
                 6: "done", 7: "crashed"}
-_libs: dict[str, ctypes.CDLL] = {}
 
 
 # ATmega328P interrupt vectors in table order (datasheet, "Reset and Interrupt Vectors").
@@ -73,38 +72,25 @@ class EmulatorStopped(RuntimeError):
     """The emulated core stopped (crash, or sleep with interrupts off)."""
 
 
+SIGNATURES = {
+    **COMMON_SIGNATURES,
+    "create": (ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_uint8]),
+    "set_tick_probe": (None, [ctypes.c_void_p, ctypes.c_uint32, ctypes.c_uint32, ctypes.c_int]),
+    "tick_stats_get": (None, [ctypes.c_void_p, ctypes.POINTER(_TickStats)]),
+    "isr_stats_get": (ctypes.c_uint64, [ctypes.c_void_p, ctypes.POINTER(_IsrStats), ctypes.c_uint32]),
+    "core_state": (ctypes.c_int, [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint32),
+                                  ctypes.POINTER(ctypes.c_uint64)]),
+    "peek": (ctypes.c_uint8, [ctypes.c_void_p, ctypes.c_uint16]),
+    "tx_dropped": (ctypes.c_uint32, [ctypes.c_void_p]),
+}
+
+
 def _load(path: Path) -> ctypes.CDLL:
-    key = str(path)
-    lib = _libs.get(key)
-    if lib is not None:
-        return lib
-    lib = ctypes.CDLL(key)
-    vp, u32, u8 = ctypes.c_void_p, ctypes.c_uint32, ctypes.c_uint8
-    sigs = {
-        "mt_pil_abi_version": (u32, []),
-        "mt_pil_create": (vp, [ctypes.c_char_p, u8]),
-        "mt_pil_destroy": (None, [vp]),
-        "mt_pil_reset": (None, [vp]),
-        "mt_pil_advance": (u32, [vp, u32, vp, u32]),
-        "mt_pil_outputs": (None, [vp, vp, vp]),
-        "mt_pil_uart_write": (u32, [vp, ctypes.c_char_p, u32]),
-        "mt_pil_uart_read": (u32, [vp, vp, u32]),
-        "mt_pil_set_tick_probe": (None, [vp, u32, u32, ctypes.c_int]),
-        "mt_pil_tick_stats_get": (None, [vp, ctypes.POINTER(_TickStats)]),
-        "mt_pil_isr_stats_get": (ctypes.c_uint64, [vp, ctypes.POINTER(_IsrStats), u32]),
-        "mt_pil_core_state": (ctypes.c_int, [vp, ctypes.POINTER(u32), ctypes.POINTER(ctypes.c_uint64)]),
-        "mt_pil_peek": (u8, [vp, ctypes.c_uint16]),
-        "mt_pil_tx_dropped": (u32, [vp]),
-    }
-    for name, (res, args) in sigs.items():
-        fn = getattr(lib, name)
-        fn.restype, fn.argtypes = res, args
-    version = lib.mt_pil_abi_version()
-    if version != ABI_VERSION:
-        raise RuntimeError(f"PIL harness {key} has ABI version {version}, expected {ABI_VERSION}; "
-                           "delete build/pil/ to rebuild it")
-    _libs[key] = lib
-    return lib
+    try:
+        return load_library(path, "mt_pil_", SIGNATURES, ABI_VERSION)
+    except AbiMismatch as exc:
+        raise RuntimeError(f"PIL harness {path} has ABI version {exc.args[0]}, expected {ABI_VERSION}; "
+                           "delete build/pil/ to rebuild it") from None
 
 
 def default_elf(baud: int | None = None) -> Path:
@@ -114,83 +100,54 @@ def default_elf(baud: int | None = None) -> Path:
     return Path(build_avr(baud=baud, check_budget=False).elf)
 
 
-class PilBackend:
+class PilBackend(CtypesBackend):
     """One robot: an emulated ATmega328P at 16 MHz running the AVR image `elf`."""
 
+    prefix = "mt_pil_"
+
     def __init__(self, robot_id: int = 0, elf: str | os.PathLike | None = None,
-                 baud: int | None = None, harness: str | os.PathLike | None = None):
+                 baud: int | None = None, harness: str | os.PathLike | None = None,
+                 robot: RobotDescription | None = None):
+        """With no `elf` the project's image is built for `baud`, else for the baud of the
+        robot description `robot` (the world passes its own), else the firmware's default."""
         if not 0 <= int(robot_id) <= 254:
             # EEPROM byte 0 holds the id and 0xFF means "erased" to the firmware.
             raise ValueError(f"robot id must be 0..254 for the AVR image (EEPROM 0xFF means erased), got {robot_id!r}")
+        if elf is None and baud is None and robot is not None:
+            baud = robot.link.baud
         self.elf = Path(elf) if elf is not None else default_elf(baud)
         if not self.elf.is_file():
             raise FileNotFoundError(f"AVR image {self.elf} does not exist; build it with "
                                     "mitotiani.firmware.build.build_avr()")
         self._lib = _load(Path(harness) if harness is not None else build_harness())
         self.robot_id = int(robot_id)
-        self._h = self._lib.mt_pil_create(str(self.elf).encode(), self.robot_id)
-        if not self._h:
+        handle = self._lib.mt_pil_create(str(self.elf).encode(), self.robot_id)
+        if not handle:
             raise RuntimeError(f"simavr could not load {self.elf} as an ATmega328P image "
                                "(is it an AVR ELF built with -mmcu=atmega328p?)")
+        self._bind(handle)
         self.probe: TickProbe | None = tick_probe(str(self.elf))
+        self._set_probe()
+
+    def _set_probe(self) -> None:
         if self.probe is not None:
             self._lib.mt_pil_set_tick_probe(self._h, self.probe.start, self.probe.end, int(self.probe.skip_first))
-        self._out = np.zeros(2, dtype=np.float32)
-        self._out_l = self._out.ctypes.data
-        self._rx = ctypes.create_string_buffer(_UART_CAP)
-        self._rx_addr = ctypes.addressof(self._rx)
-        self._advance = self._lib.mt_pil_advance
-        self._outputs = self._lib.mt_pil_outputs
-        self._read = self._lib.mt_pil_uart_read
-        self._t_us = 0
 
-    # ---- FirmwareBackend -----------------------------------------------------------
+    # ---- FirmwareBackend (the rest is CtypesBackend's) ---------------------------------
     def advance(self, t_us: int, edges: np.ndarray) -> int:
-        if len(edges) and edges.dtype != EDGE_DTYPE:
-            raise TypeError(f"edges must have dtype {EDGE_DTYPE}, got {edges.dtype}")
-        edges = np.ascontiguousarray(edges)
-        ticks = self._advance(self._h, t_us & 0xFFFFFFFF, edges.ctypes.data if len(edges) else None, len(edges))
+        ticks = self._advance_raw(t_us, edges)
         state, pc, _ = self.core_state()
         if state in (6, 7):
             raise EmulatorStopped(f"the emulated AVR stopped ({_CORE_STATES[state]}) at pc 0x{pc:04x} "
                                   f"running {self.elf}; disassemble with avr-objdump -d to see where")
         return ticks
 
-    def outputs(self) -> tuple[float, float]:
-        self._outputs(self._h, self._out_l, self._out_l + 4)
-        return float(self._out[0]), float(self._out[1])
-
-    def outputs_into(self, address: int) -> None:
-        """Write (left, right) as two float32 at `address` (the world's duty array)."""
-        self._outputs(self._h, address, address + 4)
-
-    def uart_write(self, data: bytes) -> int:
-        return self._lib.mt_pil_uart_write(self._h, bytes(data), len(data)) if data else 0
-
-    def uart_read(self) -> bytes:
-        chunks = []
-        while True:
-            n = self._read(self._h, self._rx_addr, _UART_CAP)
-            if n:
-                chunks.append(self._rx.raw[:n])
-            if n < _UART_CAP:
-                return b"".join(chunks)
+    def c_abi(self) -> None:
+        return None       # advance() checks the core after every call: never bypass it
 
     def reset(self) -> None:
-        self._lib.mt_pil_reset(self._h)
-        if self.probe is not None:
-            self._lib.mt_pil_set_tick_probe(self._h, self.probe.start, self.probe.end, int(self.probe.skip_first))
-
-    def close(self) -> None:
-        if getattr(self, "_h", None):
-            self._lib.mt_pil_destroy(self._h)
-            self._h = None
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:
-            pass
+        super().reset()
+        self._set_probe()
 
     # ---- what only an emulator can tell ----------------------------------------------
     def tick_cycles(self) -> TickCycles:
