@@ -22,6 +22,9 @@ FORMATIONS = ("paper_circle", "offsets")
 BACKENDS = ("sil", "pil")
 POSE_MODES = ("fast", "rendered")
 FAULT_KINDS = ("occlude", "link_drop")
+DEFAULT_CONVERGE_S = 5.0
+# The checks before a run sample the whole formation path; lab runs last minutes.
+MAX_DURATION_S = 3600.0
 # Simulated Bluetooth link (mitotiani_sim.link.LinkConfig); the baud comes from the robot.
 LINK_KEYS = ("latency_min_s", "latency_max_s", "drop_prob", "corrupt_prob")
 
@@ -440,6 +443,9 @@ def parse_config(data: dict, source: str = "<dict>", base: Path | None = None) -
     exp = r.table(data, "experiment")
     r.known(exp, "experiment", {"name", "duration_s", "seed"})
     duration = r.number(exp, "experiment.duration_s", 60.0, positive=True)
+    if duration > MAX_DURATION_S:
+        raise r.fail("experiment.duration_s", f"must be at most {MAX_DURATION_S:g} s, got "
+                                              f"{duration:g} s: split a longer experiment into runs")
     ws = r.table(data, "workspace")
     r.known(ws, "workspace", {"width_m", "height_m", "start_margin_m"})
     stages = r.table(data, "stages")
@@ -447,8 +453,12 @@ def parse_config(data: dict, source: str = "<dict>", base: Path | None = None) -
     robots = _robots(r, data, base)
     controller = _controller(r, data, len(robots))
     perturbations = _perturbations(r, data.get("perturbations"), "perturbations", robots, duration)
-    converge = r.number(stages, "stages.converge_s", 5.0, nonneg=True)
+    converge = r.number(stages, "stages.converge_s", DEFAULT_CONVERGE_S, nonneg=True)
     if converge >= duration:
+        # Name the value that was changed: a run cut short, or a longer convergence stage.
+        if converge == DEFAULT_CONVERGE_S:
+            raise r.fail("experiment.duration_s", f"must be longer than the convergence stage "
+                                                  f"(stages.converge_s = {converge:g} s), got {duration:g} s")
         raise r.fail("stages.converge_s", f"must be shorter than the run ({duration:g} s)")
     return ExperimentConfig(
         name=r.string(exp, "experiment.name", "experiment"),
