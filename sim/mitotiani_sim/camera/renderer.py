@@ -115,6 +115,8 @@ class Renderer:
         # 8-bit premultiplied atlas: fast fixed-point remap, 1/255 coverage steps.
         self._atlas = self._to_atlas(atlas)
         self._ideal = camera.ideal_from_pixel_map()
+        self._ideal_u = np.ascontiguousarray(self._ideal[..., 0]).ravel()
+        self._ideal_v = np.ascontiguousarray(self._ideal[..., 1]).ravel()
         self._gain = effects.gain_map(camera.width, camera.height)
         self._floor = floor_radiance(camera, self.rng)
         self._floor_degraded = effects.apply(self._floor, self._gain, self.rng)
@@ -186,8 +188,8 @@ class Renderer:
         g = size + 2
         cols = np.clip(origins[:, 0, None] - 1 + np.arange(g), 0, self.camera.width - 1)
         rows = np.clip(origins[:, 1, None] - 1 + np.arange(g), 0, self.camera.height - 1)
-        ideal = self._ideal[rows[:, :, None], cols[:, None, :]]  # (n, g, g, 2)
-        u, v = ideal[..., 0], ideal[..., 1]
+        at = rows[:, :, None] * self.camera.width + cols[:, None, :]  # (n, g, g) flat pixel index
+        u, v = self._ideal_u.take(at), self._ideal_v.take(at)       # contiguous: faster below
         h = Hinv.astype(np.float32)[:, :, :, None, None]
         w = h[:, 2, 0] * u + h[:, 2, 1] * v + h[:, 2, 2]
         tu = (h[:, 0, 0] * u + h[:, 0, 1] * v + h[:, 0, 2]) / w - 0.5
