@@ -2,20 +2,19 @@
 AVR image (avr-gcc, through firmware/targets/avr/Makefile, which also enforces the
 flash and RAM budgets).
 
-Outputs are cached under a directory keyed by a hash of every source file and flag, so
-repeated calls are free and concurrent callers (pytest workers, several simulators)
-never see a half-written file: each build goes to a temporary name, then os.replace().
+Outputs are cached under names keyed by a hash of every source file and flag, so
+repeated calls are free and concurrent callers never see a half-written file (cache.py).
 """
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import shutil
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from . import cache
 
 AVR_FLASH_BUDGET = 8 * 1024   # bytes of program memory (.text + .data initialisers)
 AVR_RAM_BUDGET = 512          # bytes of static RAM (.data + .bss + .noinit)
@@ -41,15 +40,7 @@ def firmware_dir() -> Path:
 
 def cache_dir() -> Path:
     """build/firmware/ next to the sources in a checkout, else ~/.cache/mitotiani."""
-    env = os.environ.get("MITOTIANI_BUILD_DIR")
-    if env:
-        path = Path(env)
-    else:
-        repo = firmware_dir().parent
-        path = (repo / "build" / "firmware" if (repo / "pyproject.toml").exists()
-                else Path.home() / ".cache" / "mitotiani" / "firmware")
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    return cache.cache_dir("firmware", firmware_dir().parent, env_is_dir=True)
 
 
 def _sources(*subdirs: str) -> list[Path]:
@@ -62,14 +53,7 @@ def _sources(*subdirs: str) -> list[Path]:
 
 
 def _digest(files: list[Path], *extra: str) -> str:
-    h = hashlib.sha256()
-    root = firmware_dir()
-    for f in files:
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
-    for e in extra:
-        h.update(e.encode())
-    return h.hexdigest()[:16]
+    return cache.source_hash(files, firmware_dir(), *extra)
 
 
 def _require(tool: str, package: str) -> str:
@@ -93,18 +77,9 @@ def build_sil(compiler: str | None = None) -> Path:
     _require(cxx, "g++")
     files = _sources("core", "hal", "generated", "targets/sil")
     out = cache_dir() / f"libmitotiani_sil-{_digest(files, cxx, *SIL_FLAGS)}.so"
-    if out.exists():
-        return out
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=out.stem, suffix=".tmp")
-    os.close(fd)
-    try:
-        sources = [str(p) for p in files if p.suffix == ".cpp"]
-        _run([cxx, *SIL_FLAGS, "-o", tmp, *sources], "building the SIL library")
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return out
+    sources = [str(p) for p in files if p.suffix == ".cpp"]
+    return cache.build_once(out, lambda tmp: _run([cxx, *SIL_FLAGS, "-o", str(tmp), *sources],
+                                                  "building the SIL library"))
 
 
 @dataclass(frozen=True)
@@ -150,18 +125,10 @@ def build_avr(baud: int | None = None, robot_id: int = 0, extra_defines: tuple[s
     key = _digest(files, *defines)
     out = cache_dir() / f"avr-{key}"
     elf, hexfile = out / "mitotiani.elf", out / "mitotiani.hex"
-    if not hexfile.exists():
-        tmp = Path(tempfile.mkdtemp(dir=cache_dir(), prefix=f"avr-{key}.tmp"))
-        try:
-            _run(["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"), f"BUILD={tmp}",
-                  f"EXTRA_DEFINES={' '.join(defines)}", "CHECK_BUDGET=0", "all"],
-                 "building the AVR image")
-            try:
-                os.replace(tmp, out)
-            except OSError:  # another process finished the same build first
-                pass
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+    cache.build_once(out, lambda tmp: _run(
+        ["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"), f"BUILD={tmp}",
+         f"EXTRA_DEFINES={' '.join(defines)}", "CHECK_BUDGET=0", "all"], "building the AVR image"),
+        directory=True)
     flash, ram = elf_sizes(elf)
     image = AvrImage(elf=elf, hex=hexfile, flash_bytes=flash, ram_bytes=ram)
     if check_budget and (flash > AVR_FLASH_BUDGET or ram > AVR_RAM_BUDGET):
@@ -176,9 +143,7 @@ def build_tick_bench() -> Path:
     _require("avr-g++", "gcc-avr")
     files = _sources("core", "hal", "generated", "targets/avr")
     out = cache_dir() / f"avr-bench-{_digest(files)}"
-    elf = out / "tick_bench.elf"
-    if not elf.exists():
-        out.mkdir(parents=True, exist_ok=True)
-        _run(["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"), f"BUILD={out}", "bench"],
-             "building the tick benchmark")
-    return elf
+    cache.build_once(out, lambda tmp: _run(
+        ["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"), f"BUILD={tmp}", "bench"],
+        "building the tick benchmark"), directory=True)
+    return out / "tick_bench.elf"

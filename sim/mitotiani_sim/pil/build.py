@@ -1,16 +1,15 @@
 """Build the PIL harness (harness.c on Debian's libsimavr) into a shared library, once per
 version of its source, the firmware's pin map and the compiler flags; cached under
-build/pil/ of the checkout. Concurrent builders never see a half-written file: each
-build goes to a temporary name, then os.replace()."""
+build/pil/ of the checkout by the firmware build's cache (mitotiani.firmware.cache)."""
 from __future__ import annotations
 
-import hashlib
 import os
 import shlex
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
+
+from mitotiani.firmware import cache
 
 from .pins import compile_defines, read_pin_map
 
@@ -24,15 +23,7 @@ class HarnessBuildError(RuntimeError):
 
 
 def cache_dir() -> Path:
-    env = os.environ.get("MITOTIANI_BUILD_DIR")
-    if env:
-        path = Path(env) / "pil"
-    else:
-        repo = Path(__file__).resolve().parents[3]
-        path = repo / "build" / "pil" if (repo / "pyproject.toml").exists() else \
-            Path.home() / ".cache" / "mitotiani" / "pil"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    return cache.cache_dir("pil", Path(__file__).resolve().parents[3])
 
 
 def simavr_flags() -> list[str]:
@@ -55,22 +46,13 @@ def build_harness(compiler: str | None = None) -> Path:
                                 "libsimavr-dev and libelf-dev (scripts/apt-packages.txt)")
     defines = compile_defines(read_pin_map())
     libs = simavr_flags()
-    h = hashlib.sha256(HARNESS_SOURCE.read_bytes())
-    for part in (cc, *CFLAGS, *defines, *libs):
-        h.update(part.encode() + b"\0")
-    out = cache_dir() / f"libmitotiani_pil-{h.hexdigest()[:16]}.so"
-    if out.exists():
-        return out
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=out.stem, suffix=".tmp")
-    os.close(fd)
-    try:
-        cmd = [cc, *CFLAGS, *defines, "-o", tmp, str(HARNESS_SOURCE), *libs]
+    key = cache.source_hash([HARNESS_SOURCE], HARNESS_SOURCE.parent, cc, *CFLAGS, *defines, *libs)
+
+    def compile_into(tmp: Path) -> None:
+        cmd = [cc, *CFLAGS, *defines, "-o", str(tmp), str(HARNESS_SOURCE), *libs]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise HarnessBuildError(f"building the PIL harness failed:\n{' '.join(cmd)}\n{proc.stderr}"
                                     "\n(needs the Debian packages libsimavr-dev and libelf-dev)")
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return out
+
+    return cache.build_once(cache_dir() / f"libmitotiani_pil-{key}.so", compile_into)
