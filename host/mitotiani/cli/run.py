@@ -26,16 +26,22 @@ def run(args: argparse.Namespace) -> int:
         cfg = load_config(args.config, simulated=False)
     except ConfigError as exc:
         raise CommandError(str(exc)) from exc
-    from mitotiani.links.errors import LinkError
     from mitotiani.runner.real import open_real_session
-    from mitotiani.runner.suite import run_suite
     print(f"mitotiani run: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s with {cfg.n} robots "
           f"-> {args.out}; Ctrl-C stops every robot", file=sys.stderr)
+    return run_and_report(cfg, open_real_session, args.out, quiet=args.quiet)
+
+
+def run_and_report(cfg, open_session, out: Path, *, quiet: bool, **suite_options) -> int:
+    """Run the suite into `out`, print its table and list its outputs (shared by `run` and
+    `sim`); configuration and link errors become CommandErrors."""
+    from mitotiani.links.errors import LinkError
+    from mitotiani.runner.suite import run_suite
     try:
-        suite = run_suite(cfg, open_real_session, args.out, show_progress=not args.quiet)
+        suite = run_suite(cfg, open_session, out, show_progress=not quiet, **suite_options)
     except (ConfigError, LinkError) as exc:
         raise CommandError(str(exc)) from exc
-    print((args.out / "table.md").read_text())
+    print((out / "table.md").read_text())
     for name, path in sorted(suite.outputs.items()):
         print(f"  {name:14s} {path}", file=sys.stderr)
     return 0

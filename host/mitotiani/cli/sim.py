@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from mitotiani.cli.main import CommandError
+from mitotiani.cli.run import run_and_report
 from mitotiani.runner.config import ConfigError, parse_config, read_toml
 
 
@@ -52,7 +53,6 @@ def apply_overrides(data: dict, args) -> dict:
 def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.checks import check_config
     from mitotiani.runner.simulated import open_sim_session
-    from mitotiani.runner.suite import run_suite
     try:
         data, source, base = read_toml(args.config)
         cfg = parse_config(apply_overrides(data, args), source, base)
@@ -63,16 +63,7 @@ def run(args: argparse.Namespace) -> int:
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    from mitotiani.links.errors import LinkError
-    try:
-        suite = run_suite(cfg, open_sim_session, args.out, config_text=config_text,
-                          show_progress=not args.quiet)
-    except (ConfigError, LinkError) as exc:
-        raise CommandError(str(exc)) from exc
-    print((args.out / "table.md").read_text())
-    for name, path in sorted(suite.outputs.items()):
-        print(f"  {name:14s} {path}", file=sys.stderr)
-    return 0
+    return run_and_report(cfg, open_sim_session, args.out, quiet=args.quiet, config_text=config_text)
 
 
 def _bundled_text() -> str:
