@@ -7,7 +7,7 @@ so the world needs no locking beyond its own. A new connection to a robot's port
 the old one; while no host is connected, what the robot sends is lost, as over a radio
 with no one listening.
 
-    python -m mitotiani_sim.bridge --robots 4 --port 7001
+    python -m mitotiani_sim.bridge --robots 4 --port 7001 [--backend pil]
 """
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from . import backends
 from .link.endpoint import HostEnd
 from .world import World
 
@@ -155,12 +156,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robot", default="mitotiani_v1", help="robot description name or .toml path")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rate", type=float, default=1.0, help="simulated seconds per wall second")
+    ap.add_argument("--backend", choices=backends.available(), default="sil",
+                    help="firmware backend: sil (the core as a host library, default) or pil "
+                         "(the AVR image on simavr; keep --robots small, about 2 keep up in real time here)")
     a = ap.parse_args(argv)
     if not 1 <= a.robots <= 200:
         ap.error(f"--robots must be within 1..200, got {a.robots}")
     angles = 2 * np.pi * np.arange(a.robots) / a.robots
     poses = np.column_stack([0.5 * np.cos(angles), 0.5 * np.sin(angles), angles])
-    with World(poses, robot=a.robot, seed=a.seed) as world:
+    with World(poses, robot=a.robot, seed=a.seed, backend=a.backend) as world:
         bridge = SocketBridge(world, a.port, rate=a.rate)
         for name, url in zip(world.names, bridge.urls()):
             print(f"{name}: {url}", flush=True)
