@@ -51,14 +51,14 @@ def main() -> None:
     # Ctrl-C is the host's to handle: it stops the robots and closes the log, which ends
     # this process after the last frame is written.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # Only spare CPU: the run loop must not be preempted by its own log (a writer woken by
-    # new rows would be, at normal priority); what is left is written while the host
-    # closes the log, when a core is free anyway.
-    try:
-        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
-    except (AttributeError, OSError):
-        if hasattr(os, "nice"):
-            os.nice(19)
+    # A lower priority than the run loop, so that new rows rarely preempt it, but enough
+    # share (nice 5: a third of the loop's weight; it needs about a sixth) to keep up on a
+    # saturated machine. The idle class would stall the loop there once the pipe is full.
+    if hasattr(os, "nice"):
+        try:
+            os.nice(5)
+        except OSError:
+            pass
     run(sys.argv[1], int(sys.argv[2]), sys.stdin.buffer)
 
 
