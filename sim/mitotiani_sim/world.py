@@ -14,7 +14,9 @@ never runs ahead of the wall clock (times `rate`)."""
 from __future__ import annotations
 
 import ctypes
+import os
 import threading
+from concurrent.futures import ThreadPoolExecutor
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,14 +51,17 @@ class World:
                  robot_ids: Sequence[int] | None = None,
                  link: LinkConfig | Sequence[LinkConfig] | None = None,
                  slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
-                 realtime: bool = False, rate: float = 1.0):
+                 realtime: bool = False, rate: float = 1.0, parallel: bool | None = None):
         """initial_poses: (n, 3) x, y, theta. robot: description (or its name/path) shared by
         all robots. names: robot names for sim://<name> (default robot0..). backend: "sil"
         or "pil" (its factory gets robot_id, robot=this description unless backend_options
         name one, and backend_options; PIL builds its image for the description's baud
         unless backend_options give `baud` or `elf`). robot_ids: firmware ids (default
         0..n-1). link: one LinkConfig for all or one per robot (default: the robot's baud,
-        25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw."""
+        25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw.
+        parallel: advance the robots' firmware from a thread pool (one thread per core);
+        None (default) turns it on for two or more robots of a backend that releases the
+        GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
@@ -114,12 +119,26 @@ class World:
         self._next_tick = 0
         self._edges = np.zeros(0, EDGE_DTYPE)
         self._wall0: float | None = None
+        self._pool = self._groups = None
+        if parallel is None:
+            parallel = n >= 2 and (os.cpu_count() or 1) >= 2 and all(
+                getattr(fw, "releases_gil", False) and self._robots[i][3] is None
+                for i, fw in enumerate(self.backends))
+        if parallel:
+            workers = max(1, min(n, os.cpu_count() or 1))
+            self._groups = [g.tolist() for g in np.array_split(np.arange(n), workers)]
+            self._pool = ThreadPoolExecutor(workers, thread_name_prefix="mitotiani-fw")
         self._step_plant()
 
     # ---- clock -------------------------------------------------------------------------
     def now(self) -> float:
         """Simulated seconds since the world started."""
         return self._t_us * 1e-6
+
+    @property
+    def parallel(self) -> bool:
+        """Whether the robots' firmware is advanced from a thread pool."""
+        return self._pool is not None
 
     @property
     def t_us(self) -> int:
@@ -149,6 +168,15 @@ class World:
 
     # ---- one firmware control period ---------------------------------------------------
     def _tick(self) -> None:
+        if self._pool is not None:
+            self._tick_parallel()
+        else:
+            self._tick_serial()
+        if self._pending_resets:
+            self._apply_resets()
+        self._step_plant()
+
+    def _tick_serial(self) -> None:
         t = self._t_us
         ts = t * 1e-6
         edges_at, bounds = self._edges_addr, self._bounds
@@ -173,9 +201,31 @@ class World:
                 out = fw.uart_read()
             if out:
                 up.send(out, ts)
-        if self._pending_resets:
-            self._apply_resets()
-        self._step_plant()
+
+    def _tick_parallel(self) -> None:
+        """The same calls per robot as _tick_serial, in the same order for each robot; only
+        the advances of different robots overlap. Every link and firmware is touched by one
+        thread at a time, so the run is the same as the serial one."""
+        t = self._t_us
+        ts = t * 1e-6
+        for i, (down, _, fw, *_rest) in enumerate(self._robots):
+            if down._queue and down.next_arrival() <= ts:
+                data = down.receive(ts)
+                self._rx_lost[i] += len(data) - fw.uart_write(data)
+        bounds, resets, edges = self._bounds, self._reset_at_us, self._edges
+
+        def advance_group(group: list[int]) -> list[int]:
+            return [self._robots[i][2].advance((t - resets[i]) & 0xFFFFFFFF, edges[bounds[i]:bounds[i + 1]])
+                    for i in group]
+
+        for group, ticks in zip(self._groups, self._pool.map(advance_group, self._groups)):
+            for i, k in zip(group, ticks):
+                self._ticks[i] += k
+        for i, (_, up, fw, *_rest) in enumerate(self._robots):
+            self._duty[i] = fw.outputs()
+            out = fw.uart_read()
+            if out:
+                up.send(out, ts)
 
     def _step_plant(self) -> None:
         t0 = self._t_us
@@ -231,6 +281,9 @@ class World:
 
     # ---- life cycle --------------------------------------------------------------------
     def close(self) -> None:
+        if getattr(self, "_pool", None) is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
         for end in self._ends:
             unregister(end)
         self._robots = []              # holds raw firmware handles: never use them after this

@@ -77,29 +77,51 @@ def test_link_outage_stops_the_robot_within_the_watchdog_and_it_resumes(robot):
         assert np.all(np.abs(host.speeds_between(up + 1.0, 6.5) - 10.0) < 0.2)
 
 
-def test_same_seed_same_trajectory_other_seed_differs(robot):
+def _drive_two(robot, seed, backend="sil", parallel=None):
+    """Two robots streaming different setpoints over a lossy link for 2 s: their poses at
+    every frame and the control ticks each firmware ran."""
     cfg = LinkConfig(drop_prob=0.02, corrupt_prob=0.01)
+    with World([[0, 0, 0.3], [0.5, 0, 0]], robot=robot, link=cfg, seed=seed,
+               names=["a", "b"], backend=backend, parallel=parallel) as world:
+        hosts = [LockstepHost(world, i) for i in range(2)]
+        for h in hosts:
+            h.hello()
+        path = []
+        for k in range(60):
+            for h, sp in zip(hosts, [(8.0, 6.0), (5.0, 9.0)]):
+                h.seq = (h.seq + 1) & 0xFF
+                h.port.write(P.encode(P.Setpoint(*sp), seq=h.seq))
+                h.port.read(4096)
+            world.advance(1 / 30)
+            path.append(world.poses())
+        return np.array(path), [world.stats(i).ticks for i in range(2)]
 
-    def run(seed):
-        with World([[0, 0, 0.3], [0.5, 0, 0]], robot=robot, link=cfg, seed=seed,
-                   names=["a", "b"]) as world:
-            hosts = [LockstepHost(world, i) for i in range(2)]
-            for h in hosts:
-                h.hello()
-            path = []
-            for k in range(60):
-                for h, sp in zip(hosts, [(8.0, 6.0), (5.0, 9.0)]):
-                    h.seq = (h.seq + 1) & 0xFF
-                    h.port.write(P.encode(P.Setpoint(*sp), seq=h.seq))
-                    h.port.read(4096)
-                world.advance(1 / 30)
-                path.append(world.poses())
-            return np.array(path)
 
-    a, b, c = run(5), run(5), run(6)
+@pytest.mark.parametrize("backend", ["sil", "pil"])
+def test_same_seed_same_trajectory_other_seed_differs(robot, backend):
+    (a, _), (b, _), (c, _) = (_drive_two(robot, s, backend) for s in (5, 5, 6))
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
     assert np.abs(a[-1, :, :2]).max() > 0.05                   # they did drive
+
+
+@pytest.mark.parametrize("backend", ["sil", "pil"])
+def test_firmware_stepped_in_parallel_gives_the_serial_run(robot, backend):
+    serial_path, serial_ticks = _drive_two(robot, 5, backend, parallel=False)
+    parallel_path, parallel_ticks = _drive_two(robot, 5, backend, parallel=True)
+    assert np.array_equal(serial_path, parallel_path)
+    assert serial_ticks == parallel_ticks and min(serial_ticks) > 150
+    assert np.abs(serial_path[-1, :, :2]).max() > 0.05
+
+
+def test_parallel_stepping_is_on_by_default_only_where_it_pays(robot):
+    import os
+    with World([[0, 0, 0], [0.5, 0, 0]], robot=robot, backend="pil", names=["p0", "p1"]) as w:
+        assert w.parallel == ((os.cpu_count() or 1) >= 2)
+    with World([[0, 0, 0]], robot=robot, backend="pil", names=["p2"]) as w:
+        assert not w.parallel                                  # one robot: nothing to overlap
+    with World([[0, 0, 0], [0.5, 0, 0]], robot=robot, backend="sil", names=["s0", "s1"]) as w:
+        assert not w.parallel                                  # raw C calls: threads only cost
 
 
 def test_reset_robot_stops_it_until_a_new_handshake(world):

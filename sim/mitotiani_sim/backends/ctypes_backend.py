@@ -54,6 +54,7 @@ class CtypesBackend:
     Subclasses load `self._lib`, then call `_bind(handle)`."""
 
     prefix = ""
+    releases_gil = True     # ctypes drops the GIL in every foreign call: robots can step in parallel
     _h = None
 
     def _bind(self, handle) -> None:
