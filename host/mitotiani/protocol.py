@@ -77,7 +77,7 @@ class _Message(tuple):
 
     A message is an immutable tuple of its field values in schema order: decoding builds it
     with one tuple.__new__ call, the cheapest object Python has (a frozen dataclass costs
-    several times more, and telemetry is the host's hottest object). It behaves as a frozen
+    about twice as much, and telemetry is the host's hottest object). It behaves as a frozen
     dataclass would: keyword construction, equality and hash only between messages of the
     same type, always true (even with no fields), no ordering, FrozenInstanceError on
     assignment, and dataclasses.fields()/replace()/asdict() and vars() work. Being a tuple,
@@ -176,7 +176,8 @@ class Hello(_Message, collections.namedtuple("Hello", ("fingerprint",), module=_
     """host's schema fingerprint: [0, 4294967295] 1"""
 
 
-class Identity(_Message, collections.namedtuple("Identity", ("robot_id", "fw_major", "fw_minor", "fw_patch", "fingerprint", "accepted"), module=__name__)):
+class Identity(_Message, collections.namedtuple("Identity", ("robot_id", "fw_major", "fw_minor",
+        "fw_patch", "fingerprint", "accepted"), module=__name__)):
     """Reply to hello: who the robot is and which schema its firmware was built from.
 
     Message id 2, robot to host, 9-byte payload."""
@@ -241,7 +242,8 @@ class Stop(_Message, collections.namedtuple("Stop", (), module=__name__)):
     )
 
 
-class Config(_Message, collections.namedtuple("Config", ("kp", "ki", "kd", "kff", "max_wheel_speed", "max_wheel_accel", "watchdog_ms", "telemetry_hz"), module=__name__)):
+class Config(_Message, collections.namedtuple("Config", ("kp", "ki", "kd", "kff", "max_wheel_speed",
+        "max_wheel_accel", "watchdog_ms", "telemetry_hz"), module=__name__)):
     """Run-time configuration; all fields at once, applied only if every field is valid.
 
     Message id 5, host to robot, 23-byte payload."""
@@ -279,7 +281,8 @@ class Config(_Message, collections.namedtuple("Config", ("kp", "ki", "kd", "kff"
     """telemetry rate; 0 turns telemetry off: [0, 50] Hz"""
 
 
-class ConfigReply(_Message, collections.namedtuple("ConfigReply", ("result", "field_index"), module=__name__)):
+class ConfigReply(_Message, collections.namedtuple("ConfigReply", ("result",
+        "field_index"), module=__name__)):
     """Verdict on a config message; on rejection the old configuration is kept.
 
     Message id 6, robot to host, 2-byte payload."""
@@ -299,7 +302,10 @@ class ConfigReply(_Message, collections.namedtuple("ConfigReply", ("result", "fi
     """index of the rejected field in config (255 when accepted): [0, 255] 1"""
 
 
-class Telemetry(_Message, collections.namedtuple("Telemetry", ("uptime_ms", "enc_left", "enc_right", "speed_left", "speed_right", "duty_left", "duty_right", "status", "last_setpoint_seq", "rx_bad_cobs", "rx_bad_length", "rx_bad_crc", "rx_unknown_id", "rx_bad_version", "loop_overruns", "battery_mv", "stack_free"), module=__name__)):
+class Telemetry(_Message, collections.namedtuple("Telemetry", ("uptime_ms", "enc_left", "enc_right",
+        "speed_left", "speed_right", "duty_left", "duty_right", "status", "last_setpoint_seq",
+        "rx_bad_cobs", "rx_bad_length", "rx_bad_crc", "rx_unknown_id", "rx_bad_version",
+        "loop_overruns", "battery_mv", "stack_free"), module=__name__)):
     """Periodic robot state, at the configured rate.
 
     Message id 7, robot to host, 39-byte payload."""
@@ -739,7 +745,7 @@ _HELLO_FRAME = struct.Struct("<3xBI")  # seq and payload of a decoded frame
 
 
 def _encode_hello(m: Hello) -> bytes:
-    fingerprint, = m
+    (fingerprint,) = m
     return _HELLO.pack(
         _integer(fingerprint, 0, 4294967295, "hello.fingerprint", "1"),
     )
@@ -755,7 +761,7 @@ _IDENTITY_FRAME = struct.Struct("<3xBBBBBIB")  # seq and payload of a decoded fr
 
 
 def _encode_identity(m: Identity) -> bytes:
-    robot_id, fw_major, fw_minor, fw_patch, fingerprint, accepted = m
+    (robot_id, fw_major, fw_minor, fw_patch, fingerprint, accepted) = m
     return _IDENTITY.pack(
         _integer(robot_id, 0, 255, "identity.robot_id", "1"),
         _integer(fw_major, 0, 255, "identity.fw_major", "1"),
@@ -776,7 +782,7 @@ _SETPOINT_FRAME = struct.Struct("<3xBhh")  # seq and payload of a decoded frame
 
 
 def _encode_setpoint(m: Setpoint) -> bytes:
-    left, right = m
+    (left, right) = m
     return _SETPOINT.pack(
         _fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
         _fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
@@ -801,7 +807,7 @@ _CONFIG_FRAME = struct.Struct("<3xBffffHHHB")  # seq and payload of a decoded fr
 
 
 def _encode_config(m: Config) -> bytes:
-    kp, ki, kd, kff, max_wheel_speed, max_wheel_accel, watchdog_ms, telemetry_hz = m
+    (kp, ki, kd, kff, max_wheel_speed, max_wheel_accel, watchdog_ms, telemetry_hz) = m
     return _CONFIG.pack(
         _real(kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
         _real(ki, 0.0, 100.0, "config.ki", "1/rad"),
@@ -824,7 +830,7 @@ _CONFIG_REPLY_FRAME = struct.Struct("<3xBBB")  # seq and payload of a decoded fr
 
 
 def _encode_config_reply(m: ConfigReply) -> bytes:
-    result, field_index = m
+    (result, field_index) = m
     return _CONFIG_REPLY.pack(
         _integer(result, 0, 3, "config_reply.result", "1"),
         _integer(field_index, 0, 255, "config_reply.field_index", "1"),
@@ -841,7 +847,9 @@ _TELEMETRY_FRAME = struct.Struct("<3xBIiihhhhHBHHHHHHHH")  # seq and payload of 
 
 
 def _encode_telemetry(m: Telemetry) -> bytes:
-    uptime_ms, enc_left, enc_right, speed_left, speed_right, duty_left, duty_right, status, last_setpoint_seq, rx_bad_cobs, rx_bad_length, rx_bad_crc, rx_unknown_id, rx_bad_version, loop_overruns, battery_mv, stack_free = m
+    (uptime_ms, enc_left, enc_right, speed_left, speed_right, duty_left, duty_right, status,
+     last_setpoint_seq, rx_bad_cobs, rx_bad_length, rx_bad_crc, rx_unknown_id, rx_bad_version,
+     loop_overruns, battery_mv, stack_free) = m
     return _TELEMETRY.pack(
         _integer(uptime_ms, 0, 4294967295, "telemetry.uptime_ms", "ms"),
         _integer(enc_left, -2147483648, 2147483647, "telemetry.enc_left", "count"),
@@ -865,7 +873,9 @@ def _encode_telemetry(m: Telemetry) -> bytes:
 
 def _frame_telemetry(d, _unpack=_TELEMETRY_FRAME.unpack_from) -> Frame:
     seq, v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15, v16 = _unpack(d)
-    return _new(Frame, (seq, _new(Telemetry, (v0, v1, v2, v3 / 1000, v4 / 1000, v5 / 10000, v6 / 10000, _STATUS_CACHE[v7] if v7 <= 511 else _STATUS_VALUE(v7), v8, v9, v10, v11, v12, v13, v14, v15, v16))))
+    return _new(Frame, (seq, _new(Telemetry, (v0, v1, v2, v3 / 1000, v4 / 1000, v5 / 10000,
+        v6 / 10000, _STATUS_CACHE[v7] if v7 <= 511 else _STATUS_VALUE(v7), v8, v9, v10, v11, v12,
+        v13, v14, v15, v16))))
 
 
 _PING = struct.Struct("<I")
@@ -873,7 +883,7 @@ _PING_FRAME = struct.Struct("<3xBI")  # seq and payload of a decoded frame
 
 
 def _encode_ping(m: Ping) -> bytes:
-    token, = m
+    (token,) = m
     return _PING.pack(
         _integer(token, 0, 4294967295, "ping.token", "1"),
     )
@@ -889,7 +899,7 @@ _PONG_FRAME = struct.Struct("<3xBII")  # seq and payload of a decoded frame
 
 
 def _encode_pong(m: Pong) -> bytes:
-    token, uptime_ms = m
+    (token, uptime_ms) = m
     return _PONG.pack(
         _integer(token, 0, 4294967295, "pong.token", "1"),
         _integer(uptime_ms, 0, 4294967295, "pong.uptime_ms", "ms"),
@@ -901,9 +911,13 @@ def _frame_pong(d, _unpack=_PONG_FRAME.unpack_from) -> Frame:
     return _new(Frame, (seq, _new(Pong, (v0, v1))))
 
 
-_ENCODERS = {Hello: _encode_hello, Identity: _encode_identity, Setpoint: _encode_setpoint, Stop: _encode_stop, Config: _encode_config, ConfigReply: _encode_config_reply, Telemetry: _encode_telemetry, Ping: _encode_ping, Pong: _encode_pong}
+_ENCODERS = {Hello: _encode_hello, Identity: _encode_identity, Setpoint: _encode_setpoint,
+    Stop: _encode_stop, Config: _encode_config, ConfigReply: _encode_config_reply,
+    Telemetry: _encode_telemetry, Ping: _encode_ping, Pong: _encode_pong}
 # message id -> (Frame builder from a decoded frame, payload size)
-_DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 9), 3: (_frame_setpoint, 4), 4: (_frame_stop, 0), 5: (_frame_config, 23), 6: (_frame_config_reply, 2), 7: (_frame_telemetry, 39), 8: (_frame_ping, 4), 9: (_frame_pong, 8)}
+_DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 9), 3: (_frame_setpoint, 4),
+    4: (_frame_stop, 0), 5: (_frame_config, 23), 6: (_frame_config_reply, 2),
+    7: (_frame_telemetry, 39), 8: (_frame_ping, 4), 9: (_frame_pong, 8)}
 
 __all__ = [
     "PROTOCOL_VERSION",

@@ -90,7 +90,7 @@ class _Message(tuple):
 
     A message is an immutable tuple of its field values in schema order: decoding builds it
     with one tuple.__new__ call, the cheapest object Python has (a frozen dataclass costs
-    several times more, and telemetry is the host's hottest object). It behaves as a frozen
+    about twice as much, and telemetry is the host's hottest object). It behaves as a frozen
     dataclass would: keyword construction, equality and hash only between messages of the
     same type, always true (even with no fields), no ordering, FrozenInstanceError on
     assignment, and dataclasses.fields()/replace()/asdict() and vars() work. Being a tuple,
@@ -494,8 +494,11 @@ def _emit_types(schema: Schema) -> list[str]:
 
 
 def _emit_message_class(m: Message, schema: Schema) -> list[str]:
-    names = ", ".join(f'"{f.name}"' for f in m.fields) + ("," if len(m.fields) == 1 else "")
-    out = ["", "", f'class {m.class_name}(_Message, collections.namedtuple("{m.class_name}", ({names}), module=__name__)):',
+    names = [f'"{f.name}"' for f in m.fields]
+    head = f'class {m.class_name}(_Message, collections.namedtuple("{m.class_name}", ('
+    tail = f'{"," if len(names) == 1 else ""}), module=__name__)):'
+    out = ["", ""] + _call_lines(head, names, tail, "        ")
+    out += [
            f'    """{m.doc}.', "",
            f'    Message id {m.id}, {m.direction.replace("_", " ")}, {m.payload_size}-byte payload."""', "",
            "    __slots__ = ()",
@@ -524,6 +527,19 @@ def _encode_expr(m: Message, f: Field) -> str:
     if f.type == "f32":
         return f"_real({f.name}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
     return f"_integer({f.name}, {f.lo}, {f.hi}, {where}, {unit})"
+
+
+def _call_lines(head: str, items: list[str], tail: str, indent: str, width: int = 100) -> list[str]:
+    """head + items joined by ", " + tail, packed into lines of about `width` characters;
+    continuation lines start with `indent`."""
+    pieces = [item + ", " for item in items[:-1]] + [items[-1] + tail] if items else [tail]
+    lines, line, start = [], head, head
+    for piece in pieces:
+        if line != start and len(line) + len(piece.rstrip()) > width:
+            lines.append(line.rstrip())
+            line = start = indent
+        line += piece
+    return lines + [line]
 
 
 def _decode_expr(f: Field, i: int, schema: Schema) -> str:
@@ -560,20 +576,21 @@ def _emit_codecs(schema: Schema) -> list[str]:
         const = f"_{m.name.upper()}"
         out += ["", ""]
         if m.fields:
-            names = ", ".join(f.name for f in m.fields) + ("," if len(m.fields) == 1 else "")
+            names = [f.name for f in m.fields]
             out += [f'{const} = struct.Struct("{m.struct_format}")',
                     f'{const}_FRAME = struct.Struct("<3xB{m.struct_format[1:]}")  # seq and payload of a decoded frame',
-                    "", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:",
-                    f"    {names} = m",
-                    f"    return {const}.pack("]
+                    "", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:"]
+            out += _call_lines("    (", names, f"{',' if len(names) == 1 else ''}) = m", "     ")
+            out += [f"    return {const}.pack("]
             out += [f"        {_encode_expr(m, f)}," for f in m.fields]
             out.append("    )")
             values = ", ".join(f"v{i}" for i in range(len(m.fields)))
-            converted = ", ".join(_decode_expr(f, i, schema) for i, f in enumerate(m.fields))
+            converted = [_decode_expr(f, i, schema) for i, f in enumerate(m.fields)]
             out += ["", "",
                     f"def _frame_{m.name}(d, _unpack={const}_FRAME.unpack_from) -> Frame:",
-                    f"    seq, {values} = _unpack(d)",
-                    f"    return _new(Frame, (seq, _new({m.class_name}, ({converted}{',' if len(m.fields) == 1 else ''}))))"]
+                    f"    seq, {values} = _unpack(d)"]
+            out += _call_lines(f"    return _new(Frame, (seq, _new({m.class_name}, (", converted,
+                               f"{',' if len(converted) == 1 else ''}))))", "        ")
         else:
             out += [f"def _encode_{m.name}(m: {m.class_name}) -> bytes:", '    return b""', "", "",
                     f"def _frame_{m.name}(d) -> Frame:", f"    return _new(Frame, (d[3], {m.class_name}()))"]
@@ -596,10 +613,11 @@ def emit_python(schema: Schema) -> str:
               "MESSAGE_BY_NAME = {m.NAME: m for m in MESSAGES}"]
     lines.append(_HELPERS.rstrip("\n"))
     lines += _emit_codecs(schema)
-    lines += ["", "",
-              "_ENCODERS = {" + ", ".join(f"{m.class_name}: _encode_{m.name}" for m in schema.messages) + "}",
-              "# message id -> (Frame builder from a decoded frame, payload size)",
-              "_DECODERS = {" + ", ".join(f"{m.id}: (_frame_{m.name}, {m.payload_size})" for m in schema.messages) + "}"]
+    lines += ["", ""]
+    lines += _call_lines("_ENCODERS = {", [f"{m.class_name}: _encode_{m.name}" for m in schema.messages], "}", "    ")
+    lines.append("# message id -> (Frame builder from a decoded frame, payload size)")
+    lines += _call_lines("_DECODERS = {", [f"{m.id}: (_frame_{m.name}, {m.payload_size})" for m in schema.messages],
+                         "}", "    ")
     exports = (["PROTOCOL_VERSION", "FINGERPRINT", "HEADER_SIZE", "CRC_SIZE", "MAX_PAYLOAD_SIZE",
                 "MAX_FRAME_SIZE", "MAX_ENCODED_SIZE", "MAX_WIRE_SIZE", "Reject", "EncodeError",
                 "FrameError", "FieldSpec", "Frame", "Message", "MESSAGES", "MESSAGE_BY_ID",
