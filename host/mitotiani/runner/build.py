@@ -21,13 +21,19 @@ def _wrap(exc: ControlConfigError, prefix: str, source: str) -> ConfigError:
 
 def build_topology(cfg: ExperimentConfig) -> Topology:
     ctrl = cfg.controller
-    value = ({"adjacency": [list(r) for r in ctrl.adjacency]} if ctrl.adjacency is not None
-             else _TOPOLOGY_NAMES[ctrl.topology])
+    if ctrl.adjacency is not None:
+        key, value = "adjacency", {"adjacency": [list(r) for r in ctrl.adjacency],
+                                   "directed": ctrl.directed}
+    elif ctrl.edges is not None:
+        key, value = "edges", {"edges": [list(e) for e in ctrl.edges], "directed": ctrl.directed}
+    else:
+        key, value = "topology", _TOPOLOGY_NAMES[ctrl.topology]
     try:
         return from_config(value, cfg.n, key="controller")
     except ControlConfigError as exc:
-        key = "controller.adjacency" if ctrl.adjacency is not None else "controller.topology"
-        raise ConfigError(key, exc.reason, cfg.source) from exc
+        # from_edges names the edge ("controller.edges[2]"); keep that, else the section key.
+        where = exc.key if exc.key.startswith(f"controller.{key}") else f"controller.{key}"
+        raise ConfigError(where, exc.reason, cfg.source) from exc
 
 
 def build_formation(cfg: ExperimentConfig) -> Formation:

@@ -63,6 +63,8 @@ class ControllerConfig:
     topology: str | None
     adjacency: tuple[tuple[float, ...], ...] | None
     consensus: bool
+    edges: tuple[tuple[float, ...], ...] | None = None   # [i, j] or [i, j, weight], 0-based
+    directed: bool = False      # adjacency/edges: row i lists whom agent i listens to
 
 
 @dataclass(frozen=True)
@@ -108,6 +110,8 @@ class Variant:
     adjacency: tuple[tuple[float, ...], ...] | None
     consensus: bool
     perturbations: tuple[Perturbation, ...]
+    edges: tuple[tuple[float, ...], ...] | None = None
+    directed: bool = False
 
 
 @dataclass(frozen=True)
@@ -140,7 +144,8 @@ class ExperimentConfig:
 
     def with_variant(self, v: Variant) -> "ExperimentConfig":
         ctrl = dataclasses.replace(self.controller, topology=v.topology,
-                                   adjacency=v.adjacency, consensus=v.consensus)
+                                   adjacency=v.adjacency, edges=v.edges, directed=v.directed,
+                                   consensus=v.consensus)
         return dataclasses.replace(self, name=v.name, controller=ctrl,
                                    perturbations=v.perturbations, variants=())
 
@@ -293,23 +298,56 @@ def _adjacency(r: _Reader, value: Any, key: str, n: int) -> tuple[tuple[float, .
     return tuple(rows)
 
 
-def _graph(r: _Reader, t: dict, key: str, n: int, default_topology: str | None):
-    """(topology, adjacency): exactly one of them is set."""
-    if "topology" in t and "adjacency" in t:
-        raise r.fail(f"{key}.adjacency", "give either topology or adjacency, not both")
+@dataclass(frozen=True)
+class _Graph:
+    topology: str | None = None
+    adjacency: tuple[tuple[float, ...], ...] | None = None
+    edges: tuple[tuple[float, ...], ...] | None = None
+    directed: bool = False
+
+
+GRAPH_KEYS = ("topology", "adjacency", "edges", "directed")
+
+
+def _edges(r: _Reader, value: Any, key: str) -> tuple[tuple[float, ...], ...]:
+    # Indices and weights are checked against the robots by control.topology.from_edges.
+    if not isinstance(value, list) or not value:
+        raise r.fail(key, "expected a list of [i, j] or [i, j, weight] (0-based robot indices)")
+    out = []
+    for i, edge in enumerate(value):
+        if not isinstance(edge, list) or len(edge) not in (2, 3):
+            raise r.fail(f"{key}[{i}]", f"must be [i, j] or [i, j, weight], got {edge!r}")
+        out.append(tuple(edge))
+    return tuple(out)
+
+
+def _graph(r: _Reader, t: dict, key: str, n: int, default_topology: str | None) -> _Graph:
+    """Exactly one of topology, adjacency or edges; directed only with the last two."""
+    given = [k for k in ("topology", "adjacency", "edges") if k in t]
+    if len(given) > 1:
+        raise r.fail(f"{key}.{given[1]}", f"give one of topology, adjacency or edges, "
+                                          f"not {' and '.join(given)}")
+    directed = r.boolean(t, f"{key}.directed", False)
+    if "directed" in t and not {"adjacency", "edges"} & set(given):
+        raise r.fail(f"{key}.directed", "only used with adjacency or edges (the named "
+                                        "topologies are undirected)")
     if "adjacency" in t:
-        return None, _adjacency(r, t["adjacency"], f"{key}.adjacency", n)
-    return r.string(t, f"{key}.topology", default_topology, TOPOLOGIES), None
+        return _Graph(adjacency=_adjacency(r, t["adjacency"], f"{key}.adjacency", n),
+                      directed=directed)
+    if "edges" in t:
+        return _Graph(edges=_edges(r, t["edges"], f"{key}.edges"), directed=directed)
+    return _Graph(topology=r.string(t, f"{key}.topology", default_topology, TOPOLOGIES))
 
 
 def _controller(r: _Reader, data: dict, n: int) -> ControllerConfig:
     t = r.table(data, "controller")
-    r.known(t, "controller", {"alpha", "topology", "adjacency", "consensus"})
+    r.known(t, "controller", {"alpha", "consensus", *GRAPH_KEYS})
     alpha = r.number(t, "controller.alpha", 0.25)
     if not alpha > 0:
         raise r.fail("controller.alpha", f"must be > 0 for the error to converge (eq. 9), got {alpha:g}")
-    topology, adjacency = _graph(r, t, "controller", n, "full")
-    return ControllerConfig(alpha, topology, adjacency, r.boolean(t, "controller.consensus", True))
+    g = _graph(r, t, "controller", n, "full")
+    return ControllerConfig(alpha, g.topology, g.adjacency, r.boolean(t, "controller.consensus", True),
+                            edges=g.edges, directed=g.directed)
 
 
 def _formation(r: _Reader, data: dict, n: int) -> FormationConfig:
@@ -418,19 +456,20 @@ def _variants(r: _Reader, data: dict, ctrl: ControllerConfig, robots, duration,
         k = f"variants[{i}]"
         if not isinstance(item, dict):
             raise r.fail(k, "expected a table")
-        r.known(item, k, {"name", "topology", "adjacency", "consensus", "perturbations"})
+        r.known(item, k, {"name", "consensus", "perturbations", *GRAPH_KEYS})
         name = r.string(item, f"{k}.name")
         if name in seen or "/" in name:
             raise r.fail(f"{k}.name", f"{name!r} is used twice or contains '/'")
         seen.add(name)
-        if "topology" in item or "adjacency" in item:
-            topology, adjacency = _graph(r, item, k, len(robots), None)
+        if {"topology", "adjacency", "edges", "directed"} & set(item):
+            g = _graph(r, item, k, len(robots), None)
         else:
-            topology, adjacency = ctrl.topology, ctrl.adjacency
+            g = _Graph(ctrl.topology, ctrl.adjacency, ctrl.edges, ctrl.directed)
         perts = (_perturbations(r, item["perturbations"], f"{k}.perturbations", robots, duration)
                  if "perturbations" in item else base_perturbations)
-        out.append(Variant(name, topology, adjacency,
-                           r.boolean(item, f"{k}.consensus", ctrl.consensus), perts))
+        out.append(Variant(name, g.topology, g.adjacency,
+                           r.boolean(item, f"{k}.consensus", ctrl.consensus), perts,
+                           edges=g.edges, directed=g.directed))
     return tuple(out)
 
 
