@@ -27,6 +27,14 @@ def byte_time_s(b: PilBackend) -> float:
     return 10 * div * (ubrr + 1) / F_CPU
 
 
+def booted_with_hello(robot_id: int) -> tuple[PilBackend, P.StreamDecoder]:
+    """An MCU past its boot (receiver enabled) with a hello on its line, and a decoder."""
+    b = PilBackend(robot_id=robot_id)
+    b.advance(5000, NONE)
+    b.uart_write(P.encode(P.Hello(P.FINGERPRINT)))
+    return b, P.StreamDecoder()
+
+
 def drain(b: PilBackend, decoder: P.StreamDecoder) -> list:
     return [f.msg for f in decoder.feed(b.uart_read())]
 
@@ -123,10 +131,7 @@ def test_instances_are_independent():
 
 
 def test_duty_follows_timer1_and_direction_pins_through_reversals():
-    b = PilBackend(robot_id=2)
-    dec = P.StreamDecoder()
-    b.advance(5000, NONE)
-    b.uart_write(P.encode(P.Hello(P.FINGERPRINT)))
+    b, dec = booted_with_hello(2)
     b.advance(20_000, NONE)
     top = b.peek(ICR1L) | (b.peek(ICR1H) << 8)
     assert top > 0
@@ -151,10 +156,7 @@ def test_duty_follows_timer1_and_direction_pins_through_reversals():
 
 
 def test_reset_is_a_power_cycle():
-    b = PilBackend(robot_id=9)
-    dec = P.StreamDecoder()
-    b.advance(5000, NONE)
-    b.uart_write(P.encode(P.Hello(P.FINGERPRINT)))
+    b, dec = booted_with_hello(9)
     t = 5000
     for k in range(30):
         t += 10_000
