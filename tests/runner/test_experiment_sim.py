@@ -78,9 +78,9 @@ def test_same_seed_gives_the_same_log_with_rendered_frames(tmp_path):
 def test_occluded_marker_stops_that_robot_and_it_resumes(tmp_path, pose_mode):
     """Rendered: the marker is covered in the frame and the host's localizer loses it."""
     t0, t1 = 6.0, 8.0
-    rec = run_recorded(config(11.0, pose_mode=pose_mode,
-                              faults=[{"kind": "occlude", "agent": "r2", "t0": t0, "t1": t1}]),
-                       tmp_path)
+    cfg = config(11.0, pose_mode=pose_mode,
+                 faults=[{"kind": "occlude", "agent": "r2", "t0": t0, "t1": t1}])
+    rec = run_recorded(cfg, tmp_path)
     data, t = rec.data, rec.data.t
     # the localizer may coast a few frames before it declares the robot lost
     hidden = (t >= t0 + 0.2) & (t < t1 - 0.05)
@@ -99,7 +99,10 @@ def test_occluded_marker_stops_that_robot_and_it_resumes(tmp_path, pose_mode):
     after = t > t1 + 0.5
     assert np.abs(rec.wheels[(rec.t > t1 + 0.5), 1]).max() > 0.5
     err2 = data.err[:, 1]
-    assert err2[after][-1] < err2[(t >= t1)][0]
+    # the first frame exposed after t1 reaches the host one camera latency later
+    back = (t >= t1) & np.isfinite(err2)
+    assert t[back][0] <= t1 + cfg.camera.latency_s + 2 / cfg.camera.fps
+    assert err2[after][-1] < err2[back][0]
 
 
 def test_link_drop_stops_the_robot_reconnects_and_it_rejoins(tmp_path):

@@ -23,6 +23,10 @@ BACKENDS = ("sil", "pil")
 POSE_MODES = ("fast", "rendered")
 FAULT_KINDS = ("occlude", "link_drop")
 DEFAULT_CONVERGE_S = 5.0
+# A USB camera at 30 fps: about half the exposure, a frame in the driver's buffer and the
+# transfer, 40-70 ms in the field; an assumption, not a measurement (docs/experiments.md).
+DEFAULT_CAMERA_LATENCY_S = 0.05
+MAX_CAMERA_LATENCY_S = 1.0
 # The checks before a run sample the whole formation path; lab runs last minutes.
 MAX_DURATION_S = 3600.0
 # Simulated Bluetooth link (mitotiani_sim.link.LinkConfig); the baud comes from the robot.
@@ -55,6 +59,9 @@ class CameraConfig:
     dictionary: str             # cv2.aruco predefined dictionary name, e.g. DICT_4X4_50
     intrinsics: str | None      # OpenCV FileStorage YAML from `mitotiani calibrate camera`
     floor: str | None           # floor calibration from `mitotiani calibrate floor`
+    # Exposure to host delivery (docs/experiments.md): simulated, and stamped on live frames.
+    latency_s: float = DEFAULT_CAMERA_LATENCY_S
+    predict: bool = True        # predict poses across the latency to the control time
 
 
 @dataclass(frozen=True)
@@ -265,7 +272,12 @@ def _robots(r: _Reader, data: dict, base: Path) -> tuple[RobotConfig, ...]:
 
 def _camera(r: _Reader, data: dict, base: Path) -> CameraConfig:
     t = r.table(data, "camera")
-    r.known(t, "camera", {"source", "width", "height", "fps", "dictionary", "intrinsics", "floor"})
+    r.known(t, "camera", {"source", "width", "height", "fps", "dictionary", "intrinsics", "floor",
+                          "latency_s", "predict"})
+    latency = r.number(t, "camera.latency_s", DEFAULT_CAMERA_LATENCY_S, nonneg=True)
+    if latency > MAX_CAMERA_LATENCY_S:
+        raise r.fail("camera.latency_s", f"must be at most {MAX_CAMERA_LATENCY_S:g} s (exposure "
+                                         f"to host; tens of ms for a USB camera), got {latency:g} s")
     paths = {}
     for k in ("intrinsics", "floor"):
         v = t.get(k)
@@ -277,7 +289,8 @@ def _camera(r: _Reader, data: dict, base: Path) -> CameraConfig:
         width=r.integer(t, "camera.width", 1280), height=r.integer(t, "camera.height", 720),
         fps=r.number(t, "camera.fps", 30.0, positive=True),
         dictionary=r.string(t, "camera.dictionary", "DICT_4X4_50"),
-        intrinsics=paths.get("intrinsics"), floor=paths.get("floor"))
+        intrinsics=paths.get("intrinsics"), floor=paths.get("floor"),
+        latency_s=latency, predict=r.boolean(t, "camera.predict", True))
 
 
 def _adjacency(r: _Reader, value: Any, key: str, n: int) -> tuple[tuple[float, ...], ...]:

@@ -19,19 +19,24 @@ import numpy as np
 
 from mitotiani.control.consensus import consensus_control
 from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
+                                   unicycle_from_wheels,
                                    wheels_from_unicycle)
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller
 from mitotiani.runner.config import ExperimentConfig
+from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
 
 
 class FrameSource(Protocol):
-    def read(self) -> tuple[float, Any] | None: ...
+    # A vision Frame, (capture time, observation) or (capture time, observation, delivery
+    # time); without a delivery time the frame counts as delivered when captured.
+    def read(self) -> Any | None: ...
 
 
-# observe(timestamp, observation) -> (poses (n, 3) of the axle centres, seen (n,) bool)
+# observe(capture time, observation) -> (poses (n, 3) of the axle centres at capture,
+# seen (n,) bool); the loop predicts them to the control time (runner/latency.py).
 Observer = Callable[[float, Any], tuple[np.ndarray, np.ndarray]]
 # on_frame(t, observation, desired (n, 2), measured (n, 2)): e.g. the video recorder
 FrameHook = Callable[[float, Any, np.ndarray, np.ndarray], None]
@@ -63,6 +68,9 @@ class _Wheels:
         heading = np.empty((len(theta), 2))
         heading[:, 0], heading[:, 1] = np.cos(theta), np.sin(theta)
         return pose[:, :2] + self.ell[:, None] * heading
+
+    def unicycle(self, w_l: np.ndarray, w_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return unicycle_from_wheels(w_l, w_r, self.radius, self.base)
 
     def wheels(self, pose: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, omega = unicycle_from_point_velocity(u, pose[:, 2], self.ell)
@@ -98,6 +106,17 @@ def _link_table(links: LinkManager) -> np.ndarray:
     return np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
 
 
+def _unpack(item: Any) -> tuple[float, Any, float]:
+    """(capture time, observation, delivery time) of what a frame source returned."""
+    if hasattr(item, "timestamp_s"):
+        delivered = getattr(item, "delivered_s", None)
+        return item.timestamp_s, item, item.timestamp_s if delivered is None else delivered
+    if len(item) == 3:
+        return item
+    stamp, observation = item
+    return stamp, observation, stamp
+
+
 class Experiment:
     """One run: `run()` loops until the duration is reached, the source ends or Ctrl-C."""
 
@@ -122,6 +141,7 @@ class Experiment:
         self.controller = build_controller(cfg)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
+        self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
 
     def run(self) -> RunResult:
         cfg, n = self.cfg, self.cfg.n
@@ -136,14 +156,14 @@ class Experiment:
                 if item is None:
                     self._event(result, t, "source_ended")
                     break
-                stamp, observation = ((item.timestamp_s, item) if hasattr(item, "timestamp_s")
-                                      else item)
-                t_start = stamp if t_start is None else t_start
+                stamp, observation, now = _unpack(item)
+                # Run time is control time: when the frame reached the host.
+                t_start = now if t_start is None else t_start
                 self._t_start = t_start
-                t = float(stamp - t_start)
+                t = float(now - t_start)
                 if t > cfg.duration_s + 0.5 * period:
                     break
-                self._step(t, stamp, observation, seen_before, result)
+                self._step(t, stamp, now, observation, seen_before, result)
                 result.frames += 1
                 result.t_end = t
                 if self.progress:
@@ -162,11 +182,12 @@ class Experiment:
                         interrupted=result.interrupted)
         return result
 
-    def _step(self, t: float, stamp: float, observation: Any, seen_before: np.ndarray,
-              result: RunResult) -> None:
+    def _step(self, t: float, stamp: float, now: float, observation: Any,
+              seen_before: np.ndarray, result: RunResult) -> None:
         pose, seen = self.observe(stamp, observation)
         pose = np.asarray(pose, float)
         seen = np.asarray(seen, bool) & np.isfinite(pose).all(axis=1)
+        pose = self.predict(stamp, pose, seen, now)
         if self.lockstep:
             self.links.poll()
         for change in self.links.drain_events():
@@ -194,6 +215,7 @@ class Experiment:
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         if not all_seen:
             w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
+        self.predict.commanded(now, *self.mapper.unicycle(w_l, w_r))
         wheels = np.empty((len(seen), 2))
         wheels[:, 0], wheels[:, 1] = w_l, w_r
         self.links.send_wheel_speeds(wheels)

@@ -49,7 +49,7 @@ def open_real_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
     cam = run.camera
     try:
         source = (CameraSource(int(cam.source) if cam.source.isdigit() else cam.source,
-                               cam.width, cam.height, cam.fps)
+                               cam.width, cam.height, cam.fps, latency_s=cam.latency_s)
                   if cam.source.isdigit() or cam.source.startswith("/dev/")
                   else open_source(cam.source, cam.fps))
     except VisionError as exc:

@@ -3,7 +3,8 @@ links behind sim:// ports) and its camera, driven in lockstep by the frame sourc
 
 Each `read()` advances the world by one camera period, then returns either a rendered
 frame (the host's real localizer finds the markers in it) or, in fast pose mode, the true
-poses with Gaussian noise. Faults of the config are applied here: an occluded marker is
+poses with Gaussian noise. Both show the world as it was `camera.latency_s` earlier and
+carry that capture time, as a real camera's frame reaches the host after its exposure. Faults of the config are applied here: an occluded marker is
 covered in the frame (or its pose withheld), a link drop is an outage of that robot's radio.
 """
 from __future__ import annotations
@@ -15,6 +16,8 @@ from mitotiani.links.fleet import LinkManager
 from mitotiani.runner.config import ConfigError, ExperimentConfig
 from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
+from collections import deque
+
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 
 # After the last setpoint (Ctrl-C or the end), let the stops reach the robots.
@@ -44,12 +47,19 @@ def _link_configs(run: ExperimentConfig, LinkConfig) -> list:
 
 
 class _SimSource:
-    """Lockstep frame source: read() = advance the world one frame, then look."""
+    """Lockstep frame source: read() = advance the world one frame, then hand over the
+    frame exposed one latency earlier. Fast mode returns (capture time, poses, delivery
+    time); rendered mode a Frame with both times."""
 
     def __init__(self, run: ExperimentConfig, world, renderer, occluder_cls):
         self.run, self.world, self.renderer = run, world, renderer
         self.occluder_cls = occluder_cls
         self.period = 1.0 / run.camera.fps
+        # On the world's whole-µs clock, so that captures and deliveries never drift apart.
+        self._period_us = int(round(self.period * 1e6))
+        self._latency_us = int(round(run.camera.latency_s * 1e6))
+        self._next_capture_us: int | None = None
+        self._exposed: deque = deque()   # (capture time, true poses, hidden) not yet delivered
         self.rng = np.random.default_rng(np.random.SeedSequence([run.seed, 7]))
         self.ids = np.array([r.marker_id for r in run.robots])
         self.occlusions = [f for f in run.simulation.faults if f.kind == "occlude"]
@@ -69,19 +79,35 @@ class _SimSource:
                 mask[f.agent] = True
         return mask
 
+    def _advance_to(self, t_us: int) -> None:
+        if t_us > self.world.t_us:
+            self.world.advance((t_us - self.world.t_us) * 1e-6)
+
+    def _expose_until(self, deliver_us: int) -> None:
+        """Snapshot the world at every capture time up to the delivery; a capture before
+        the first read (latency > the time since the start) is taken at the start."""
+        if self._next_capture_us is None:
+            self._next_capture_us = deliver_us - self._latency_us
+        while self._next_capture_us <= deliver_us:
+            self._advance_to(self._next_capture_us)
+            t = self.world.now()
+            self._exposed.append((t, self.world.poses().copy(), self.hidden(t)))
+            self._next_capture_us += self._period_us
+
     def read(self):
-        self.world.advance(self.period)
+        deliver_us = self.world.t_us + self._period_us
+        self._expose_until(deliver_us)
+        self._advance_to(deliver_us)
         self.frames += 1
-        t = self.world.now()
-        truth = self.world.poses()
-        hidden = self.hidden(t)
+        now = self.world.now()
+        t, truth, hidden = self._exposed.popleft()
         if self.renderer is None:
             poses = truth + self.rng.normal(size=truth.shape) * self.noise
             poses[:, 2] = np.angle(np.exp(1j * poses[:, 2]))
             poses[hidden] = np.nan
-            return t, poses
+            return t, poses, now
         covers = [self._cover(truth[i]) for i in np.flatnonzero(hidden)]
-        return Frame(t, self.renderer.render(truth, self.ids, occluders=covers))
+        return Frame(t, self.renderer.render(truth, self.ids, occluders=covers), delivered_s=now)
 
     def _cover(self, pose: np.ndarray):
         half = self.run.robots[0].description.geometry.body_radius_m * 1.5

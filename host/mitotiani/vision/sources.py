@@ -19,6 +19,9 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".pp
 class Frame:
     timestamp_s: float   # capture time: monotonic clock, file time, or simulated time
     image: np.ndarray    # (H, W) grey or (H, W, 3) BGR uint8
+    # When the host received it, on the same clock (None: at capture). The gap is the
+    # camera's exposure-to-host latency; a controller predicts its poses across it.
+    delivered_s: float | None = None
 
 
 class FrameSource:
@@ -40,11 +43,16 @@ class FrameSource:
 
 
 class CameraSource(FrameSource):
-    """A live camera by index (0) or device path (/dev/video2). Timestamps are the
-    monotonic clock right after grab(), before the (slower) decode."""
+    """A live camera by index (0) or device path (/dev/video2). Frames are delivered at
+    the monotonic clock right after grab(), before the (slower) decode; the capture time is
+    that minus ``latency_s``, the camera's exposure-to-grab delay (USB cameras buffer and
+    transfer a frame or so: it cannot be measured from the host, so it is given)."""
 
     def __init__(self, device: int | str, width: int | None = None, height: int | None = None,
-                 fps: float | None = None):
+                 fps: float | None = None, latency_s: float = 0.0):
+        if not latency_s >= 0:
+            raise VisionError(f"camera latency must be >= 0 s, got {latency_s!r}")
+        self._latency = float(latency_s)
         self._cap = cv2.VideoCapture(device)
         if not self._cap.isOpened():
             raise VisionError(f"cannot open camera {device!r}: check that it is plugged in, "
@@ -60,7 +68,7 @@ class CameraSource(FrameSource):
             return None
         t = time.monotonic()
         ok, image = self._cap.retrieve()
-        return Frame(t, image) if ok else None
+        return Frame(t - self._latency, image, delivered_s=t) if ok else None
 
     def close(self) -> None:
         self._cap.release()
