@@ -71,7 +71,8 @@ def test_avr_sources_are_the_makefiles(ini):
     src = REPO / ini["platformio"]["src_dir"]
     pio = {p.name for pattern in re.findall(r"\+<([^>]+)>", ini["avr_common"]["build_src_filter"])
            for p in src.glob(pattern)}
-    make = {p.name for p in (REPO / "firmware" / "targets" / "avr").glob("*.cpp")}
+    avr = REPO / "firmware" / "targets" / "avr"
+    make = {p.name for p in [*avr.glob("*.cpp"), *avr.glob("*.S")]}
     assert pio == make
 
 

@@ -19,6 +19,8 @@ env.Append(
     CPPDEFINES=[("F_CPU", f_cpu)],
     CCFLAGS=common + ["-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra", "-Werror"],
     CXXFLAGS=["-std=gnu++14", "-fno-exceptions", "-fno-rtti", "-fno-threadsafe-statics"],
+    # .S sources (the encoder interrupts) are preprocessed with ASPPFLAGS, not CCFLAGS
+    ASPPFLAGS=["-mmcu=%s" % mcu, "-x", "assembler-with-cpp"],
     LINKFLAGS=common + ["-Wl,--gc-sections"],
     BUILDERS=dict(ElfToHex=Builder(
         action=env.VerboseAction("$OBJCOPY -O ihex -R .eeprom $SOURCES $TARGET", "Building $TARGET"),

@@ -32,7 +32,9 @@ CXXFLAGS := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -std=gnu++14 $(OPT) -ffunction-section
 LDFLAGS  := -mmcu=$(MCU) $(OPT) -Wl,--gc-sections $(filter-out -D%,$(EXTRA_DEFINES))
 
 SRCS := $(wildcard $(ROOT)/targets/avr/*.cpp)
-OBJS := $(patsubst $(ROOT)/targets/avr/%.cpp,$(BUILD)/%.o,$(SRCS))
+ASMS := $(wildcard $(ROOT)/targets/avr/*.S)
+OBJS := $(patsubst $(ROOT)/targets/avr/%.cpp,$(BUILD)/%.o,$(SRCS)) \
+        $(patsubst $(ROOT)/targets/avr/%.S,$(BUILD)/%_S.o,$(ASMS))
 HDRS := $(wildcard $(ROOT)/core/*.h $(ROOT)/hal/*.h $(ROOT)/generated/*.h $(ROOT)/targets/avr/*.h)
 
 .PHONY: all size check flash clean bench
@@ -40,6 +42,9 @@ all: $(BUILD)/mitotiani.hex size $(if $(filter 1,$(CHECK_BUDGET)),check)
 
 $(BUILD)/%.o: $(ROOT)/targets/avr/%.cpp $(HDRS) | $(BUILD)
 	$(CXX) $(CXXFLAGS) -c $< -o $@
+
+$(BUILD)/%_S.o: $(ROOT)/targets/avr/%.S $(HDRS) | $(BUILD)
+	$(CXX) -mmcu=$(MCU) -x assembler-with-cpp -c $< -o $@
 
 $(BUILD)/mitotiani.elf: $(OBJS)
 	$(CXX) $(LDFLAGS) $(OBJS) -o $@
@@ -65,7 +70,8 @@ flash: $(BUILD)/mitotiani.hex
 
 # Cycle counts of the control tick's pieces (benchmarks/firmware_tick_cycles.py).
 bench: $(BUILD)/tick_bench.elf
-BENCH_SRCS := $(ROOT)/targets/avr/bench/tick_bench.cpp $(ROOT)/targets/avr/clock.cpp $(ROOT)/targets/avr/encoders.cpp
+BENCH_SRCS := $(ROOT)/targets/avr/bench/tick_bench.cpp $(ROOT)/targets/avr/clock.cpp $(ROOT)/targets/avr/encoders.cpp \
+              $(ROOT)/targets/avr/encoders_isr.S
 $(BUILD)/tick_bench.elf: $(BENCH_SRCS) $(HDRS) | $(BUILD)
 	$(CXX) $(CXXFLAGS) $(LDFLAGS) $(BENCH_SRCS) -o $@
 

@@ -13,7 +13,7 @@ void clock_init() {
   TIMSK0 = _BV(TOIE0);
 }
 
-uint32_t clock_micros() {
+uint32_t clock_ticks() {
   const uint8_t sreg = SREG;
   cli();
   uint32_t overflows = g_clock_overflows;
@@ -21,8 +21,10 @@ uint32_t clock_micros() {
   // An overflow that happened after cli() is pending but not yet counted.
   if ((TIFR0 & _BV(TOV0)) && count < 255) ++overflows;
   SREG = sreg;
-  return ((overflows << 8) | count) << 2;
+  return (overflows << 8) | count;
 }
+
+uint32_t clock_micros() { return clock_ticks() << kUsPerClockTickLog2; }
 
 }  // namespace avr
 }  // namespace mitotiani

@@ -7,20 +7,17 @@
 namespace mitotiani {
 namespace avr {
 
-extern volatile uint32_t g_clock_overflows;
+constexpr uint8_t kUsPerClockTickLog2 = 2;  // 4 us per Timer0 count
+
+// Timer0 overflows; the encoder interrupts (encoders_isr.S) read its low byte by this
+// assembler name.
+extern volatile uint32_t g_clock_overflows __asm__("mt_clock_overflows");
 
 void clock_init();
-// Safe from main code and from interrupt handlers (keeps the interrupt state).
+// Timer0 counts since start (4 us each), 32 bits. Safe from main code and from
+// interrupt handlers (keeps the interrupt state).
+uint32_t clock_ticks();
 uint32_t clock_micros();
-
-// The same, inline, for interrupt handlers only (interrupts already disabled).
-inline __attribute__((always_inline)) uint32_t clock_micros_in_isr() {
-  uint32_t overflows = g_clock_overflows;
-  const uint8_t count = TCNT0;
-  // An overflow that happened after entering the handler is pending, not yet counted.
-  if ((TIFR0 & _BV(TOV0)) && count < 255) ++overflows;
-  return ((overflows << 8) | count) << 2;
-}
 
 }  // namespace avr
 }  // namespace mitotiani

@@ -1,4 +1,5 @@
-// Both wheel encoders on interrupts: INT0/INT1 (A channels) and PCINT2 (B channels).
+// Both wheel encoders on interrupts: INT0/INT1 (A channels) and PCINT2 (B channels),
+// handled in encoders_isr.S; the 16-bit edge fields are widened here at every read.
 #pragma once
 #include <stdint.h>
 

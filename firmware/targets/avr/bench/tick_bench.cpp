@@ -156,23 +156,38 @@ void pieces() {
   shaper.print("shaper_step");
 }
 
-// The encoder interrupt: drive the B pin of the left encoder as an output (a pin-change
-// interrupt also fires on output changes) and time the toggle plus the handler.
-void encoder_isr() {
-  avr::clock_init();
-  avr::encoders_init();
+// The encoder interrupts: drive an encoder pin as an output (INT0 and pin-change
+// interrupts also fire on output changes) and time the toggle plus the handler. A
+// channels interrupt on INT0/INT1 (one wheel), B channels on PCINT2 (both wheels
+// looked at); in x4 decoding half the edges are of each channel.
+Stats time_edges(uint8_t pin) {
   Stats isr;
-  DDRD |= _BV(MT_ENC_LEFT_B);
+  DDRD |= _BV(pin);
   for (uint8_t k = 0; k < 100; ++k) {
     sei();
     start();
-    PIND = _BV(MT_ENC_LEFT_B);  // writing PINx toggles the pin
+    PIND = _BV(pin);  // writing PINx toggles the pin
     __asm__ __volatile__("nop\n\tnop\n\tnop");
     const uint16_t c = stop();
     cli();
     isr.add(c);
   }
-  isr.print("encoder_isr_per_edge");
+  DDRD &= static_cast<uint8_t>(~_BV(pin));
+  return isr;
+}
+
+void encoder_isr() {
+  avr::clock_init();
+  avr::encoders_init();
+  const Stats a = time_edges(MT_ENC_LEFT_A);
+  const Stats b = time_edges(MT_ENC_LEFT_B);
+  a.print("encoder_isr_a_edge");
+  b.print("encoder_isr_b_edge");
+  Stats both;
+  both.sum = a.sum + b.sum;
+  both.n = a.n + b.n;
+  both.max = a.max > b.max ? a.max : b.max;
+  both.print("encoder_isr_per_edge");
 }
 
 }  // namespace
