@@ -6,6 +6,7 @@ The paper's circle (DESIGN eq. 13–15) is ``paper_circle(n)``.
 """
 from __future__ import annotations
 
+import cmath
 from typing import Any
 
 import numpy as np
@@ -68,6 +69,7 @@ class Formation:
             self.scale = as_signal(1.0 if scale is None else scale)
             if self.orientation is not None:
                 self._expect(self.orientation, (), f"{key}.orientation")
+                self._complex_offsets = o[:, 0] + 1j * o[:, 1]
             self._expect(self.scale, (), f"{key}.scale")
 
     @staticmethod
@@ -100,8 +102,46 @@ class Formation:
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(ξ_D, ξ̇_D) at time t, each (n, d): ξ_iD = c + M o_i, ξ̇_iD = ċ + Ṁ o_i."""
         c, c_dot = self.centre(t)
+        if self.orientation is not None:
+            return self._planar_reference(t, c, c_dot)
         m, m_dot = self.matrix(t)
         return c + self.offsets @ m.T, c_dot + self.offsets @ m_dot.T
+
+    def _planar_reference(self, t: float, c: np.ndarray, c_dot: np.ndarray):
+        # The usual case (scale and rotation in the plane), per frame: in complex numbers
+        # ξ = c + s e^{iθ} o and ξ̇ = ċ + (ṡ + i s θ̇) e^{iθ} o, a few operations on one
+        # array instead of building R, dR/dθ and two matrix products.
+        s, s_dot = (float(x) for x in self.scale(t))
+        theta, theta_dot = (float(x) for x in self.orientation(t))
+        turned = cmath.exp(1j * theta) * self._complex_offsets
+        xi = complex(c[0], c[1]) + s * turned
+        xi_dot = complex(c_dot[0], c_dot[1]) + complex(s_dot, s * theta_dot) * turned
+        # complex128 viewed as float64 pairs is (x, y) per row
+        return xi.view(np.float64).reshape(-1, 2), xi_dot.view(np.float64).reshape(-1, 2)
+
+    def matrices(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M and Ṁ at every time (T,), each (T, d, d)."""
+        if self.transform is not None:
+            return self.transform.sample(times)
+        s, s_dot = (x.reshape(-1, 1, 1) for x in self.scale.sample(times))
+        if self.orientation is None:
+            eye = np.eye(self.d)
+            return s * eye, s_dot * eye
+        theta, theta_dot = (x.reshape(-1) for x in self.orientation.sample(times))
+        c, sn = np.cos(theta), np.sin(theta)
+        rot = np.stack([np.stack([c, -sn], -1), np.stack([sn, c], -1)], -2)
+        d_rot = np.stack([np.stack([-sn, -c], -1), np.stack([c, -sn], -1)], -2)
+        return s * rot, s_dot * rot + s * theta_dot.reshape(-1, 1, 1) * d_rot
+
+    def references(self, times: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(ξ_D, ξ̇_D) at every time of ``times`` (T,), each (T, n, d), without a Python
+        loop over time for the library's signals (any Signal works, more slowly)."""
+        ts = np.asarray(times, dtype=float).reshape(-1)
+        c, c_dot = (x.reshape(len(ts), 1, self.d) for x in self.centre.sample(ts))
+        m, m_dot = self.matrices(ts)
+        # (o M^T)_ni = Σ_j o_nj M_ij, per time
+        return (c + np.einsum("nj,tij->tni", self.offsets, m),
+                c_dot + np.einsum("nj,tij->tni", self.offsets, m_dot))
 
 
 def evenly_spaced_angles(n: int) -> np.ndarray:
@@ -142,26 +182,50 @@ def closest_pair(points: np.ndarray) -> tuple[float, int, int]:
     return float(dist[i, 1]), i, int(idx[i, 1])
 
 
+# Sample times per chunk of a spacing check, so that (times x pairs x d) stays ~16 MB.
+_CHUNK_VALUES = 2_000_000
+
+
+def sample_times(horizon_s: float, dt_s: float, t0_s: float = 0.0) -> np.ndarray:
+    """t0, t0 + dt, … up to t0 + horizon (included when it falls on the grid)."""
+    return t0_s + np.arange(0.0, horizon_s + 0.5 * dt_s, dt_s)
+
+
 def check_spacing(formation: Formation, min_distance: float, horizon_s: float = 60.0,
                   dt_s: float = 0.05, t0_s: float = 0.0, key: str = "formation") -> float:
     """Refuse a formation whose references come closer than ``min_distance`` at any sample
     time in [t0, t0 + horizon] (e.g. 2 × the robot body radius). Returns the closest
-    distance seen."""
+    distance seen. All sample times of a chunk at once; above 256 agents one time after
+    another with a k-d tree (the pairs would not fit)."""
     if formation.n < 2:
         return float("inf")
     if not (np.isfinite(min_distance) and min_distance >= 0):
         raise ConfigError(f"{key}.min_distance", f"must be ≥ 0, got {min_distance!r}")
     if not (horizon_s >= 0 and dt_s > 0):
         raise ConfigError(key, f"need horizon ≥ 0 and dt > 0, got {horizon_s!r}, {dt_s!r}")
+    times = sample_times(horizon_s, dt_s, t0_s)
+    n, d = formation.n, formation.d
+    first, second = np.triu_indices(n, k=1)
+    per_chunk = max(1, _CHUNK_VALUES // (len(first) * d)) if n <= 256 else 64
     closest = float("inf")
-    for t in t0_s + np.arange(0.0, horizon_s + 0.5 * dt_s, dt_s):
-        xi_d, _ = formation.reference(float(t))
-        if not np.all(np.isfinite(xi_d)):
-            raise ConfigError(key, f"the reference is not finite at t = {t:.3f} s")
-        dist, i, j = closest_pair(xi_d)
-        if dist < min_distance:
-            raise ConfigError(key, f"robots {i} and {j} are {dist:.4g} m apart at t = {t:.3f} s, "
-                                   f"closer than the minimum {min_distance:.4g} m; spread the "
-                                   "offsets or keep the scale larger")
-        closest = min(closest, dist)
+    for start in range(0, len(times), per_chunk):
+        ts = times[start:start + per_chunk]
+        xi_d, _ = formation.references(ts)
+        bad = ~np.isfinite(xi_d).all(axis=(1, 2))
+        if bad.any():
+            raise ConfigError(key, f"the reference is not finite at t = {ts[np.argmax(bad)]:.3f} s")
+        if n <= 256:
+            dist = np.linalg.norm(xi_d[:, first] - xi_d[:, second], axis=-1)    # (T, pairs)
+            k = np.argmin(dist, axis=1)
+            low, pi, pj = dist[np.arange(len(ts)), k], first[k], second[k]
+        else:
+            low, pi, pj = (np.array(col) for col in zip(*(closest_pair(x) for x in xi_d)))
+        too_close = np.flatnonzero(low < min_distance)
+        if too_close.size:
+            k = too_close[0]
+            raise ConfigError(key, f"robots {pi[k]} and {pj[k]} are {low[k]:.4g} m apart at "
+                                   f"t = {ts[k]:.3f} s, closer than the minimum "
+                                   f"{min_distance:.4g} m; spread the offsets or keep the "
+                                   "scale larger")
+        closest = min(closest, float(low.min()))
     return closest

@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from mitotiani.control.errors import ConfigError as ControlConfigError
-from mitotiani.control.formation import check_spacing
+from mitotiani.control.formation import check_spacing, sample_times
 from mitotiani.runner.build import build_controller, build_formation
 from mitotiani.runner.config import ConfigError, ExperimentConfig
 
@@ -19,6 +19,7 @@ from mitotiani.runner.config import ConfigError, ExperimentConfig
 # covered by robot footprints (squares of side 2 r) sampling stalls, so refuse earlier.
 MAX_START_COVERAGE = 0.35
 SAMPLE_DT_S = 0.05
+_WORKSPACE_CHUNK = 20_000     # sample times per chunk of the workspace check
 
 
 def body_radius(cfg: ExperimentConfig) -> float:
@@ -58,13 +59,16 @@ def check_formation(cfg: ExperimentConfig) -> None:
                           cfg.source) from exc
     w, h = cfg.workspace_m
     limit = np.array([w / 2, h / 2]) - side / 2
-    for t in np.arange(0.0, cfg.duration_s + SAMPLE_DT_S / 2, SAMPLE_DT_S):
-        xi_d, _ = formation.reference(float(t))
-        outside = np.any(np.abs(xi_d) > limit, axis=1)
+    times = sample_times(cfg.duration_s, SAMPLE_DT_S)
+    for start in range(0, len(times), _WORKSPACE_CHUNK):
+        ts = times[start:start + _WORKSPACE_CHUNK]
+        xi_d, _ = formation.references(ts)                      # (T, n, 2)
+        outside = np.any(np.abs(xi_d) > limit, axis=2)
         if outside.any():
-            i = int(np.flatnonzero(outside)[0])
+            k, i = (int(v[0]) for v in np.nonzero(outside))
+            t, (x, y) = ts[k], xi_d[k, i]
             raise ConfigError("formation", f"robot {cfg.robots[i].name}'s reference "
-                              f"({xi_d[i, 0]:.3f}, {xi_d[i, 1]:.3f}) m at t = {t:.2f} s is "
+                              f"({x:.3f}, {y:.3f}) m at t = {t:.2f} s is "
                               f"outside the {w:g} x {h:g} m workspace; shrink the formation "
                               "or its path", cfg.source)
 

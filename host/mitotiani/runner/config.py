@@ -27,7 +27,9 @@ DEFAULT_CONVERGE_S = 5.0
 # transfer, 40-70 ms in the field; an assumption, not a measurement (docs/experiments.md).
 DEFAULT_CAMERA_LATENCY_S = 0.05
 MAX_CAMERA_LATENCY_S = 1.0
-# The checks before a run sample the whole formation path; lab runs last minutes.
+# The report reads a run's whole log into memory: 30 fps x 30 columns x 8 B per robot is
+# ~26 MB per robot-hour. The checks before a run (the whole path sampled every 50 ms) take
+# ~0.2 s per hour since they are vectorised; lab runs last minutes.
 MAX_DURATION_S = 3600.0
 # Simulated Bluetooth link (mitotiani_sim.link.LinkConfig); the baud comes from the robot.
 LINK_KEYS = ("latency_min_s", "latency_max_s", "drop_prob", "corrupt_prob")
