@@ -16,10 +16,14 @@ def plane_mapping(cfg: ExperimentConfig) -> PlaneMapping:
     if cam.intrinsics is None or cam.floor is None:
         raise ConfigError("camera.intrinsics" if cam.intrinsics is None else "camera.floor",
                           "a real camera needs both calibration files", cfg.source)
-    try:
-        return PlaneMapping(Intrinsics.load(cam.intrinsics), CameraPose.load(cam.floor))
-    except VisionError as exc:
-        raise ConfigError("camera", str(exc), cfg.source) from exc
+    loaded = {}
+    for key, path, load in (("intrinsics", cam.intrinsics, Intrinsics.load),
+                            ("floor", cam.floor, CameraPose.load)):
+        try:
+            loaded[key] = load(path)
+        except VisionError as exc:
+            raise ConfigError(f"camera.{key}", str(exc), cfg.source) from exc
+    return PlaneMapping(loaded["intrinsics"], loaded["floor"])
 
 
 def make_localizer(cfg: ExperimentConfig, mapping) -> Localizer:

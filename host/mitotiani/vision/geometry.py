@@ -4,6 +4,7 @@ intersected with the plane: no parallax error for markers above the floor)."""
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,26 +29,75 @@ def _ideal_map(K: bytes, dist: bytes, width: int, height: int) -> np.ndarray:
     return out
 
 
+_PARSE_DETAIL = re.compile(r"\((\d+)\): (.*?)'?\s*$", re.S)
+
+
+def _parse_detail(exc: BaseException) -> str:
+    """The line and reason of an OpenCV FileStorage parse error, without OpenCV's source
+    location (a bad file surfaces as a SystemError whose cause is the cv2.error)."""
+    inner = exc.__cause__ or exc.__context__ or exc
+    text = str(inner).strip()
+    match = _PARSE_DETAIL.search(text.split("in function", 1)[-1])
+    # Anything but a parse error (an assertion on a binary file) says nothing to a user.
+    return f"line {match.group(1)}: {match.group(2).strip()}" \
+        if match and "Parsing error" in text else ""
+
+
+_FORMAT_HINT = ("an OpenCV FileStorage YAML file starts with '%YAML:1.0' and holds named "
+                "entries such as camera_matrix: !!opencv-matrix")
+
+
 def _open_storage(path: str | Path, what: str) -> cv2.FileStorage:
     path = Path(path)
     if not path.is_file():
         raise VisionError(f"{what} file {path} does not exist")
+    if path.stat().st_size == 0:
+        raise VisionError(f"{what} file {path} is empty; {_FORMAT_HINT}")
     try:
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
     except (cv2.error, SystemError) as exc:  # a parse error surfaces as either
-        raise VisionError(f"{what} file {path} is not OpenCV FileStorage YAML: "
-                          f"{str(exc).strip().splitlines()[-1]}") from exc
-    if not fs.isOpened():
-        raise VisionError(f"{what} file {path} is not OpenCV FileStorage YAML")
+        detail = _parse_detail(exc)
+        raise VisionError(f"{what} file {path} is not OpenCV FileStorage YAML"
+                          f"{f' ({detail})' if detail else ''}; {_FORMAT_HINT}") from None
+    if not fs.isOpened() or fs.root().empty() or not fs.root().isMap():
+        raise VisionError(f"{what} file {path} is empty or not OpenCV FileStorage YAML; "
+                          f"{_FORMAT_HINT}")
     return fs
 
 
-def _read_mat(fs: cv2.FileStorage, key: str, path: str | Path, shape: tuple[int, ...]) -> np.ndarray:
+def _keys(fs: cv2.FileStorage) -> str:
+    keys = fs.root().keys()
+    return ", ".join(keys) if keys else "nothing"
+
+
+def _read_mat(fs: cv2.FileStorage, key: str, path: str | Path, shape: tuple[int, ...],
+              redo: str = "") -> np.ndarray:
+    """A finite matrix of `shape` (size checked, then reshaped) named `key`."""
     node = fs.getNode(key)
-    mat = None if node.empty() else node.mat()
+    want = "x".join(map(str, shape))
+    if node.empty():
+        raise VisionError(f"{path}: '{key}' ({want} matrix) is missing; the file holds "
+                          f"{_keys(fs)}{redo}")
+    try:
+        mat = node.mat() if node.isMap() else None
+    except cv2.error:
+        mat = None
     if mat is None or mat.size != int(np.prod(shape)):
-        raise VisionError(f"{path}: '{key}' is missing or not a {'x'.join(map(str, shape))} matrix")
-    return np.asarray(mat, np.float64).reshape(shape)
+        got = "a string" if node.isString() else (
+            f"{mat.size} numbers" if mat is not None else "not an !!opencv-matrix")
+        raise VisionError(f"{path}: '{key}' must be a {want} !!opencv-matrix, got {got}{redo}")
+    mat = np.asarray(mat, np.float64).reshape(shape)
+    if not np.all(np.isfinite(mat)):
+        raise VisionError(f"{path}: '{key}' holds NaN or infinity{redo}")
+    return mat
+
+
+def _read_size(fs: cv2.FileStorage, key: str, path: str | Path, redo: str) -> int:
+    node = fs.getNode(key)
+    if node.empty() or not node.isInt() or int(node.real()) <= 0:
+        raise VisionError(f"{path}: '{key}' (a positive integer, pixels) is missing or invalid; "
+                          f"the file holds {_keys(fs)}{redo}")
+    return int(node.real())
 
 
 def _read_real(fs: cv2.FileStorage, key: str) -> float:
@@ -76,14 +126,19 @@ class Intrinsics:
 
     @classmethod
     def load(cls, path: str | Path) -> "Intrinsics":
+        redo = " (write it with `mitotiani calibrate camera`)"
         fs = _open_storage(path, "camera intrinsics")
-        K = _read_mat(fs, "camera_matrix", path, (3, 3))
-        dist = _read_mat(fs, "distortion_coefficients", path, (5,))
-        width, height = int(fs.getNode("image_width").real()), int(fs.getNode("image_height").real())
-        rms = _read_real(fs, "rms_px")
-        fs.release()
-        if width <= 0 or height <= 0:
-            raise VisionError(f"{path}: image_width/image_height missing (re-run `mitotiani calibrate camera`)")
+        try:
+            K = _read_mat(fs, "camera_matrix", path, (3, 3), redo)
+            dist = _read_mat(fs, "distortion_coefficients", path, (5,), redo)
+            width = _read_size(fs, "image_width", path, redo)
+            height = _read_size(fs, "image_height", path, redo)
+            rms = _read_real(fs, "rms_px")
+        finally:
+            fs.release()
+        if not (K[0, 0] > 0 and K[1, 1] > 0 and K[2, 2] == 1):
+            raise VisionError(f"{path}: 'camera_matrix' is not a camera matrix (needs fx > 0, "
+                              f"fy > 0 and a last row 0 0 1), got {K.tolist()}{redo}")
         return cls(K, dist, width, height, rms)
 
 
@@ -112,10 +167,14 @@ class CameraPose:
 
     @classmethod
     def load(cls, path: str | Path) -> "CameraPose":
+        redo = " (write it with `mitotiani calibrate floor`)"
         fs = _open_storage(path, "floor calibration")
-        rvec, tvec = _read_mat(fs, "rvec", path, (3,)), _read_mat(fs, "tvec", path, (3,))
-        rms = _read_real(fs, "rms_px")
-        fs.release()
+        try:
+            rvec = _read_mat(fs, "rvec", path, (3,), redo)
+            tvec = _read_mat(fs, "tvec", path, (3,), redo)
+            rms = _read_real(fs, "rms_px")
+        finally:
+            fs.release()
         return cls(rvec, tvec, rms)
 
 
