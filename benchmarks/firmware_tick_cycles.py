@@ -1,16 +1,20 @@
 """Cycles of one firmware control tick on the ATmega328P, and the CPU load at 100 Hz,
-measured two ways in simavr:
+measured in simavr, each against its budget with a met/missed verdict:
 
-1. the tick itself (Drive::tick: speed estimation + setpoint slew + PID, both wheels),
-   timed with Timer1 at clk/1 in a benchmark build (firmware/targets/avr/bench);
-2. in the real robot image, driven over its UART and encoder pins by the PIL harness,
-   from read_encoders() entry to set_outputs() return (adds the ISR-safe encoder reads
-   and the PWM writes).
+1. the tick as the budget defines it (Drive::tick: speed estimation + setpoint handling
+   + PID, both wheels), timed with Timer1 at clk/1 in a benchmark build
+   (firmware/targets/avr/bench); also the encoder interrupt's cycles per edge there;
+2. the tick in the real robot image, driven over its UART and encoder pins by the PIL
+   harness, from read_encoders() entry to set_outputs() return (adds the ISR-safe
+   encoder reads and their widening, the PWM writes, and interrupts landing inside);
+3. the TOTAL CPU load of the robot image with both wheels at 5, 10 and 25 rad/s (937.5
+   edges per wheel revolution) while it takes setpoints at 50 Hz and sends telemetry at
+   its default rate: control ticks + every interrupt (encoders, UART, clock), counted
+   once each (interrupts inside a tick are not added twice).
 
-Baseline (same run): the tick with the motors off (estimation only, PID skipped).
-Also the encoder interrupt's cycles per edge (same benchmark build), and the load it adds
-at a few wheel speeds (937.5 edges per wheel revolution).
-Budgets: tick <= 2,000 cycles, load <= 5 %, flash <= 8 KB, static RAM <= 512 B.
+Baseline (same run): the tick with the motors off (estimation only, PID skipped), and
+the image idle (motors off, wheels still) for the total load.
+Budgets: tick <= 2,000 cycles, total load <= 5 %, flash <= 8 KB, static RAM <= 512 B.
 
     .venv/bin/python benchmarks/firmware_tick_cycles.py
 """
@@ -18,6 +22,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,7 +33,13 @@ from mitotiani.robot import load_robot
 F_CPU = 16_000_000
 TICK_BUDGET_CYCLES = 2000
 LOAD_BUDGET = 0.05
+ISR_TARGET_CYCLES = 80  # per edge: what keeps 25 rad/s on both wheels under the load budget
 SECONDS = 3.0
+LOAD_SPEEDS = (5.0, 10.0, 25.0)
+
+
+def verdict(ok: bool) -> str:
+    return "met" if ok else "MISSED"
 
 
 def wheel_edges(angles: list[float], speeds: tuple[float, float], t0: int, t1: int,
@@ -53,8 +64,24 @@ def wheel_edges(angles: list[float], speeds: tuple[float, float], t0: int, t1: i
     return out
 
 
-def run(elf, speeds: tuple[float, float], drive: bool):
-    """Tick statistics over SECONDS of emulated time with the wheels at `speeds`."""
+@dataclass(frozen=True)
+class ImageRun:
+    """What the robot image did over SECONDS after boot (deltas, not since reset)."""
+    ticks: int
+    tick_mean: float
+    tick_max: int
+    busy_cycles: int       # ticks + interrupts, each cycle once
+    total_cycles: int
+    interrupts: dict       # vector -> cycles
+    duty: tuple
+
+    @property
+    def load(self) -> float:
+        return self.busy_cycles / self.total_cycles
+
+
+def run(elf, speeds: tuple[float, float], drive: bool) -> ImageRun:
+    """The image over SECONDS of emulated time with the wheels at `speeds`."""
     from mitotiani_sim.pil.backend import PilBackend
     rad_per_count = load_robot().encoder.rad_per_count
     robot = PilBackend(robot_id=1, elf=elf)
@@ -65,6 +92,7 @@ def run(elf, speeds: tuple[float, float], drive: bool):
         robot.advance(t, wheel_edges([0.0, 0.0], (0.0, 0.0), 0, t, rad_per_count, [0, 0]))
         if drive:
             robot.uart_write(proto.encode(proto.Hello(fingerprint=proto.FINGERPRINT)))
+        tick0, isr0, cyc0 = robot.tick_cycles(), robot.interrupt_cycles(), robot.core_state()[2]
         angles, counts = [0.5 * rad_per_count] * 2, [0, 0]
         for k in range(int(SECONDS * 50)):  # 20 ms steps, setpoints at 50 Hz
             if drive:
@@ -73,7 +101,17 @@ def run(elf, speeds: tuple[float, float], drive: bool):
             robot.advance(t1, wheel_edges(angles, speeds, t, t1, rad_per_count, counts))
             robot.uart_read()
             t = t1
-        return robot.tick_cycles(), robot.outputs()
+        tick1, isr1, cyc1 = robot.tick_cycles(), robot.interrupt_cycles(), robot.core_state()[2]
+        ticks = tick1.ticks - tick0.ticks
+        if ticks == 0:
+            raise RuntimeError(f"{elf}: the PIL harness timed no control tick (are read_encoders() and "
+                               "set_outputs() still functions of their own? see mitotiani_sim.pil.symbols)")
+        tick_sum = tick1.mean_cycles * tick1.ticks - tick0.mean_cycles * tick0.ticks
+        isr = {n: c - isr0.cycles.get(n, 0) for n, c in isr1.cycles.items()}
+        inside = isr1.cycles_inside_ticks - isr0.cycles_inside_ticks
+        busy = int(round(tick_sum)) + sum(isr.values()) - inside
+        return ImageRun(ticks, tick_sum / ticks if ticks else 0.0, tick1.max_cycles, busy,
+                        cyc1 - cyc0, isr, robot.outputs() if drive else None)
     finally:
         robot.close()
 
@@ -94,27 +132,30 @@ def isolated_ticks() -> dict[str, tuple[int, int, int]]:
 
 def main() -> int:
     rate = load_robot().pid.rate_hz
-    ok = True
+    counts_per_rad = 1.0 / load_robot().encoder.rad_per_count
+    verdicts = []
     iso = isolated_ticks()
     base = iso.get("tick_motors_off_still")
-    print(f"1. Drive::tick alone (Timer1-timed benchmark build, {rate:g} Hz)")
+    print(f"1. the tick as the budget defines it: Drive::tick alone (estimation + setpoint "
+          f"handling + PID, both wheels; Timer1-timed benchmark build, {rate:g} Hz)")
     print(f"{'case':28s} {'n':>5s} {'mean cyc':>9s} {'max cyc':>8s} {'x base':>7s} {'max/budget':>10s} {'CPU load':>9s}")
+    worst = 0
     for name, (n, mean, mx) in iso.items():
-        load = mean * rate / F_CPU
         if not name.startswith(("tick", "pid", "estimator", "shaper")):
             continue
         if name.startswith("tick"):
-            ok &= mx <= TICK_BUDGET_CYCLES and load <= LOAD_BUDGET
+            worst = max(worst, mx)
         ratio = f"{mean / base[1]:7.2f}" if base and name.startswith("tick") else f"{'':7s}"
-        print(f"{name:28s} {n:5d} {mean:9d} {mx:8d} {ratio} {mx / TICK_BUDGET_CYCLES:10.0%} {load:9.2%}")
-    isr = iso.get("encoder_isr_per_edge")
+        print(f"{name:28s} {n:5d} {mean:9d} {mx:8d} {ratio} {mx / TICK_BUDGET_CYCLES:10.0%} "
+              f"{mean * rate / F_CPU:9.2%}")
+    verdicts.append(("tick (part 1), max", f"{worst} cycles", f"<= {TICK_BUDGET_CYCLES}",
+                     worst <= TICK_BUDGET_CYCLES))
+    a, b, isr = (iso.get(k) for k in ("encoder_isr_a_edge", "encoder_isr_b_edge", "encoder_isr_per_edge"))
     if isr:
-        counts_per_rad = 1.0 / load_robot().encoder.rad_per_count
-        print(f"\nencoder interrupt: {isr[1]} cycles per edge (max {isr[2]}); load with both wheels at")
-        for w in (1.0, 5.0, 10.0, 25.0):
-            edges = 2 * w * counts_per_rad
-            print(f"  {w:4.0f} rad/s: {edges:6.0f} edges/s -> {isr[1] * edges / F_CPU:6.2%} CPU"
-                  f"  (+ tick {iso['tick_driving_5'][1] * rate / F_CPU:.2%})")
+        print(f"\nencoder interrupt (incl. entry and exit): {isr[1]} cycles per edge on average "
+              f"(A edge {a[1]}, B edge {b[1]}; max {isr[2]})")
+        verdicts.append(("encoder interrupt, mean per edge", f"{isr[1]} cycles", f"<= {ISR_TARGET_CYCLES}",
+                         isr[1] <= ISR_TARGET_CYCLES))
     print()
     image = build_avr(check_budget=False)
     print(f"AVR image {image.elf}")
@@ -122,31 +163,47 @@ def main() -> int:
           f"({image.flash_fraction:.0%} of budget)")
     print(f"  static RAM  {image.ram_bytes:6d} B  budget {AVR_RAM_BUDGET} B  "
           f"({image.ram_fraction:.0%} of budget)")
+    verdicts.append(("flash", f"{image.flash_bytes} B", f"<= {AVR_FLASH_BUDGET}",
+                     image.flash_bytes <= AVR_FLASH_BUDGET))
+    verdicts.append(("static RAM", f"{image.ram_bytes} B", f"<= {AVR_RAM_BUDGET}",
+                     image.ram_bytes <= AVR_RAM_BUDGET))
     try:
         import mitotiani_sim.pil.backend  # noqa: F401
-        idle, _ = run(image.elf, (0.0, 0.0), drive=False)
+        idle = run(image.elf, (0.0, 0.0), drive=False)
     except (ImportError, OSError, FileNotFoundError) as exc:
         print(f"simavr harness unavailable ({exc}); install simavr libsimavr-dev libelf-dev")
         return 1
-    rows = [("baseline: motors off, wheels still", idle, None)]
-    for label, speeds in (("driving, 5 rad/s both wheels", (5.0, 5.0)),
-                          ("driving, 20 / -20 rad/s", (20.0, -20.0))):
-        stats, duty = run(image.elf, speeds, drive=True)
-        rows.append((label, stats, duty))
-    print(f"\n2. control tick in the robot image at {rate:g} Hz (PIL harness, {SECONDS:g} s per case)")
+    rows = [("baseline: motors off, wheels still", 0.0, idle)]
+    for w in LOAD_SPEEDS:
+        rows.append((f"driving, {w:g} rad/s both wheels", w, run(image.elf, (w, w), drive=True)))
+    print(f"\n2. the tick in the robot image at {rate:g} Hz (PIL harness, read_encoders() to "
+          f"set_outputs(), interrupts inside included; {SECONDS:g} s per case)")
     print(f"{'case':38s} {'ticks':>6s} {'mean cyc':>9s} {'max cyc':>8s} {'x base':>7s} "
           f"{'max/budget':>10s} {'CPU load':>9s}")
-    for label, s, duty in rows:
-        ratio = s.mean_cycles / idle.mean_cycles if idle.mean_cycles else float("nan")
-        load = s.mean_cycles * rate / F_CPU
-        print(f"{label:38s} {s.ticks:6d} {s.mean_cycles:9.0f} {s.max_cycles:8d} {ratio:7.2f} "
-              f"{s.max_cycles / TICK_BUDGET_CYCLES:10.0%} {load:9.2%}"
-              + (f"   duty {duty[0]:+.2f} {duty[1]:+.2f}" if duty else ""))
-    print(f"\nbudget (part 1, the tick as the budget defines it): <= {TICK_BUDGET_CYCLES} cycles, "
-          f"load <= {LOAD_BUDGET:.0%}: " + ("met" if ok else "NOT met"))
-    print("part 2 adds the ISR-safe encoder reads, the PWM writes and any encoder interrupt "
-          "that lands inside the tick (its max); telemetry encoding runs outside the tick")
-    return 0 if ok else 1
+    for label, _, r in rows:
+        ratio = r.tick_mean / idle.tick_mean if idle.tick_mean else float("nan")
+        print(f"{label:38s} {r.ticks:6d} {r.tick_mean:9.0f} {r.tick_max:8d} {ratio:7.2f} "
+              f"{r.tick_max / TICK_BUDGET_CYCLES:10.0%} {r.tick_mean * rate / F_CPU:9.2%}"
+              + (f"   duty {r.duty[0]:+.2f} {r.duty[1]:+.2f}" if r.duty else ""))
+    print(f"\n3. TOTAL CPU load of the robot image: ticks + all interrupts, each cycle once "
+          f"(setpoints at 50 Hz, telemetry at its default rate)")
+    print(f"{'case':38s} {'edges/s':>8s} {'ticks':>7s} {'encoders':>9s} {'UART':>7s} {'other':>7s} "
+          f"{'TOTAL':>7s} {'x base':>7s}")
+    for label, w, r in rows:
+        enc = sum(c for n, c in r.interrupts.items() if n in ("INT0", "INT1", "PCINT2"))
+        uart = sum(c for n, c in r.interrupts.items() if n.startswith("USART"))
+        other = sum(r.interrupts.values()) - enc - uart
+        tot = r.total_cycles
+        print(f"{label:38s} {2 * w * counts_per_rad:8.0f} {r.tick_mean * r.ticks / tot:7.2%} "
+              f"{enc / tot:9.2%} {uart / tot:7.2%} {other / tot:7.2%} {r.load:7.2%} "
+              f"{r.load / idle.load:7.2f}")
+        if w:
+            verdicts.append((f"TOTAL CPU load at {w:g} rad/s", f"{r.load:.2%}", f"<= {LOAD_BUDGET:.0%}",
+                             r.load <= LOAD_BUDGET))
+    print("\nbudgets")
+    for what, value, limit, ok in verdicts:
+        print(f"  {what:36s} {value:>12s}  {limit:>8s}  {verdict(ok)}")
+    return 0 if all(ok for *_, ok in verdicts) else 1
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@
 #pragma once
 #include <stdint.h>
 
+#include "hot_path.h"
 #include "../generated/mitotiani_protocol.h"
 #include "../hal/hal.h"
 #include "command_link.h"
@@ -115,9 +116,10 @@ class Firmware {
   bool handshake_done() const { return handshake_done_; }
 
  private:
-  void read_encoders() {
-    readings_[kLeft] = hal_.encoder(kLeft);
-    readings_[kRight] = hal_.encoder(kRight);
+  // A function of its own (like set_outputs): the PIL harness times the control tick from
+  // its entry to set_outputs()'s return.
+  MT_NOINLINE void read_encoders() {
+    hal_.encoders(readings_);
   }
 
   void control_tick(uint32_t now) {

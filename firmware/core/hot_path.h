@@ -12,3 +12,6 @@
 #define MT_HOT_FUNCTION __attribute__((noinline))
 #define MT_HOT_INLINE inline
 #endif
+
+// A function the PIL harness finds by name (its entry or return is a probe).
+#define MT_NOINLINE __attribute__((noinline))

@@ -4,7 +4,9 @@
 // targets/sil (the host shared library that the simulator drives).
 //
 //   uint32_t micros();                      free-running microseconds since reset (wraps)
-//   EncoderReading encoder(uint8_t wheel);  consistent snapshot (ISR-safe on the MCU)
+//   void encoders(EncoderReading* out);     both wheels' snapshots into out[kWheels],
+//                                           consistent (ISR-safe on the MCU); one call
+//                                           per control tick
 //   void set_duty(uint8_t wheel, int16_t duty);  signed PWM duty, +-kDutyFullScale;
 //                                           the sign drives the direction pin
 //   bool read_byte(uint8_t& b);             one received UART byte, false when none

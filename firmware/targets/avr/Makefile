@@ -70,7 +70,8 @@ flash: $(BUILD)/mitotiani.hex
 
 # Cycle counts of the control tick's pieces (benchmarks/firmware_tick_cycles.py).
 bench: $(BUILD)/tick_bench.elf
-BENCH_SRCS := $(ROOT)/targets/avr/bench/tick_bench.cpp $(ROOT)/targets/avr/clock.cpp $(ROOT)/targets/avr/encoders.cpp \
+BENCH_SRCS := $(ROOT)/targets/avr/bench/tick_bench.cpp $(ROOT)/targets/avr/clock.cpp $(ROOT)/targets/avr/clock_isr.S \
+              $(ROOT)/targets/avr/encoders.cpp \
               $(ROOT)/targets/avr/encoders_isr.S
 $(BUILD)/tick_bench.elf: $(BENCH_SRCS) $(HDRS) | $(BUILD)
 	$(CXX) $(CXXFLAGS) $(LDFLAGS) $(BENCH_SRCS) -o $@

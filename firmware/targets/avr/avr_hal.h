@@ -19,7 +19,7 @@ class AvrHal {
   static const uint16_t kBytesPerPoll = 32;
 
   uint32_t micros() { return clock_micros(); }
-  EncoderReading encoder(uint8_t wheel) { return encoders_read(wheel); }
+  void encoders(EncoderReading* out) { encoders_read(out); }
   void set_duty(uint8_t wheel, int16_t duty) { motors_set(wheel, duty); }
   bool read_byte(uint8_t& b) { return uart_read(b); }
   uint16_t write_space() { return uart_write_space(); }

@@ -16,12 +16,9 @@ void clock_init() {
 uint32_t clock_ticks() {
   const uint8_t sreg = SREG;
   cli();
-  uint32_t overflows = g_clock_overflows;
-  const uint8_t count = TCNT0;
-  // An overflow that happened after cli() is pending but not yet counted.
-  if ((TIFR0 & _BV(TOV0)) && count < 255) ++overflows;
+  const uint32_t ticks = clock_ticks_interrupts_off();
   SREG = sreg;
-  return (overflows << 8) | count;
+  return ticks;
 }
 
 uint32_t clock_micros() { return clock_ticks() << kUsPerClockTickLog2; }
@@ -29,4 +26,4 @@ uint32_t clock_micros() { return clock_ticks() << kUsPerClockTickLog2; }
 }  // namespace avr
 }  // namespace mitotiani
 
-ISR(TIMER0_OVF_vect) { mitotiani::avr::g_clock_overflows = mitotiani::avr::g_clock_overflows + 1; }
+// TIMER0_OVF_vect is in clock_isr.S.

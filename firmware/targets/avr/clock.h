@@ -19,5 +19,15 @@ void clock_init();
 uint32_t clock_ticks();
 uint32_t clock_micros();
 
+// clock_ticks() with interrupts already off, inline (no call: its callers would save
+// every call-used register around it).
+inline __attribute__((always_inline)) uint32_t clock_ticks_interrupts_off() {
+  uint32_t overflows = g_clock_overflows;
+  const uint8_t count = TCNT0;
+  // An overflow that happened after interrupts went off is pending, not yet counted.
+  if ((TIFR0 & _BV(TOV0)) && count < 255) ++overflows;
+  return (overflows << 8) | count;
+}
+
 }  // namespace avr
 }  // namespace mitotiani

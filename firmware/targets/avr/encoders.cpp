@@ -53,19 +53,27 @@ void encoders_init() {
   PCICR |= _BV(PCIE2);
 }
 
-EncoderReading encoders_read(uint8_t wheel) {
-  const uint8_t sreg = SREG;
-  cli();
-  const Edges e = mt_encoder_edges[wheel];
-  const uint32_t now = clock_ticks();  // after the copy: no edge in it is younger
-  SREG = sreg;
-  QuadratureWidener& w = g_wideners[wheel];
+namespace {
+inline __attribute__((always_inline)) void widen(QuadratureWidener& w, const Edges& e, uint32_t now,
+                                                 EncoderReading& r) {
   w.fold(e, now);
-  EncoderReading r;
   r.count = w.count();
   r.last_edge_us = w.last_edge() << kUsPerClockTickLog2;
   r.errors = e.errors;
-  return r;
+}
+}  // namespace
+
+// Both wheels at once, -O2: one interrupt-off window and one clock read per tick, and
+// fixed addresses (the -Os per-wheel version cost the tick ~400 cycles more).
+__attribute__((optimize("O2"))) void encoders_read(EncoderReading* out) {
+  const uint8_t sreg = SREG;
+  cli();
+  const Edges left = mt_encoder_edges[kLeft];
+  const Edges right = mt_encoder_edges[kRight];
+  const uint32_t now = clock_ticks_interrupts_off();  // after the copies: no edge in them is younger
+  SREG = sreg;
+  widen(g_wideners[kLeft], left, now, out[kLeft]);
+  widen(g_wideners[kRight], right, now, out[kRight]);
 }
 
 }  // namespace avr

@@ -9,8 +9,8 @@ namespace mitotiani {
 namespace avr {
 
 void encoders_init();
-// A consistent copy of one decoder's state (read with interrupts off).
-EncoderReading encoders_read(uint8_t wheel);
+// Consistent copies of both decoders' states (read with interrupts off) into out[kWheels].
+void encoders_read(EncoderReading* out);
 
 }  // namespace avr
 }  // namespace mitotiani

@@ -48,8 +48,10 @@ class SilHal {
   }
 
   uint32_t micros() const { return now_us; }
-  EncoderReading encoder(uint8_t w) const {
-    return EncoderReading{decoders[w].count(), decoders[w].last_edge_us(), decoders[w].errors()};
+  void encoders(EncoderReading* out) const {
+    for (uint8_t w = 0; w < kWheels; ++w) {
+      out[w] = EncoderReading{decoders[w].count(), decoders[w].last_edge_us(), decoders[w].errors()};
+    }
   }
   void set_duty(uint8_t w, int16_t d) { duty[w] = d; }
   bool read_byte(uint8_t& b) { return rx.pop(b); }

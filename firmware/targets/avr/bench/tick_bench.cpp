@@ -179,6 +179,15 @@ Stats time_edges(uint8_t pin) {
 void encoder_isr() {
   avr::clock_init();
   avr::encoders_init();
+  Stats read;
+  for (uint8_t k = 0; k < 50; ++k) {
+    start();
+    EncoderReading r[kWheels];
+    avr::encoders_read(r);
+    read.add(stop());
+    (void)r;
+  }
+  read.print("encoders_read");
   const Stats a = time_edges(MT_ENC_LEFT_A);
   const Stats b = time_edges(MT_ENC_LEFT_B);
   a.print("encoder_isr_a_edge");
