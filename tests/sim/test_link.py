@@ -98,3 +98,20 @@ def test_corruption_flips_single_bits():
 def test_bad_link_configs_are_refused_by_name(kwargs, word):
     with pytest.raises(ValueError, match=word):
         LinkConfig(**kwargs)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), writes=st.integers(1, 700))
+def test_lossless_latencies_are_the_generators_draws_in_order(seed, writes):
+    """Latencies drawn in blocks are still one uniform draw per write, in order: a seed's
+    run is the same as with one draw per write (and across block refills)."""
+    cfg = LinkConfig(latency_min_s=0.025, latency_max_s=0.040)
+    link = Link(cfg, seed=seed)
+    ch = link.to_host
+    ref = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    bt = cfg.byte_time_s
+    for k in range(writes):
+        ch.send(b"x", k * 0.1)                      # 0.1 s apart: no write waits for another
+        expected = ref.uniform(cfg.latency_min_s, cfg.latency_max_s)
+        assert ch.next_arrival() == k * 0.1 + bt + expected
+        assert ch.receive(k * 0.1 + 0.05) == b"x"

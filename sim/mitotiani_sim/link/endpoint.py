@@ -15,6 +15,7 @@ class HostEnd:
     def __init__(self, name: str, link: Link, clock: Callable[[], float], realtime: Callable[[], bool]):
         self.name = name
         self.link = link
+        self._down, self._up = link.to_robot, link.to_host
         self.clock = clock                  # simulated seconds
         self.realtime = realtime            # is a thread advancing the world to wall time?
         self.lock = threading.Lock()        # the world may advance in another thread
@@ -22,12 +23,13 @@ class HostEnd:
         self.open_ports = 0
 
     def write(self, data: bytes) -> int:
+        """data: bytes (the port hands them over as pyserial's to_bytes made them)."""
         with self.lock:
-            self.link.to_robot.send(bytes(data), self.clock())
+            self._down.send(data, self.clock())
         return len(data)
 
     def _pull(self) -> None:
-        self._rx += self.link.to_host.receive(self.clock())
+        self._rx += self._up.receive(self.clock())
 
     def in_waiting(self) -> int:
         with self.lock:
@@ -36,7 +38,13 @@ class HostEnd:
 
     def read(self, size: int) -> bytes:
         with self.lock:
-            self._pull()
+            if not self._rx:           # the usual case: hand over what arrived, no copies
+                got = self._up.receive(self.clock())
+                if len(got) <= size:
+                    return got
+                self._rx += got
+            else:
+                self._pull()
             out = bytes(self._rx[:size])
             del self._rx[:size]
             return out

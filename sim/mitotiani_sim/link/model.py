@@ -58,6 +58,9 @@ class ChannelStats:
     corrupted: int = 0
 
 
+LATENCY_BLOCK = 256
+
+
 class Channel:
     """One direction of a link.
 
@@ -73,6 +76,12 @@ class Channel:
         self._line_free = 0.0          # when the sender's UART has sent its last queued byte
         self._last_arrival = 0.0
         self._queue: deque = deque()
+        # Latencies drawn LATENCY_BLOCK at a time: the same values, in the same order, as
+        # one draw per write, as long as nothing else draws from this generator (lossless
+        # links); a lossy link interleaves its loss draws and so draws one at a time.
+        self._latencies: list[float] = []
+        self._lossless = not (config.outages or config.drop_prob or config.corrupt_prob)
+        self._bt = config.byte_time_s
 
     def backlog_s(self, t: float) -> float:
         """How long bytes written at t would wait for the sender's UART (baud limit)."""
@@ -83,6 +92,32 @@ class Channel:
         n = len(data)
         if n == 0:
             return
+        if self._lossless:
+            self._send_lossless(data, n, t)
+        else:
+            self._send_lossy(data, n, t)
+
+    def _latency(self) -> float:
+        if not self._latencies:
+            cfg = self.config
+            block = self.rng.uniform(cfg.latency_min_s, cfg.latency_max_s, LATENCY_BLOCK)
+            self._latencies = block[::-1].tolist()       # pop() from the end = draw order
+        return self._latencies.pop()
+
+    def _send_lossless(self, data: bytes, n: int, t: float) -> None:
+        """The usual case, on the hot path of every write: plain float arithmetic."""
+        bt = self._bt
+        self.stats.sent += n
+        line_free = self._line_free
+        first = (t if t > line_free else line_free) + bt    # on the air after one byte time
+        self._line_free = first + (n - 1) * bt
+        base = first + self._latency()
+        floor = self._last_arrival
+        last = base + (n - 1) * bt
+        self._last_arrival = last if last > floor else floor
+        self._queue.append((base, bt, floor, None, data if type(data) is bytes else bytes(data)))
+
+    def _send_lossy(self, data: bytes, n: int, t: float) -> None:
         cfg = self.config
         bt = cfg.byte_time_s
         self.stats.sent += n
@@ -126,6 +161,8 @@ class Channel:
     def receive(self, t: float) -> bytes:
         """Every byte that has arrived by simulated time t (and not been received yet)."""
         q = self._queue
+        if not q:
+            return b""
         out = []
         while q:
             base, bt, floor, index, data = q[0]

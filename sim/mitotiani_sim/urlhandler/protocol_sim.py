@@ -59,7 +59,7 @@ class Serial(SerialBase):
         if not self.is_open:
             raise PortNotOpenError()
         data = self._end.read(size)
-        if data or not self._end.realtime() or not self._timeout:
+        if data or not self._timeout or not self._end.realtime():
             return data
         deadline = time.monotonic() + self._timeout
         out = bytearray(data)
@@ -71,7 +71,7 @@ class Serial(SerialBase):
     def write(self, data) -> int:
         if not self.is_open:
             raise PortNotOpenError()
-        return self._end.write(to_bytes(data))
+        return self._end.write(data if type(data) is bytes else to_bytes(data))
 
     def reset_input_buffer(self):
         if not self.is_open:
