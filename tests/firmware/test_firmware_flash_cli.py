@@ -6,6 +6,8 @@ import stat
 import sys
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from mitotiani.cli.main import main
 from mitotiani.firmware import FlashError, avrdude_command, flash
@@ -85,3 +87,41 @@ def test_cli_builds_the_image_when_no_hex_is_given(port, capsys, stub_avrdude):
     args = stub_avrdude.read_text().splitlines()
     written = args[-1].removeprefix("flash:w:").removesuffix(":i")
     assert written.endswith("mitotiani.hex") and os.path.exists(written)
+
+
+@pytest.fixture
+def build_spy(monkeypatch):
+    """Records whether the CLI started a build (it must not when flashing cannot work)."""
+    import mitotiani.firmware as fw
+    calls = []
+
+    def fake_build(**kwargs):
+        calls.append(kwargs)
+        raise AssertionError("build_avr called")
+    monkeypatch.setattr(fw, "build_avr", fake_build)
+    return calls
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.text(st.characters(whitelist_categories=("Ll", "Lu", "Nd"), whitelist_characters="_-."),
+                    min_size=1, max_size=20))
+def test_cli_checks_the_port_before_building(name, build_spy, capsys, stub_avrdude, tmp_path):
+    missing = tmp_path / "no-such-dir" / name
+    assert main(["flash", "--port", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert f"{missing} does not exist" in err
+    assert build_spy == []
+
+
+def test_cli_checks_avrdude_before_building(build_spy, port, capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    monkeypatch.delenv("AVRDUDE", raising=False)
+    assert main(["flash", "--port", port]) == 2
+    assert "avrdude not found" in capsys.readouterr().err
+    assert build_spy == []
+
+
+def test_cli_builds_once_port_and_avrdude_are_there(build_spy, port, stub_avrdude):
+    with pytest.raises(AssertionError, match="build_avr called"):
+        main(["flash", "--port", port, "--robot-id", "2"])
+    assert build_spy == [{"baud": None, "robot_id": 2, "check_budget": False}]

@@ -24,12 +24,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from mitotiani.firmware import FirmwareBuildError, FlashError, build_avr, flash
+    from mitotiani.firmware import FirmwareBuildError, FlashError, build_avr, check_flash_prerequisites, flash
 
     if not 0 <= args.robot_id <= 254:
         raise CommandError(f"--robot-id must be 0..254 (255 means an erased EEPROM), got {args.robot_id}")
     hex_file = args.hex
     try:
+        # A missing board or avrdude is found before a build that can take a minute.
+        check_flash_prerequisites(args.port)
         if hex_file is None:
             image = build_avr(baud=args.baud, robot_id=args.robot_id, check_budget=False)
             print(f"built {image.hex} (flash {image.flash_bytes} B, static RAM {image.ram_bytes} B)")

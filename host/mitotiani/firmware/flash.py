@@ -25,8 +25,11 @@ def avrdude_command(port: str, hex_file: Path, avrdude: str = "avrdude",
 
 
 def check_port(port: str) -> None:
-    """A device path must exist (COMn names on Windows and URLs are left to avrdude)."""
-    if sys.platform != "win32" and port.startswith("/dev/") and not os.path.exists(port):
+    """A port given as a path must exist (COMn names on Windows and avrdude's net:host:port
+    are left to avrdude)."""
+    if not port:
+        raise FlashError("no serial port given; pass the board's USB port, e.g. --port /dev/ttyUSB0")
+    if sys.platform != "win32" and port.startswith("/") and not os.path.exists(port):
         raise FlashError(f"serial port {port} does not exist; plug the board in and check "
                          "`ls /dev/ttyUSB* /dev/ttyACM*` (the HC-05 link cannot flash)")
 
@@ -37,6 +40,13 @@ def find_avrdude() -> str:
         raise FlashError("avrdude not found on PATH; install it (Debian: apt install avrdude) "
                          "or set AVRDUDE to its path")
     return path
+
+
+def check_flash_prerequisites(port: str) -> str:
+    """What flashing needs outside the image, checked before any build: the port exists
+    and avrdude is installed. Returns avrdude's path."""
+    check_port(port)
+    return find_avrdude()
 
 
 def flash(port: str, hex_file: Path, dry_run: bool = False) -> list[str]:
