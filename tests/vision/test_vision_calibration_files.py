@@ -123,3 +123,20 @@ def test_a_run_config_with_garbage_intrinsics_names_the_key_and_the_file(tmp_pat
         plane_mapping(cfg)
     assert info.value.key == "camera.intrinsics"
     assert str(tmp_path / "camera.yaml") in info.value.reason
+
+
+@pytest.mark.parametrize("drop", ["rows", "cols", "dt", "data"])
+def test_a_matrix_missing_a_field_is_refused_not_a_crash(tmp_path, drop):
+    # OpenCV 5.1's FileNode.mat() aborts the process on a matrix without 'cols'.
+    lines = [line for line in good_text(tmp_path).splitlines()
+             if not (line.strip().startswith(drop + ":") and "camera_matrix" not in line)]
+    path = tmp_path / "camera.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    assert "!!opencv-matrix" in load_error(path)
+
+
+def test_a_matrix_with_the_wrong_count_of_data_is_refused(tmp_path):
+    text = good_text(tmp_path).replace("rows: 3", "rows: 4", 1)
+    path = tmp_path / "camera.yaml"
+    path.write_text(text)
+    assert "'camera_matrix' must be a 3x3 !!opencv-matrix" in load_error(path)

@@ -66,8 +66,23 @@ def _open_storage(path: str | Path, what: str) -> cv2.FileStorage:
 
 
 def _keys(fs: cv2.FileStorage) -> str:
-    keys = fs.root().keys()
+    try:
+        keys = fs.root().keys()
+    except UnicodeDecodeError:      # names that are not UTF-8: not a calibration anyway
+        return "entries whose names are not text"
     return ", ".join(keys) if keys else "nothing"
+
+
+def _is_matrix_node(node: cv2.FileNode) -> bool:
+    """An !!opencv-matrix with integer rows and cols, a dt string and rows x cols data.
+    Checked before FileNode.mat(): OpenCV 5.1 aborts the process (a double free) on a
+    matrix whose 'cols' is missing."""
+    if not node.isMap():
+        return False
+    rows, cols, dt, data = (node.getNode(k) for k in ("rows", "cols", "dt", "data"))
+    if not (rows.isInt() and cols.isInt() and dt.isString() and data.isSeq()):
+        return False
+    return 0 < int(rows.real()) * int(cols.real()) == data.size()
 
 
 def _read_mat(fs: cv2.FileStorage, key: str, path: str | Path, shape: tuple[int, ...],
@@ -79,7 +94,7 @@ def _read_mat(fs: cv2.FileStorage, key: str, path: str | Path, shape: tuple[int,
         raise VisionError(f"{path}: '{key}' ({want} matrix) is missing; the file holds "
                           f"{_keys(fs)}{redo}")
     try:
-        mat = node.mat() if node.isMap() else None
+        mat = node.mat() if _is_matrix_node(node) else None
     except cv2.error:
         mat = None
     if mat is None or mat.size != int(np.prod(shape)):
