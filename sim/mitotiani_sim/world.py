@@ -112,6 +112,9 @@ class World:
             self._robots.append((lk.to_robot, lk.to_host, fw, *abi, base + 8 * i, base + 8 * i + 4))
         self._reset_at = np.zeros(n, dtype=np.int64)       # world µs of each firmware's reset
         self._reset_at_us = [0] * n
+        self._any_reset = False            # has any firmware been reset (clocks differ)?
+        self._robot_starts = np.arange(n + 1)
+        self._raw = any(r[3] is not None for r in self._robots)
         self._pending_resets: set[int] = set()
         self._ticks = [0] * n
         self._rx_lost = [0] * n
@@ -230,11 +233,11 @@ class World:
     def _step_plant(self) -> None:
         t0 = self._t_us
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
-        if len(edges) and any(self._reset_at_us):
+        if self._any_reset and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
         self._edges = edges
-        self._edges_addr = edges.ctypes.data
-        self._bounds = np.searchsorted(robot, np.arange(self.n + 1)).tolist()
+        self._edges_addr = edges.ctypes.data if self._raw else 0
+        self._bounds = robot.searchsorted(self._robot_starts).tolist()
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:
@@ -242,6 +245,7 @@ class World:
             self.backends[i].reset()
             self._reset_at[i] = self._t_us
             self._reset_at_us[i] = self._t_us
+            self._any_reset = True
             self._duty[i] = 0.0
             self.plant.rezero_encoders(i)
         self._pending_resets.clear()

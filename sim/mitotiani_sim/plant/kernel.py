@@ -19,10 +19,11 @@ except ImportError:          # pragma: no cover - numba is a dependency; numpy p
 GRAY = (0, 1, 3, 2)
 
 
-def _period(x, volts, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps,
+def _period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps,
             pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
             path, states):
-    """Advance all wheels k_steps sub-steps in place (x (nw, 3), pose (n, 3)); fill
+    """Advance all wheels k_steps sub-steps in place (x (nw, 3), pose (n, 3)) with the
+    signed duties (nw,) clipped to [-1, 1] times the battery voltage; fill
     path (K+1, n, 3) and states (K+1, nw, 3); return the edges as uint32 (m, 2) rows
     [t_us, wheel | ab << 8], sorted by robot then time, and the robot of each edge."""
     nw = x.shape[0]
@@ -30,7 +31,7 @@ def _period(x, volts, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps,
     # Motors: exact zero-order-hold sub-steps with stick-slip friction.
     for w in range(nw):
         i, om, q = x[w, 0], x[w, 1], x[w, 2]
-        v = volts[w]
+        v = min(max(duty[w], -1.0), 1.0) * battery_v
         drive = v * k_over_r
         states[0, w, 0], states[0, w, 1], states[0, w, 2] = i, om, q
         for j in range(k_steps):

@@ -54,7 +54,7 @@ class Plant:
         self.use_kernel = kernel.period is not None if use_kernel is None else use_kernel
         if self.use_kernel and kernel.period is None:
             raise ValueError("the compiled plant kernel needs numba: pip install numba")
-        self._ones: dict[int, np.ndarray] = {}
+        self._kernel_args: dict[tuple[int, int], tuple] = {}
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
         self._to_ground = robot.geometry.wheel_radius_m / robot.encoder.gear_ratio
 
@@ -98,7 +98,8 @@ class Plant:
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
         k = max(1, math.ceil(dt_us / self.substep_us))
-        duty = np.asarray(duty, dtype=float).ravel()
+        duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype == np.float64 \
+            else np.asarray(duty, dtype=float).ravel()
         noise = None
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
@@ -108,23 +109,27 @@ class Plant:
         return self._step_numpy(duty, t0_us, dt_us, k, noise)
 
     def _step_kernel(self, duty, t0_us, dt_us, k, noise):
+        # Everything but the duties and the noise is fixed for a (dt_us, k): built once, so
+        # that a period costs the compiled loop plus a handful of Python operations.
+        c = self._kernel_args.get((dt_us, k))
+        if c is None:
+            c = self._kernel_args[(dt_us, k)] = self._kernel_constants(dt_us, k)
+        phi1, gam1, decay1, r_ohm, coulomb, k_over_r, travel, half_base_inv, scale, h_us, \
+            battery_v, ones, path, states = c
+        rows, robot = kernel.period(
+            self.drive.x, duty, battery_v, phi1, gam1, decay1, r_ohm, coulomb, k_over_r, k,
+            self.pose, travel, ones if noise is None else noise, half_base_inv, scale,
+            int(t0_us), h_us, self._phase, path, states)
+        self._path = (path, states)    # overwritten by the next step of this length: only
+        return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
+
+    def _kernel_constants(self, dt_us, k) -> tuple:
         m = self.model
         _, phi1, gam1, decay = zoh_matrices(m, int(dt_us), int(k))
-        volts = np.clip(duty, -1.0, 1.0) * m.battery_v
-        if noise is None:
-            noise = self._ones.get(k)
-            if noise is None:
-                noise = self._ones[k] = np.ones((k, 2 * self.n))
-        path = np.empty((k + 1, self.n, 3))
-        states = np.empty((k + 1, 2 * self.n, 3))
-        rows, robot = kernel.period(
-            self.drive.x, volts, phi1, gam1, float(decay[0]), m.resistance_ohm, m.coulomb,
-            m.k / m.resistance_ohm, k, self.pose, self._to_ground * self.slip.scale, noise,
-            0.5 / self.robot.geometry.wheel_base_m,
-            self.robot.encoder.counts_per_motor_rev / (2 * np.pi), int(t0_us), dt_us / k,
-            self._phase, path, states)
-        self._path = (path, states)
-        return rows.view(EDGE_DTYPE).reshape(-1), robot
+        return (phi1, gam1, float(decay[0]), m.resistance_ohm, m.coulomb, m.k / m.resistance_ohm,
+                self._to_ground * self.slip.scale, 0.5 / self.robot.geometry.wheel_base_m,
+                self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k, m.battery_v,
+                np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)), np.empty((k + 1, 2 * self.n, 3)))
 
     def _step_numpy(self, duty, t0_us, dt_us, k, noise):
         x0 = self.drive.x
