@@ -223,7 +223,7 @@ class Firmware {
     t.rx_unknown_id = link_.rejected(proto::Verdict::kUnknownId);
     t.rx_bad_version = link_.rejected(proto::Verdict::kBadVersion);
     t.loop_overruns = control_.overruns();
-    t.battery_mv = 0;
+    t.battery_mv = hal_.battery_mv();
     t.stack_free = hal_.stack_free();
     link_.send(hal_, t);
   }

@@ -16,6 +16,8 @@
 //   bool reset_by_watchdog();               the last reset came from the MCU watchdog
 //   void kick_watchdog();                   feed the MCU hardware watchdog
 //   uint16_t stack_free();                  painted-stack high-water mark (0 if unknown)
+//   uint16_t battery_mv();                  battery voltage, 0 = not measured; called once
+//                                           per telemetry frame, must not block
 //
 // Wheels are indexed kLeft = 0, kRight = 1.
 #pragma once

@@ -3,6 +3,7 @@
 #include <stdint.h>
 
 #include "../../hal/hal.h"
+#include "battery.h"
 #include "clock.h"
 #include "encoders.h"
 #include "motors.h"
@@ -28,6 +29,7 @@ class AvrHal {
   bool reset_by_watchdog() const { return avr::reset_by_watchdog(); }
   void kick_watchdog() { watchdog_kick(); }
   uint16_t stack_free() { return avr::stack_free(); }
+  uint16_t battery_mv() { return battery_sample_mv(); }
 };
 
 }  // namespace avr

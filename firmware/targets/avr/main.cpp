@@ -38,6 +38,7 @@ int main() {
   avr::uart_init(avr::uart_divisor(F_CPU, MT_BAUD));
   sei();  // the encoders read the clock at init
   avr::encoders_init();
+  avr::battery_init();
   g_firmware.begin(robot_id(), MT_BAUD);
   avr::watchdog_start();
   for (;;) {

@@ -63,6 +63,7 @@ class SilHal {
   bool reset_by_watchdog() const { return false; }
   void kick_watchdog() {}
   uint16_t stack_free() const { return 0; }  // not measurable on the host
+  uint16_t battery_mv() const { return 0; }  // no battery in the simulator: "not measured"
 
   uint32_t now_us = 0;
   QuadratureDecoder decoders[kWheels];
