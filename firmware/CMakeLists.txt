@@ -1,12 +1,20 @@
 # Host build of the firmware core: unit tests (ctest + GoogleTest), the SIL shared
 # library the simulator loads, and (with clang, MT_FUZZ=ON) the command-link fuzzer.
-# The AVR cross build is targets/avr/Makefile (avr-gcc), not this file.
+# With the AVR toolchain file (-DCMAKE_TOOLCHAIN_FILE=firmware/cmake/avr-gcc.cmake) it
+# builds the ATmega328P image instead (cmake/avr_image.cmake); targets/avr/Makefile
+# builds the same image for mitotiani.firmware.build_avr().
 cmake_minimum_required(VERSION 3.18)
 project(mitotiani_firmware CXX)
 
 set(CMAKE_CXX_STANDARD 14)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+
+if(CMAKE_SYSTEM_PROCESSOR STREQUAL "avr")
+  include(cmake/avr_image.cmake)
+  return()
+endif()
+
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()

@@ -1,5 +1,8 @@
 # ATmega328P image with Debian's avr-gcc/avr-libc: ELF + Intel HEX + size report.
 # The build fails when the image exceeds its budget (flash 8 KB, static RAM 512 B).
+# The CMake build (firmware/cmake/avr-gcc.cmake, cmake/avr_image.cmake) makes the same
+# image; this file stays for mitotiani.firmware.build_avr() (BUILD=, EXTRA_DEFINES=) and
+# the cycle benchmark's `bench` target. Change flags in both.
 #
 #   make -C firmware/targets/avr                  -> build/firmware/avr/mitotiani.{elf,hex}
 #   make -C firmware/targets/avr BAUD=57600       another HC-05 data-mode baud
