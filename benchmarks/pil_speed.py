@@ -5,6 +5,8 @@ image in simavr.
    sim:// ports, protocol host) with every robot an emulated ATmega328P, for 1 and 4
    robots; baselines measured in the same run: real time (1.0) and the same world on the
    SIL library. Also the emulator alone (no world), to show where the time goes.
+   And the whole 4-robot PIL world with its firmware stepped from a thread pool
+   (World(parallel=True)) against the same world stepped serially (parallel=False).
 2. Cycles per control tick, measured in the emulator from the entry of the tick to its
    return (interrupts taken meanwhile included), and the CPU load that makes at the
    control rate; then every interrupt (vector to RETI) per second, and the total of
@@ -33,11 +35,14 @@ from tests.pil.host import Host  # noqa: E402
 FRAME_S = 1 / 30
 
 
-def world_speed(backend: str, n: int, seconds: float, setpoint=(12.0, 9.0)) -> tuple[float, list]:
-    """Simulated s per wall s of a world streaming setpoints to n robots at 30 Hz."""
+def world_speed(backend: str, n: int, seconds: float, setpoint=(12.0, 9.0),
+                parallel: bool | None = None) -> tuple[float, list]:
+    """Simulated s per wall s of a world streaming setpoints to n robots at 30 Hz.
+    parallel: the World's own choice (None) or forced serial/threaded firmware stepping."""
     robot = load_robot()
     poses = [[0.3 * i, 0.0, 0.0] for i in range(n)]
-    with World(poses, robot=robot, names=[f"b{backend}{i}" for i in range(n)], backend=backend) as world:
+    with World(poses, robot=robot, names=[f"b{backend}{i}" for i in range(n)], backend=backend,
+               parallel=parallel) as world:
         hosts = [Host(world, i) for i in range(n)]
         for h in hosts:
             h.hello()
@@ -137,6 +142,11 @@ def main() -> int:
         print(f"  emulator alone, wheels at {speed:4.1f} rad/s: {bare:6.2f}x real time per MCU")
     print(f"  4 MCUs stepped from 2 threads: {threaded_speedup(min(s, 2.0)):4.2f}x faster than from one "
           "(baseline: the same 4 MCUs from one thread)")
+    (serial_rtf, serial_cpu), _ = world_speed("pil", 4, s, parallel=False)
+    (par_rtf, par_cpu), _ = world_speed("pil", 4, s, parallel=True)
+    print(f"  4-robot PIL world, parallel=True: {par_rtf:6.2f}x real time ({par_cpu:5.2f}x per CPU s); "
+          f"parallel=False: {serial_rtf:6.2f}x ({serial_cpu:5.2f}x) -> parallel is "
+          f"{par_rtf / serial_rtf:4.2f}x faster in wall time (baseline: parallel=False, this run)")
 
     period = F_CPU_HZ / rate
     print(f"== CPU on the real image (baseline: the 16 MHz core; tick period {period:,.0f} cycles at {rate:g} Hz)")

@@ -260,7 +260,7 @@ class World:
     # ---- what the world looks like now -------------------------------------------------
     def poses(self) -> np.ndarray:
         """True poses (n, 3): x, y [m], theta [rad] in (-pi, pi]."""
-        return self.plant.state_at(self._t_us)[0]
+        return self.plant.pose_at(self._t_us)
 
     def wheel_speeds(self) -> np.ndarray:
         """True wheel speeds (n, 2) [rad/s] at the wheels: left, right."""

@@ -74,3 +74,33 @@ def test_slip_noise_perturbs_the_path_repeatably(robot):
 
     assert np.array_equal(final(1), final(1))
     assert abs(final(1)[2]) > 1e-4                              # unequal wheel travel turns it
+
+
+@settings(max_examples=20, deadline=None)
+@given(duties=st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=5),
+       frac=st.floats(0, 1, exclude_max=True), compiled=st.booleans())
+def test_poses_inside_a_step_run_from_its_start_to_its_end(robot, duties, frac, compiled):
+    """pose_at (what world.poses() asks) starts where the step started, ends where it
+    ended, stays between the sub-steps around it, and agrees with state_at."""
+    from mitotiani_sim.plant import kernel
+    if compiled and kernel.period is None:
+        return                                               # numba missing: numpy only
+    plant = Plant(robot, np.zeros((len(duties), 3)), use_kernel=compiled)
+    d = np.array(duties)
+    for k in range(20):                                      # get the wheels moving
+        plant.step(d, k * 10_000, 10_000)
+    before = plant.pose.copy()
+    t0 = 200_000
+    plant.step(d, t0, 10_000)
+    after = plant.pose
+    assert np.array_equal(plant.pose_at(t0), before)
+    assert np.allclose(plant.pose_at(t0 + 10_000 - 1e-6), after, atol=1e-9)
+    t = t0 + frac * 10_000
+    pose = plant.pose_at(t)
+    assert np.array_equal(pose, plant.state_at(t)[0])
+    lo, hi = np.minimum(before, after), np.maximum(before, after)
+    # 10 ms is a short arc: x, y stay inside the chord's box up to the arc's bulge.
+    bulge = 0.25 * np.abs(np.diff(np.column_stack([before[:, 2], after[:, 2]]), axis=1)).ravel() \
+        * np.hypot(*(after - before)[:, :2].T) + 1e-12
+    assert np.all(pose[:, :2] >= lo[:, :2] - bulge[:, None]) and np.all(pose[:, :2] <= hi[:, :2] + bulge[:, None])
+    assert np.all(np.abs(pose[:, 2]) <= np.pi)

@@ -73,18 +73,33 @@ class Plant:
         step, linearly interpolated between its sub-steps (<= 1 ms apart by default)."""
         if self._last is None or t_us >= self._last[1]:
             return self.pose.copy(), self.wheel_speeds(), self.wheel_angles()
+        j, f = self._substep_at(t_us)
+        states = self._path[1]
+        s = (states[j] + f * (states[j + 1] - states[j])) * (1.0 / self.model.gear_ratio)
+        return self._pose_between(j, f), s[:, 1].reshape(self.n, 2), s[:, 2].reshape(self.n, 2)
+
+    def pose_at(self, t_us: float) -> np.ndarray:
+        """Poses (n, 3) as state_at gives them, without the wheels (the camera's question)."""
+        if self._last is None or t_us >= self._last[1]:
+            return self.pose.copy()
+        return self._pose_between(*self._substep_at(t_us))
+
+    def _substep_at(self, t_us: float) -> tuple[int, float]:
+        """(sub-step j, fraction f in it) of a time inside the last step."""
         t0, t1, k = self._last
         if callable(self._path):     # numpy path: built on demand, most steps are never looked inside
             self._path = self._path()
-        path, states = self._path
         h = (t1 - t0) / k
         j = min(max(int((t_us - t0) // h), 0), k - 1)
-        f = (t_us - t0 - j * h) / h
+        return j, (t_us - t0 - j * h) / h
+
+    def _pose_between(self, j: int, f: float) -> np.ndarray:
+        path = self._path[0]
         p0, p1 = path[j], path[j + 1]
-        pose = p0 + f * (p1 - p0)
-        pose[:, 2] = wrap(p0[:, 2] + f * wrap(p1[:, 2] - p0[:, 2]))
-        s = (states[j] + f * (states[j + 1] - states[j])) * (1.0 / self.model.gear_ratio)
-        return pose, s[:, 1].reshape(self.n, 2), s[:, 2].reshape(self.n, 2)
+        d = p1 - p0
+        pose = p0 + f * d
+        pose[:, 2] = wrap(p0[:, 2] + f * wrap(d[:, 2]))
+        return pose
 
     def rezero_encoders(self, robot: int) -> None:
         """Make robot's encoders read A = B = 0 at their present angle, as the SIL firmware
