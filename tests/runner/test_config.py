@@ -158,4 +158,7 @@ def test_any_mutated_value_is_accepted_or_refused_by_key(key, data, value):
     try:
         check_config(parse_config(d, "fuzz.toml"))
     except ConfigError as err:
-        assert err.key.split(".")[0].split("[")[0] in (key, "robots", "variants"), err
+        # A check between two sections names the one to change together with the other in
+        # its reason: a smaller workspace refuses the formation that no longer fits it.
+        coupled = {"workspace": ("formation",), "formation": ("workspace",)}.get(key, ())
+        assert err.key.split(".")[0].split("[")[0] in (key, "robots", "variants", *coupled), err
