@@ -72,6 +72,7 @@ def ready_link(port: MemoryPort, clock) -> RobotLink:
     link.open()
     link.poll()
     port.rx += protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
+                                                 protocol_version=protocol.PROTOCOL_VERSION,
                                                  fingerprint=protocol.FINGERPRINT, accepted=1))
     link.poll()
     assert link.state == LinkState.READY
@@ -119,6 +120,7 @@ def bench_send(n_robots: int, steps: int = 2000) -> None:
         link.open()
         link.poll()
         port.rx += protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
+                                                     protocol_version=protocol.PROTOCOL_VERSION,
                                                      fingerprint=protocol.FINGERPRINT, accepted=1))
         link.poll()
     wheels = np.random.default_rng(0).uniform(-20, 20, (steps, n_robots, 2))

@@ -158,6 +158,7 @@ class Firmware {
         id.fw_major = kFirmwareMajor;
         id.fw_minor = kFirmwareMinor;
         id.fw_patch = kFirmwarePatch;
+        id.protocol_version = proto::kProtocolVersion;
         id.fingerprint = proto::kFingerprint;
         id.accepted = handshake_done_ ? 1 : 0;
         link_.send(hal_, id);

@@ -16,6 +16,7 @@ void print_fields(const Frame& f) {
       printf(" fw_major=%lld", static_cast<long long>(m.fw_major));
       printf(" fw_minor=%lld", static_cast<long long>(m.fw_minor));
       printf(" fw_patch=%lld", static_cast<long long>(m.fw_patch));
+      printf(" protocol_version=%lld", static_cast<long long>(m.protocol_version));
       printf(" fingerprint=%lld", static_cast<long long>(m.fingerprint));
       printf(" accepted=%lld", static_cast<long long>(m.accepted));
       return;

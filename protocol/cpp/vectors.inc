@@ -6,21 +6,21 @@ static const uint8_t kValid1[] = {0x0A, 0x10, 0x01, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF
 static const uint8_t kValid2[] = {0x04, 0x10, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x44, 0x29, 0x00};
 static const uint8_t kValid3[] = {0x0A, 0x10, 0x01, 0x2A, 0xBA, 0x3D, 0x6F, 0xC9, 0xF0, 0x80, 0x00};
 static const uint8_t kValid4[] = {0x0A, 0x10, 0x01, 0xC0, 0xAA, 0x49, 0xDF, 0x76, 0x04, 0xAA, 0x00};
-static const uint8_t kValid5[] = {0x03, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x1A, 0x13, 0x00};
-static const uint8_t kValid6[] = {0x0F, 0x10, 0x02, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x01, 0x13, 0x5A, 0x00};
-static const uint8_t kValid7[] = {0x04, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x5F, 0x7C, 0x00};
-static const uint8_t kValid8[] = {0x0F, 0x10, 0x02, 0xC0, 0xAA, 0x9F, 0x30, 0x2E, 0x92, 0xBC, 0xBE, 0x2D, 0x01, 0xBC, 0xDE, 0x00};
-static const uint8_t kValid9[] = {0x0A, 0x10, 0x02, 0x3B, 0x49, 0x7A, 0x03, 0x34, 0x1B, 0x44, 0x02, 0xEB, 0x03, 0x5F, 0x88, 0x00};
+static const uint8_t kValid5[] = {0x03, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x52, 0x38, 0x00};
+static const uint8_t kValid6[] = {0x10, 0x10, 0x02, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x0F, 0xFF, 0xFF, 0xFF, 0xFF, 0x01, 0xEC, 0x59, 0x00};
+static const uint8_t kValid7[] = {0x04, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x1B, 0xE0, 0x00};
+static const uint8_t kValid8[] = {0x10, 0x10, 0x02, 0x41, 0xAA, 0x9F, 0x30, 0x2E, 0x05, 0xDC, 0x7C, 0xEE, 0x10, 0x01, 0x61, 0xD9, 0x00};
+static const uint8_t kValid9[] = {0x0D, 0x10, 0x02, 0xD8, 0x7A, 0x03, 0x34, 0x06, 0x03, 0x58, 0xDA, 0x95, 0x42, 0x03, 0x3E, 0x6D, 0x00};
 static const uint8_t kValid10[] = {0x03, 0x10, 0x03, 0x01, 0x02, 0x83, 0x04, 0x83, 0xB4, 0xCB, 0x00};
 static const uint8_t kValid11[] = {0x04, 0x10, 0x03, 0xFF, 0x02, 0x7D, 0x04, 0x7D, 0x99, 0x67, 0x00};
 static const uint8_t kValid12[] = {0x04, 0x10, 0x03, 0x01, 0x01, 0x01, 0x01, 0x03, 0x04, 0xA2, 0x00};
-static const uint8_t kValid13[] = {0x0A, 0x10, 0x03, 0x7F, 0xF8, 0xA5, 0x0B, 0xDD, 0xE2, 0xFA, 0x00};
-static const uint8_t kValid14[] = {0x0A, 0x10, 0x03, 0xE4, 0xAA, 0x35, 0x9C, 0xEE, 0xB1, 0x57, 0x00};
+static const uint8_t kValid13[] = {0x0A, 0x10, 0x03, 0xD7, 0xC5, 0xC7, 0xAA, 0x35, 0xA6, 0x60, 0x00};
+static const uint8_t kValid14[] = {0x0A, 0x10, 0x03, 0x6B, 0x3C, 0xF5, 0x1E, 0x2C, 0x9D, 0x53, 0x00};
 static const uint8_t kValid15[] = {0x03, 0x10, 0x04, 0x03, 0x3B, 0x43, 0x00};
 static const uint8_t kValid16[] = {0x03, 0x10, 0x05, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x64, 0x02, 0x0A, 0x02, 0x32, 0x01, 0x03, 0xE6, 0x8B, 0x00};
 static const uint8_t kValid17[] = {0x04, 0x10, 0x05, 0xFF, 0x01, 0x03, 0x20, 0x41, 0x01, 0x03, 0xC8, 0x42, 0x01, 0x03, 0x80, 0x3F, 0x01, 0x03, 0x80, 0x3F, 0x09, 0x7D, 0x20, 0x4E, 0x88, 0x13, 0x32, 0x63, 0x4E, 0x00};
 static const uint8_t kValid18[] = {0x04, 0x10, 0x05, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x64, 0x02, 0x0A, 0x02, 0x32, 0x01, 0x03, 0xE5, 0xBC, 0x00};
-static const uint8_t kValid19[] = {0x1D, 0x10, 0x05, 0xA2, 0x03, 0x3A, 0x32, 0x40, 0xDE, 0x1E, 0xA6, 0x42, 0xBD, 0xC6, 0x52, 0x3F, 0x74, 0x7E, 0x77, 0x3F, 0x4F, 0x1D, 0xBD, 0x39, 0xE0, 0x05, 0x08, 0x3F, 0x3C, 0x00};
+static const uint8_t kValid19[] = {0x1D, 0x10, 0x05, 0xA2, 0x7E, 0xE5, 0x04, 0x41, 0x44, 0xAB, 0xA4, 0x42, 0x74, 0x7E, 0x77, 0x3F, 0x18, 0x5B, 0x67, 0x3E, 0xE2, 0x58, 0xC4, 0x16, 0x5B, 0x04, 0x23, 0x4F, 0x8B, 0x00};
 static const uint8_t kValid20[] = {0x1D, 0x10, 0x05, 0xC6, 0x50, 0x29, 0xA3, 0x40, 0x1E, 0x1D, 0x49, 0x42, 0x29, 0xD7, 0x2E, 0x3F, 0x9C, 0xB4, 0x32, 0x3F, 0xA0, 0x6A, 0xC5, 0x1A, 0x74, 0x0A, 0x1F, 0x04, 0x9D, 0x00};
 static const uint8_t kValid21[] = {0x03, 0x10, 0x06, 0x01, 0x01, 0x03, 0xCF, 0x32, 0x00};
 static const uint8_t kValid22[] = {0x08, 0x10, 0x06, 0xFF, 0x03, 0xFF, 0x0F, 0xB6, 0x00};
@@ -147,6 +147,7 @@ void run_vectors(Checker& c) {
     m.fw_major = 0;
     m.fw_minor = 0;
     m.fw_patch = 0;
+    m.protocol_version = 0;
     m.fingerprint = 0UL;
     m.accepted = 0;
     Identity d{};
@@ -155,6 +156,7 @@ void run_vectors(Checker& c) {
       c.same("identity#0_min.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#0_min.fw_minor", d.fw_minor, m.fw_minor, 0.0);
       c.same("identity#0_min.fw_patch", d.fw_patch, m.fw_patch, 0.0);
+      c.same("identity#0_min.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#0_min.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#0_min.accepted", d.accepted, m.accepted, 0.0);
     }
@@ -165,6 +167,7 @@ void run_vectors(Checker& c) {
     m.fw_major = 255;
     m.fw_minor = 255;
     m.fw_patch = 255;
+    m.protocol_version = 15;
     m.fingerprint = 4294967295UL;
     m.accepted = 1;
     Identity d{};
@@ -173,6 +176,7 @@ void run_vectors(Checker& c) {
       c.same("identity#1_max.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#1_max.fw_minor", d.fw_minor, m.fw_minor, 0.0);
       c.same("identity#1_max.fw_patch", d.fw_patch, m.fw_patch, 0.0);
+      c.same("identity#1_max.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#1_max.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#1_max.accepted", d.accepted, m.accepted, 0.0);
     }
@@ -183,6 +187,7 @@ void run_vectors(Checker& c) {
     m.fw_major = 0;
     m.fw_minor = 0;
     m.fw_patch = 0;
+    m.protocol_version = 0;
     m.fingerprint = 0UL;
     m.accepted = 0;
     Identity d{};
@@ -191,6 +196,7 @@ void run_vectors(Checker& c) {
       c.same("identity#2_zero.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#2_zero.fw_minor", d.fw_minor, m.fw_minor, 0.0);
       c.same("identity#2_zero.fw_patch", d.fw_patch, m.fw_patch, 0.0);
+      c.same("identity#2_zero.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#2_zero.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#2_zero.accepted", d.accepted, m.accepted, 0.0);
     }
@@ -201,32 +207,36 @@ void run_vectors(Checker& c) {
     m.fw_major = 159;
     m.fw_minor = 48;
     m.fw_patch = 46;
-    m.fingerprint = 767474834UL;
+    m.protocol_version = 5;
+    m.fingerprint = 284064988UL;
     m.accepted = 1;
     Identity d{};
-    if (c.valid("identity#3_random", m, 192, kValid8, sizeof kValid8, &d)) {
+    if (c.valid("identity#3_random", m, 65, kValid8, sizeof kValid8, &d)) {
       c.same("identity#3_random.robot_id", d.robot_id, m.robot_id, 0.0);
       c.same("identity#3_random.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#3_random.fw_minor", d.fw_minor, m.fw_minor, 0.0);
       c.same("identity#3_random.fw_patch", d.fw_patch, m.fw_patch, 0.0);
+      c.same("identity#3_random.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#3_random.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#3_random.accepted", d.accepted, m.accepted, 0.0);
     }
   }
   {  // identity#4_random
     Identity m{};
-    m.robot_id = 73;
-    m.fw_major = 122;
-    m.fw_minor = 3;
-    m.fw_patch = 52;
-    m.fingerprint = 3942663195UL;
+    m.robot_id = 122;
+    m.fw_major = 3;
+    m.fw_minor = 52;
+    m.fw_patch = 6;
+    m.protocol_version = 3;
+    m.fingerprint = 1117117016UL;
     m.accepted = 0;
     Identity d{};
-    if (c.valid("identity#4_random", m, 59, kValid9, sizeof kValid9, &d)) {
+    if (c.valid("identity#4_random", m, 216, kValid9, sizeof kValid9, &d)) {
       c.same("identity#4_random.robot_id", d.robot_id, m.robot_id, 0.0);
       c.same("identity#4_random.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#4_random.fw_minor", d.fw_minor, m.fw_minor, 0.0);
       c.same("identity#4_random.fw_patch", d.fw_patch, m.fw_patch, 0.0);
+      c.same("identity#4_random.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#4_random.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#4_random.accepted", d.accepted, m.accepted, 0.0);
     }
@@ -263,20 +273,20 @@ void run_vectors(Checker& c) {
   }
   {  // setpoint#3_random
     Setpoint m{};
-    m.left = -23.048f;
-    m.right = -8.949f;
+    m.left = -14.395f;
+    m.right = 13.738f;
     Setpoint d{};
-    if (c.valid("setpoint#3_random", m, 127, kValid13, sizeof kValid13, &d)) {
+    if (c.valid("setpoint#3_random", m, 215, kValid13, sizeof kValid13, &d)) {
       c.same("setpoint#3_random.left", d.left, m.left, 1e-06);
       c.same("setpoint#3_random.right", d.right, m.right, 1e-06);
     }
   }
   {  // setpoint#4_random
     Setpoint m{};
-    m.left = 13.738f;
-    m.right = -4.452f;
+    m.left = -2.756f;
+    m.right = 11.294f;
     Setpoint d{};
-    if (c.valid("setpoint#4_random", m, 228, kValid14, sizeof kValid14, &d)) {
+    if (c.valid("setpoint#4_random", m, 107, kValid14, sizeof kValid14, &d)) {
       c.same("setpoint#4_random.left", d.left, m.left, 1e-06);
       c.same("setpoint#4_random.right", d.right, m.right, 1e-06);
     }
@@ -355,14 +365,14 @@ void run_vectors(Checker& c) {
   }
   {  // config#3_random
     Config m{};
-    m.kp = 2.7847907543182373f;
-    m.ki = 83.06028747558594f;
-    m.kd = 0.8233450055122375f;
-    m.kff = 0.966773271560669f;
-    m.max_wheel_speed = 7.503f;
-    m.max_wheel_accel = 1478.1f;
-    m.watchdog_ms = 1504;
-    m.telemetry_hz = 8;
+    m.kp = 8.306028366088867f;
+    m.ki = 82.33450317382812f;
+    m.kd = 0.966773271560669f;
+    m.kff = 0.22593343257904053f;
+    m.max_wheel_speed = 22.754f;
+    m.max_wheel_accel = 582.8f;
+    m.watchdog_ms = 1115;
+    m.telemetry_hz = 35;
     Config d{};
     if (c.valid("config#3_random", m, 162, kValid19, sizeof kValid19, &d)) {
       c.same("config#3_random.kp", d.kp, m.kp, 0.0);
@@ -737,281 +747,281 @@ void run_vectors(Checker& c) {
       c.same("pong#4_random.uptime_ms", d.uptime_ms, m.uptime_ms, 0.0);
     }
   }
-  {  // identity.accepted_above
+  {  // identity.protocol_version_above
     Identity m{};
     m.robot_id = 47;
     m.fw_major = 156;
     m.fw_minor = 175;
     m.fw_patch = 37;
-    m.fingerprint = 3785977670UL;
+    m.protocol_version = 16;
+    m.fingerprint = 1024637812UL;
+    m.accepted = 0;
+    c.refused("identity.protocol_version_above", m, 4);
+  }
+  {  // identity.accepted_above
+    Identity m{};
+    m.robot_id = 153;
+    m.fw_major = 31;
+    m.fw_minor = 12;
+    m.fw_patch = 60;
+    m.protocol_version = 3;
+    m.fingerprint = 2456445720UL;
     m.accepted = 2;
-    c.refused("identity.accepted_above", m, 5);
+    c.refused("identity.accepted_above", m, 6);
   }
   {  // setpoint.left_below
     Setpoint m{};
     m.left = -32.001f;
-    m.right = 30.862f;
+    m.right = 19.016f;
     c.refused("setpoint.left_below", m, 0);
   }
   {  // setpoint.left_above
     Setpoint m{};
     m.left = 32.001f;
-    m.right = 12.915f;
+    m.right = -20.843f;
     c.refused("setpoint.left_above", m, 0);
   }
   {  // setpoint.left_nan
     Setpoint m{};
     m.left = NAN;
-    m.right = -12.382f;
+    m.right = -19.747f;
     c.refused("setpoint.left_nan", m, 0);
   }
   {  // setpoint.right_below
     Setpoint m{};
-    m.left = 21.489f;
+    m.left = -29.996f;
     m.right = -32.001f;
     c.refused("setpoint.right_below", m, 1);
   }
   {  // setpoint.right_above
     Setpoint m{};
-    m.left = -28.002f;
+    m.left = 19.432f;
     m.right = 32.001f;
     c.refused("setpoint.right_above", m, 1);
   }
   {  // setpoint.right_nan
     Setpoint m{};
-    m.left = 3.949f;
+    m.left = 2.241f;
     m.right = NAN;
     c.refused("setpoint.right_nan", m, 1);
   }
   {  // config.kp_below
     Config m{};
     m.kp = -0.01f;
-    m.ki = 11.403763771057129f;
-    m.kd = 0.6162110567092896f;
-    m.kff = 0.9215682148933411f;
-    m.max_wheel_speed = 1.189f;
-    m.max_wheel_accel = 1696.9f;
-    m.watchdog_ms = 3383;
-    m.telemetry_hz = 11;
+    m.ki = 75.73947143554688f;
+    m.kd = 0.9475846886634827f;
+    m.kff = 0.6630397439002991f;
+    m.max_wheel_speed = 18.714f;
+    m.max_wheel_accel = 362.5f;
+    m.watchdog_ms = 2622;
+    m.telemetry_hz = 28;
     c.refused("config.kp_below", m, 0);
   }
   {  // config.kp_above
     Config m{};
     m.kp = 10.01f;
-    m.ki = 17.024940490722656f;
-    m.kd = 0.18697792291641235f;
-    m.kff = 0.6728127598762512f;
-    m.max_wheel_speed = 28.878f;
-    m.max_wheel_accel = 1713.0f;
-    m.watchdog_ms = 556;
-    m.telemetry_hz = 48;
+    m.ki = 61.21968078613281f;
+    m.kd = 0.2150406390428543f;
+    m.kff = 0.1855650246143341f;
+    m.max_wheel_speed = 21.317f;
+    m.max_wheel_accel = 963.0f;
+    m.watchdog_ms = 491;
+    m.telemetry_hz = 19;
     c.refused("config.kp_above", m, 0);
   }
   {  // config.kp_nan
     Config m{};
     m.kp = NAN;
-    m.ki = 21.599058151245117f;
-    m.kd = 0.19923903048038483f;
-    m.kff = 0.6357842683792114f;
-    m.max_wheel_speed = 10.391f;
-    m.max_wheel_accel = 1485.5f;
-    m.watchdog_ms = 1811;
-    m.telemetry_hz = 11;
+    m.ki = 37.82597351074219f;
+    m.kd = 0.6749390959739685f;
+    m.kff = 0.6094458699226379f;
+    m.max_wheel_speed = 20.428f;
+    m.max_wheel_accel = 570.0f;
+    m.watchdog_ms = 1469;
+    m.telemetry_hz = 12;
     c.refused("config.kp_nan", m, 0);
   }
   {  // config.ki_below
     Config m{};
-    m.kp = 8.391040802001953f;
+    m.kp = 7.265425205230713f;
     m.ki = -0.1f;
-    m.kd = 0.9128401875495911f;
-    m.kff = 0.9582257270812988f;
-    m.max_wheel_speed = 12.494f;
-    m.max_wheel_accel = 681.4f;
-    m.watchdog_ms = 2804;
-    m.telemetry_hz = 39;
+    m.kd = 0.7125415802001953f;
+    m.kff = 0.7911220788955688f;
+    m.max_wheel_speed = 17.858f;
+    m.max_wheel_accel = 859.8f;
+    m.watchdog_ms = 1203;
+    m.telemetry_hz = 23;
     c.refused("config.ki_below", m, 1);
   }
   {  // config.ki_above
     Config m{};
-    m.kp = 1.7364997863769531f;
+    m.kp = 3.499434232711792f;
     m.ki = 100.1f;
-    m.kd = 0.7016633749008179f;
-    m.kff = 0.40379589796066284f;
-    m.max_wheel_speed = 25.002f;
-    m.max_wheel_accel = 408.4f;
-    m.watchdog_ms = 4489;
-    m.telemetry_hz = 16;
+    m.kd = 0.057882215827703476f;
+    m.kff = 0.2063329517841339f;
+    m.max_wheel_speed = 22.765f;
+    m.max_wheel_accel = 1760.8f;
+    m.watchdog_ms = 2830;
+    m.telemetry_hz = 11;
     c.refused("config.ki_above", m, 1);
   }
   {  // config.ki_nan
     Config m{};
-    m.kp = 7.3491387367248535f;
+    m.kp = 3.6244566440582275f;
     m.ki = NAN;
-    m.kd = 0.3499433994293213f;
-    m.kff = 0.7382766604423523f;
-    m.max_wheel_speed = 1.996f;
-    m.max_wheel_accel = 677.1f;
-    m.watchdog_ms = 4449;
-    m.telemetry_hz = 21;
+    m.kd = 0.007555510848760605f;
+    m.kff = 0.3243568241596222f;
+    m.max_wheel_speed = 21.568f;
+    m.max_wheel_accel = 865.3f;
+    m.watchdog_ms = 4886;
+    m.telemetry_hz = 40;
     c.refused("config.ki_nan", m, 1);
   }
   {  // config.kd_below
     Config m{};
-    m.kp = 1.7428240776062012f;
-    m.ki = 65.15973663330078f;
-    m.kd = -0.001f;
-    m.kff = 0.5097976326942444f;
-    m.max_wheel_speed = 12.04f;
-    m.max_wheel_accel = 865.3f;
-    m.watchdog_ms = 4886;
-    m.telemetry_hz = 40;
-    c.refused("config.kd_below", m, 2);
-  }
-  {  // config.kd_above
-    Config m{};
     m.kp = 2.6174561977386475f;
     m.ki = 22.917720794677734f;
-    m.kd = 1.001f;
+    m.kd = -0.001f;
     m.kff = 0.586395800113678f;
     m.max_wheel_speed = 25.967f;
     m.max_wheel_accel = 297.9f;
     m.watchdog_ms = 2952;
     m.telemetry_hz = 41;
-    c.refused("config.kd_above", m, 2);
+    c.refused("config.kd_below", m, 2);
   }
-  {  // config.kd_nan
+  {  // config.kd_above
     Config m{};
     m.kp = 6.067062854766846f;
     m.ki = 25.42218589782715f;
-    m.kd = NAN;
+    m.kd = 1.001f;
     m.kff = 0.3995584547519684f;
     m.max_wheel_speed = 23.671f;
     m.max_wheel_accel = 1353.6f;
     m.watchdog_ms = 1474;
     m.telemetry_hz = 30;
-    c.refused("config.kd_nan", m, 2);
+    c.refused("config.kd_above", m, 2);
   }
-  {  // config.kff_below
+  {  // config.kd_nan
     Config m{};
     m.kp = 1.102388858795166f;
     m.ki = 42.93901443481445f;
-    m.kd = 0.04415498301386833f;
-    m.kff = -0.001f;
+    m.kd = NAN;
+    m.kff = 0.9180952906608582f;
     m.max_wheel_speed = 24.325f;
     m.max_wheel_accel = 1263.3f;
     m.watchdog_ms = 1338;
     m.telemetry_hz = 10;
-    c.refused("config.kff_below", m, 3);
+    c.refused("config.kd_nan", m, 2);
   }
-  {  // config.kff_above
+  {  // config.kff_below
     Config m{};
     m.kp = 2.76486873626709f;
     m.ki = 45.50856018066406f;
     m.kd = 0.442229300737381f;
-    m.kff = 1.001f;
+    m.kff = -0.001f;
     m.max_wheel_speed = 9.049f;
     m.max_wheel_accel = 996.1f;
     m.watchdog_ms = 2150;
     m.telemetry_hz = 23;
-    c.refused("config.kff_above", m, 3);
+    c.refused("config.kff_below", m, 3);
   }
-  {  // config.kff_nan
+  {  // config.kff_above
     Config m{};
     m.kp = 5.976387023925781f;
     m.ki = 43.432884216308594f;
     m.kd = 0.8824275732040405f;
-    m.kff = NAN;
+    m.kff = 1.001f;
     m.max_wheel_speed = 8.667f;
     m.max_wheel_accel = 1399.4f;
     m.watchdog_ms = 1370;
     m.telemetry_hz = 34;
-    c.refused("config.kff_nan", m, 3);
+    c.refused("config.kff_above", m, 3);
   }
-  {  // config.max_wheel_speed_below
+  {  // config.kff_nan
     Config m{};
     m.kp = 1.6813172101974487f;
     m.ki = 19.008342742919922f;
     m.kd = 0.5386374592781067f;
-    m.kff = 0.6792700290679932f;
-    m.max_wheel_speed = 0.099f;
+    m.kff = NAN;
+    m.max_wheel_speed = 22.169f;
     m.max_wheel_accel = 809.9f;
     m.watchdog_ms = 2090;
     m.telemetry_hz = 46;
-    c.refused("config.max_wheel_speed_below", m, 4);
+    c.refused("config.kff_nan", m, 3);
   }
-  {  // config.max_wheel_speed_above
+  {  // config.max_wheel_speed_below
     Config m{};
     m.kp = 5.581159591674805f;
     m.ki = 21.296875f;
     m.kd = 0.2301897406578064f;
     m.kff = 0.1892518401145935f;
-    m.max_wheel_speed = 32.001f;
+    m.max_wheel_speed = 0.099f;
     m.max_wheel_accel = 654.3f;
     m.watchdog_ms = 1351;
     m.telemetry_hz = 27;
-    c.refused("config.max_wheel_speed_above", m, 4);
+    c.refused("config.max_wheel_speed_below", m, 4);
   }
-  {  // config.max_wheel_speed_nan
+  {  // config.max_wheel_speed_above
     Config m{};
     m.kp = 4.793937683105469f;
     m.ki = 27.563573837280273f;
     m.kd = 0.5371721982955933f;
     m.kff = 0.6425525546073914f;
-    m.max_wheel_speed = NAN;
+    m.max_wheel_speed = 32.001f;
     m.max_wheel_accel = 1684.9f;
     m.watchdog_ms = 2120;
     m.telemetry_hz = 12;
-    c.refused("config.max_wheel_speed_nan", m, 4);
+    c.refused("config.max_wheel_speed_above", m, 4);
   }
-  {  // config.max_wheel_accel_below
+  {  // config.max_wheel_speed_nan
     Config m{};
     m.kp = 4.577710151672363f;
     m.ki = 3.1710450649261475f;
     m.kd = 0.6084980368614197f;
     m.kff = 0.6633771061897278f;
-    m.max_wheel_speed = 21.313f;
-    m.max_wheel_accel = 0.9f;
+    m.max_wheel_speed = NAN;
+    m.max_wheel_accel = 74.6f;
     m.watchdog_ms = 3475;
     m.telemetry_hz = 6;
-    c.refused("config.max_wheel_accel_below", m, 5);
+    c.refused("config.max_wheel_speed_nan", m, 4);
   }
-  {  // config.max_wheel_accel_above
+  {  // config.max_wheel_accel_below
     Config m{};
     m.kp = 9.855363845825195f;
     m.ki = 75.01548767089844f;
     m.kd = 0.014054153114557266f;
     m.kff = 0.5553624033927917f;
     m.max_wheel_speed = 22.934f;
-    m.max_wheel_accel = 2000.1f;
+    m.max_wheel_accel = 0.9f;
     m.watchdog_ms = 1158;
     m.telemetry_hz = 22;
-    c.refused("config.max_wheel_accel_above", m, 5);
+    c.refused("config.max_wheel_accel_below", m, 5);
   }
-  {  // config.max_wheel_accel_nan
+  {  // config.max_wheel_accel_above
     Config m{};
     m.kp = 6.293944358825684f;
     m.ki = 74.48171997070312f;
     m.kd = 0.35480597615242004f;
     m.kff = 0.35201016068458557f;
     m.max_wheel_speed = 5.02f;
-    m.max_wheel_accel = NAN;
+    m.max_wheel_accel = 2000.1f;
     m.watchdog_ms = 4834;
     m.telemetry_hz = 41;
-    c.refused("config.max_wheel_accel_nan", m, 5);
+    c.refused("config.max_wheel_accel_above", m, 5);
   }
-  {  // config.watchdog_ms_below
+  {  // config.max_wheel_accel_nan
     Config m{};
     m.kp = 6.460513591766357f;
     m.ki = 79.01543426513672f;
     m.kd = 0.449443519115448f;
     m.kff = 0.31365570425987244f;
     m.max_wheel_speed = 21.962f;
-    m.max_wheel_accel = 1607.6f;
-    m.watchdog_ms = 49;
+    m.max_wheel_accel = NAN;
+    m.watchdog_ms = 3172;
     m.telemetry_hz = 3;
-    c.refused("config.watchdog_ms_below", m, 6);
+    c.refused("config.max_wheel_accel_nan", m, 5);
   }
-  {  // config.watchdog_ms_above
+  {  // config.watchdog_ms_below
     Config m{};
     m.kp = 8.99649429321289f;
     m.ki = 57.6419792175293f;
@@ -1019,11 +1029,11 @@ void run_vectors(Checker& c) {
     m.kff = 0.3957299292087555f;
     m.max_wheel_speed = 25.602f;
     m.max_wheel_accel = 1787.6f;
-    m.watchdog_ms = 5001;
+    m.watchdog_ms = 49;
     m.telemetry_hz = 35;
-    c.refused("config.watchdog_ms_above", m, 6);
+    c.refused("config.watchdog_ms_below", m, 6);
   }
-  {  // config.telemetry_hz_above
+  {  // config.watchdog_ms_above
     Config m{};
     m.kp = 1.0341156721115112f;
     m.ki = 13.36618423461914f;
@@ -1031,191 +1041,203 @@ void run_vectors(Checker& c) {
     m.kff = 0.4258376359939575f;
     m.max_wheel_speed = 24.896f;
     m.max_wheel_accel = 1000.2f;
-    m.watchdog_ms = 176;
+    m.watchdog_ms = 5001;
+    m.telemetry_hz = 22;
+    c.refused("config.watchdog_ms_above", m, 6);
+  }
+  {  // config.telemetry_hz_above
+    Config m{};
+    m.kp = 0.7520946264266968f;
+    m.ki = 85.40778350830078f;
+    m.kd = 0.9728052020072937f;
+    m.kff = 0.1256895214319229f;
+    m.max_wheel_speed = 9.17f;
+    m.max_wheel_accel = 568.8f;
+    m.watchdog_ms = 2223;
     m.telemetry_hz = 51;
     c.refused("config.telemetry_hz_above", m, 7);
   }
   {  // config_reply.result_above
     ConfigReply m{};
     m.result = static_cast<ConfigResult>(4);
-    m.field_index = 45;
+    m.field_index = 177;
     c.refused("config_reply.result_above", m, 0);
   }
   {  // telemetry.speed_left_below
     Telemetry m{};
-    m.uptime_ms = 3668236370UL;
-    m.enc_left = static_cast<int32_t>(2030682936LL);
-    m.enc_right = static_cast<int32_t>(-958624993LL);
+    m.uptime_ms = 192725064UL;
+    m.enc_left = static_cast<int32_t>(729995580LL);
+    m.enc_right = static_cast<int32_t>(-1042321035LL);
     m.speed_left = -32.768f;
-    m.speed_right = 13.373f;
-    m.duty_left = 0.355f;
-    m.duty_right = 0.137f;
-    m.status = 45;
-    m.last_setpoint_seq = 88;
-    m.rx_bad_cobs = 58954;
-    m.rx_bad_length = 33726;
-    m.rx_bad_crc = 8398;
-    m.rx_unknown_id = 27009;
-    m.rx_bad_version = 12318;
-    m.loop_overruns = 53525;
-    m.battery_mv = 48057;
-    m.stack_free = 63467;
+    m.speed_right = -26.608f;
+    m.duty_left = 0.3381f;
+    m.duty_right = 0.2014f;
+    m.status = 495;
+    m.last_setpoint_seq = 174;
+    m.rx_bad_cobs = 63220;
+    m.rx_bad_length = 26709;
+    m.rx_bad_crc = 1126;
+    m.rx_unknown_id = 6397;
+    m.rx_bad_version = 8234;
+    m.loop_overruns = 40843;
+    m.battery_mv = 26785;
+    m.stack_free = 47691;
     c.refused("telemetry.speed_left_below", m, 3);
   }
   {  // telemetry.speed_left_above
     Telemetry m{};
-    m.uptime_ms = 3756460688UL;
-    m.enc_left = static_cast<int32_t>(-1272262321LL);
-    m.enc_right = static_cast<int32_t>(-1937841782LL);
+    m.uptime_ms = 2738955381UL;
+    m.enc_left = static_cast<int32_t>(1459367882LL);
+    m.enc_right = static_cast<int32_t>(-322343475LL);
     m.speed_left = 32.768f;
-    m.speed_right = -19.375f;
-    m.duty_left = 0.8563f;
-    m.duty_right = 0.8208f;
-    m.status = 372;
-    m.last_setpoint_seq = 155;
-    m.rx_bad_cobs = 18201;
-    m.rx_bad_length = 55698;
-    m.rx_bad_crc = 59588;
-    m.rx_unknown_id = 36280;
-    m.rx_bad_version = 10976;
-    m.loop_overruns = 35928;
-    m.battery_mv = 59837;
-    m.stack_free = 59020;
+    m.speed_right = 19.495f;
+    m.duty_left = -0.093f;
+    m.duty_right = -0.7256f;
+    m.status = 280;
+    m.last_setpoint_seq = 233;
+    m.rx_bad_cobs = 59020;
+    m.rx_bad_length = 17001;
+    m.rx_bad_crc = 48088;
+    m.rx_unknown_id = 29006;
+    m.rx_bad_version = 13668;
+    m.loop_overruns = 44239;
+    m.battery_mv = 8247;
+    m.stack_free = 26668;
     c.refused("telemetry.speed_left_above", m, 3);
   }
   {  // telemetry.speed_left_nan
     Telemetry m{};
-    m.uptime_ms = 2519189876UL;
-    m.enc_left = static_cast<int32_t>(1798743586LL);
-    m.enc_right = static_cast<int32_t>(-1273612735LL);
+    m.uptime_ms = 1809094798UL;
+    m.enc_left = static_cast<int32_t>(-968735967LL);
+    m.enc_right = static_cast<int32_t>(1696025857LL);
     m.speed_left = NAN;
-    m.speed_right = -19.414f;
-    m.duty_left = -0.1007f;
-    m.duty_right = -0.6713f;
-    m.status = 283;
-    m.last_setpoint_seq = 33;
-    m.rx_bad_cobs = 63596;
-    m.rx_bad_length = 45176;
-    m.rx_bad_crc = 34301;
-    m.rx_unknown_id = 48074;
-    m.rx_bad_version = 32998;
-    m.loop_overruns = 38794;
-    m.battery_mv = 28041;
-    m.stack_free = 8101;
+    m.speed_right = -0.969f;
+    m.duty_left = 0.1294f;
+    m.duty_right = -0.1425f;
+    m.status = 375;
+    m.last_setpoint_seq = 128;
+    m.rx_bad_cobs = 38794;
+    m.rx_bad_length = 28041;
+    m.rx_bad_crc = 8101;
+    m.rx_unknown_id = 15605;
+    m.rx_bad_version = 31787;
+    m.loop_overruns = 42135;
+    m.battery_mv = 45370;
+    m.stack_free = 8512;
     c.refused("telemetry.speed_left_nan", m, 3);
   }
   {  // telemetry.speed_right_below
     Telemetry m{};
-    m.uptime_ms = 3005078475UL;
-    m.enc_left = static_cast<int32_t>(1074502658LL);
-    m.enc_right = static_cast<int32_t>(204464970LL);
-    m.speed_left = 20.77f;
+    m.uptime_ms = 3479914294UL;
+    m.enc_left = static_cast<int32_t>(-1548779678LL);
+    m.enc_right = static_cast<int32_t>(-1113119540LL);
+    m.speed_left = -32.569f;
     m.speed_right = -32.768f;
-    m.duty_left = 0.2891f;
-    m.duty_right = 0.5759f;
-    m.status = 263;
-    m.last_setpoint_seq = 114;
-    m.rx_bad_cobs = 18270;
-    m.rx_bad_length = 60556;
-    m.rx_bad_crc = 31566;
-    m.rx_unknown_id = 48023;
-    m.rx_bad_version = 397;
-    m.loop_overruns = 23148;
-    m.battery_mv = 7281;
-    m.stack_free = 8402;
+    m.duty_left = -0.4213f;
+    m.duty_right = -0.818f;
+    m.status = 65;
+    m.last_setpoint_seq = 6;
+    m.rx_bad_cobs = 7193;
+    m.rx_bad_length = 36250;
+    m.rx_bad_crc = 25746;
+    m.rx_unknown_id = 2313;
+    m.rx_bad_version = 37582;
+    m.loop_overruns = 2229;
+    m.battery_mv = 26304;
+    m.stack_free = 37531;
     c.refused("telemetry.speed_right_below", m, 4);
   }
   {  // telemetry.speed_right_above
     Telemetry m{};
-    m.uptime_ms = 2587773187UL;
-    m.enc_left = static_cast<int32_t>(-2071674596LL);
-    m.enc_right = static_cast<int32_t>(-1285537166LL);
-    m.speed_left = -31.454f;
+    m.uptime_ms = 86069151UL;
+    m.enc_left = static_cast<int32_t>(-625650999LL);
+    m.enc_right = static_cast<int32_t>(65367970LL);
+    m.speed_left = -32.484f;
     m.speed_right = 32.768f;
-    m.duty_left = 0.161f;
-    m.duty_right = 0.5103f;
-    m.status = 300;
-    m.last_setpoint_seq = 2;
-    m.rx_bad_cobs = 15150;
-    m.rx_bad_length = 16889;
-    m.rx_bad_crc = 59967;
-    m.rx_unknown_id = 46924;
-    m.rx_bad_version = 63214;
-    m.loop_overruns = 12251;
-    m.battery_mv = 14374;
-    m.stack_free = 9330;
+    m.duty_left = -0.6213f;
+    m.duty_right = -0.5778f;
+    m.status = 468;
+    m.last_setpoint_seq = 183;
+    m.rx_bad_cobs = 63214;
+    m.rx_bad_length = 12251;
+    m.rx_bad_crc = 14374;
+    m.rx_unknown_id = 9330;
+    m.rx_bad_version = 62220;
+    m.loop_overruns = 49882;
+    m.battery_mv = 18595;
+    m.stack_free = 32449;
     c.refused("telemetry.speed_right_above", m, 4);
   }
   {  // telemetry.speed_right_nan
     Telemetry m{};
-    m.uptime_ms = 2438329369UL;
-    m.enc_left = static_cast<int32_t>(-512920782LL);
-    m.enc_right = static_cast<int32_t>(-1313375533LL);
-    m.speed_left = 4.16f;
+    m.uptime_ms = 3205969076UL;
+    m.enc_left = static_cast<int32_t>(-1880331667LL);
+    m.enc_right = static_cast<int32_t>(-3176630LL);
+    m.speed_left = 22.654f;
     m.speed_right = NAN;
-    m.duty_left = 0.2358f;
-    m.duty_right = 0.6359f;
-    m.status = 185;
-    m.last_setpoint_seq = 98;
-    m.rx_bad_cobs = 44335;
-    m.rx_bad_length = 21107;
-    m.rx_bad_crc = 15089;
-    m.rx_unknown_id = 64111;
-    m.rx_bad_version = 50290;
-    m.loop_overruns = 21445;
-    m.battery_mv = 58175;
-    m.stack_free = 51689;
+    m.duty_left = 0.1083f;
+    m.duty_right = -0.4724f;
+    m.status = 117;
+    m.last_setpoint_seq = 250;
+    m.rx_bad_cobs = 50290;
+    m.rx_bad_length = 21445;
+    m.rx_bad_crc = 58175;
+    m.rx_unknown_id = 51689;
+    m.rx_bad_version = 3230;
+    m.loop_overruns = 48253;
+    m.battery_mv = 59004;
+    m.stack_free = 34516;
     c.refused("telemetry.speed_right_nan", m, 4);
   }
   {  // telemetry.duty_left_below
     Telemetry m{};
-    m.uptime_ms = 105851158UL;
-    m.enc_left = static_cast<int32_t>(-214038263LL);
-    m.enc_right = static_cast<int32_t>(556306806LL);
-    m.speed_left = -27.925f;
-    m.speed_right = 25.228f;
+    m.uptime_ms = 2703790454UL;
+    m.enc_left = static_cast<int32_t>(391278691LL);
+    m.enc_right = static_cast<int32_t>(-1678865161LL);
+    m.speed_left = 23.442f;
+    m.speed_right = 32.571f;
     m.duty_left = -1.0001f;
-    m.duty_right = -0.8239f;
-    m.status = 111;
-    m.last_setpoint_seq = 27;
-    m.rx_bad_cobs = 21576;
-    m.rx_bad_length = 31288;
-    m.rx_bad_crc = 4814;
-    m.rx_unknown_id = 23157;
-    m.rx_bad_version = 2693;
-    m.loop_overruns = 56164;
-    m.battery_mv = 60798;
-    m.stack_free = 52490;
+    m.duty_right = -0.2178f;
+    m.status = 37;
+    m.last_setpoint_seq = 90;
+    m.rx_bad_cobs = 2693;
+    m.rx_bad_length = 56164;
+    m.rx_bad_crc = 60798;
+    m.rx_unknown_id = 52490;
+    m.rx_bad_version = 11845;
+    m.loop_overruns = 4086;
+    m.battery_mv = 58808;
+    m.stack_free = 55315;
     c.refused("telemetry.duty_left_below", m, 5);
   }
   {  // telemetry.duty_left_above
     Telemetry m{};
-    m.uptime_ms = 388137382UL;
-    m.enc_left = static_cast<int32_t>(1862135056LL);
-    m.enc_right = static_cast<int32_t>(-793557006LL);
-    m.speed_left = -27.251f;
-    m.speed_right = -24.822f;
+    m.uptime_ms = 3182760923UL;
+    m.enc_left = static_cast<int32_t>(-938503510LL);
+    m.enc_right = static_cast<int32_t>(1522056396LL);
+    m.speed_left = -12.999f;
+    m.speed_right = 29.123f;
     m.duty_left = 1.0001f;
-    m.duty_right = -0.0116f;
-    m.status = 406;
-    m.last_setpoint_seq = 85;
-    m.rx_bad_cobs = 36178;
-    m.rx_bad_length = 38723;
-    m.rx_bad_crc = 64730;
-    m.rx_unknown_id = 30142;
-    m.rx_bad_version = 946;
-    m.loop_overruns = 29350;
-    m.battery_mv = 31240;
-    m.stack_free = 8923;
+    m.duty_right = -0.4542f;
+    m.status = 282;
+    m.last_setpoint_seq = 151;
+    m.rx_bad_cobs = 64730;
+    m.rx_bad_length = 30142;
+    m.rx_bad_crc = 946;
+    m.rx_unknown_id = 29350;
+    m.rx_bad_version = 31240;
+    m.loop_overruns = 8923;
+    m.battery_mv = 5569;
+    m.stack_free = 26255;
     c.refused("telemetry.duty_left_above", m, 5);
   }
   {  // telemetry.duty_left_nan
     Telemetry m{};
-    m.uptime_ms = 3322743296UL;
-    m.enc_left = static_cast<int32_t>(1864726270LL);
-    m.enc_right = static_cast<int32_t>(297285557LL);
-    m.speed_left = -23.256f;
-    m.speed_right = 8.098f;
+    m.uptime_ms = 2128162025UL;
+    m.enc_left = static_cast<int32_t>(1186464456LL);
+    m.enc_right = static_cast<int32_t>(-218006371LL);
+    m.speed_left = 8.098f;
+    m.speed_right = 11.409f;
     m.duty_left = NAN;
     m.duty_right = 0.198f;
     m.status = 463;

@@ -34,6 +34,7 @@ def telemetry(uptime_ms: int, last_seq: int, status: int, **over) -> "protocol.T
 @dataclasses.dataclass
 class Script:
     fingerprint: int = protocol.FINGERPRINT
+    protocol_version: int = protocol.PROTOCOL_VERSION  # what identity claims (frames keep the real one)
     robot_id: int = 3
     accepted: int = 1
     answer_hello: bool = True
@@ -104,6 +105,7 @@ class ScriptedRobot:
             ok = int(msg.fingerprint == s.fingerprint and s.accepted)
             self.handshake_done = bool(ok)
             return self.frame(protocol.Identity(robot_id=s.robot_id, fw_major=1, fw_minor=2, fw_patch=3,
+                                                protocol_version=s.protocol_version,
                                                 fingerprint=s.fingerprint, accepted=ok))
         if isinstance(msg, protocol.Setpoint):
             self.setpoints.append((seq, msg.left, msg.right))

@@ -40,6 +40,19 @@ def test_fingerprint_mismatch_names_both_fingerprints_and_says_reflash(peers, cl
     link.close()
 
 
+def test_identity_claiming_another_protocol_version_is_refused_naming_both(peers, clock):
+    # the fingerprint matches, but the firmware says it was built for another protocol version
+    peer = peers(protocol_version=protocol.PROTOCOL_VERSION + 1)
+    link = RobotLink(peer.url, "odd", clock=clock, settings=FAST)
+    with pytest.raises(FingerprintMismatch) as info:
+        link.connect(step=breathe, timeout_s=1e9)
+    text = str(info.value)
+    assert f"v{protocol.PROTOCOL_VERSION + 1} " in text and f"v{protocol.PROTOCOL_VERSION} " in text
+    assert link.state == LinkState.FAILED
+    assert peer.setpoints == []  # nothing moved
+    link.close()
+
+
 def test_a_robot_that_refuses_the_session_is_reported_not_retried(peers, clock):
     peer = peers(accepted=0)
     changes = []
@@ -133,6 +146,7 @@ def test_an_unknown_config_verdict_is_a_rejection_naming_the_field(clock):
     link.open()
     link.poll()
     link.port.write(protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
+                                                      protocol_version=protocol.PROTOCOL_VERSION,
                                                       fingerprint=protocol.FINGERPRINT, accepted=1)))
     link.poll()
     link.request_config(config_from_robot())

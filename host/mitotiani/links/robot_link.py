@@ -461,11 +461,12 @@ class RobotLink:
         if self.state != LinkState.HANDSHAKING:
             return  # the answer to a retried hello
         self.robot_fingerprint = int(ident.fingerprint)
-        if self.robot_fingerprint != self.fingerprint:
+        if self.robot_fingerprint != self.fingerprint or ident.protocol_version != protocol.PROTOCOL_VERSION:
             err = FingerprintMismatch(
                 f"robot {self.name} at {self.url} (robot id {ident.robot_id}, firmware "
-                f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}) speaks protocol schema "
-                f"{_hex(self.robot_fingerprint)} but this host speaks {_hex(self.fingerprint)}: "
+                f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}) speaks protocol "
+                f"v{ident.protocol_version} schema {_hex(self.robot_fingerprint)} but this host speaks "
+                f"v{protocol.PROTOCOL_VERSION} schema {_hex(self.fingerprint)}: "
                 f"reflash the robot with firmware built from this version (mitotiani flash)",
                 self.fingerprint, self.robot_fingerprint)
             self._fail(str(err), err, retry=False)
