@@ -20,7 +20,6 @@ Budgets: tick <= 2,000 cycles, total load <= 5 %, flash <= 8 KB, static RAM <= 5
 """
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass
 
@@ -42,26 +41,18 @@ def verdict(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
 
-def wheel_edges(angles: list[float], speeds: tuple[float, float], t0: int, t1: int,
-                rad_per_count: float, counts: list[int]) -> np.ndarray:
-    """Quadrature edges of both wheels turning at constant speeds from t0 to t1 (us)."""
-    from mitotiani_sim.plant import EDGE_DTYPE, GRAY
-    rows = []
-    for wheel, w in enumerate(speeds):
-        start = angles[wheel]
-        angles[wheel] += w * (t1 - t0) * 1e-6
-        c0, c1 = math.floor(start / rad_per_count), math.floor(angles[wheel] / rad_per_count)
-        step = 1 if c1 > c0 else -1
-        for c in range(c0, c1, step):
-            boundary = (c + 1 if step > 0 else c) * rad_per_count
-            counts[wheel] += step
-            rows.append((int(t0 + (boundary - start) / w * 1e6), wheel, int(GRAY[counts[wheel] % 4])))
-    rows.sort()
-    out = np.zeros(len(rows), dtype=EDGE_DTYPE)
-    if rows:
-        arr = np.array(rows, dtype=np.int64)
-        out["t_us"], out["wheel"], out["ab"] = arr[:, 0], arr[:, 1], arr[:, 2]
-    return out
+def wheel_edges(angles: np.ndarray, speeds: tuple[float, float], t0: int, t1: int) -> np.ndarray:
+    """Quadrature edges of both wheels turning at constant speeds (rad/s) from t0 to t1 (us);
+    `angles` (wheel radians) carry each wheel's position from call to call."""
+    from mitotiani_sim.plant import edges_between
+    encoder = load_robot().encoder
+    start = angles.copy()
+    angles += np.asarray(speeds) * ((t1 - t0) * 1e-6)
+    # the simulator's encoder works on motor-shaft angles: constant speed is linear in time,
+    # so one sample interval spanning the whole step interpolates the edge times exactly
+    shaft = np.stack([start, angles]) * encoder.gear_ratio
+    edges, _ = edges_between(shaft, t0, t1 - t0, encoder.counts_per_motor_rev)
+    return edges
 
 
 @dataclass(frozen=True)
@@ -89,16 +80,16 @@ def run(elf, speeds: tuple[float, float], drive: bool) -> ImageRun:
         # Bytes sent while the MCU is still starting up are lost (as on a real board, where
         # the host retries its hello): let it boot first.
         t = 50_000
-        robot.advance(t, wheel_edges([0.0, 0.0], (0.0, 0.0), 0, t, rad_per_count, [0, 0]))
+        robot.advance(t, wheel_edges(np.zeros(2), (0.0, 0.0), 0, t))
         if drive:
             robot.uart_write(proto.encode(proto.Hello(fingerprint=proto.FINGERPRINT)))
         tick0, isr0, cyc0 = robot.tick_cycles(), robot.interrupt_cycles(), robot.core_state()[2]
-        angles, counts = [0.5 * rad_per_count] * 2, [0, 0]
+        angles = np.full(2, 0.5 * rad_per_count)  # half a count in: no edge right at the start
         for k in range(int(SECONDS * 50)):  # 20 ms steps, setpoints at 50 Hz
             if drive:
                 robot.uart_write(proto.encode(proto.Setpoint(left=speeds[0], right=speeds[1]), k % 256))
             t1 = t + 20_000
-            robot.advance(t1, wheel_edges(angles, speeds, t, t1, rad_per_count, counts))
+            robot.advance(t1, wheel_edges(angles, speeds, t, t1))
             robot.uart_read()
             t = t1
         tick1, isr1, cyc1 = robot.tick_cycles(), robot.interrupt_cycles(), robot.core_state()[2]

@@ -3,11 +3,13 @@ handshake, motion gating, closed loop on a simple wheel model, hostile bytes."""
 import math
 
 import mitotiani.protocol as proto
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from mitotiani.robot import load_robot
+from mitotiani_sim.plant import edges_between
 
-from sil_robot import GRAY, SilRobot
+from sil_robot import SilRobot
 
 
 @pytest.fixture
@@ -62,22 +64,18 @@ def test_reset_needs_a_new_handshake(robot, sil_lib):
     assert robot.outputs() == (0.0, 0.0)
 
 
-def _wheel_edges(robot, angles, speeds, t0, t1):
+def _wheel_edges(angles, speeds, t0, t1):
     """Encoder edges of two wheels turning at constant `speeds` (rad/s) from t0 to t1
-    (us); `angles` (rad) carry each wheel's position from call to call."""
-    rad_per_count = load_robot().encoder.rad_per_count
-    edges = []
-    for wheel, w in enumerate(speeds):
-        start = angles[wheel]
-        angles[wheel] += w * (t1 - t0) * 1e-6
-        c0, c1 = math.floor(start / rad_per_count), math.floor(angles[wheel] / rad_per_count)
-        step = 1 if c1 > c0 else -1
-        for c in range(c0, c1, step):
-            boundary = (c + 1 if step > 0 else c) * rad_per_count
-            robot.position[wheel] += step
-            t = t0 + (boundary - start) / w * 1e6
-            edges.append((int(t), wheel, GRAY[robot.position[wheel] % 4]))
-    return sorted(edges)
+    (us), as (t_us, wheel, ab) tuples; `angles` (wheel radians) carry each wheel's position
+    from call to call."""
+    encoder = load_robot().encoder
+    start = angles.copy()
+    angles += np.asarray(speeds) * ((t1 - t0) * 1e-6)
+    # the simulator's encoder works on motor-shaft angles; at constant speed one sample
+    # interval over the whole step interpolates the edge times exactly
+    edges, _ = edges_between(np.stack([start, angles]) * encoder.gear_ratio, t0, t1 - t0,
+                             encoder.counts_per_motor_rev)
+    return edges[["t_us", "wheel", "ab"]].tolist()
 
 
 def test_closed_loop_reaches_the_setpoint_on_a_modelled_wheel(robot):
@@ -86,7 +84,7 @@ def test_closed_loop_reaches_the_setpoint_on_a_modelled_wheel(robot):
     robot.handshake()
     kff = load_robot().pid.kff
     speed = [0.0, 0.0]
-    angles = [0.5e-3, 0.5e-3]
+    angles = np.full(2, 0.5e-3)
     target = (6.0, -3.0)
     for k in range(150):  # 1.5 s in 10 ms steps, setpoints at 50 Hz
         if k % 2 == 0:
@@ -95,7 +93,7 @@ def test_closed_loop_reaches_the_setpoint_on_a_modelled_wheel(robot):
         for i in range(2):
             speed[i] += 0.010 / 0.05 * (duty[i] / kff - 0.5 * math.copysign(1, speed[i] or 1) - speed[i])
         t0 = robot.t_us
-        robot.advance(10_000, _wheel_edges(robot, angles, speed, t0, t0 + 10_000))
+        robot.advance(10_000, _wheel_edges(angles, speed, t0, t0 + 10_000))
     assert speed[0] == pytest.approx(target[0], abs=0.15)
     assert speed[1] == pytest.approx(target[1], abs=0.15)
     tel = [f for f in robot.read_frames() if isinstance(f, proto.Telemetry)]
