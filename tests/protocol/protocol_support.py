@@ -103,3 +103,41 @@ def close(got, want, spec: P.FieldSpec) -> bool:
         return math.isnan(got)
     return got == want
 
+
+
+# ----------------------------------------------------------------------------- stream damage
+
+MUTATIONS = ("flip", "set", "insert", "delete", "truncate", "duplicate")
+
+
+def mutate(stream: bytes, ops) -> bytes:
+    """`stream` damaged by each (kind, pos, val) in turn, as a noisy link would: pos is taken
+    modulo the current length (so any integer lands in the stream), val is a byte, a bit
+    index (flip) or a run length (duplicate)."""
+    b = bytearray(stream)
+    for kind, pos, val in ops:
+        if not b:
+            break
+        i = pos % len(b)
+        if kind == "flip":
+            b[i] ^= 1 << (val % 8)
+        elif kind == "set":
+            b[i] = val
+        elif kind == "insert":
+            b.insert(i, val)
+        elif kind == "delete":
+            del b[i]
+        elif kind == "truncate":
+            del b[i:]
+        elif kind == "duplicate":  # repeat up to 49 bytes before i, as a retransmitted run
+            b[i:i] = b[max(0, i - val % 50):i]
+        else:
+            raise ValueError(f"unknown stream mutation {kind!r}: use one of {', '.join(MUTATIONS)}")
+    return bytes(b)
+
+
+def mutations_of(kinds, *, max_pos: int, max_size: int, min_size: int = 0) -> st.SearchStrategy:
+    """Lists of (kind, pos, val) for `mutate`, with kinds drawn from `kinds`."""
+    assert set(kinds) <= set(MUTATIONS), kinds
+    return st.lists(st.tuples(st.sampled_from(list(kinds)), st.integers(0, max_pos), st.integers(0, 255)),
+                    min_size=min_size, max_size=max_size)

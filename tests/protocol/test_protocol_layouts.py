@@ -8,7 +8,8 @@ from __future__ import annotations
 from hypothesis import given, settings, strategies as st
 
 from mitotiani import protocol as P
-from protocol_support import SIZES, field_values, python_verdicts, reference, reference_verdicts
+from protocol_support import (SIZES, field_values, mutate, mutations_of, python_verdicts, reference,
+                              reference_verdicts)
 
 ROBOT_TO_HOST = [P.Telemetry, P.Pong, P.Identity, P.ConfigReply]
 
@@ -34,25 +35,7 @@ def one_type_stream(cls) -> st.SearchStrategy:
         lambda fs: b"".join(P.encode(m, s) for m, s in fs))
 
 
-def _corrupt(stream: bytes, ops) -> bytes:
-    b = bytearray(stream)
-    for kind, pos, val in ops:
-        if not b:
-            break
-        i = pos % len(b)
-        if kind == "flip":
-            b[i] ^= 1 << (val % 8)
-        elif kind == "set":
-            b[i] = val
-        elif kind == "insert":
-            b.insert(i, val)
-        else:
-            del b[i]
-    return bytes(b)
-
-
-corruptions = st.lists(st.tuples(st.sampled_from(["flip", "set", "insert", "delete"]),
-                                 st.integers(0, 5000), st.integers(0, 255)), max_size=5)
+corruptions = mutations_of(["flip", "set", "insert", "delete"], max_pos=5000, max_size=5)
 
 
 def assert_like_reference(stream: bytes, cuts=()) -> None:
@@ -71,13 +54,13 @@ def assert_like_reference(stream: bytes, cuts=()) -> None:
 @given(st.sampled_from(ROBOT_TO_HOST + [P.Setpoint, P.Config]).flatmap(one_type_stream),
        corruptions, st.lists(st.integers(0, 1500), max_size=6))
 def test_frames_of_one_type_with_moving_zeros_decode_as_the_reference_says(stream, ops, cuts):
-    assert_like_reference(_corrupt(stream, ops), cuts)
+    assert_like_reference(mutate(stream, ops), cuts)
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.one_of([frames_of(c) for c in ROBOT_TO_HOST]), min_size=2, max_size=30), corruptions)
 def test_a_robot_stream_of_mixed_types_decodes_as_the_reference_says(sent, ops):
-    assert_like_reference(_corrupt(b"".join(P.encode(m, s) for m, s in sent), ops))
+    assert_like_reference(mutate(b"".join(P.encode(m, s) for m, s in sent), ops))
 
 
 def _reframe(frame: bytes, *, version: int | None = None, msg_id: int | None = None) -> bytes:

@@ -7,7 +7,7 @@ import random
 
 from hypothesis import given, settings, strategies as st
 
-from protocol_support import SIZES, frames, python_verdicts, reference, reference_verdicts
+from protocol_support import SIZES, frames, mutate, mutations_of, python_verdicts, reference, reference_verdicts
 from mitotiani import protocol as P
 
 
@@ -27,27 +27,8 @@ def _rewire(got) -> list[bytes]:
     return out
 
 
-def _mutate(stream: bytes, ops) -> bytes:
-    b = bytearray(stream)
-    for kind, pos, val in ops:
-        if not b:
-            break
-        i = pos % len(b)
-        if kind == "flip":
-            b[i] ^= 1 << (val % 8)
-        elif kind == "insert":
-            b.insert(i, val)
-        elif kind == "delete":
-            del b[i]
-        elif kind == "truncate":
-            del b[i:]
-        elif kind == "duplicate":
-            b[i:i] = b[max(0, i - val % 50):i]
-    return bytes(b)
-
-
-mutations = st.lists(st.tuples(st.sampled_from(["flip", "insert", "delete", "truncate", "duplicate"]),
-                               st.integers(0, 10_000), st.integers(0, 255)), min_size=1, max_size=6)
+mutations = mutations_of(["flip", "insert", "delete", "truncate", "duplicate"], max_pos=10_000,
+                         min_size=1, max_size=6)
 streams = st.one_of(
     st.binary(max_size=400),
     st.lists(st.sampled_from([0, 1, 2, 0xFF, 0x10, 0x03]), max_size=300).map(bytes),
@@ -74,7 +55,7 @@ def test_matches_the_reference_decoder_verdict_by_verdict(stream, cuts):
 @settings(max_examples=300, deadline=None)
 @given(st.lists(frames, min_size=1, max_size=8), mutations)
 def test_mutated_frames_never_crash_and_never_invent_frames(sent, ops):
-    stream = _mutate(b"".join(P.encode(m, s) for m, s in sent), ops)
+    stream = mutate(b"".join(P.encode(m, s) for m, s in sent), ops)
     dec = P.StreamDecoder()
     got = dec.feed(stream)
     sent_wires = set(_wires(sent))
