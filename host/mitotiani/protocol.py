@@ -15,7 +15,9 @@ import collections
 import dataclasses
 import enum
 import operator
+import os
 import struct
+import warnings
 from typing import ClassVar, NamedTuple, Union
 
 PROTOCOL_VERSION = 1
@@ -639,11 +641,14 @@ def decode_frame(cobs_bytes) -> Frame:
     raise FrameError(result, f"{detail}; frame {seg[:16].hex()}{'...' if len(seg) > 16 else ''}")
 
 
-class StreamDecoder:
+class PythonStreamDecoder:
     """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
     MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
     and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
+    feed(data) returns the valid frames completed; rejected ones are counted in `.rejected`
+    (a dict Reject -> count), valid ones in `.frames_ok`; reset() forgets a partial frame.
 
+    This is the pure-Python decoder; StreamDecoder is the compiled one when it is built.
     Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
     counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
     length and checks a new frame against them with a few integer operations instead of
@@ -923,6 +928,30 @@ _DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 10), 3: (_frame_setpoint
     4: (_frame_stop, 0), 5: (_frame_config, 23), 6: (_frame_config_reply, 2),
     7: (_frame_telemetry, 39), 8: (_frame_ping, 4), 9: (_frame_pong, 8)}
 
+
+def _compiled_decoder():
+    """The compiled StreamDecoder (mitotiani._protocol_ext, the firmware's C++ decoder built at
+    install from its generated wrapper) when it is there, built from this schema and not
+    switched off with MITOTIANI_PURE_PYTHON=1; else None."""
+    if os.environ.get("MITOTIANI_PURE_PYTHON", "") not in ("", "0"):
+        return None
+    try:
+        from . import _protocol_ext as ext
+    except ImportError:  # not built (no C++ compiler at install), or this file run standalone
+        return None
+    if ext.FINGERPRINT != FINGERPRINT:
+        warnings.warn(f"mitotiani._protocol_ext was built from schema 0x{ext.FINGERPRINT:08X}, this module "
+                      f"is 0x{FINGERPRINT:08X}: rebuild it (pip install -e .); using the pure-Python decoder",
+                      RuntimeWarning, stacklevel=2)
+        return None
+    ext.bind(Frame, MESSAGE_BY_ID, tuple(Reject), _STATUS_CACHE, _STATUS_VALUE, _CONFIG_RESULT_BY_VALUE)
+    return ext.StreamDecoder
+
+
+CompiledStreamDecoder = _compiled_decoder()  # None when not available
+StreamDecoder = CompiledStreamDecoder or PythonStreamDecoder
+DECODER = "compiled" if CompiledStreamDecoder else "python"  # which one StreamDecoder is
+
 __all__ = [
     "PROTOCOL_VERSION",
     "FINGERPRINT",
@@ -942,6 +971,9 @@ __all__ = [
     "MESSAGE_BY_ID",
     "MESSAGE_BY_NAME",
     "StreamDecoder",
+    "PythonStreamDecoder",
+    "CompiledStreamDecoder",
+    "DECODER",
     "encode",
     "decode_frame",
     "crc16",

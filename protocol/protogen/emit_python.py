@@ -26,7 +26,9 @@ import collections
 import dataclasses
 import enum
 import operator
+import os
 import struct
+import warnings
 from typing import ClassVar, NamedTuple, Union
 
 PROTOCOL_VERSION = {ver}
@@ -374,11 +376,10 @@ def decode_frame(cobs_bytes) -> Frame:
     raise FrameError(result, f"{detail}; frame {seg[:16].hex()}{'...' if len(seg) > 16 else ''}")
 
 
-class StreamDecoder:
-    """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
-    MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
-    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
+class PythonStreamDecoder:
+    """@DECODER_DOC@
 
+    This is the pure-Python decoder; StreamDecoder is the compiled one when it is built.
     Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
     counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
     length and checks a new frame against them with a few integer operations instead of
@@ -597,6 +598,40 @@ def _emit_codecs(schema: Schema) -> list[str]:
     return out
 
 
+# The decoders' shared description (PythonStreamDecoder and the compiled StreamDecoder).
+DECODER_DOC = """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
+    MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
+    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
+    feed(data) returns the valid frames completed; rejected ones are counted in `.rejected`
+    (a dict Reject -> count), valid ones in `.frames_ok`; reset() forgets a partial frame."""
+
+_CHOOSE_DECODER = '''
+
+def _compiled_decoder():
+    """The compiled StreamDecoder (mitotiani._protocol_ext, the firmware's C++ decoder built at
+    install from its generated wrapper) when it is there, built from this schema and not
+    switched off with MITOTIANI_PURE_PYTHON=1; else None."""
+    if os.environ.get("MITOTIANI_PURE_PYTHON", "") not in ("", "0"):
+        return None
+    try:
+        from . import _protocol_ext as ext
+    except ImportError:  # not built (no C++ compiler at install), or this file run standalone
+        return None
+    if ext.FINGERPRINT != FINGERPRINT:
+        warnings.warn(f"mitotiani._protocol_ext was built from schema 0x{ext.FINGERPRINT:08X}, this module "
+                      f"is 0x{FINGERPRINT:08X}: rebuild it (pip install -e .); using the pure-Python decoder",
+                      RuntimeWarning, stacklevel=2)
+        return None
+    ext.bind(Frame, MESSAGE_BY_ID, tuple(Reject), @BIND_ARGS@)
+    return ext.StreamDecoder
+
+
+CompiledStreamDecoder = _compiled_decoder()  # None when not available
+StreamDecoder = CompiledStreamDecoder or PythonStreamDecoder
+DECODER = "compiled" if CompiledStreamDecoder else "python"  # which one StreamDecoder is
+'''
+
+
 def emit_python(schema: Schema) -> str:
     head = _HEAD.format(fp=schema.fingerprint, ver=schema.protocol_version,
                         max_payload=schema.max_payload_size, max_frame=schema.max_frame_size,
@@ -611,7 +646,7 @@ def emit_python(schema: Schema) -> str:
               f"MESSAGES = ({names},)",
               "MESSAGE_BY_ID = {m.MSG_ID: m for m in MESSAGES}",
               "MESSAGE_BY_NAME = {m.NAME: m for m in MESSAGES}"]
-    lines.append(_HELPERS.rstrip("\n"))
+    lines.append(_HELPERS.replace("@DECODER_DOC@", DECODER_DOC).rstrip("\n"))
     lines += _emit_codecs(schema)
     lines += ["", ""]
     lines += _call_lines("_ENCODERS = {", [f"{m.class_name}: _encode_{m.name}" for m in schema.messages], "}", "    ")
@@ -621,10 +656,14 @@ def emit_python(schema: Schema) -> str:
     exports = (["PROTOCOL_VERSION", "FINGERPRINT", "HEADER_SIZE", "CRC_SIZE", "MAX_PAYLOAD_SIZE",
                 "MAX_FRAME_SIZE", "MAX_ENCODED_SIZE", "MAX_WIRE_SIZE", "Reject", "EncodeError",
                 "FrameError", "FieldSpec", "Frame", "Message", "MESSAGES", "MESSAGE_BY_ID",
-                "MESSAGE_BY_NAME", "StreamDecoder", "encode", "decode_frame", "crc16",
+                "MESSAGE_BY_NAME", "StreamDecoder", "PythonStreamDecoder", "CompiledStreamDecoder",
+                "DECODER", "encode", "decode_frame", "crc16",
                 "cobs_encode", "cobs_decode"]
                + [f.class_name for f in schema.flags.values()]
                + [e.class_name for e in schema.enums.values()]
                + [m.class_name for m in schema.messages])
+    bind_args = [f"_{fs.name.upper()}_CACHE, _{fs.name.upper()}_VALUE" for fs in schema.flags.values()]
+    bind_args += [f"_{es.name.upper()}_BY_VALUE" for es in schema.enums.values()]
+    lines.append(_CHOOSE_DECODER.replace("@BIND_ARGS@", ", ".join(bind_args)).rstrip("\n"))
     lines += ["", "__all__ = ["] + [f'    "{e}",' for e in exports] + ["]", ""]
     return "\n".join(lines)

@@ -33,12 +33,17 @@ def test_round_trip_within_half_a_step(cls, data, seq):
     assert P.encode(frame.msg, seq) == wire
 
 
+@pytest.mark.usefixtures("each_stream_decoder")
 @settings(max_examples=100, deadline=None)
 @given(st.lists(frames, max_size=20))
 def test_stream_of_frames_decodes_in_order(sent):
-    stream = b"".join(P.encode(m, s) for m, s in sent)
-    got = P.StreamDecoder().feed(stream)
+    wires = [P.encode(m, s) for m, s in sent]
+    got = P.StreamDecoder().feed(b"".join(wires))
     assert [(f.seq, type(f.msg)) for f in got] == [(s, type(m)) for m, s in sent]
+    # the same values, of the same types, as one frame decoded alone
+    alone = [P.decode_frame(w[:-1]) for w in wires]
+    assert got == alone
+    assert [[type(v) for v in f.msg] for f in got] == [[type(v) for v in f.msg] for f in alone]
 
 
 def _scalar_fields():
