@@ -196,3 +196,16 @@ def test_mitotiani_pure_python_switches_the_compiled_decoder_off():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, "MITOTIANI_PURE_PYTHON": "1"}).stdout.split()
     assert out == ["python", "PythonStreamDecoder"]
+
+
+@pytest.mark.parametrize("compiler", ["g++", "clang++-14"])
+def test_the_generated_wrapper_compiles_without_warnings(compiler):
+    import shutil
+    import sysconfig
+
+    if shutil.which(compiler) is None:
+        pytest.skip(f"{compiler} not installed")
+    cmd = [compiler, "-std=c++14", "-Wall", "-Wextra", "-Werror", "-Wshadow", "-fsyntax-only",
+           f"-I{sysconfig.get_paths()['include']}", f"-I{HEADER_DIR}", str(ROOT / "host" / "mitotiani" / "_protocol_ext.cpp")]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
