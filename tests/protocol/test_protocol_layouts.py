@@ -8,8 +8,8 @@ from __future__ import annotations
 from hypothesis import given, settings, strategies as st
 
 from mitotiani import protocol as P
-from protocol_support import (SIZES, field_values, mutate, mutations_of, python_verdicts, reference,
-                              reference_verdicts)
+from protocol_support import (SIZES, PythonDecoder, field_values, mutate, mutations_of, python_verdicts,
+                              reference, reference_verdicts)
 
 ROBOT_TO_HOST = [P.Telemetry, P.Pong, P.Identity, P.ConfigReply]
 
@@ -104,7 +104,7 @@ def test_a_learnt_layout_lets_through_no_other_version_id_length_or_bad_crc():
 
 
 def test_layouts_stay_bounded_whatever_arrives():
-    dec = P.StreamDecoder()
+    dec = PythonDecoder()  # the layouts are its own state
     for k in range(3000):
         dec.feed(P.encode(P.Telemetry(k * 7919 % 2**32, k - 1500, 1500 - k, (k % 64 - 32) / 2, 0.0, 0.0, 0.0,
                                       P.Status(k % 512), k % 256, k % 3, 0, 0, 0, 0, 0, 0, 0), k % 256))

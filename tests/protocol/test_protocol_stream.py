@@ -7,7 +7,8 @@ import random
 
 from hypothesis import given, settings, strategies as st
 
-from protocol_support import SIZES, frames, mutate, mutations_of, python_verdicts, reference, reference_verdicts
+from protocol_support import (SIZES, PythonDecoder, frames, mutate, mutations_of, python_verdicts, reference,
+                              reference_verdicts)
 from mitotiani import protocol as P
 
 
@@ -78,18 +79,20 @@ def test_resynchronises_after_garbage(garbage, sent):
 @given(st.lists(st.binary(min_size=1, max_size=3000).map(lambda b: b.replace(b"\0", b"\x01")), max_size=10),
        frames)
 def test_buffer_stays_bounded_and_overlong_frame_is_one_bad_length(chunks, sent):
-    dec = P.StreamDecoder()
     total = sum(len(c) for c in chunks)
-    for chunk in chunks:
-        assert dec.feed(chunk) == []
-        assert len(dec._tail) <= P.MAX_ENCODED_SIZE  # what the decoder keeps between calls
-    got = dec.feed(b"\0" + P.encode(sent[0], sent[1]))
-    assert _rewire(got) == _wires([sent])
-    # the garbage is one long frame ended by that 0x00: too long -> one BAD_LENGTH, else at
-    # most one other reject
-    if total > P.MAX_ENCODED_SIZE:
-        assert dec.rejected[P.Reject.BAD_LENGTH] == 1
-    assert sum(dec.rejected.values()) == (1 if total else 0)
+    for decoder in dict.fromkeys([P.StreamDecoder, PythonDecoder]):  # public one, and the Python one
+        dec = decoder()
+        for chunk in chunks:
+            assert dec.feed(chunk) == []
+            if decoder is PythonDecoder:
+                assert len(dec._tail) <= P.MAX_ENCODED_SIZE  # what it keeps between calls
+        got = dec.feed(b"\0" + P.encode(sent[0], sent[1]))
+        assert _rewire(got) == _wires([sent])
+        # the garbage is one long frame ended by that 0x00: too long -> one BAD_LENGTH, else
+        # at most one other reject
+        if total > P.MAX_ENCODED_SIZE:
+            assert dec.rejected[P.Reject.BAD_LENGTH] == 1
+        assert sum(dec.rejected.values()) == (1 if total else 0)
 
 
 def test_single_bit_to_three_bit_errors_in_a_frame_are_always_detected():
