@@ -29,7 +29,7 @@ SIZES = {m.MSG_ID: m.PAYLOAD_SIZE for m in P.MESSAGES}
 # The pure-Python decoder, whose private state (learnt zero layouts, the tail kept between
 # calls) the bound tests inspect: StreamDecoder itself until a compiled decoder takes that
 # public name and the Python one becomes PythonStreamDecoder.
-PythonDecoder = getattr(P, "PythonStreamDecoder", P.StreamDecoder)
+PythonDecoder = P.PythonStreamDecoder  # the pure-Python decoder, whichever StreamDecoder is
 
 
 def load_vectors() -> dict:

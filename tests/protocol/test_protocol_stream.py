@@ -1,15 +1,18 @@
-"""The Python stream decoder on hostile input: never raises, never yields a frame that was
+"""The stream decoders on hostile input (every test runs on both, see conftest.py): never raises, never yields a frame that was
 not sent beyond what CRC-16 allows, resynchronises, stays bounded, ignores chunking, and
 agrees verdict by verdict with the generator's reference decoder."""
 from __future__ import annotations
 
 import random
 
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from protocol_support import (SIZES, PythonDecoder, frames, mutate, mutations_of, python_verdicts, reference,
                               reference_verdicts)
 from mitotiani import protocol as P
+
+pytestmark = pytest.mark.usefixtures("each_stream_decoder")
 
 
 def _wires(sent) -> list[bytes]:
