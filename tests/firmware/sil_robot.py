@@ -32,10 +32,6 @@ def load(path: Path) -> ctypes.CDLL:
     return lib
 
 
-# Forward is A leading B: 00 -> 01 -> 11 -> 10.
-GRAY = (0b00, 0b01, 0b11, 0b10)
-
-
 class SilRobot:
     def __init__(self, lib: ctypes.CDLL, robot_id: int = 0):
         self.lib = lib
@@ -43,7 +39,6 @@ class SilRobot:
         assert self.h
         self.t_us = 0
         self.decoder = proto.StreamDecoder()
-        self.position = [0, 0]  # encoder counts per wheel, as the simulated wheel turns
 
     def close(self) -> None:
         if self.h:
