@@ -24,6 +24,7 @@ def test_handshake_replies_with_identity_and_fingerprint(world):
     assert ident.accepted == 1
     assert ident.robot_id == ROBOT_ID
     assert ident.fingerprint == P.FINGERPRINT
+    assert ident.protocol_version == P.PROTOCOL_VERSION
     tel = host.messages(P.Telemetry)
     assert tel and tel[-1].status & P.Status.HANDSHAKE_DONE
 
