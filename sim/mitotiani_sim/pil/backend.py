@@ -2,21 +2,24 @@
 harness library (harness.c), behind the same FirmwareBackend interface as `sil`.
 
 The world drives it exactly like the SIL library: encoder edges in, signed duties and
-UART bytes out. The harness paces received bytes at the firmware's own baud setting and
-counts control ticks with a probe on the image's tick functions (symbols.py)."""
+UART bytes out. The harness paces received bytes at the firmware's own baud setting,
+counts control ticks with a probe on the image's tick functions (symbols.py) and puts a
+battery voltage on the ADC pin of the board's divider (set_battery_mv)."""
 from __future__ import annotations
 
 import ctypes
+import math
+import numbers
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from mitotiani.robot import RobotDescription
+from mitotiani.robot import RobotDescription, load_robot
 from mitotiani_sim.backends.ctypes_backend import COMMON_SIGNATURES, AbiMismatch, CtypesBackend, load_library
 
-from .build import build_harness
+from .build import BatteryDivider, build_harness, read_battery_divider
 from .symbols import TickProbe, tick_probe
 
 ABI_VERSION = 1
@@ -82,7 +85,9 @@ SIGNATURES = {
                                   ctypes.POINTER(ctypes.c_uint64)]),
     "peek": (ctypes.c_uint8, [ctypes.c_void_p, ctypes.c_uint16]),
     "tx_dropped": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "set_battery_mv": (None, [ctypes.c_void_p, ctypes.c_uint32]),
 }
+_U32_MAX = 0xFFFF_FFFF
 
 
 def _load(path: Path) -> ctypes.CDLL:
@@ -109,7 +114,9 @@ class PilBackend(CtypesBackend):
                  baud: int | None = None, harness: str | os.PathLike | None = None,
                  robot: RobotDescription | None = None):
         """With no `elf` the project's image is built for `baud`, else for the baud of the
-        robot description `robot` (the world passes its own), else the firmware's default."""
+        robot description `robot` (the world passes its own), else the firmware's default.
+        The battery starts at the description's nominal `motor.battery_v` (the reference
+        robot's without one)."""
         if not 0 <= int(robot_id) <= 254:
             # EEPROM byte 0 holds the id and 0xFF means "erased" to the firmware.
             raise ValueError(f"robot id must be 0..254 for the AVR image (EEPROM 0xFF means erased), got {robot_id!r}")
@@ -128,6 +135,9 @@ class PilBackend(CtypesBackend):
         self._bind(handle)
         self.probe: TickProbe | None = tick_probe(str(self.elf))
         self._set_probe()
+        # The divider the harness was built with: board.h, the firmware's own source.
+        self.battery_divider: BatteryDivider = read_battery_divider()
+        self.set_battery_mv(round((robot or load_robot()).motor.battery_v * 1000))
 
     def _set_probe(self) -> None:
         if self.probe is not None:
@@ -148,6 +158,27 @@ class PilBackend(CtypesBackend):
     def reset(self) -> None:
         super().reset()
         self._set_probe()
+
+    # ---- what only an emulator has: an ADC ----------------------------------------------
+    def set_battery_mv(self, mv: float) -> None:
+        """The battery pack's voltage in mV, before the board's divider (board.h). The MCU
+        samples it at the next conversion it starts: the firmware reads one conversion per
+        telemetry frame and reports the previous one, so the change shows from the second
+        frame on. Above the divider's full scale the reading saturates at the ADC's top
+        code. Kept across resets. The SIL backend has no ADC (its telemetry says 0, "not
+        measured") and no such method. Call it between advances (or holding the world's
+        lock), as for every other call on a backend."""
+        if isinstance(mv, bool) or not isinstance(mv, numbers.Real) or not math.isfinite(mv) \
+                or not 0 <= mv <= _U32_MAX:
+            raise ValueError(f"battery voltage must be a finite number of millivolts in 0..{_U32_MAX}, "
+                             f"got {mv!r} (e.g. 7400 for a 2S pack at 7.4 V)")
+        self._battery_mv = int(round(mv))
+        self._lib.mt_pil_set_battery_mv(self._h, self._battery_mv)
+
+    @property
+    def battery_mv(self) -> int:
+        """The battery voltage (mV) the emulated board is given now."""
+        return self._battery_mv
 
     # ---- what only an emulator can tell ----------------------------------------------
     def tick_cycles(self) -> TickCycles:

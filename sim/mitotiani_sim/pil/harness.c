@@ -20,14 +20,20 @@
  *
  * Interrupts: each vector entry is timed to its RETI, per vector (mt_pil_isr_stats_get).
  *
+ * Battery: the board's divider (MT_BATTERY_*, -D flags from board.h as well) puts a
+ * fraction of the pack voltage on the battery's ADC pin; AVcc, the firmware's reference,
+ * is MT_BATTERY_VREF_MV. The pin is sampled when a conversion starts (on_adc_start()).
+ *
  * Where simavr 1.6 differs from the datasheet, the fix sits next to its cause:
- * complete_timer1_modes(), attach() (strict level interrupts), drive_pin() (pull-ups).
+ * complete_timer1_modes(), attach() (strict level interrupts), drive_pin() (pull-ups),
+ * on_adc_start() (sample and hold, 1024-step transfer function).
  */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include <avr_adc.h>
 #include <avr_eeprom.h>
 #include <avr_extint.h>
 #include <avr_ioport.h>
@@ -56,8 +62,13 @@ enum {
 };
 
 #if !defined(MT_ENC_LEFT_A_PORT) || !defined(MT_ENC_RIGHT_B_BIT) || !defined(MT_PWM_LEFT_OCR) || \
-    !defined(MT_DIR_RIGHT_BIT)
-#error "build through mitotiani_sim.pil.build: it passes the firmware's pin map as -D flags"
+    !defined(MT_DIR_RIGHT_BIT) || !defined(MT_BATTERY_ADC) || !defined(MT_BATTERY_R_TOP_OHM) || \
+    !defined(MT_BATTERY_R_BOTTOM_OHM) || !defined(MT_BATTERY_VREF_MV)
+#error "build through mitotiani_sim.pil.build: it passes the firmware's pin map and divider as -D flags"
+#endif
+#define ADC_TOP 1023u /* 10-bit converter */
+#if MT_BATTERY_VREF_MV < ADC_TOP
+#error "on_adc_start() needs a reference of at least 1023 mV (one millivolt below one ADC step)"
 #endif
 
 typedef struct {
@@ -113,6 +124,9 @@ typedef struct mt_pil {
   uint64_t isr_start_cycle;
   mt_pil_isr_stats isr[N_VECTORS];
   uint64_t isr_cycles_in_ticks;
+  /* battery: pack voltage (written by the host thread, read when a conversion starts) */
+  uint32_t battery_mv;
+  avr_irq_t* battery_irq;
 } mt_pil;
 
 static void no_sleep(avr_t* avr, avr_cycle_count_t how_long) {
@@ -177,6 +191,12 @@ static void complete_timer1_modes(avr_t* avr) {
 static void attach(mt_pil* p) {
   avr_t* avr = p->avr;
   avr->sleep = no_sleep;
+  /* The board's 5 V rail feeds VCC and AVcc; AREF is only a capacitor on a Nano, so
+   * it stays 0 (simavr warns if the firmware ever selects it). */
+  avr->vcc = avr->avcc = MT_BATTERY_VREF_MV;
+  /* No conversion has run since power-up: the ADC data register reads 0, as on the MCU
+   * (simavr computes ADCL at read time from the last value raised on the pin). */
+  avr_raise_irq(p->battery_irq, 0);
   /* simavr's "strict" low-level INT0/INT1 starts a poll on every cycle when a pin goes
    * low in the reset mode (ISC = 00, level) and keeps polling while it stays low, even
    * after the firmware selects "any change": a 5x slower emulation with encoders
@@ -192,6 +212,29 @@ static void attach(mt_pil* p) {
   uint8_t id = p->robot_id;
   avr_eeprom_desc_t ee = {.ee = &id, .offset = 0, .size = 1};
   avr_ioctl(avr, AVR_IOCTL_EEPROM_SET, &ee);
+}
+
+/* A conversion starts (simavr raises ADC_IRQ_OUT_TRIGGER when ADSC is set): put the
+ * battery's divided voltage on its pin now. Two simavr 1.6 gaps are closed here:
+ * - it computes ADCL when ADCL is read, from the pin's value at that moment; the MCU
+ *   holds the value sampled at the start of the conversion (datasheet: 1.5 ADC clocks
+ *   in), which is what the firmware's "one conversion late" reading relies on;
+ * - it scales by 1023/Vref where the datasheet has ADC = Vin * 1024 / Vref: so the
+ *   harness converts itself (truncating, saturating at 0x3FF) and raises the smallest
+ *   millivolt value that simavr's formula maps to that code. */
+static uint32_t battery_code(uint32_t battery_mv) {
+  const uint64_t code = (uint64_t)battery_mv * MT_BATTERY_R_BOTTOM_OHM * (ADC_TOP + 1u) /
+                        ((uint64_t)(MT_BATTERY_R_TOP_OHM + MT_BATTERY_R_BOTTOM_OHM) * MT_BATTERY_VREF_MV);
+  return code > ADC_TOP ? ADC_TOP : (uint32_t)code;
+}
+
+static void on_adc_start(struct avr_irq_t* irq, uint32_t value, void* param) {
+  (void)irq;
+  (void)value; /* the mux: the battery pin carries its voltage whichever channel is read */
+  mt_pil* p = (mt_pil*)param;
+  const uint32_t code = battery_code(__atomic_load_n(&p->battery_mv, __ATOMIC_RELAXED));
+  const uint32_t pin_mv = (code * MT_BATTERY_VREF_MV + ADC_TOP - 1u) / ADC_TOP; /* ceil */
+  avr_raise_irq(p->battery_irq, pin_mv);
 }
 
 /* The encoder drives the pin: declared to simavr as an external level, or the
@@ -276,6 +319,8 @@ MT_PIL_API mt_pil* mt_pil_create(const char* elf_path, uint8_t robot_id) {
       p->enc_irq[w][ch] = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(ports[w][ch]), bits[w][ch]);
     }
   }
+  p->battery_irq = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + MT_BATTERY_ADC);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_OUT_TRIGGER), on_adc_start, p);
   p->uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
                           on_uart_output, p);
@@ -509,6 +554,12 @@ MT_PIL_API int mt_pil_core_state(const mt_pil* p, uint32_t* pc, uint64_t* cycles
 /* One byte of data space (RAM or I/O), for tests that look inside the MCU. */
 MT_PIL_API uint8_t mt_pil_peek(const mt_pil* p, uint16_t addr) {
   return addr <= p->avr->ramend ? p->avr->data[addr] : 0;
+}
+
+/* The battery pack's voltage (mV) before the board's divider; the MCU sees it at the
+ * next conversion it starts. It survives resets: the pack stays connected. */
+MT_PIL_API void mt_pil_set_battery_mv(mt_pil* p, uint32_t battery_mv) {
+  __atomic_store_n(&p->battery_mv, battery_mv, __ATOMIC_RELAXED);
 }
 
 MT_PIL_API uint32_t mt_pil_tx_dropped(const mt_pil* p) { return p->tx_dropped; }
