@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
 from hypothesis import HealthCheck, example, given, settings
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 
 from mitotiani import protocol as P
 from mitotiani_sim.pil.build import read_battery_divider
+from mitotiani_sim.pil.pins import PinMapError
 from mitotiani_sim.world import World
 
 from .host import FRAME_S, Host
@@ -156,3 +158,33 @@ def test_bad_battery_voltages_are_refused_by_name(session, bad):
     with pytest.raises(ValueError, match="battery voltage must be a finite number of millivolts"):
         world.backends[0].set_battery_mv(bad)
     assert world.backends[0].battery_mv == before
+
+
+# ---- the divider comes from board.h, the firmware's single source ----------------------
+
+@settings(max_examples=30, deadline=None)
+@given(channel=st.integers(0, 7), r_top=st.integers(0, 10 ** 7), r_bottom=st.integers(1, 10 ** 7),
+       vref=st.integers(1100, 5500), suffix=st.sampled_from(["", "u", "UL", "ul"]))
+def test_board_header_divider_round_trips(tmp_path_factory, channel, r_top, r_bottom, vref, suffix):
+    header = tmp_path_factory.mktemp("board") / "board.h"
+    header.write_text(f"#define MT_BATTERY_ADC {channel}\n#define MT_BATTERY_R_TOP_OHM {r_top}{suffix}\n"
+                      f"#define MT_BATTERY_R_BOTTOM_OHM    {r_bottom}{suffix} // comment\n"
+                      f"#define MT_BATTERY_VREF_MV {vref}{suffix}\n")
+    d = read_battery_divider(header)
+    assert (d.adc_channel, d.r_top_ohm, d.r_bottom_ohm, d.vref_mv) == (channel, r_top, r_bottom, vref)
+    assert d.pin_mv(FULL_SCALE_MV) == pytest.approx(FULL_SCALE_MV * r_bottom / (r_top + r_bottom))
+
+
+@pytest.mark.parametrize("text, named", [
+    ("#define MT_BATTERY_ADC 7\n#define MT_BATTERY_R_BOTTOM_OHM 4700\n#define MT_BATTERY_VREF_MV 5000\n",
+     "MT_BATTERY_R_TOP_OHM"),
+    ("#define MT_BATTERY_ADC 9\n#define MT_BATTERY_R_TOP_OHM 1\n#define MT_BATTERY_R_BOTTOM_OHM 1\n"
+     "#define MT_BATTERY_VREF_MV 5000\n", "ADC0..ADC7"),
+    ("#define MT_BATTERY_ADC 7\n#define MT_BATTERY_R_TOP_OHM 1\n#define MT_BATTERY_R_BOTTOM_OHM 0\n"
+     "#define MT_BATTERY_VREF_MV 5000\n", "MT_BATTERY_R_BOTTOM_OHM > 0"),
+])
+def test_board_header_without_a_usable_divider_is_refused_by_name(tmp_path, text, named):
+    header = tmp_path / "board.h"
+    header.write_text(text)
+    with pytest.raises(PinMapError, match=re.escape(named)):
+        read_battery_divider(header)
