@@ -649,6 +649,7 @@ class PythonStreamDecoder:
     (a dict Reject -> count), valid ones in `.frames_ok`; reset() forgets a partial frame.
 
     This is the pure-Python decoder; StreamDecoder is the compiled one when it is built.
+
     Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
     counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
     length and checks a new frame against them with a few integer operations instead of

@@ -313,20 +313,20 @@ PyModuleDef module_def = {PyModuleDef_HEAD_INIT, "_protocol_ext",
                           "The compiled stream decoder of mitotiani.protocol (generated).", -1, module_methods,
                           nullptr, nullptr, nullptr, nullptr};
 
-}}  // namespace
+}  // namespace
 
-PyMODINIT_FUNC PyInit__protocol_ext(void) {{
+PyMODINIT_FUNC PyInit__protocol_ext(void) {
   PyObject* m = PyModule_Create(&module_def);
   if (m == nullptr) return nullptr;
   PyObject* type = PyType_FromSpec(&decoder_spec);
   if (type == nullptr || PyModule_AddObject(m, "StreamDecoder", type) < 0 ||
-      PyModule_AddObject(m, "FINGERPRINT", PyLong_FromUnsignedLong(0x{fp:08X}UL)) < 0 ||
-      PyModule_AddIntConstant(m, "PROTOCOL_VERSION", {ver}) < 0) {{
+      PyModule_AddObject(m, "FINGERPRINT", PyLong_FromUnsignedLong(0x@FINGERPRINT@UL)) < 0 ||
+      PyModule_AddIntConstant(m, "PROTOCOL_VERSION", @VERSION@) < 0) {
     Py_DECREF(m);
     return nullptr;
-  }}
+  }
   return m;
-}}
+}
 """
 
 
@@ -418,7 +418,6 @@ def emit_pyext(schema: Schema, decoder_doc: str) -> str:
     out += [f"    {{{m.id}, {len(m.fields)}}},  // {m.name}" for m in schema.messages]
     out += ["};", "", f"const char kDecoderDoc[] = {_c_string(decoder_doc)};", ""]
     out += _bind(schema)
-    tail = _TAIL.replace("{{", "\x00").replace("}}", "\x01")
-    tail = tail.replace("{fp:08X}", f"{schema.fingerprint:08X}").replace("{ver}", str(schema.protocol_version))
-    out.append(tail.replace("\x00", "{").replace("\x01", "}").rstrip("\n"))
+    tail = _TAIL.replace("@FINGERPRINT@", f"{schema.fingerprint:08X}")
+    out.append(tail.replace("@VERSION@", str(schema.protocol_version)).rstrip("\n"))
     return "\n".join(out) + "\n"

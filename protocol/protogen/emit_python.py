@@ -380,6 +380,7 @@ class PythonStreamDecoder:
     """@DECODER_DOC@
 
     This is the pure-Python decoder; StreamDecoder is the compiled one when it is built.
+
     Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
     counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
     length and checks a new frame against them with a few integer operations instead of

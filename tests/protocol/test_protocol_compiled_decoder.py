@@ -14,14 +14,12 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from mitotiani import protocol as P
-from protocol_decoders import compiled_decoder_or_skip
+from protocol_decoders import PURE_PYTHON, compiled_decoder_or_skip
 from protocol_support import HEADER_DIR, MUTATIONS, ROOT, frames, mutate, mutations_of
-
-PURE = os.environ.get("MITOTIANI_PURE_PYTHON", "") not in ("", "0")
 
 
 def test_the_compiled_decoder_is_built_and_is_the_default():
-    if PURE:
+    if PURE_PYTHON:
         assert P.StreamDecoder is P.PythonStreamDecoder and P.DECODER == "python"
         return
     compiled = compiled_decoder_or_skip()
