@@ -25,8 +25,8 @@ from mitotiani.runner.checks import check_config
 from mitotiani.runner.config import parse_config, read_toml
 from mitotiani.runner.experiment import Experiment
 from mitotiani.runner.log import RunLog
-from mitotiani.runner.simulated import open_sim_session
 from mitotiani.runner.starts import random_starts
+from mitotiani_sim.session import open_sim_session
 
 
 def paper(pose_mode: str, seconds: float) -> dict:

@@ -12,9 +12,9 @@ from mitotiani.runner.checks import check_config
 from mitotiani.runner.config import ExperimentConfig, parse_config, read_toml
 from mitotiani.runner.experiment import Experiment, RunResult
 from mitotiani.runner.log import RunLog, RunData, read_run
-from mitotiani.runner.simulated import open_sim_session
 from mitotiani.runner.starts import random_starts
 from mitotiani.runner.suite import run_meta
+from mitotiani_sim.session import open_sim_session
 
 PAPER, _, _ = read_toml(None)
 

@@ -14,8 +14,8 @@ from mitotiani.robot import load_robot
 from mitotiani.runner.checks import check_config
 from mitotiani.runner.config import ConfigError, parse_config, read_toml
 from mitotiani.runner.latency import ForwardPredictor
-from mitotiani.runner.simulated import open_sim_session
 from mitotiani.runner.starts import random_starts
+from mitotiani_sim.session import open_sim_session
 
 from simcases import run_recorded
 

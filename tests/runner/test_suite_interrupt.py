@@ -9,8 +9,8 @@ import pytest
 
 from mitotiani.runner.config import parse_config
 from mitotiani.runner.log import read_run
-from mitotiani.runner.simulated import open_sim_session
 from mitotiani.runner.suite import run_suite
+from mitotiani_sim.session import open_sim_session
 
 from simcases import PAPER
 

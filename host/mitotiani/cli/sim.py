@@ -52,7 +52,7 @@ def apply_overrides(data: dict, args) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.checks import check_config
-    from mitotiani.runner.simulated import open_sim_session
+    from mitotiani_sim.session import open_sim_session
     try:
         data, source, base = read_toml(args.config)
         cfg = parse_config(apply_overrides(data, args), source, base)

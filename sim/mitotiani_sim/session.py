@@ -4,10 +4,16 @@ links behind sim:// ports) and its camera, driven in lockstep by the frame sourc
 Each `read()` advances the world by one camera period, then returns either a rendered
 frame (the host's real localizer finds the markers in it) or, in fast pose mode, the true
 poses with Gaussian noise. Both show the world as it was `camera.latency_s` earlier and
-carry that capture time, as a real camera's frame reaches the host after its exposure. Faults of the config are applied here: an occluded marker is
-covered in the frame (or its pose withheld), a link drop is an outage of that robot's radio.
+carry that capture time, as a real camera's frame reaches the host after its exposure.
+Faults of the config are applied here: an occluded marker is covered in the frame (or its
+pose withheld), a link drop is an outage of that robot's radio.
+
+The host reaches it through the simulator's entry point (`mitotiani_sim.plugin`), never by
+importing it.
 """
 from __future__ import annotations
+
+from collections import deque
 
 import cv2
 import numpy as np
@@ -16,9 +22,10 @@ from mitotiani.links.fleet import LinkManager
 from mitotiani.runner.config import ConfigError, ExperimentConfig
 from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
-from collections import deque
-
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
+from mitotiani_sim.camera import CameraModel, Occluder, Renderer
+from mitotiani_sim.link import LinkConfig
+from mitotiani_sim.world import World
 
 # After the last setpoint (Ctrl-C or the end), let the stops reach the robots.
 SETTLE_S = 0.3
@@ -28,15 +35,7 @@ CONNECT_STEP_S = 0.01
 _HEADING_NOISE_PER_M = 1.0
 
 
-def _world_classes():
-    # Imported late: the simulator is only needed for simulated runs.
-    from mitotiani_sim.camera import CameraModel, Occluder, Renderer
-    from mitotiani_sim.link import LinkConfig
-    from mitotiani_sim.world import World
-    return World, LinkConfig, CameraModel, Renderer, Occluder
-
-
-def _link_configs(run: ExperimentConfig, LinkConfig) -> list:
+def _link_configs(run: ExperimentConfig) -> list[LinkConfig]:
     out = []
     for i, r in enumerate(run.robots):
         outages = tuple((f.t0, f.t1) for f in run.simulation.faults
@@ -51,9 +50,8 @@ class _SimSource:
     frame exposed one latency earlier. Fast mode returns (capture time, poses, delivery
     time); rendered mode a Frame with both times."""
 
-    def __init__(self, run: ExperimentConfig, world, renderer, occluder_cls):
+    def __init__(self, run: ExperimentConfig, world: World, renderer: Renderer | None):
         self.run, self.world, self.renderer = run, world, renderer
-        self.occluder_cls = occluder_cls
         self.period = 1.0 / run.camera.fps
         # On the world's whole-µs clock, so that captures and deliveries never drift apart.
         self._period_us = int(round(self.period * 1e6))
@@ -112,7 +110,7 @@ class _SimSource:
     def _cover(self, pose: np.ndarray):
         half = self.run.robots[0].description.geometry.body_radius_m * 1.5
         x, y = pose[:2]
-        return self.occluder_cls.world_rect(x - half, y - half, x + half, y + half, z=0.5)
+        return Occluder.world_rect(x - half, y - half, x + half, y + half, z=0.5)
 
 
 def _fast_observe(stamp, poses):
@@ -120,14 +118,13 @@ def _fast_observe(stamp, poses):
 
 
 def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
-    World, LinkConfig, CameraModel, Renderer, Occluder = _world_classes()
     descs = {r.description for r in run.robots}
     if len(descs) > 1:
         raise ConfigError("robots", "the simulator runs one robot description for all "
                           "robots; give every robot the same description", run.source)
     robot = run.robots[0].description
     try:
-        links_cfg = _link_configs(run, LinkConfig)
+        links_cfg = _link_configs(run)
     except ValueError as exc:
         raise ConfigError("simulation.link", str(exc), run.source) from exc
     try:
@@ -153,7 +150,7 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
             project = projector(mapping)
         else:
             observe = _fast_observe
-        source = _SimSource(run, world, renderer, Occluder)
+        source = _SimSource(run, world, renderer)
         step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731
         links = LinkManager(run.robots, clock=world.now)
         links.connect_all(step=step)
