@@ -3,7 +3,8 @@
 Each sub-command lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (called with the parsed
 arguments; its return value is the exit code). Modules are found by name, so adding a
-command is adding a file.
+command is adding a file. Commands that need the simulator load it when they run
+(`mitotiani.simulator`), never while the parser is built.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import sys
 
 import mitotiani.cli as _cli_pkg
 from mitotiani import __version__
+from mitotiani.simulator import SimulatorUnavailable
 
 
 class CommandError(Exception):
@@ -41,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except CommandError as exc:
+    except (CommandError, SimulatorUnavailable) as exc:
         print(f"mitotiani {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

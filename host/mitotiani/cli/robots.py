@@ -60,12 +60,14 @@ def _simulated_world(entries):
     if bad:
         raise CommandError(f"--simulate needs sim:// ports; robot(s) {bad} have real ones")
     from mitotiani.firmware.build import FirmwareBuildError
-    from mitotiani_sim.world import World
+    from mitotiani.simulator import load_simulator
+    simulator = load_simulator()
     names = [e.port[len("sim://"):].strip("/") for e in entries]
     ids = [(e.marker_id if e.marker_id is not None else i) % 256 for i, e in enumerate(entries)]
     poses = [[0.3 * i, 0.0, 0.0] for i in range(len(entries))]  # apart: nothing collides
     try:
-        return World(poses, robot=entries[0].description, names=names, robot_ids=ids)
+        return simulator.serve_ports(robot=entries[0].description, names=names, robot_ids=ids,
+                                     poses=poses)
     except (FirmwareBuildError, ValueError) as exc:
         raise CommandError(f"cannot start the simulated world: {exc}") from exc
 

@@ -52,18 +52,19 @@ def apply_overrides(data: dict, args) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.checks import check_config
-    from mitotiani_sim.session import open_sim_session
+    from mitotiani.simulator import load_simulator
     try:
         data, source, base = read_toml(args.config)
         cfg = parse_config(apply_overrides(data, args), source, base)
         check_config(cfg, simulated=True)
     except ConfigError as exc:
         raise CommandError(str(exc)) from exc
+    simulator = load_simulator()
     config_text = args.config.read_text() if args.config else _bundled_text()
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    return run_and_report(cfg, open_sim_session, args.out, quiet=args.quiet, config_text=config_text)
+    return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet, config_text=config_text)
 
 
 def _bundled_text() -> str:
