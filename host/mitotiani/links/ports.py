@@ -10,15 +10,8 @@ from serial.urlhandler import protocol_socket
 
 from mitotiani.links.errors import PortOpenError
 
-# The simulator registers sim:// through pyserial's protocol handler search path.
-_SIM_HANDLER_PACKAGE = "mitotiani_sim.urlhandler"
 # A stalled radio must not hold the control loop for long; a timeout counts as a drop.
 WRITE_TIMEOUT_S = 0.2
-
-
-def _register_sim_handler() -> None:
-    if _SIM_HANDLER_PACKAGE not in serial.protocol_handler_packages:
-        serial.protocol_handler_packages.append(_SIM_HANDLER_PACKAGE)
 
 
 def _hint(url: str, err: int | None) -> str:
@@ -48,11 +41,11 @@ def _errno_of(exc: BaseException) -> int | None:
 def open_port(url: str, baud: int, timeout_s: float | None) -> serial.SerialBase:
     """Open ``url`` at ``baud``; ``timeout_s`` = 0 gives non-blocking reads.
 
-    Raises PortOpenError naming the URL and the likely cause.
+    Raises PortOpenError naming the URL and the likely cause. `sim://` opens only once a
+    simulator is running in this process: the simulator registers that handler itself.
     """
     if not isinstance(url, str) or not url.strip():
         raise PortOpenError(f"empty port URL {url!r}: give e.g. /dev/rfcomm0, COM5 or socket://127.0.0.1:7001")
-    _register_sim_handler()
     try:
         return serial.serial_for_url(url, baudrate=baud, timeout=timeout_s, write_timeout=WRITE_TIMEOUT_S)
     except (serial.SerialException, OSError, ValueError) as exc:
