@@ -5,7 +5,8 @@
 // [CRC-16/CCITT-FALSE of all that, little-endian]; on the wire COBS(frame) then 0x00.
 // Byte layouts: protocol/README.md. The host side is host/mitotiani/protocol.py.
 //
-// API, namespace mitotiani::proto (header-only; no heap, STL, exceptions or virtuals):
+// API, namespace mitotiani::proto (header-only; no heap, STL, exceptions or virtuals;
+// the schema-independent part is firmware/core/protocol_runtime.h, included below):
 //   kProtocolVersion, kFingerprint, kMaxPayloadSize, kMaxFrameSize,
 //   kMaxEncodedSize (longest COBS frame, no delimiter), kMaxWireSize (with it)
 //   struct <Message> { fields; enum { kId, kPayloadSize }; }  fixed-point and f32 fields are
@@ -38,40 +39,18 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "../core/protocol_runtime.h"  // CRC, COBS, Verdict, Frame, the stream decoder
+
 namespace mitotiani {
 namespace proto {
 
-static_assert(sizeof(float) == 4, "the wire carries IEEE-754 binary32 floats");
-
 constexpr uint8_t kProtocolVersion = 1;
 constexpr uint32_t kFingerprint = 0x513EEA68UL;
-constexpr size_t kHeaderSize = 3;
-constexpr size_t kCrcSize = 2;
 constexpr size_t kMaxPayloadSize = 39;
 constexpr size_t kMaxFrameSize = 44;
 constexpr size_t kMaxEncodedSize = 45;
 constexpr size_t kMaxWireSize = 46;
 static_assert(kMaxFrameSize <= 253, "frames are encoded as a single COBS block");
-
-// Outcome of one delimiter; reject numbers equal Python's protocol.Reject.
-enum class Verdict : uint8_t {
-  kNone = 0,        // no frame ended (or an empty one: 0x00 0x00)
-  kBadCobs = 1,     // not valid COBS
-  kBadLength = 2,   // too long, shorter than header + CRC, or wrong size for its id
-  kBadCrc = 3,      // corrupted in transit
-  kUnknownId = 4,   // no message has this id
-  kBadVersion = 5,  // another protocol version
-  kFrame = 6,       // a valid frame: see StreamDecoder::frame()
-};
-
-// A valid frame; payload points into the decoder's buffer.
-struct Frame {
-  uint8_t flags;
-  uint8_t id;
-  uint8_t seq;
-  uint8_t payload_size;
-  const uint8_t* payload;
-};
 
 // ---------------------------------------------------------------- flags and enums
 
@@ -229,210 +208,34 @@ using Ping = proto::Ping;
 using Pong = proto::Pong;
 }  // namespace raw
 
-// ---------------------------------------------------------------- CRC and COBS
-
-// CRC-16/CCITT-FALSE, table-free (crc16("123456789") == 0x29B1).
-inline uint16_t crc16(const uint8_t* p, size_t n, uint16_t crc = 0xFFFF) {
-  while (n--) {
-    uint8_t x = static_cast<uint8_t>((crc >> 8) ^ *p++);
-    x = static_cast<uint8_t>(x ^ (x >> 4));
-    crc = static_cast<uint16_t>((crc << 8) ^ (static_cast<uint16_t>(x) << 12) ^
-                                (static_cast<uint16_t>(x) << 5) ^ x);
-  }
-  return crc;
-}
-
-// COBS-encodes in[0..n) into out (no delimiter); returns the encoded length, 0 if cap is short.
-inline size_t cobs_encode(const uint8_t* in, size_t n, uint8_t* out, size_t cap) {
-  size_t code_at = 0, w = 1;
-  uint8_t code = 1;
-  bool owed = true;  // a closing code byte, unless the input ended on a full 254-byte run
-  if (cap == 0) return 0;
-  for (size_t r = 0; r < n; ++r) {
-    owed = true;
-    if (in[r] == 0) {
-      out[code_at] = code;
-      code = 1;
-      code_at = w++;
-      if (w > cap) return 0;
-      continue;
-    }
-    if (w >= cap) return 0;
-    out[w++] = in[r];
-    if (++code == 0xFF) {
-      out[code_at] = code;
-      code = 1;
-      owed = false;
-      if (r + 1 < n) {
-        code_at = w++;
-        if (w > cap) return 0;
-      }
-    }
-  }
-  if (owed) out[code_at] = code;
-  return w;
-}
-
-// Decodes one COBS frame (without its 0x00) in place; false if it is not valid COBS.
-inline bool cobs_decode_in_place(uint8_t* buf, size_t n, size_t* out_len) {
-  size_t r = 0, w = 0;
-  while (r < n) {
-    const uint8_t code = buf[r];
-    if (code == 0 || code > n - r) return false;
-    ++r;
-    for (uint8_t i = 1; i < code; ++i) {
-      if (buf[r] == 0) return false;
-      buf[w++] = buf[r++];
-    }
-    if (code != 0xFF && r < n) buf[w++] = 0;
-  }
-  *out_len = w;
-  return true;
-}
-
-namespace detail {
-
-inline void put16(uint8_t* p, uint16_t v) {
-  p[0] = static_cast<uint8_t>(v);
-  p[1] = static_cast<uint8_t>(v >> 8);
-}
-inline void put32(uint8_t* p, uint32_t v) {
-  put16(p, static_cast<uint16_t>(v));
-  put16(p + 2, static_cast<uint16_t>(v >> 16));
-}
-inline void putf(uint8_t* p, float v) {
-  uint32_t u;
-  __builtin_memcpy(&u, &v, 4);
-  put32(p, u);
-}
-inline uint16_t get16(const uint8_t* p) {
-  return static_cast<uint16_t>(p[0] | (static_cast<uint16_t>(p[1]) << 8));
-}
-inline uint32_t get32(const uint8_t* p) {
-  return get16(p) | (static_cast<uint32_t>(get16(p + 2)) << 16);
-}
-inline float getf(const uint8_t* p) {
-  const uint32_t u = get32(p);
-  float v;
-  __builtin_memcpy(&v, &u, 4);
-  return v;
-}
-// Where the machine is little-endian and an integer-only struct has no padding (the AVR:
-// alignment 1), its bytes ARE the payload: encode and decode are one copy, a fraction of
-// the byte-wise code (which stays for every other machine).
-constexpr bool kLittleEndian = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
-template <class M>
-constexpr bool is_wire_image() {
-  return kLittleEndian && sizeof(M) == static_cast<size_t>(M::kPayloadSize);
-}
-
-// A key that orders IEEE-754 bit patterns as the floats they encode, -0 as +0; a NaN falls
-// outside every range [key(lo), key(hi)] of finite bounds. Range checks on raw f32 fields
-// compare keys, so they need no float library.
-constexpr uint32_t f32_key(uint32_t bits) {
-  return bits == 0x80000000UL ? 0x80000000UL : ((bits & 0x80000000UL) ? ~bits : (bits | 0x80000000UL));
-}
-// Half away from zero, as the Python encoder rounds.
-inline int32_t round_fixed(float x) {
-  return x >= 0.0f ? static_cast<int32_t>(x + 0.5f) : -static_cast<int32_t>(0.5f - x);
-}
-
-// The frame was written at out[1..]: add header and CRC, COBS-stuff it in place (one block,
-// since frames are < 254 bytes) and append the delimiter.
-inline size_t finish(uint8_t id, uint8_t seq, size_t payload_size, uint8_t* out) {
-  out[1] = static_cast<uint8_t>(kProtocolVersion << 4);
-  out[2] = id;
-  out[3] = seq;
-  const size_t body = kHeaderSize + payload_size;
-  put16(out + 1 + body, crc16(out + 1, body));
-  const size_t frame = body + kCrcSize;
-  size_t code_at = 0;
-  for (size_t i = 1; i <= frame; ++i) {
-    if (out[i] == 0) {
-      out[code_at] = static_cast<uint8_t>(i - code_at);
-      code_at = i;
-    }
-  }
-  out[code_at] = static_cast<uint8_t>(frame + 1 - code_at);
-  out[frame + 1] = 0;
-  return frame + 2;
-}
-
-}  // namespace detail
-
 // ---------------------------------------------------------------- decoding
 
-// Payload size of a message id, -1 when no message has it.
-inline int payload_size_of(uint8_t id) {
-  switch (id) {
-    case 1: return 4;  // hello
-    case 2: return 10;  // identity
-    case 3: return 4;  // setpoint
-    case 4: return 0;  // stop
-    case 5: return 23;  // config
-    case 6: return 2;  // config_reply
-    case 7: return 39;  // telemetry
-    case 8: return 4;  // ping
-    case 9: return 8;  // pong
-    default: return -1;
+// What the schema-independent decoder (protocol_runtime.h) needs to know of this schema.
+struct Schema {
+  static constexpr uint8_t kVersion = kProtocolVersion;
+  static constexpr size_t kMaxEncodedSize = proto::kMaxEncodedSize;
+  // Payload size of a message id, -1 when no message has it.
+  static int payload_size_of(uint8_t id) {
+    switch (id) {
+      case 1: return 4;  // hello
+      case 2: return 10;  // identity
+      case 3: return 4;  // setpoint
+      case 4: return 0;  // stop
+      case 5: return 23;  // config
+      case 6: return 2;  // config_reply
+      case 7: return 39;  // telemetry
+      case 8: return 4;  // ping
+      case 9: return 8;  // pong
+      default: return -1;
+    }
   }
-}
+};
+
+using StreamDecoder = BasicStreamDecoder<Schema>;
 
 inline Verdict decode_frame_in_place(uint8_t* buf, size_t n, Frame* f) {
-  if (n > kMaxEncodedSize) return Verdict::kBadLength;
-  size_t m = 0;
-  if (!cobs_decode_in_place(buf, n, &m)) return Verdict::kBadCobs;
-  if (m < kHeaderSize + kCrcSize) return Verdict::kBadLength;
-  const size_t body = m - kCrcSize;
-  if (crc16(buf, body) != detail::get16(buf + body)) return Verdict::kBadCrc;
-  if ((buf[0] >> 4) != kProtocolVersion) return Verdict::kBadVersion;
-  const int size = payload_size_of(buf[1]);
-  if (size < 0) return Verdict::kUnknownId;
-  if (static_cast<size_t>(size) != body - kHeaderSize) return Verdict::kBadLength;
-  f->flags = static_cast<uint8_t>(buf[0] & 0x0F);
-  f->id = buf[1];
-  f->seq = buf[2];
-  f->payload_size = static_cast<uint8_t>(size);
-  f->payload = buf + kHeaderSize;
-  return Verdict::kFrame;
+  return decode_frame_with<Schema>(buf, n, f);
 }
-
-class StreamDecoder {
- public:
-  constexpr StreamDecoder() : buf_(), len_(0), overflow_(false), frame_() {}
-
-  Verdict feed(uint8_t byte) {
-    if (byte != 0) {
-      if (len_ < kMaxEncodedSize) {
-        buf_[len_++] = byte;
-      } else {
-        overflow_ = true;  // keep dropping until the delimiter
-      }
-      return Verdict::kNone;
-    }
-    const uint8_t n = len_;
-    const bool overflow = overflow_;
-    len_ = 0;
-    overflow_ = false;
-    if (overflow) return Verdict::kBadLength;
-    if (n == 0) return Verdict::kNone;
-    return decode_frame_in_place(buf_, n, &frame_);
-  }
-
-  const Frame& frame() const { return frame_; }
-
-  // Forget a partly received frame.
-  void reset() {
-    len_ = 0;
-    overflow_ = false;
-  }
-
- private:
-  uint8_t buf_[kMaxEncodedSize];
-  uint8_t len_;
-  bool overflow_;
-  Frame frame_;
-};
 
 // ---------------------------------------------------------------- per message
 
@@ -449,7 +252,7 @@ inline size_t encode(const Hello& m, uint8_t seq, uint8_t* out, size_t cap) {
   } else {
     detail::put32(p + 0, static_cast<uint32_t>(m.fingerprint));
   }
-  return detail::finish(Hello::kId, seq, Hello::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Hello::kId, seq, Hello::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Hello* m) {
@@ -484,7 +287,7 @@ inline size_t encode(const Identity& m, uint8_t seq, uint8_t* out, size_t cap) {
     detail::put32(p + 5, static_cast<uint32_t>(m.fingerprint));
     p[9] = static_cast<uint8_t>(m.accepted);
   }
-  return detail::finish(Identity::kId, seq, Identity::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Identity::kId, seq, Identity::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Identity* m) {
@@ -516,7 +319,7 @@ inline size_t encode(const Setpoint& m, uint8_t seq, uint8_t* out, size_t cap) {
   uint8_t* p = out + 1 + kHeaderSize;
   detail::put16(p + 0, static_cast<uint16_t>(detail::round_fixed(m.left * 1000.0f)));
   detail::put16(p + 2, static_cast<uint16_t>(detail::round_fixed(m.right * 1000.0f)));
-  return detail::finish(Setpoint::kId, seq, Setpoint::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Setpoint::kId, seq, Setpoint::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Setpoint* m) {
@@ -533,7 +336,7 @@ inline int first_bad_field(const Stop& /*m*/) {
 
 inline size_t encode(const Stop& /*m*/, uint8_t seq, uint8_t* out, size_t cap) {
   if (cap < Stop::kPayloadSize + 7u) return 0;
-  return detail::finish(Stop::kId, seq, Stop::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Stop::kId, seq, Stop::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Stop* /*m*/) {
@@ -565,7 +368,7 @@ inline size_t encode(const Config& m, uint8_t seq, uint8_t* out, size_t cap) {
   detail::put16(p + 18, static_cast<uint16_t>(detail::round_fixed(m.max_wheel_accel * 10.0f)));
   detail::put16(p + 20, static_cast<uint16_t>(m.watchdog_ms));
   p[22] = static_cast<uint8_t>(m.telemetry_hz);
-  return detail::finish(Config::kId, seq, Config::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Config::kId, seq, Config::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Config* m) {
@@ -597,7 +400,7 @@ inline size_t encode(const ConfigReply& m, uint8_t seq, uint8_t* out, size_t cap
     p[0] = static_cast<uint8_t>(m.result);
     p[1] = static_cast<uint8_t>(m.field_index);
   }
-  return detail::finish(ConfigReply::kId, seq, ConfigReply::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, ConfigReply::kId, seq, ConfigReply::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, ConfigReply* m) {
@@ -642,7 +445,7 @@ inline size_t encode(const Telemetry& m, uint8_t seq, uint8_t* out, size_t cap) 
   detail::put16(p + 33, static_cast<uint16_t>(m.loop_overruns));
   detail::put16(p + 35, static_cast<uint16_t>(m.battery_mv));
   detail::put16(p + 37, static_cast<uint16_t>(m.stack_free));
-  return detail::finish(Telemetry::kId, seq, Telemetry::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Telemetry::kId, seq, Telemetry::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Telemetry* m) {
@@ -681,7 +484,7 @@ inline size_t encode(const Ping& m, uint8_t seq, uint8_t* out, size_t cap) {
   } else {
     detail::put32(p + 0, static_cast<uint32_t>(m.token));
   }
-  return detail::finish(Ping::kId, seq, Ping::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Ping::kId, seq, Ping::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Ping* m) {
@@ -709,7 +512,7 @@ inline size_t encode(const Pong& m, uint8_t seq, uint8_t* out, size_t cap) {
     detail::put32(p + 0, static_cast<uint32_t>(m.token));
     detail::put32(p + 4, static_cast<uint32_t>(m.uptime_ms));
   }
-  return detail::finish(Pong::kId, seq, Pong::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, Pong::kId, seq, Pong::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, Pong* m) {
@@ -742,7 +545,7 @@ inline size_t encode(const raw::Setpoint& m, uint8_t seq, uint8_t* out, size_t c
     detail::put16(p + 0, static_cast<uint16_t>(m.left));
     detail::put16(p + 2, static_cast<uint16_t>(m.right));
   }
-  return detail::finish(raw::Setpoint::kId, seq, raw::Setpoint::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, raw::Setpoint::kId, seq, raw::Setpoint::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, raw::Setpoint* m) {
@@ -785,7 +588,7 @@ inline size_t encode(const raw::Config& m, uint8_t seq, uint8_t* out, size_t cap
     detail::put16(p + 20, static_cast<uint16_t>(m.watchdog_ms));
     p[22] = static_cast<uint8_t>(m.telemetry_hz);
   }
-  return detail::finish(raw::Config::kId, seq, raw::Config::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, raw::Config::kId, seq, raw::Config::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, raw::Config* m) {
@@ -840,7 +643,7 @@ inline size_t encode(const raw::Telemetry& m, uint8_t seq, uint8_t* out, size_t 
     detail::put16(p + 35, static_cast<uint16_t>(m.battery_mv));
     detail::put16(p + 37, static_cast<uint16_t>(m.stack_free));
   }
-  return detail::finish(raw::Telemetry::kId, seq, raw::Telemetry::kPayloadSize, out);
+  return detail::finish(kProtocolVersion, raw::Telemetry::kId, seq, raw::Telemetry::kPayloadSize, out);
 }
 
 inline bool decode(const Frame& f, raw::Telemetry* m) {

@@ -1,8 +1,10 @@
-"""Write firmware/generated/mitotiani_protocol.h from the schema.
+"""Write firmware/generated/mitotiani_protocol.h from the schema: the per-message part.
 
-The header targets an ATmega328P first: header-only, no heap, no STL, no exceptions, no
-virtual functions, no tables (CRC and COBS are computed bit/byte-wise), frames encoded in
-place in the caller's buffer. It also compiles warning-free as C++14 with host g++/clang++.
+What does not depend on the schema (CRC, COBS, Verdict, Frame, the stream decoder, the
+fixed-point rounding) is the hand-written firmware/core/protocol_runtime.h, which the
+generated header includes. The header targets an ATmega328P first: header-only, no heap, no
+STL, no exceptions, no virtual functions, frames encoded in place in the caller's buffer. It
+also compiles warning-free as C++14 with host g++/clang++.
 """
 from __future__ import annotations
 
@@ -22,7 +24,8 @@ _TOP = """\
 // [CRC-16/CCITT-FALSE of all that, little-endian]; on the wire COBS(frame) then 0x00.
 // Byte layouts: protocol/README.md. The host side is host/mitotiani/protocol.py.
 //
-// API, namespace mitotiani::proto (header-only; no heap, STL, exceptions or virtuals):
+// API, namespace mitotiani::proto (header-only; no heap, STL, exceptions or virtuals;
+// the schema-independent part is firmware/core/protocol_runtime.h, included below):
 //   kProtocolVersion, kFingerprint, kMaxPayloadSize, kMaxFrameSize,
 //   kMaxEncodedSize (longest COBS frame, no delimiter), kMaxWireSize (with it)
 //   struct <Message> {{ fields; enum {{ kId, kPayloadSize }}; }}  fixed-point and f32 fields are
@@ -55,241 +58,41 @@ _TOP = """\
 #include <stddef.h>
 #include <stdint.h>
 
+#include "../core/protocol_runtime.h"  // CRC, COBS, Verdict, Frame, the stream decoder
+
 namespace mitotiani {{
 namespace proto {{
 
-static_assert(sizeof(float) == 4, "the wire carries IEEE-754 binary32 floats");
-
 constexpr uint8_t kProtocolVersion = {ver};
 constexpr uint32_t kFingerprint = 0x{fp:08X}UL;
-constexpr size_t kHeaderSize = 3;
-constexpr size_t kCrcSize = 2;
 constexpr size_t kMaxPayloadSize = {max_payload};
 constexpr size_t kMaxFrameSize = {max_frame};
 constexpr size_t kMaxEncodedSize = {max_encoded};
 constexpr size_t kMaxWireSize = {max_wire};
 static_assert(kMaxFrameSize <= 253, "frames are encoded as a single COBS block");
-
-// Outcome of one delimiter; reject numbers equal Python's protocol.Reject.
-enum class Verdict : uint8_t {{
-  kNone = 0,        // no frame ended (or an empty one: 0x00 0x00)
-  kBadCobs = 1,     // not valid COBS
-  kBadLength = 2,   // too long, shorter than header + CRC, or wrong size for its id
-  kBadCrc = 3,      // corrupted in transit
-  kUnknownId = 4,   // no message has this id
-  kBadVersion = 5,  // another protocol version
-  kFrame = 6,       // a valid frame: see StreamDecoder::frame()
-}};
-
-// A valid frame; payload points into the decoder's buffer.
-struct Frame {{
-  uint8_t flags;
-  uint8_t id;
-  uint8_t seq;
-  uint8_t payload_size;
-  const uint8_t* payload;
-}};
-"""
-
-_COMMON = """
-// ---------------------------------------------------------------- CRC and COBS
-
-// CRC-16/CCITT-FALSE, table-free (crc16("123456789") == 0x29B1).
-inline uint16_t crc16(const uint8_t* p, size_t n, uint16_t crc = 0xFFFF) {
-  while (n--) {
-    uint8_t x = static_cast<uint8_t>((crc >> 8) ^ *p++);
-    x = static_cast<uint8_t>(x ^ (x >> 4));
-    crc = static_cast<uint16_t>((crc << 8) ^ (static_cast<uint16_t>(x) << 12) ^
-                                (static_cast<uint16_t>(x) << 5) ^ x);
-  }
-  return crc;
-}
-
-// COBS-encodes in[0..n) into out (no delimiter); returns the encoded length, 0 if cap is short.
-inline size_t cobs_encode(const uint8_t* in, size_t n, uint8_t* out, size_t cap) {
-  size_t code_at = 0, w = 1;
-  uint8_t code = 1;
-  bool owed = true;  // a closing code byte, unless the input ended on a full 254-byte run
-  if (cap == 0) return 0;
-  for (size_t r = 0; r < n; ++r) {
-    owed = true;
-    if (in[r] == 0) {
-      out[code_at] = code;
-      code = 1;
-      code_at = w++;
-      if (w > cap) return 0;
-      continue;
-    }
-    if (w >= cap) return 0;
-    out[w++] = in[r];
-    if (++code == 0xFF) {
-      out[code_at] = code;
-      code = 1;
-      owed = false;
-      if (r + 1 < n) {
-        code_at = w++;
-        if (w > cap) return 0;
-      }
-    }
-  }
-  if (owed) out[code_at] = code;
-  return w;
-}
-
-// Decodes one COBS frame (without its 0x00) in place; false if it is not valid COBS.
-inline bool cobs_decode_in_place(uint8_t* buf, size_t n, size_t* out_len) {
-  size_t r = 0, w = 0;
-  while (r < n) {
-    const uint8_t code = buf[r];
-    if (code == 0 || code > n - r) return false;
-    ++r;
-    for (uint8_t i = 1; i < code; ++i) {
-      if (buf[r] == 0) return false;
-      buf[w++] = buf[r++];
-    }
-    if (code != 0xFF && r < n) buf[w++] = 0;
-  }
-  *out_len = w;
-  return true;
-}
-
-namespace detail {
-
-inline void put16(uint8_t* p, uint16_t v) {
-  p[0] = static_cast<uint8_t>(v);
-  p[1] = static_cast<uint8_t>(v >> 8);
-}
-inline void put32(uint8_t* p, uint32_t v) {
-  put16(p, static_cast<uint16_t>(v));
-  put16(p + 2, static_cast<uint16_t>(v >> 16));
-}
-inline void putf(uint8_t* p, float v) {
-  uint32_t u;
-  __builtin_memcpy(&u, &v, 4);
-  put32(p, u);
-}
-inline uint16_t get16(const uint8_t* p) {
-  return static_cast<uint16_t>(p[0] | (static_cast<uint16_t>(p[1]) << 8));
-}
-inline uint32_t get32(const uint8_t* p) {
-  return get16(p) | (static_cast<uint32_t>(get16(p + 2)) << 16);
-}
-inline float getf(const uint8_t* p) {
-  const uint32_t u = get32(p);
-  float v;
-  __builtin_memcpy(&v, &u, 4);
-  return v;
-}
-// Where the machine is little-endian and an integer-only struct has no padding (the AVR:
-// alignment 1), its bytes ARE the payload: encode and decode are one copy, a fraction of
-// the byte-wise code (which stays for every other machine).
-constexpr bool kLittleEndian = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
-template <class M>
-constexpr bool is_wire_image() {
-  return kLittleEndian && sizeof(M) == static_cast<size_t>(M::kPayloadSize);
-}
-
-// A key that orders IEEE-754 bit patterns as the floats they encode, -0 as +0; a NaN falls
-// outside every range [key(lo), key(hi)] of finite bounds. Range checks on raw f32 fields
-// compare keys, so they need no float library.
-constexpr uint32_t f32_key(uint32_t bits) {
-  return bits == 0x80000000UL ? 0x80000000UL : ((bits & 0x80000000UL) ? ~bits : (bits | 0x80000000UL));
-}
-// Half away from zero, as the Python encoder rounds.
-inline int32_t round_fixed(float x) {
-  return x >= 0.0f ? static_cast<int32_t>(x + 0.5f) : -static_cast<int32_t>(0.5f - x);
-}
-
-// The frame was written at out[1..]: add header and CRC, COBS-stuff it in place (one block,
-// since frames are < 254 bytes) and append the delimiter.
-inline size_t finish(uint8_t id, uint8_t seq, size_t payload_size, uint8_t* out) {
-  out[1] = static_cast<uint8_t>(kProtocolVersion << 4);
-  out[2] = id;
-  out[3] = seq;
-  const size_t body = kHeaderSize + payload_size;
-  put16(out + 1 + body, crc16(out + 1, body));
-  const size_t frame = body + kCrcSize;
-  size_t code_at = 0;
-  for (size_t i = 1; i <= frame; ++i) {
-    if (out[i] == 0) {
-      out[code_at] = static_cast<uint8_t>(i - code_at);
-      code_at = i;
-    }
-  }
-  out[code_at] = static_cast<uint8_t>(frame + 1 - code_at);
-  out[frame + 1] = 0;
-  return frame + 2;
-}
-
-}  // namespace detail
 """
 
 _DECODER = """
 // ---------------------------------------------------------------- decoding
 
-// Payload size of a message id, -1 when no message has it.
-inline int payload_size_of(uint8_t id) {
-  switch (id) {
+// What the schema-independent decoder (protocol_runtime.h) needs to know of this schema.
+struct Schema {
+  static constexpr uint8_t kVersion = kProtocolVersion;
+  static constexpr size_t kMaxEncodedSize = proto::kMaxEncodedSize;
+  // Payload size of a message id, -1 when no message has it.
+  static int payload_size_of(uint8_t id) {
+    switch (id) {
 %(cases)s
-    default: return -1;
+      default: return -1;
+    }
   }
-}
+};
+
+using StreamDecoder = BasicStreamDecoder<Schema>;
 
 inline Verdict decode_frame_in_place(uint8_t* buf, size_t n, Frame* f) {
-  if (n > kMaxEncodedSize) return Verdict::kBadLength;
-  size_t m = 0;
-  if (!cobs_decode_in_place(buf, n, &m)) return Verdict::kBadCobs;
-  if (m < kHeaderSize + kCrcSize) return Verdict::kBadLength;
-  const size_t body = m - kCrcSize;
-  if (crc16(buf, body) != detail::get16(buf + body)) return Verdict::kBadCrc;
-  if ((buf[0] >> 4) != kProtocolVersion) return Verdict::kBadVersion;
-  const int size = payload_size_of(buf[1]);
-  if (size < 0) return Verdict::kUnknownId;
-  if (static_cast<size_t>(size) != body - kHeaderSize) return Verdict::kBadLength;
-  f->flags = static_cast<uint8_t>(buf[0] & 0x0F);
-  f->id = buf[1];
-  f->seq = buf[2];
-  f->payload_size = static_cast<uint8_t>(size);
-  f->payload = buf + kHeaderSize;
-  return Verdict::kFrame;
+  return decode_frame_with<Schema>(buf, n, f);
 }
-
-class StreamDecoder {
- public:
-  constexpr StreamDecoder() : buf_(), len_(0), overflow_(false), frame_() {}
-
-  Verdict feed(uint8_t byte) {
-    if (byte != 0) {
-      if (len_ < kMaxEncodedSize) {
-        buf_[len_++] = byte;
-      } else {
-        overflow_ = true;  // keep dropping until the delimiter
-      }
-      return Verdict::kNone;
-    }
-    const uint8_t n = len_;
-    const bool overflow = overflow_;
-    len_ = 0;
-    overflow_ = false;
-    if (overflow) return Verdict::kBadLength;
-    if (n == 0) return Verdict::kNone;
-    return decode_frame_in_place(buf_, n, &frame_);
-  }
-
-  const Frame& frame() const { return frame_; }
-
-  // Forget a partly received frame.
-  void reset() {
-    len_ = 0;
-    overflow_ = false;
-  }
-
- private:
-  uint8_t buf_[kMaxEncodedSize];
-  uint8_t len_;
-  bool overflow_;
-  Frame frame_;
-};
 """
 
 
@@ -411,7 +214,7 @@ def _emit_functions(m: Message, schema: Schema) -> list[str]:
         out.append("  if (first_bad_field(m) >= 0) return 0;")
         out.append("  uint8_t* p = out + 1 + kHeaderSize;")
         out += _image_or(cls, [_put(f, schema) for f in m.fields], not _has_raw(m), encode=True)
-    out += [f"  return detail::finish({cls}::kId, seq, {cls}::kPayloadSize, out);", "}", ""]
+    out += [f"  return detail::finish(kProtocolVersion, {cls}::kId, seq, {cls}::kPayloadSize, out);", "}", ""]
     marg = "m" if m.fields else "/*m*/"
     out += [f"inline bool decode(const Frame& f, {cls}* {marg}) {{",
             f"  if (f.id != {cls}::kId || f.payload_size != {cls}::kPayloadSize) return false;"]
@@ -512,7 +315,7 @@ def _emit_raw_functions(m: Message, schema: Schema) -> list[str]:
             "  if (first_bad_field(m) >= 0) return 0;",
             "  uint8_t* p = out + 1 + kHeaderSize;"]
     out += _image_or(cls, [_raw_put(f) for f in m.fields], True, encode=True)
-    out += [f"  return detail::finish({cls}::kId, seq, {cls}::kPayloadSize, out);", "}", "",
+    out += [f"  return detail::finish(kProtocolVersion, {cls}::kId, seq, {cls}::kPayloadSize, out);", "}", "",
             f"inline bool decode(const Frame& f, {cls}* m) {{",
             f"  if (f.id != {cls}::kId || f.payload_size != {cls}::kPayloadSize) return false;",
             "  const uint8_t* p = f.payload;"]
@@ -535,8 +338,7 @@ def emit_cpp(schema: Schema) -> str:
     for m in schema.messages:
         lines += _emit_raw_struct(m, schema)
     lines.append("}  // namespace raw")
-    lines.append(_COMMON.rstrip("\n"))
-    cases = "\n".join(f"    case {m.id}: return {m.payload_size};  // {m.name}" for m in schema.messages)
+    cases = "\n".join(f"      case {m.id}: return {m.payload_size};  // {m.name}" for m in schema.messages)
     lines.append((_DECODER % {"cases": cases}).rstrip("\n"))
     lines += ["", "// ---------------------------------------------------------------- per message"]
     for m in schema.messages:
