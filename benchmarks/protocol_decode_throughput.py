@@ -1,18 +1,17 @@
-"""Decode throughput of mitotiani.protocol's stream decoders on a realistic telemetry stream,
+"""Decode throughput of mitotiani.protocol's stream decoder on a realistic telemetry stream,
 beside pymavlink parsing a stream of equally sized MAVLink v2 frames, measured in the same run.
 
     .venv/bin/python benchmarks/protocol_decode_throughput.py [--frames N] [--repeats R]
 
 Baseline: pymavlink's MAVLink(...).parse_buffer() (robust parsing on) on SERVO_OUTPUT_RAW
 frames (18 fields, 49 bytes on the wire) against our telemetry (17 fields, 46 bytes), and on
-MAVLink PING frames against our pong (the same job, 26 vs 15 bytes). Ours are measured twice:
-StreamDecoder as installed (the compiled decoder, mitotiani._protocol_ext, when it is built)
-and PythonStreamDecoder (pure Python, what runs where no C++ compiler was available). All
-streams are fed in the same chunk sizes, every decoded message is touched, the runs are
-interleaved and the best of R repeats is kept. Times are this thread's CPU time, so other jobs
-on a shared machine do not decide the ratio (both decoders are single-threaded and CPU-bound).
-The baseline line says which CRC pymavlink uses (the C `fastcrc` package when installed, as
-pymavlink 2.4.50 requires; else its pure-Python x25crc).
+MAVLink PING frames against our pong (the same job, 26 vs 15 bytes). Ours is StreamDecoder
+(pure Python over the `cobs` package's C decoder and binascii's CRC). All streams are fed in
+the same chunk sizes, every decoded message is touched, the runs are interleaved and the best
+of R repeats is kept. Times are this thread's CPU time, so other jobs on a shared machine do
+not decide the ratio (both decoders are single-threaded and CPU-bound). The baseline line says
+which CRC pymavlink uses (the C `fastcrc` package when installed, as pymavlink 2.4.50
+requires; else its pure-Python x25crc) and whether `cobs` runs its C extension.
 """
 from __future__ import annotations
 
@@ -95,33 +94,27 @@ def main() -> None:
     ap.add_argument("--chunks", type=int, nargs="+", default=[4096, 256, 46])
     args = ap.parse_args()
     from importlib.metadata import version
+    from cobs import cobs
     from pymavlink.generator import mavcrc
     print(f"baseline: pymavlink {version('pymavlink')}, robust_parsing on, CRC "
           f"{'fastcrc (C)' if mavcrc.mcrf4xx else 'pure Python (fastcrc not installed)'}")
-    ours_decoders = [("python", P.PythonStreamDecoder)]
-    if P.CompiledStreamDecoder is not None:
-        ours_decoders.insert(0, ("compiled", P.CompiledStreamDecoder))
-    else:
-        print("compiled decoder: not built (pip install -e . with g++ available); pure Python only")
+    print(f"ours: cobs {version('cobs')} ({'C extension' if cobs._using_extension else 'pure Python'})")
     cases = [("telemetry", telemetry_stream(args.frames), "SERVO_OUTPUT_RAW", mavlink_stream(args.frames, "telemetry")),
              ("pong", pong_stream(args.frames), "PING", mavlink_stream(args.frames, "ping"))]
     for label, (ours, n_ours), mav_name, (theirs, n_theirs, mav_size, mavlink) in cases:
         print(f"\n{label}: {n_ours} mitotiani frames ({len(ours) / n_ours:.1f} B/frame) vs "
               f"{n_theirs} MAVLink v2 {mav_name} frames ({mav_size} B/frame)")
-        print(f"{'chunk':>6} {'decoder':>9} {'mitotiani frames/s':>19} {'pymavlink frames/s':>19} {'ratio':>7}")
+        print(f"{'chunk':>6} {'mitotiani frames/s':>19} {'pymavlink frames/s':>19} {'ratio':>7}")
         for chunk in args.chunks:
-            best = dict.fromkeys([name for name, _ in ours_decoders] + ["pymavlink"], 0.0)
+            best_ours = best_theirs = 0.0
             for _ in range(args.repeats):
-                for name, decoder in ours_decoders:
-                    n, dt = run_ours(decoder, ours, chunk)
-                    assert n == n_ours, f"the {name} decoder lost frames"
-                    best[name] = max(best[name], n / dt)
+                n, dt = run_ours(P.StreamDecoder, ours, chunk)
+                assert n == n_ours, "the decoder lost frames"
+                best_ours = max(best_ours, n / dt)
                 n, dt = run_mavlink(mavlink, theirs, chunk)
                 assert n == n_theirs, "pymavlink lost frames"
-                best["pymavlink"] = max(best["pymavlink"], n / dt)
-            for name, _ in ours_decoders:
-                print(f"{chunk:>6} {name:>9} {best[name]:>19,.0f} {best['pymavlink']:>19,.0f} "
-                      f"{best[name] / best['pymavlink']:>6.2f}x")
+                best_theirs = max(best_theirs, n / dt)
+            print(f"{chunk:>6} {best_ours:>19,.0f} {best_theirs:>19,.0f} {best_ours / best_theirs:>6.2f}x")
     print("target: >= 5x pymavlink")
 
 

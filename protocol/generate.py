@@ -4,14 +4,15 @@
     python protocol/generate.py           write the generated files
     python protocol/generate.py --check   exit 1 naming every stale file (nothing written)
 
-Outputs: host/mitotiani/protocol.py, host/mitotiani/_protocol_ext.cpp (the compiled decoder), firmware/generated/mitotiani_protocol.h,
-protocol/vectors.json, protocol/cpp/{vectors,print_fields}.inc and the tables in protocol/README.md.
+Outputs: host/mitotiani/protocol.py, firmware/generated/mitotiani_protocol.h (the per-message
+parts; each includes its hand-written runtime, host/mitotiani/protocol_runtime.py and
+firmware/core/protocol_runtime.h), protocol/vectors.json, protocol/cpp/{vectors,print_fields}.inc
+and the tables in protocol/README.md.
 Standard library only, so it runs before anything is installed.
 """
 from __future__ import annotations
 
 import argparse
-import inspect
 import sys
 from pathlib import Path
 
@@ -20,8 +21,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 from protogen.emit_cpp import emit_cpp, emit_print_fields  # noqa: E402
-from protogen.emit_pyext import emit_pyext  # noqa: E402
-from protogen.emit_python import DECODER_DOC, emit_python  # noqa: E402
+from protogen.emit_python import emit_python  # noqa: E402
 from protogen.emit_readme import emit_readme  # noqa: E402
 from protogen.emit_vectors import emit_vectors_inc, emit_vectors_json  # noqa: E402
 from protogen.schema import SchemaError, load_schema  # noqa: E402
@@ -35,7 +35,6 @@ def outputs(schema_path: Path = SCHEMA, root: Path = ROOT) -> dict[Path, str]:
     readme = root / "protocol" / "README.md"
     return {
         root / "host" / "mitotiani" / "protocol.py": emit_python(schema),
-        root / "host" / "mitotiani" / "_protocol_ext.cpp": emit_pyext(schema, inspect.cleandoc(DECODER_DOC)),
         root / "firmware" / "generated" / "mitotiani_protocol.h": emit_cpp(schema),
         root / "protocol" / "vectors.json": emit_vectors_json(schema),
         root / "protocol" / "cpp" / "vectors.inc": emit_vectors_inc(schema),

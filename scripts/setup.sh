@@ -22,12 +22,8 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 stamp=.venv/.mitotiani-installed
-# reinstall when the package description or the compiled decoder's sources changed
-stale=0
-for f in pyproject.toml setup.py host/mitotiani/_protocol_ext.cpp firmware/generated/mitotiani_protocol.h; do
-  [ "$f" -nt "$stamp" ] && stale=1
-done
-if [ ! -f "$stamp" ] || [ "$stale" = 1 ]; then
+# reinstall when the package description changed
+if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/python -m pip install -q --upgrade pip
   .venv/bin/python -m pip install -q -e ".[dev,firmware]"
   touch "$stamp"

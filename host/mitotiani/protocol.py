@@ -7,135 +7,28 @@ Frame before COBS: [version << 4 | flags] [message id] [seq] [payload, little-en
 [CRC-16/CCITT-FALSE of all of that, little-endian]. On the wire: COBS(frame) then 0x00.
 Encoding range-checks every field (EncodeError); decoding returns physical values and does
 not range-check (the receiver decides, e.g. a config reply names the rejected field).
+The schema-independent half (framing, CRC, COBS, the stream decoder) is
+mitotiani.protocol_runtime; its public names are re-exported here.
 """
 from __future__ import annotations
 
-import binascii
 import collections
-import dataclasses
 import enum
-import operator
-import os
 import struct
-import warnings
-from typing import ClassVar, NamedTuple, Union
+from typing import ClassVar, Union
+
+from . import protocol_runtime as _rt
+from .protocol_runtime import (CRC_SIZE, HEADER_SIZE, EncodeError, FieldSpec, Frame, FrameError, Reject,
+                               cobs_decode, cobs_encode, crc16)
 
 PROTOCOL_VERSION = 1
 FINGERPRINT = 0x513EEA68
-HEADER_SIZE = 3
-CRC_SIZE = 2
 MAX_PAYLOAD_SIZE = 39
 MAX_FRAME_SIZE = 44
 MAX_ENCODED_SIZE = 45  # longest COBS frame without its 0x00: the stream decoder's bound
 MAX_WIRE_SIZE = 46
 
-
-class Reject(enum.IntEnum):
-    """Why a received frame was dropped (the same numbers as the C++ `Verdict`)."""
-
-    BAD_COBS = 1  # not valid COBS (a code byte points past the end, or a stray zero)
-    BAD_LENGTH = 2  # longer than any frame, shorter than header + CRC, or wrong size for its id
-    BAD_CRC = 3  # CRC mismatch: corrupted in transit
-    UNKNOWN_ID = 4  # valid frame, but no message has this id
-    BAD_VERSION = 5  # valid frame from another protocol version
-
-
-class EncodeError(ValueError):
-    """A message cannot be encoded; `.field`, `.value` and `.valid` (lo, hi) say why."""
-
-    def __init__(self, message: str, field: str | None = None, value=None, valid=None):
-        super().__init__(message)
-        self.field = field
-        self.value = value
-        self.valid = valid
-
-
-class FrameError(ValueError):
-    """One frame was rejected; `.reason` is a `Reject` member."""
-
-    def __init__(self, reason: Reject, detail: str):
-        super().__init__(f"{reason.name}: {detail}")
-        self.reason = reason
-
-
-class FieldSpec(NamedTuple):
-    """One field as the schema describes it (min/max are in physical units)."""
-
-    name: str
-    wire_type: str
-    unit: str
-    scale: float | None
-    min: float
-    max: float
-    doc: str
-
-
-_tuple_eq = tuple.__eq__
-_tuple_ne = tuple.__ne__
-
-
-class _Message(tuple):
-    """What every message type shares.
-
-    A message is an immutable tuple of its field values in schema order: decoding builds it
-    with one tuple.__new__ call, the cheapest object Python has (a frozen dataclass costs
-    about twice as much, and telemetry is the host's hottest object). It behaves as a frozen
-    dataclass would: keyword construction, equality and hash only between messages of the
-    same type, always true (even with no fields), no ordering, FrozenInstanceError on
-    assignment, and dataclasses.fields()/replace()/asdict() and vars() work. Being a tuple,
-    len(), iteration and indexing give the field values in schema order.
-    """
-
-    __slots__ = ()
-
-    def __init_subclass__(cls, **kwargs) -> None:
-        super().__init_subclass__(**kwargs)
-        # publish the fields the way the dataclasses module reads them, from a real frozen
-        # dataclass of the same shape
-        twin = dataclasses.make_dataclass(cls.__name__, [(f, cls.__annotations__[f]) for f in cls._fields],
-                                          frozen=True)
-        cls.__dataclass_fields__ = twin.__dataclass_fields__
-        cls.__dataclass_params__ = twin.__dataclass_params__
-        for spec in cls.FIELDS:  # help() shows the schema's doc line and range of each field
-            getattr(cls, spec.name).__doc__ = _field_doc(spec)
-
-    def __eq__(self, other):
-        if other.__class__ is self.__class__:
-            return _tuple_eq(self, other)
-        # answered here, or tuple.__eq__ would compare the values of another type or a plain tuple
-        return False if isinstance(other, tuple) else NotImplemented
-
-    def __ne__(self, other):
-        if other.__class__ is self.__class__:
-            return _tuple_ne(self, other)
-        return True if isinstance(other, tuple) else NotImplemented
-
-    __hash__ = tuple.__hash__
-
-    def __bool__(self) -> bool:
-        return True
-
-    def __lt__(self, other):
-        return NotImplemented
-
-    __le__ = __gt__ = __ge__ = __lt__
-
-    def __setattr__(self, name, value):
-        raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r}: messages are immutable "
-                                              f"(make a changed copy with dataclasses.replace())")
-
-    def __delattr__(self, name):
-        raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r}: messages are immutable")
-
-    @property
-    def __dict__(self) -> dict:
-        """The fields by name (what vars() and a dataclass's __dict__ give)."""
-        return dict(zip(self._fields, self))
-
-
-def _field_doc(spec: FieldSpec) -> str:
-    step = f", step {spec.scale!r}" if spec.scale is not None else ""
-    return f"{spec.doc}: [{spec.min!r}, {spec.max!r}] {spec.unit}{step}"
+_new = tuple.__new__
 
 
 class Status(enum.IntFlag):
@@ -161,7 +54,7 @@ class ConfigResult(enum.IntEnum):
     INCONSISTENT = 3
 
 
-class Hello(_Message, collections.namedtuple("Hello", ("fingerprint",), module=__name__)):
+class Hello(_rt.MessageBase, collections.namedtuple("Hello", ("fingerprint",), module=__name__)):
     """Start of a session: the host announces its schema; the robot answers with identity.
 
     Message id 1, host to robot, 4-byte payload."""
@@ -178,8 +71,8 @@ class Hello(_Message, collections.namedtuple("Hello", ("fingerprint",), module=_
     """host's schema fingerprint: [0, 4294967295] 1"""
 
 
-class Identity(_Message, collections.namedtuple("Identity", ("robot_id", "fw_major", "fw_minor",
-        "fw_patch", "protocol_version", "fingerprint", "accepted"), module=__name__)):
+class Identity(_rt.MessageBase, collections.namedtuple("Identity", ("robot_id", "fw_major",
+        "fw_minor", "fw_patch", "protocol_version", "fingerprint", "accepted"), module=__name__)):
     """Reply to hello: who the robot is and which schema its firmware was built from.
 
     Message id 2, robot to host, 10-byte payload."""
@@ -214,7 +107,8 @@ class Identity(_Message, collections.namedtuple("Identity", ("robot_id", "fw_maj
     """1 when the host's fingerprint matched and motion is allowed: [0, 1] 1"""
 
 
-class Setpoint(_Message, collections.namedtuple("Setpoint", ("left", "right"), module=__name__)):
+class Setpoint(_rt.MessageBase, collections.namedtuple("Setpoint", ("left",
+        "right"), module=__name__)):
     """Wheel speed setpoints; streamed, never acknowledged (telemetry echoes the sequence number).
 
     Message id 3, host to robot, 4-byte payload."""
@@ -234,7 +128,7 @@ class Setpoint(_Message, collections.namedtuple("Setpoint", ("left", "right"), m
     """right wheel speed: [-32.0, 32.0] rad/s, step 0.001"""
 
 
-class Stop(_Message, collections.namedtuple("Stop", (), module=__name__)):
+class Stop(_rt.MessageBase, collections.namedtuple("Stop", (), module=__name__)):
     """Motors off now; the next setpoint re-enables them.
 
     Message id 4, host to robot, 0-byte payload."""
@@ -247,8 +141,8 @@ class Stop(_Message, collections.namedtuple("Stop", (), module=__name__)):
     )
 
 
-class Config(_Message, collections.namedtuple("Config", ("kp", "ki", "kd", "kff", "max_wheel_speed",
-        "max_wheel_accel", "watchdog_ms", "telemetry_hz"), module=__name__)):
+class Config(_rt.MessageBase, collections.namedtuple("Config", ("kp", "ki", "kd", "kff",
+        "max_wheel_speed", "max_wheel_accel", "watchdog_ms", "telemetry_hz"), module=__name__)):
     """Run-time configuration; all fields at once, applied only if every field is valid.
 
     Message id 5, host to robot, 23-byte payload."""
@@ -286,7 +180,7 @@ class Config(_Message, collections.namedtuple("Config", ("kp", "ki", "kd", "kff"
     """telemetry rate; 0 turns telemetry off: [0, 50] Hz"""
 
 
-class ConfigReply(_Message, collections.namedtuple("ConfigReply", ("result",
+class ConfigReply(_rt.MessageBase, collections.namedtuple("ConfigReply", ("result",
         "field_index"), module=__name__)):
     """Verdict on a config message; on rejection the old configuration is kept.
 
@@ -307,10 +201,10 @@ class ConfigReply(_Message, collections.namedtuple("ConfigReply", ("result",
     """index of the rejected field in config (255 when accepted): [0, 255] 1"""
 
 
-class Telemetry(_Message, collections.namedtuple("Telemetry", ("uptime_ms", "enc_left", "enc_right",
-        "speed_left", "speed_right", "duty_left", "duty_right", "status", "last_setpoint_seq",
-        "rx_bad_cobs", "rx_bad_length", "rx_bad_crc", "rx_unknown_id", "rx_bad_version",
-        "loop_overruns", "battery_mv", "stack_free"), module=__name__)):
+class Telemetry(_rt.MessageBase, collections.namedtuple("Telemetry", ("uptime_ms", "enc_left",
+        "enc_right", "speed_left", "speed_right", "duty_left", "duty_right", "status",
+        "last_setpoint_seq", "rx_bad_cobs", "rx_bad_length", "rx_bad_crc", "rx_unknown_id",
+        "rx_bad_version", "loop_overruns", "battery_mv", "stack_free"), module=__name__)):
     """Periodic robot state, at the configured rate.
 
     Message id 7, robot to host, 39-byte payload."""
@@ -375,7 +269,7 @@ class Telemetry(_Message, collections.namedtuple("Telemetry", ("uptime_ms", "enc
     """stack never used since reset (painted high-water mark): [0, 65535] byte"""
 
 
-class Ping(_Message, collections.namedtuple("Ping", ("token",), module=__name__)):
+class Ping(_rt.MessageBase, collections.namedtuple("Ping", ("token",), module=__name__)):
     """Round-trip probe; answered by pong at once.
 
     Message id 8, host to robot, 4-byte payload."""
@@ -392,7 +286,8 @@ class Ping(_Message, collections.namedtuple("Ping", ("token",), module=__name__)
     """echoed back in pong: [0, 4294967295] 1"""
 
 
-class Pong(_Message, collections.namedtuple("Pong", ("token", "uptime_ms"), module=__name__)):
+class Pong(_rt.MessageBase, collections.namedtuple("Pong", ("token",
+        "uptime_ms"), module=__name__)):
     """Answer to ping.
 
     Message id 9, robot to host, 8-byte payload."""
@@ -418,345 +313,20 @@ MESSAGE_BY_ID = {m.MSG_ID: m for m in MESSAGES}
 MESSAGE_BY_NAME = {m.NAME: m for m in MESSAGES}
 
 
-# ----------------------------------------------------------------------------- encoding
-
-
-def _range_error(where: str, value, lo, hi, unit: str) -> EncodeError:
-    why = "is NaN; the valid range is" if value != value else "is outside"
-    return EncodeError(f"{where} = {value!r} {why} [{lo}, {hi}] {unit}",
-                       field=where, value=value, valid=(lo, hi))
-
-
-def _type_error(where: str, value, expected: str) -> EncodeError:
-    return EncodeError(f"{where} must be {expected}, got {value!r} ({type(value).__name__})",
-                       field=where, value=value)
-
-
-def _fixed(value, inv, scale, lo, hi, where, unit) -> int:
-    """Physical value -> wire integer, rounding half away from zero (as the C++ side does)."""
-    try:
-        ok = lo <= value <= hi
-    except TypeError:
-        raise _type_error(where, value, "a number") from None
-    if not ok:
-        raise _range_error(where, value, lo, hi, unit)
-    x = value * inv if inv else value / scale
-    return int(x + 0.5) if x >= 0 else -int(0.5 - x)
-
-
-def _real(value, lo, hi, where, unit) -> float:
-    try:
-        ok = lo <= value <= hi
-    except TypeError:
-        raise _type_error(where, value, "a number") from None
-    if not ok:
-        raise _range_error(where, value, lo, hi, unit)
-    return float(value)
-
-
-def _integer(value, lo, hi, where, unit) -> int:
-    try:
-        v = operator.index(value)
-    except TypeError:
-        raise _type_error(where, value, "an integer") from None
-    if not lo <= v <= hi:
-        raise _range_error(where, value, lo, hi, unit)
-    return v
-
-
-# ----------------------------------------------------------------------------- framing
-
-_CRC = struct.Struct("<H")
-_CODE = [bytes((i,)) for i in range(256)]
-_V0 = PROTOCOL_VERSION << 4  # byte 0 with the reserved flags nibble at 0
-
-
-def crc16(data) -> int:
-    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF); crc16(b"123456789") == 0x29B1."""
-    return binascii.crc_hqx(data, 0xFFFF)
-
-
-def cobs_encode(data) -> bytes:
-    """COBS-encode `data` (no delimiter added)."""
-    blocks = bytes(data).split(b"\0")
-    out = bytearray()
-    last = len(blocks) - 1
-    for k, block in enumerate(blocks):
-        while len(block) >= 254:
-            out += b"\xff"
-            out += block[:254]
-            block = block[254:]
-            if not block and k == last:
-                return bytes(out)
-        out += _CODE[len(block) + 1]
-        out += block
-    return bytes(out)
-
-
-def cobs_decode(data) -> bytes:
-    """Inverse of cobs_encode (input without its delimiter); FrameError(BAD_COBS) if invalid."""
-    data = bytes(data)
-    n = len(data)
-    if b"\0" in data:
-        raise FrameError(Reject.BAD_COBS, "a zero byte inside a COBS frame")
-    out = bytearray()
-    i = 0
-    while i < n:
-        code = data[i]
-        j = i + code
-        if j > n:
-            raise FrameError(Reject.BAD_COBS, f"code byte {code} at offset {i} points past the end ({n} bytes)")
-        out += data[i + 1:j]
-        if code != 0xFF and j < n:
-            out.append(0)
-        i = j
-    return bytes(out)
-
-
-def _cobs_short(frame: bytes) -> bytes:
-    # frames are < 254 bytes, so every zero-free run fits one COBS block
-    code = _CODE
-    return b"".join([code[len(p) + 1] + p for p in frame.split(b"\0")])
-
-
-def encode(msg: "Message", seq: int = 0) -> bytes:
-    """The complete wire frame of `msg`: COBS(frame) followed by the 0x00 delimiter."""
-    try:
-        payload = _ENCODERS[msg.__class__](msg)
-    except KeyError:
-        raise EncodeError(f"cannot encode {type(msg).__name__}: not a protocol message "
-                          f"(one of {', '.join(c.__name__ for c in MESSAGES)})") from None
-    if seq.__class__ is not int or not 0 <= seq <= 255:
-        seq = _integer(seq, 0, 255, "seq", "(u8 sequence number)")
-    body = bytes((_V0, msg.MSG_ID, seq)) + payload
-    return _cobs_short(body + _CRC.pack(binascii.crc_hqx(body, 0xFFFF))) + b"\0"
-
-
-# ----------------------------------------------------------------------------- decoding
-
-
-class Frame(NamedTuple):
-    """One valid received frame: its sequence number and the decoded message."""
-
-    seq: int
-    msg: "Message"
-
-
-_new = tuple.__new__
-_crc_hqx = binascii.crc_hqx
-_from_bytes = int.from_bytes
-_BAD_COBS, _BAD_LENGTH, _BAD_CRC, _UNKNOWN_ID, _BAD_VERSION = (Reject.BAD_COBS, Reject.BAD_LENGTH, Reject.BAD_CRC,
-                                                              Reject.UNKNOWN_ID, Reject.BAD_VERSION)
-
-
-def _check(seg):
-    """One COBS frame without its delimiter and with no 0x00 in it -> (decoded, build) or the
-    Reject reason, checked in the reference decoder's order. `decoded` is the frame with its
-    zeros restored behind one junk byte (where the first code byte was); build(decoded) makes
-    the Frame."""
-    n = len(seg)
-    if n > MAX_ENCODED_SIZE or n == 0:
-        return _BAD_LENGTH
-    i = seg[0]
-    if i > n:
-        return _BAD_COBS
-    # a frame is one COBS block, so every code byte after the first stands for one zero:
-    # walk the chain and put them back (no 0x00 in seg, so every step advances)
-    b = bytearray(seg)
-    while i < n:
-        c = b[i]
-        b[i] = 0
-        i += c
-    if i != n:
-        return _BAD_COBS
-    result = _verdict(b, n)
-    return result if result.__class__ is Reject else (b, result)
-
-
-def _verdict(decoded, n: int):
-    """The checks after COBS on a decoded frame of COBS length n -> its Frame builder, or the
-    Reject reason."""
-    if n < 6:
-        return _BAD_LENGTH
-    if _crc_hqx(decoded[1:-2], 0xFFFF) != decoded[-2] | (decoded[-1] << 8):
-        return _BAD_CRC
-    if decoded[1] >> 4 != PROTOCOL_VERSION:
-        return _BAD_VERSION
-    entry = _DECODERS.get(decoded[2])
-    if entry is None:
-        return _UNKNOWN_ID
-    if n - 6 != entry[1]:
-        return _BAD_LENGTH
-    return entry[0]
-
-
-# Frames as little-endian integers over their COBS bytes, for StreamDecoder's fast path: a
-# "data mask" is 0xFF over the data bytes and 0x00 over the code bytes (byte 0 included),
-# so `seg & data` puts the zeros back.
-_ONES = [(1 << 8 * k) - 1 for k in range(MAX_ENCODED_SIZE + 1)]  # 0xFF over bytes 0..k-1
-_DATA_BYTES = bytes([0]) + bytes([0xFF]) * 255  # translate(): restored zero -> 0x00, any other byte -> 0xFF
-
-
-def _data_mask(decoded) -> int:
-    """The data mask of a frame decoded by _check()."""
-    return _from_bytes(decoded.translate(_DATA_BYTES), "little") & ~0xFF
-
-
-def _layout(n: int, x: int, data: int, build) -> tuple:
-    """What the fast path needs to know about an accepted frame of COBS length n, bytes x and
-    data mask `data`: (mask of its code bytes, version byte and id; their values in x; data;
-    bit offset of the CRC; build). A frame of the same length with the same values under that
-    mask has the same COBS chain, so it is valid COBS with its zeros exactly there, and has
-    this version byte and id, whose payload size the length already matched: only its CRC is
-    left to check."""
-    mask = _ONES[n] ^ data | 0xFFFF00
-    return mask, x & mask, data, 8 * (n - 2), build
-
-
-_REASON_TEXT = {
-    Reject.BAD_COBS: "not valid COBS",
-    Reject.BAD_LENGTH: f"length does not match any message (the longest COBS frame is {MAX_ENCODED_SIZE} bytes)",
-    Reject.BAD_CRC: "CRC mismatch (corrupted in transit)",
-    Reject.UNKNOWN_ID: "no message has this id",
-    Reject.BAD_VERSION: f"another protocol version (this side speaks version {PROTOCOL_VERSION})",
-}
-
-
-def decode_frame(cobs_bytes) -> Frame:
-    """Decode one COBS frame given without its 0x00 delimiter; FrameError on rejection."""
-    seg = bytes(cobs_bytes)
-    if len(seg) > MAX_ENCODED_SIZE:  # the same order of checks as the stream decoder's
-        result = Reject.BAD_LENGTH
-    elif b"\0" in seg:
-        result = Reject.BAD_COBS
-    else:
-        result = _check(seg)
-    if result.__class__ is tuple:
-        decoded, build = result
-        return build(decoded)
-    detail = _REASON_TEXT[result]
-    if result in (Reject.UNKNOWN_ID, Reject.BAD_VERSION):
-        raw = cobs_decode(seg)
-        detail += f" (version {raw[0] >> 4}, id {raw[1]})"
-    raise FrameError(result, f"{detail}; frame {seg[:16].hex()}{'...' if len(seg) > 16 else ''}")
-
-
-class PythonStreamDecoder:
-    """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
-    MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
-    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
-    feed(data) returns the valid frames completed; rejected ones are counted in `.rejected`
-    (a dict Reject -> count), valid ones in `.frames_ok`; reset() forgets a partial frame.
-
-    This is the pure-Python decoder; StreamDecoder is the compiled one when it is built.
-
-    Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
-    counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
-    length and checks a new frame against them with a few integer operations instead of
-    walking its COBS chain byte by byte. The verdicts are the same either way (the tests hold
-    them to the reference decoder)."""
-
-    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow", "_layouts", "_spares")
-
-    def __init__(self) -> None:
-        self.rejected: dict[Reject, int] = dict.fromkeys(Reject, 0)
-        self.frames_ok = 0
-        self._tail = b""
-        self._overflow = False  # the frame being received is already too long
-        # COBS length -> _layout() of accepted frames: the usual one and a spare
-        self._layouts: dict[int, tuple] = {}
-        self._spares: dict[int, tuple] = {}
-
-    def feed(self, data) -> list[Frame]:
-        """Take the next received bytes (any length, cut anywhere); return the frames they
-        complete. Rejected frames are only counted, in `.rejected`."""
-        if data.__class__ is not bytes:
-            if isinstance(data, (int, str)):  # bytes(5) would be five zero bytes
-                raise TypeError(f"StreamDecoder.feed() takes bytes-like data, got {type(data).__name__}")
-            data = bytes(data)
-        if self._tail:
-            data = self._tail + data
-        parts = data.split(b"\0")
-        tail = parts.pop()
-        frames = []
-        if parts:
-            if self._overflow:
-                self._overflow = False
-                self.rejected[Reject.BAD_LENGTH] += 1
-                parts[0] = b""
-            rejected = self.rejected
-            append = frames.append
-            layouts = self._layouts
-            for seg in parts:
-                n = len(seg)
-                layout = layouts.get(n)
-                if layout is not None:
-                    x = _from_bytes(seg, "little")
-                    if x & layout[0] != layout[1]:  # not the usual layout of this length
-                        spare = self._spares.get(n)
-                        if spare is None or x & spare[0] != spare[1]:
-                            self._walk(seg, n, self._spares, append)
-                            continue
-                        self._spares[n] = layout
-                        layouts[n] = layout = spare
-                    x &= layout[2]  # the code bytes become the zeros they stand for
-                    decoded = x.to_bytes(n, "little")
-                    if _crc_hqx(decoded[1:-2], 0xFFFF) == x >> layout[3]:
-                        append(layout[4](decoded))
-                    else:
-                        rejected[_BAD_CRC] += 1
-                elif n:  # (an empty frame, 0x00 0x00, is skipped)
-                    self._walk(seg, n, layouts, append)
-            self.frames_ok += len(frames)
-        if len(tail) > MAX_ENCODED_SIZE:
-            self._overflow = True
-            tail = b""
-        self._tail = tail
-        return frames
-
-    def _walk(self, seg: bytes, n: int, keep: dict, append) -> None:
-        """The slow path: a frame that matches no known layout. An accepted frame's layout
-        goes into `keep`: the usual layouts for the first frame of its length, else the spares
-        (so that after a one-off zero, a counter's low byte passing 0, the usual layout is
-        still the first one tried)."""
-        result = _check(seg)
-        if result.__class__ is tuple:
-            decoded, build = result
-            append(build(decoded))
-            keep[n] = _layout(n, _from_bytes(seg, "little"), _data_mask(decoded), build)
-        else:
-            self.rejected[result] += 1
-
-    def reset(self) -> None:
-        """Forget a partly received frame (counters stay)."""
-        self._tail = b""
-        self._overflow = False
-
-
-_STATUS_CACHE = {v: Status(v) for v in range(512)}
-
-
-def _STATUS_VALUE(v: int) -> Status:
-    # IntFlag construction is slow, so decoded values come from a (bounded) cache
-    flag = _STATUS_CACHE.get(v)
-    if flag is None:
-        flag = Status(v)
-        if len(_STATUS_CACHE) < 4096:
-            _STATUS_CACHE[v] = flag
-    return flag
+_STATUS_CACHE, _STATUS_VALUE = _rt.flag_decoder(Status, 0x1FF)
 
 
 _CONFIG_RESULT_BY_VALUE = {int(v): v for v in ConfigResult}  # unknown values stay int
 
 
 _HELLO = struct.Struct("<I")
-_HELLO_FRAME = struct.Struct("<3xBI")  # seq and payload of a decoded frame
+_HELLO_FRAME = struct.Struct("<2xBI")  # seq and payload of a decoded frame
 
 
 def _encode_hello(m: Hello) -> bytes:
     (fingerprint,) = m
     return _HELLO.pack(
-        _integer(fingerprint, 0, 4294967295, "hello.fingerprint", "1"),
+        _rt.integer(fingerprint, 0, 4294967295, "hello.fingerprint", "1"),
     )
 
 
@@ -766,19 +336,19 @@ def _frame_hello(d, _unpack=_HELLO_FRAME.unpack_from) -> Frame:
 
 
 _IDENTITY = struct.Struct("<BBBBBIB")
-_IDENTITY_FRAME = struct.Struct("<3xBBBBBBIB")  # seq and payload of a decoded frame
+_IDENTITY_FRAME = struct.Struct("<2xBBBBBBIB")  # seq and payload of a decoded frame
 
 
 def _encode_identity(m: Identity) -> bytes:
     (robot_id, fw_major, fw_minor, fw_patch, protocol_version, fingerprint, accepted) = m
     return _IDENTITY.pack(
-        _integer(robot_id, 0, 255, "identity.robot_id", "1"),
-        _integer(fw_major, 0, 255, "identity.fw_major", "1"),
-        _integer(fw_minor, 0, 255, "identity.fw_minor", "1"),
-        _integer(fw_patch, 0, 255, "identity.fw_patch", "1"),
-        _integer(protocol_version, 0, 15, "identity.protocol_version", "1"),
-        _integer(fingerprint, 0, 4294967295, "identity.fingerprint", "1"),
-        _integer(accepted, 0, 1, "identity.accepted", "1"),
+        _rt.integer(robot_id, 0, 255, "identity.robot_id", "1"),
+        _rt.integer(fw_major, 0, 255, "identity.fw_major", "1"),
+        _rt.integer(fw_minor, 0, 255, "identity.fw_minor", "1"),
+        _rt.integer(fw_patch, 0, 255, "identity.fw_patch", "1"),
+        _rt.integer(protocol_version, 0, 15, "identity.protocol_version", "1"),
+        _rt.integer(fingerprint, 0, 4294967295, "identity.fingerprint", "1"),
+        _rt.integer(accepted, 0, 1, "identity.accepted", "1"),
     )
 
 
@@ -788,14 +358,14 @@ def _frame_identity(d, _unpack=_IDENTITY_FRAME.unpack_from) -> Frame:
 
 
 _SETPOINT = struct.Struct("<hh")
-_SETPOINT_FRAME = struct.Struct("<3xBhh")  # seq and payload of a decoded frame
+_SETPOINT_FRAME = struct.Struct("<2xBhh")  # seq and payload of a decoded frame
 
 
 def _encode_setpoint(m: Setpoint) -> bytes:
     (left, right) = m
     return _SETPOINT.pack(
-        _fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
-        _fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
+        _rt.fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
+        _rt.fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
     )
 
 
@@ -809,24 +379,24 @@ def _encode_stop(m: Stop) -> bytes:
 
 
 def _frame_stop(d) -> Frame:
-    return _new(Frame, (d[3], Stop()))
+    return _new(Frame, (d[2], Stop()))
 
 
 _CONFIG = struct.Struct("<ffffHHHB")
-_CONFIG_FRAME = struct.Struct("<3xBffffHHHB")  # seq and payload of a decoded frame
+_CONFIG_FRAME = struct.Struct("<2xBffffHHHB")  # seq and payload of a decoded frame
 
 
 def _encode_config(m: Config) -> bytes:
     (kp, ki, kd, kff, max_wheel_speed, max_wheel_accel, watchdog_ms, telemetry_hz) = m
     return _CONFIG.pack(
-        _real(kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
-        _real(ki, 0.0, 100.0, "config.ki", "1/rad"),
-        _real(kd, 0.0, 1.0, "config.kd", "s/rad"),
-        _real(kff, 0.0, 1.0, "config.kff", "1/(rad/s)"),
-        _fixed(max_wheel_speed, 1000, 0.001, 0.1, 32.0, "config.max_wheel_speed", "rad/s"),
-        _fixed(max_wheel_accel, 10, 0.1, 1.0, 2000.0, "config.max_wheel_accel", "rad/s^2"),
-        _integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
-        _integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
+        _rt.real(kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
+        _rt.real(ki, 0.0, 100.0, "config.ki", "1/rad"),
+        _rt.real(kd, 0.0, 1.0, "config.kd", "s/rad"),
+        _rt.real(kff, 0.0, 1.0, "config.kff", "1/(rad/s)"),
+        _rt.fixed(max_wheel_speed, 1000, 0.001, 0.1, 32.0, "config.max_wheel_speed", "rad/s"),
+        _rt.fixed(max_wheel_accel, 10, 0.1, 1.0, 2000.0, "config.max_wheel_accel", "rad/s^2"),
+        _rt.integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
+        _rt.integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
     )
 
 
@@ -836,14 +406,14 @@ def _frame_config(d, _unpack=_CONFIG_FRAME.unpack_from) -> Frame:
 
 
 _CONFIG_REPLY = struct.Struct("<BB")
-_CONFIG_REPLY_FRAME = struct.Struct("<3xBBB")  # seq and payload of a decoded frame
+_CONFIG_REPLY_FRAME = struct.Struct("<2xBBB")  # seq and payload of a decoded frame
 
 
 def _encode_config_reply(m: ConfigReply) -> bytes:
     (result, field_index) = m
     return _CONFIG_REPLY.pack(
-        _integer(result, 0, 3, "config_reply.result", "1"),
-        _integer(field_index, 0, 255, "config_reply.field_index", "1"),
+        _rt.integer(result, 0, 3, "config_reply.result", "1"),
+        _rt.integer(field_index, 0, 255, "config_reply.field_index", "1"),
     )
 
 
@@ -853,7 +423,7 @@ def _frame_config_reply(d, _unpack=_CONFIG_REPLY_FRAME.unpack_from) -> Frame:
 
 
 _TELEMETRY = struct.Struct("<IiihhhhHBHHHHHHHH")
-_TELEMETRY_FRAME = struct.Struct("<3xBIiihhhhHBHHHHHHHH")  # seq and payload of a decoded frame
+_TELEMETRY_FRAME = struct.Struct("<2xBIiihhhhHBHHHHHHHH")  # seq and payload of a decoded frame
 
 
 def _encode_telemetry(m: Telemetry) -> bytes:
@@ -861,23 +431,23 @@ def _encode_telemetry(m: Telemetry) -> bytes:
      last_setpoint_seq, rx_bad_cobs, rx_bad_length, rx_bad_crc, rx_unknown_id, rx_bad_version,
      loop_overruns, battery_mv, stack_free) = m
     return _TELEMETRY.pack(
-        _integer(uptime_ms, 0, 4294967295, "telemetry.uptime_ms", "ms"),
-        _integer(enc_left, -2147483648, 2147483647, "telemetry.enc_left", "count"),
-        _integer(enc_right, -2147483648, 2147483647, "telemetry.enc_right", "count"),
-        _fixed(speed_left, 1000, 0.001, -32.767, 32.767, "telemetry.speed_left", "rad/s"),
-        _fixed(speed_right, 1000, 0.001, -32.767, 32.767, "telemetry.speed_right", "rad/s"),
-        _fixed(duty_left, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_left", "1"),
-        _fixed(duty_right, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_right", "1"),
-        _integer(status, 0, 511, "telemetry.status", "1"),
-        _integer(last_setpoint_seq, 0, 255, "telemetry.last_setpoint_seq", "1"),
-        _integer(rx_bad_cobs, 0, 65535, "telemetry.rx_bad_cobs", "frame"),
-        _integer(rx_bad_length, 0, 65535, "telemetry.rx_bad_length", "frame"),
-        _integer(rx_bad_crc, 0, 65535, "telemetry.rx_bad_crc", "frame"),
-        _integer(rx_unknown_id, 0, 65535, "telemetry.rx_unknown_id", "frame"),
-        _integer(rx_bad_version, 0, 65535, "telemetry.rx_bad_version", "frame"),
-        _integer(loop_overruns, 0, 65535, "telemetry.loop_overruns", "1"),
-        _integer(battery_mv, 0, 65535, "telemetry.battery_mv", "mV"),
-        _integer(stack_free, 0, 65535, "telemetry.stack_free", "byte"),
+        _rt.integer(uptime_ms, 0, 4294967295, "telemetry.uptime_ms", "ms"),
+        _rt.integer(enc_left, -2147483648, 2147483647, "telemetry.enc_left", "count"),
+        _rt.integer(enc_right, -2147483648, 2147483647, "telemetry.enc_right", "count"),
+        _rt.fixed(speed_left, 1000, 0.001, -32.767, 32.767, "telemetry.speed_left", "rad/s"),
+        _rt.fixed(speed_right, 1000, 0.001, -32.767, 32.767, "telemetry.speed_right", "rad/s"),
+        _rt.fixed(duty_left, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_left", "1"),
+        _rt.fixed(duty_right, 10000, 0.0001, -1.0, 1.0, "telemetry.duty_right", "1"),
+        _rt.integer(status, 0, 511, "telemetry.status", "1"),
+        _rt.integer(last_setpoint_seq, 0, 255, "telemetry.last_setpoint_seq", "1"),
+        _rt.integer(rx_bad_cobs, 0, 65535, "telemetry.rx_bad_cobs", "frame"),
+        _rt.integer(rx_bad_length, 0, 65535, "telemetry.rx_bad_length", "frame"),
+        _rt.integer(rx_bad_crc, 0, 65535, "telemetry.rx_bad_crc", "frame"),
+        _rt.integer(rx_unknown_id, 0, 65535, "telemetry.rx_unknown_id", "frame"),
+        _rt.integer(rx_bad_version, 0, 65535, "telemetry.rx_bad_version", "frame"),
+        _rt.integer(loop_overruns, 0, 65535, "telemetry.loop_overruns", "1"),
+        _rt.integer(battery_mv, 0, 65535, "telemetry.battery_mv", "mV"),
+        _rt.integer(stack_free, 0, 65535, "telemetry.stack_free", "byte"),
     )
 
 
@@ -889,13 +459,13 @@ def _frame_telemetry(d, _unpack=_TELEMETRY_FRAME.unpack_from) -> Frame:
 
 
 _PING = struct.Struct("<I")
-_PING_FRAME = struct.Struct("<3xBI")  # seq and payload of a decoded frame
+_PING_FRAME = struct.Struct("<2xBI")  # seq and payload of a decoded frame
 
 
 def _encode_ping(m: Ping) -> bytes:
     (token,) = m
     return _PING.pack(
-        _integer(token, 0, 4294967295, "ping.token", "1"),
+        _rt.integer(token, 0, 4294967295, "ping.token", "1"),
     )
 
 
@@ -905,14 +475,14 @@ def _frame_ping(d, _unpack=_PING_FRAME.unpack_from) -> Frame:
 
 
 _PONG = struct.Struct("<II")
-_PONG_FRAME = struct.Struct("<3xBII")  # seq and payload of a decoded frame
+_PONG_FRAME = struct.Struct("<2xBII")  # seq and payload of a decoded frame
 
 
 def _encode_pong(m: Pong) -> bytes:
     (token, uptime_ms) = m
     return _PONG.pack(
-        _integer(token, 0, 4294967295, "pong.token", "1"),
-        _integer(uptime_ms, 0, 4294967295, "pong.uptime_ms", "ms"),
+        _rt.integer(token, 0, 4294967295, "pong.token", "1"),
+        _rt.integer(uptime_ms, 0, 4294967295, "pong.uptime_ms", "ms"),
     )
 
 
@@ -930,28 +500,16 @@ _DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 10), 3: (_frame_setpoint
     7: (_frame_telemetry, 39), 8: (_frame_ping, 4), 9: (_frame_pong, 8)}
 
 
-def _compiled_decoder():
-    """The compiled StreamDecoder (mitotiani._protocol_ext, the firmware's C++ decoder built at
-    install from its generated wrapper) when it is there, built from this schema and not
-    switched off with MITOTIANI_PURE_PYTHON=1; else None."""
-    if os.environ.get("MITOTIANI_PURE_PYTHON", "") not in ("", "0"):
-        return None
-    try:
-        from . import _protocol_ext as ext
-    except ImportError:  # not built (no C++ compiler at install), or this file run standalone
-        return None
-    if ext.FINGERPRINT != FINGERPRINT:
-        warnings.warn(f"mitotiani._protocol_ext was built from schema 0x{ext.FINGERPRINT:08X}, this module "
-                      f"is 0x{FINGERPRINT:08X}: rebuild it (pip install -e .); using the pure-Python decoder",
-                      RuntimeWarning, stacklevel=2)
-        return None
-    ext.bind(Frame, MESSAGE_BY_ID, tuple(Reject), _STATUS_CACHE, _STATUS_VALUE, _CONFIG_RESULT_BY_VALUE)
-    return ext.StreamDecoder
+_CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS)
+encode = _CODEC.encode
+decode_frame = _CODEC.decode_frame
 
 
-CompiledStreamDecoder = _compiled_decoder()  # None when not available
-StreamDecoder = CompiledStreamDecoder or PythonStreamDecoder
-DECODER = "compiled" if CompiledStreamDecoder else "python"  # which one StreamDecoder is
+class StreamDecoder(_rt.StreamDecoder):
+    __doc__ = _rt.StreamDecoder.__doc__
+    __slots__ = ()
+    codec = _CODEC
+
 
 __all__ = [
     "PROTOCOL_VERSION",
@@ -972,9 +530,6 @@ __all__ = [
     "MESSAGE_BY_ID",
     "MESSAGE_BY_NAME",
     "StreamDecoder",
-    "PythonStreamDecoder",
-    "CompiledStreamDecoder",
-    "DECODER",
     "encode",
     "decode_frame",
     "crc16",

@@ -1,9 +1,10 @@
-"""Write host/mitotiani/protocol.py from the schema.
+"""Write host/mitotiani/protocol.py from the schema: the per-message part.
 
-The generated module is fast where the host is hot (one `bytes.split` per received chunk, a
-C-level CRC, precompiled structs, no exceptions on the stream path) and strict where the
-host makes mistakes (every encoded field is range-checked, the error names field, value and
-valid range).
+What does not depend on the schema (frame layout, CRC, COBS, fixed-point rounding, the
+message base class, the stream decoder) is the hand-written mitotiani.protocol_runtime, which
+the generated module imports and re-exports, so linters and type checkers see it. Generated
+here: constants, flags and enums, one message class and one packer and builder per message,
+and the Codec that ties them to the runtime.
 """
 from __future__ import annotations
 
@@ -18,450 +19,41 @@ Frame before COBS: [version << 4 | flags] [message id] [seq] [payload, little-en
 [CRC-16/CCITT-FALSE of all of that, little-endian]. On the wire: COBS(frame) then 0x00.
 Encoding range-checks every field (EncodeError); decoding returns physical values and does
 not range-check (the receiver decides, e.g. a config reply names the rejected field).
+The schema-independent half (framing, CRC, COBS, the stream decoder) is
+mitotiani.protocol_runtime; its public names are re-exported here.
 """
 from __future__ import annotations
 
-import binascii
 import collections
-import dataclasses
 import enum
-import operator
-import os
 import struct
-import warnings
-from typing import ClassVar, NamedTuple, Union
+from typing import ClassVar, Union
+
+from . import protocol_runtime as _rt
+from .protocol_runtime import (CRC_SIZE, HEADER_SIZE, EncodeError, FieldSpec, Frame, FrameError, Reject,
+                               cobs_decode, cobs_encode, crc16)
 
 PROTOCOL_VERSION = {ver}
 FINGERPRINT = 0x{fp:08X}
-HEADER_SIZE = 3
-CRC_SIZE = 2
 MAX_PAYLOAD_SIZE = {max_payload}
 MAX_FRAME_SIZE = {max_frame}
 MAX_ENCODED_SIZE = {max_encoded}  # longest COBS frame without its 0x00: the stream decoder's bound
 MAX_WIRE_SIZE = {max_wire}
 
-
-class Reject(enum.IntEnum):
-    """Why a received frame was dropped (the same numbers as the C++ `Verdict`)."""
-
-    BAD_COBS = 1  # not valid COBS (a code byte points past the end, or a stray zero)
-    BAD_LENGTH = 2  # longer than any frame, shorter than header + CRC, or wrong size for its id
-    BAD_CRC = 3  # CRC mismatch: corrupted in transit
-    UNKNOWN_ID = 4  # valid frame, but no message has this id
-    BAD_VERSION = 5  # valid frame from another protocol version
-
-
-class EncodeError(ValueError):
-    """A message cannot be encoded; `.field`, `.value` and `.valid` (lo, hi) say why."""
-
-    def __init__(self, message: str, field: str | None = None, value=None, valid=None):
-        super().__init__(message)
-        self.field = field
-        self.value = value
-        self.valid = valid
-
-
-class FrameError(ValueError):
-    """One frame was rejected; `.reason` is a `Reject` member."""
-
-    def __init__(self, reason: Reject, detail: str):
-        super().__init__(f"{{reason.name}}: {{detail}}")
-        self.reason = reason
-
-
-class FieldSpec(NamedTuple):
-    """One field as the schema describes it (min/max are in physical units)."""
-
-    name: str
-    wire_type: str
-    unit: str
-    scale: float | None
-    min: float
-    max: float
-    doc: str
-'''
-
-_MESSAGE_BASE = '''
-
-_tuple_eq = tuple.__eq__
-_tuple_ne = tuple.__ne__
-
-
-class _Message(tuple):
-    """What every message type shares.
-
-    A message is an immutable tuple of its field values in schema order: decoding builds it
-    with one tuple.__new__ call, the cheapest object Python has (a frozen dataclass costs
-    about twice as much, and telemetry is the host's hottest object). It behaves as a frozen
-    dataclass would: keyword construction, equality and hash only between messages of the
-    same type, always true (even with no fields), no ordering, FrozenInstanceError on
-    assignment, and dataclasses.fields()/replace()/asdict() and vars() work. Being a tuple,
-    len(), iteration and indexing give the field values in schema order.
-    """
-
-    __slots__ = ()
-
-    def __init_subclass__(cls, **kwargs) -> None:
-        super().__init_subclass__(**kwargs)
-        # publish the fields the way the dataclasses module reads them, from a real frozen
-        # dataclass of the same shape
-        twin = dataclasses.make_dataclass(cls.__name__, [(f, cls.__annotations__[f]) for f in cls._fields],
-                                          frozen=True)
-        cls.__dataclass_fields__ = twin.__dataclass_fields__
-        cls.__dataclass_params__ = twin.__dataclass_params__
-        for spec in cls.FIELDS:  # help() shows the schema's doc line and range of each field
-            getattr(cls, spec.name).__doc__ = _field_doc(spec)
-
-    def __eq__(self, other):
-        if other.__class__ is self.__class__:
-            return _tuple_eq(self, other)
-        # answered here, or tuple.__eq__ would compare the values of another type or a plain tuple
-        return False if isinstance(other, tuple) else NotImplemented
-
-    def __ne__(self, other):
-        if other.__class__ is self.__class__:
-            return _tuple_ne(self, other)
-        return True if isinstance(other, tuple) else NotImplemented
-
-    __hash__ = tuple.__hash__
-
-    def __bool__(self) -> bool:
-        return True
-
-    def __lt__(self, other):
-        return NotImplemented
-
-    __le__ = __gt__ = __ge__ = __lt__
-
-    def __setattr__(self, name, value):
-        raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r}: messages are immutable "
-                                              f"(make a changed copy with dataclasses.replace())")
-
-    def __delattr__(self, name):
-        raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r}: messages are immutable")
-
-    @property
-    def __dict__(self) -> dict:
-        """The fields by name (what vars() and a dataclass's __dict__ give)."""
-        return dict(zip(self._fields, self))
-
-
-def _field_doc(spec: FieldSpec) -> str:
-    step = f", step {spec.scale!r}" if spec.scale is not None else ""
-    return f"{spec.doc}: [{spec.min!r}, {spec.max!r}] {spec.unit}{step}"
-'''
-
-_HELPERS = '''
-
-# ----------------------------------------------------------------------------- encoding
-
-
-def _range_error(where: str, value, lo, hi, unit: str) -> EncodeError:
-    why = "is NaN; the valid range is" if value != value else "is outside"
-    return EncodeError(f"{where} = {value!r} {why} [{lo}, {hi}] {unit}",
-                       field=where, value=value, valid=(lo, hi))
-
-
-def _type_error(where: str, value, expected: str) -> EncodeError:
-    return EncodeError(f"{where} must be {expected}, got {value!r} ({type(value).__name__})",
-                       field=where, value=value)
-
-
-def _fixed(value, inv, scale, lo, hi, where, unit) -> int:
-    """Physical value -> wire integer, rounding half away from zero (as the C++ side does)."""
-    try:
-        ok = lo <= value <= hi
-    except TypeError:
-        raise _type_error(where, value, "a number") from None
-    if not ok:
-        raise _range_error(where, value, lo, hi, unit)
-    x = value * inv if inv else value / scale
-    return int(x + 0.5) if x >= 0 else -int(0.5 - x)
-
-
-def _real(value, lo, hi, where, unit) -> float:
-    try:
-        ok = lo <= value <= hi
-    except TypeError:
-        raise _type_error(where, value, "a number") from None
-    if not ok:
-        raise _range_error(where, value, lo, hi, unit)
-    return float(value)
-
-
-def _integer(value, lo, hi, where, unit) -> int:
-    try:
-        v = operator.index(value)
-    except TypeError:
-        raise _type_error(where, value, "an integer") from None
-    if not lo <= v <= hi:
-        raise _range_error(where, value, lo, hi, unit)
-    return v
-
-
-# ----------------------------------------------------------------------------- framing
-
-_CRC = struct.Struct("<H")
-_CODE = [bytes((i,)) for i in range(256)]
-_V0 = PROTOCOL_VERSION << 4  # byte 0 with the reserved flags nibble at 0
-
-
-def crc16(data) -> int:
-    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF); crc16(b"123456789") == 0x29B1."""
-    return binascii.crc_hqx(data, 0xFFFF)
-
-
-def cobs_encode(data) -> bytes:
-    """COBS-encode `data` (no delimiter added)."""
-    blocks = bytes(data).split(b"\\0")
-    out = bytearray()
-    last = len(blocks) - 1
-    for k, block in enumerate(blocks):
-        while len(block) >= 254:
-            out += b"\\xff"
-            out += block[:254]
-            block = block[254:]
-            if not block and k == last:
-                return bytes(out)
-        out += _CODE[len(block) + 1]
-        out += block
-    return bytes(out)
-
-
-def cobs_decode(data) -> bytes:
-    """Inverse of cobs_encode (input without its delimiter); FrameError(BAD_COBS) if invalid."""
-    data = bytes(data)
-    n = len(data)
-    if b"\\0" in data:
-        raise FrameError(Reject.BAD_COBS, "a zero byte inside a COBS frame")
-    out = bytearray()
-    i = 0
-    while i < n:
-        code = data[i]
-        j = i + code
-        if j > n:
-            raise FrameError(Reject.BAD_COBS, f"code byte {code} at offset {i} points past the end ({n} bytes)")
-        out += data[i + 1:j]
-        if code != 0xFF and j < n:
-            out.append(0)
-        i = j
-    return bytes(out)
-
-
-def _cobs_short(frame: bytes) -> bytes:
-    # frames are < 254 bytes, so every zero-free run fits one COBS block
-    code = _CODE
-    return b"".join([code[len(p) + 1] + p for p in frame.split(b"\\0")])
-
-
-def encode(msg: "Message", seq: int = 0) -> bytes:
-    """The complete wire frame of `msg`: COBS(frame) followed by the 0x00 delimiter."""
-    try:
-        payload = _ENCODERS[msg.__class__](msg)
-    except KeyError:
-        raise EncodeError(f"cannot encode {type(msg).__name__}: not a protocol message "
-                          f"(one of {', '.join(c.__name__ for c in MESSAGES)})") from None
-    if seq.__class__ is not int or not 0 <= seq <= 255:
-        seq = _integer(seq, 0, 255, "seq", "(u8 sequence number)")
-    body = bytes((_V0, msg.MSG_ID, seq)) + payload
-    return _cobs_short(body + _CRC.pack(binascii.crc_hqx(body, 0xFFFF))) + b"\\0"
-
-
-# ----------------------------------------------------------------------------- decoding
-
-
-class Frame(NamedTuple):
-    """One valid received frame: its sequence number and the decoded message."""
-
-    seq: int
-    msg: "Message"
-
-
 _new = tuple.__new__
-_crc_hqx = binascii.crc_hqx
-_from_bytes = int.from_bytes
-_BAD_COBS, _BAD_LENGTH, _BAD_CRC, _UNKNOWN_ID, _BAD_VERSION = (Reject.BAD_COBS, Reject.BAD_LENGTH, Reject.BAD_CRC,
-                                                              Reject.UNKNOWN_ID, Reject.BAD_VERSION)
+'''
+
+_TAIL = '''
+
+_CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS)
+encode = _CODEC.encode
+decode_frame = _CODEC.decode_frame
 
 
-def _check(seg):
-    """One COBS frame without its delimiter and with no 0x00 in it -> (decoded, build) or the
-    Reject reason, checked in the reference decoder's order. `decoded` is the frame with its
-    zeros restored behind one junk byte (where the first code byte was); build(decoded) makes
-    the Frame."""
-    n = len(seg)
-    if n > MAX_ENCODED_SIZE or n == 0:
-        return _BAD_LENGTH
-    i = seg[0]
-    if i > n:
-        return _BAD_COBS
-    # a frame is one COBS block, so every code byte after the first stands for one zero:
-    # walk the chain and put them back (no 0x00 in seg, so every step advances)
-    b = bytearray(seg)
-    while i < n:
-        c = b[i]
-        b[i] = 0
-        i += c
-    if i != n:
-        return _BAD_COBS
-    result = _verdict(b, n)
-    return result if result.__class__ is Reject else (b, result)
-
-
-def _verdict(decoded, n: int):
-    """The checks after COBS on a decoded frame of COBS length n -> its Frame builder, or the
-    Reject reason."""
-    if n < 6:
-        return _BAD_LENGTH
-    if _crc_hqx(decoded[1:-2], 0xFFFF) != decoded[-2] | (decoded[-1] << 8):
-        return _BAD_CRC
-    if decoded[1] >> 4 != PROTOCOL_VERSION:
-        return _BAD_VERSION
-    entry = _DECODERS.get(decoded[2])
-    if entry is None:
-        return _UNKNOWN_ID
-    if n - 6 != entry[1]:
-        return _BAD_LENGTH
-    return entry[0]
-
-
-# Frames as little-endian integers over their COBS bytes, for StreamDecoder's fast path: a
-# "data mask" is 0xFF over the data bytes and 0x00 over the code bytes (byte 0 included),
-# so `seg & data` puts the zeros back.
-_ONES = [(1 << 8 * k) - 1 for k in range(MAX_ENCODED_SIZE + 1)]  # 0xFF over bytes 0..k-1
-_DATA_BYTES = bytes([0]) + bytes([0xFF]) * 255  # translate(): restored zero -> 0x00, any other byte -> 0xFF
-
-
-def _data_mask(decoded) -> int:
-    """The data mask of a frame decoded by _check()."""
-    return _from_bytes(decoded.translate(_DATA_BYTES), "little") & ~0xFF
-
-
-def _layout(n: int, x: int, data: int, build) -> tuple:
-    """What the fast path needs to know about an accepted frame of COBS length n, bytes x and
-    data mask `data`: (mask of its code bytes, version byte and id; their values in x; data;
-    bit offset of the CRC; build). A frame of the same length with the same values under that
-    mask has the same COBS chain, so it is valid COBS with its zeros exactly there, and has
-    this version byte and id, whose payload size the length already matched: only its CRC is
-    left to check."""
-    mask = _ONES[n] ^ data | 0xFFFF00
-    return mask, x & mask, data, 8 * (n - 2), build
-
-
-_REASON_TEXT = {
-    Reject.BAD_COBS: "not valid COBS",
-    Reject.BAD_LENGTH: f"length does not match any message (the longest COBS frame is {MAX_ENCODED_SIZE} bytes)",
-    Reject.BAD_CRC: "CRC mismatch (corrupted in transit)",
-    Reject.UNKNOWN_ID: "no message has this id",
-    Reject.BAD_VERSION: f"another protocol version (this side speaks version {PROTOCOL_VERSION})",
-}
-
-
-def decode_frame(cobs_bytes) -> Frame:
-    """Decode one COBS frame given without its 0x00 delimiter; FrameError on rejection."""
-    seg = bytes(cobs_bytes)
-    if len(seg) > MAX_ENCODED_SIZE:  # the same order of checks as the stream decoder's
-        result = Reject.BAD_LENGTH
-    elif b"\\0" in seg:
-        result = Reject.BAD_COBS
-    else:
-        result = _check(seg)
-    if result.__class__ is tuple:
-        decoded, build = result
-        return build(decoded)
-    detail = _REASON_TEXT[result]
-    if result in (Reject.UNKNOWN_ID, Reject.BAD_VERSION):
-        raw = cobs_decode(seg)
-        detail += f" (version {raw[0] >> 4}, id {raw[1]})"
-    raise FrameError(result, f"{detail}; frame {seg[:16].hex()}{'...' if len(seg) > 16 else ''}")
-
-
-class PythonStreamDecoder:
-    """@DECODER_DOC@
-
-    This is the pure-Python decoder; StreamDecoder is the compiled one when it is built.
-
-    Speed: a robot's frames of one type mostly keep their zero bytes where they were (idle
-    counters, high bytes of small numbers), so the decoder remembers two zero layouts per frame
-    length and checks a new frame against them with a few integer operations instead of
-    walking its COBS chain byte by byte. The verdicts are the same either way (the tests hold
-    them to the reference decoder)."""
-
-    __slots__ = ("rejected", "frames_ok", "_tail", "_overflow", "_layouts", "_spares")
-
-    def __init__(self) -> None:
-        self.rejected: dict[Reject, int] = dict.fromkeys(Reject, 0)
-        self.frames_ok = 0
-        self._tail = b""
-        self._overflow = False  # the frame being received is already too long
-        # COBS length -> _layout() of accepted frames: the usual one and a spare
-        self._layouts: dict[int, tuple] = {}
-        self._spares: dict[int, tuple] = {}
-
-    def feed(self, data) -> list[Frame]:
-        """Take the next received bytes (any length, cut anywhere); return the frames they
-        complete. Rejected frames are only counted, in `.rejected`."""
-        if data.__class__ is not bytes:
-            if isinstance(data, (int, str)):  # bytes(5) would be five zero bytes
-                raise TypeError(f"StreamDecoder.feed() takes bytes-like data, got {type(data).__name__}")
-            data = bytes(data)
-        if self._tail:
-            data = self._tail + data
-        parts = data.split(b"\\0")
-        tail = parts.pop()
-        frames = []
-        if parts:
-            if self._overflow:
-                self._overflow = False
-                self.rejected[Reject.BAD_LENGTH] += 1
-                parts[0] = b""
-            rejected = self.rejected
-            append = frames.append
-            layouts = self._layouts
-            for seg in parts:
-                n = len(seg)
-                layout = layouts.get(n)
-                if layout is not None:
-                    x = _from_bytes(seg, "little")
-                    if x & layout[0] != layout[1]:  # not the usual layout of this length
-                        spare = self._spares.get(n)
-                        if spare is None or x & spare[0] != spare[1]:
-                            self._walk(seg, n, self._spares, append)
-                            continue
-                        self._spares[n] = layout
-                        layouts[n] = layout = spare
-                    x &= layout[2]  # the code bytes become the zeros they stand for
-                    decoded = x.to_bytes(n, "little")
-                    if _crc_hqx(decoded[1:-2], 0xFFFF) == x >> layout[3]:
-                        append(layout[4](decoded))
-                    else:
-                        rejected[_BAD_CRC] += 1
-                elif n:  # (an empty frame, 0x00 0x00, is skipped)
-                    self._walk(seg, n, layouts, append)
-            self.frames_ok += len(frames)
-        if len(tail) > MAX_ENCODED_SIZE:
-            self._overflow = True
-            tail = b""
-        self._tail = tail
-        return frames
-
-    def _walk(self, seg: bytes, n: int, keep: dict, append) -> None:
-        """The slow path: a frame that matches no known layout. An accepted frame's layout
-        goes into `keep`: the usual layouts for the first frame of its length, else the spares
-        (so that after a one-off zero, a counter's low byte passing 0, the usual layout is
-        still the first one tried)."""
-        result = _check(seg)
-        if result.__class__ is tuple:
-            decoded, build = result
-            append(build(decoded))
-            keep[n] = _layout(n, _from_bytes(seg, "little"), _data_mask(decoded), build)
-        else:
-            self.rejected[result] += 1
-
-    def reset(self) -> None:
-        """Forget a partly received frame (counters stay)."""
-        self._tail = b""
-        self._overflow = False
+class StreamDecoder(_rt.StreamDecoder):
+    __doc__ = _rt.StreamDecoder.__doc__
+    __slots__ = ()
+    codec = _CODEC
 '''
 
 
@@ -497,7 +89,7 @@ def _emit_types(schema: Schema) -> list[str]:
 
 def _emit_message_class(m: Message, schema: Schema) -> list[str]:
     names = [f'"{f.name}"' for f in m.fields]
-    head = f'class {m.class_name}(_Message, collections.namedtuple("{m.class_name}", ('
+    head = f'class {m.class_name}(_rt.MessageBase, collections.namedtuple("{m.class_name}", ('
     tail = f'{"," if len(names) == 1 else ""}), module=__name__)):'
     out = ["", ""] + _call_lines(head, names, tail, "        ")
     out += [
@@ -524,11 +116,11 @@ def _encode_expr(m: Message, f: Field) -> str:
     where = f'"{m.name}.{f.name}"'
     unit = f'"{f.unit}"'
     if f.scale is not None:
-        return (f"_fixed({f.name}, {f.inverse_scale or 0}, {f.scale!r}, {_pyrepr(f.lo)}, "
+        return (f"_rt.fixed({f.name}, {f.inverse_scale or 0}, {f.scale!r}, {_pyrepr(f.lo)}, "
                 f"{_pyrepr(f.hi)}, {where}, {unit})")
     if f.type == "f32":
-        return f"_real({f.name}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
-    return f"_integer({f.name}, {f.lo}, {f.hi}, {where}, {unit})"
+        return f"_rt.real({f.name}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
+    return f"_rt.integer({f.name}, {f.lo}, {f.hi}, {where}, {unit})"
 
 
 def _call_lines(head: str, items: list[str], tail: str, indent: str, width: int = 100) -> list[str]:
@@ -560,18 +152,7 @@ def _emit_codecs(schema: Schema) -> list[str]:
     out = []
     for fs in schema.flags.values():
         const = fs.name.upper()
-        out += ["", "",
-                f"_{const}_CACHE = {{v: {fs.class_name}(v) for v in range({fs.mask + 1})}}",
-                "",
-                "",
-                f"def _{const}_VALUE(v: int) -> {fs.class_name}:",
-                "    # IntFlag construction is slow, so decoded values come from a (bounded) cache",
-                f"    flag = _{const}_CACHE.get(v)",
-                "    if flag is None:",
-                f"        flag = {fs.class_name}(v)",
-                f"        if len(_{const}_CACHE) < 4096:",
-                f"            _{const}_CACHE[v] = flag",
-                "    return flag"]
+        out += ["", "", f"_{const}_CACHE, _{const}_VALUE = _rt.flag_decoder({fs.class_name}, 0x{fs.mask:X})"]
     for es in schema.enums.values():
         out += ["", "", f"_{es.name.upper()}_BY_VALUE = {{int(v): v for v in {es.class_name}}}  # unknown values stay int"]
     for m in schema.messages:
@@ -580,7 +161,7 @@ def _emit_codecs(schema: Schema) -> list[str]:
         if m.fields:
             names = [f.name for f in m.fields]
             out += [f'{const} = struct.Struct("{m.struct_format}")',
-                    f'{const}_FRAME = struct.Struct("<3xB{m.struct_format[1:]}")  # seq and payload of a decoded frame',
+                    f'{const}_FRAME = struct.Struct("<2xB{m.struct_format[1:]}")  # seq and payload of a decoded frame',
                     "", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:"]
             out += _call_lines("    (", names, f"{',' if len(names) == 1 else ''}) = m", "     ")
             out += [f"    return {const}.pack("]
@@ -595,42 +176,8 @@ def _emit_codecs(schema: Schema) -> list[str]:
                                f"{',' if len(converted) == 1 else ''}))))", "        ")
         else:
             out += [f"def _encode_{m.name}(m: {m.class_name}) -> bytes:", '    return b""', "", "",
-                    f"def _frame_{m.name}(d) -> Frame:", f"    return _new(Frame, (d[3], {m.class_name}()))"]
+                    f"def _frame_{m.name}(d) -> Frame:", f"    return _new(Frame, (d[2], {m.class_name}()))"]
     return out
-
-
-# The decoders' shared description (PythonStreamDecoder and the compiled StreamDecoder).
-DECODER_DOC = """Decode a byte stream cut anywhere into chunks. Never raises; keeps at most
-    MAX_ENCODED_SIZE bytes between calls; a frame longer than that is counted as BAD_LENGTH
-    and the decoder resynchronises at the next 0x00. Empty frames (0x00 0x00) are ignored.
-    feed(data) returns the valid frames completed; rejected ones are counted in `.rejected`
-    (a dict Reject -> count), valid ones in `.frames_ok`; reset() forgets a partial frame."""
-
-_CHOOSE_DECODER = '''
-
-def _compiled_decoder():
-    """The compiled StreamDecoder (mitotiani._protocol_ext, the firmware's C++ decoder built at
-    install from its generated wrapper) when it is there, built from this schema and not
-    switched off with MITOTIANI_PURE_PYTHON=1; else None."""
-    if os.environ.get("MITOTIANI_PURE_PYTHON", "") not in ("", "0"):
-        return None
-    try:
-        from . import _protocol_ext as ext
-    except ImportError:  # not built (no C++ compiler at install), or this file run standalone
-        return None
-    if ext.FINGERPRINT != FINGERPRINT:
-        warnings.warn(f"mitotiani._protocol_ext was built from schema 0x{ext.FINGERPRINT:08X}, this module "
-                      f"is 0x{FINGERPRINT:08X}: rebuild it (pip install -e .); using the pure-Python decoder",
-                      RuntimeWarning, stacklevel=2)
-        return None
-    ext.bind(Frame, MESSAGE_BY_ID, tuple(Reject), @BIND_ARGS@)
-    return ext.StreamDecoder
-
-
-CompiledStreamDecoder = _compiled_decoder()  # None when not available
-StreamDecoder = CompiledStreamDecoder or PythonStreamDecoder
-DECODER = "compiled" if CompiledStreamDecoder else "python"  # which one StreamDecoder is
-'''
 
 
 def emit_python(schema: Schema) -> str:
@@ -638,7 +185,6 @@ def emit_python(schema: Schema) -> str:
                         max_payload=schema.max_payload_size, max_frame=schema.max_frame_size,
                         max_encoded=schema.max_encoded_size, max_wire=schema.max_encoded_size + 1)
     lines = [head.rstrip("\n")]
-    lines.append(_MESSAGE_BASE.rstrip("\n"))
     lines += _emit_types(schema)
     for m in schema.messages:
         lines += _emit_message_class(m, schema)
@@ -647,24 +193,20 @@ def emit_python(schema: Schema) -> str:
               f"MESSAGES = ({names},)",
               "MESSAGE_BY_ID = {m.MSG_ID: m for m in MESSAGES}",
               "MESSAGE_BY_NAME = {m.NAME: m for m in MESSAGES}"]
-    lines.append(_HELPERS.replace("@DECODER_DOC@", DECODER_DOC).rstrip("\n"))
     lines += _emit_codecs(schema)
     lines += ["", ""]
     lines += _call_lines("_ENCODERS = {", [f"{m.class_name}: _encode_{m.name}" for m in schema.messages], "}", "    ")
     lines.append("# message id -> (Frame builder from a decoded frame, payload size)")
     lines += _call_lines("_DECODERS = {", [f"{m.id}: (_frame_{m.name}, {m.payload_size})" for m in schema.messages],
                          "}", "    ")
+    lines.append(_TAIL.rstrip("\n"))
     exports = (["PROTOCOL_VERSION", "FINGERPRINT", "HEADER_SIZE", "CRC_SIZE", "MAX_PAYLOAD_SIZE",
                 "MAX_FRAME_SIZE", "MAX_ENCODED_SIZE", "MAX_WIRE_SIZE", "Reject", "EncodeError",
                 "FrameError", "FieldSpec", "Frame", "Message", "MESSAGES", "MESSAGE_BY_ID",
-                "MESSAGE_BY_NAME", "StreamDecoder", "PythonStreamDecoder", "CompiledStreamDecoder",
-                "DECODER", "encode", "decode_frame", "crc16",
+                "MESSAGE_BY_NAME", "StreamDecoder", "encode", "decode_frame", "crc16",
                 "cobs_encode", "cobs_decode"]
                + [f.class_name for f in schema.flags.values()]
                + [e.class_name for e in schema.enums.values()]
                + [m.class_name for m in schema.messages])
-    bind_args = [f"_{fs.name.upper()}_CACHE, _{fs.name.upper()}_VALUE" for fs in schema.flags.values()]
-    bind_args += [f"_{es.name.upper()}_BY_VALUE" for es in schema.enums.values()]
-    lines.append(_CHOOSE_DECODER.replace("@BIND_ARGS@", ", ".join(bind_args)).rstrip("\n"))
-    lines += ["", "__all__ = ["] + [f'    "{e}",' for e in exports] + ["]", ""]
+    lines += ["", "", "__all__ = ["] + [f'    "{e}",' for e in exports] + ["]", ""]
     return "\n".join(lines)

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 
-from protocol_decoders import compiled_decoder_or_skip
 from protocol_support import BUILD, CPP_DIR, STRICT, build, cpp_available, load_vectors
 
 
@@ -45,23 +44,3 @@ def fuzz_corpus() -> Path:
                          capture_output=True, text=True, timeout=FUZZ_SECONDS + 120)
     assert res.returncode == 0, res.stderr[-4000:]
     return corpus
-
-
-# ----------------------------------------------------------------- both stream decoders
-# A test module that says `pytestmark = pytest.mark.usefixtures("each_stream_decoder")` runs
-# every test twice, with P.StreamDecoder the pure-Python decoder and then the compiled one, so
-# the two are held to the same verdicts by the same tests.
-
-def pytest_generate_tests(metafunc):
-    if "each_stream_decoder" in metafunc.fixturenames:
-        metafunc.parametrize("each_stream_decoder", ["python", "compiled"], indirect=True)
-
-
-@pytest.fixture
-def each_stream_decoder(request, monkeypatch):
-    from mitotiani import protocol as P
-
-    cls = P.PythonStreamDecoder if request.param == "python" else compiled_decoder_or_skip()
-    monkeypatch.setattr(P, "StreamDecoder", cls)
-    return cls
-

@@ -26,10 +26,6 @@ from protogen import wire as reference  # noqa: E402  (the generator's reference
 
 STRICT = ["-std=c++14", "-Wall", "-Wextra", "-Werror", "-Wconversion", "-Wshadow", "-pedantic"]
 SIZES = {m.MSG_ID: m.PAYLOAD_SIZE for m in P.MESSAGES}
-# The pure-Python decoder, whose private state (learnt zero layouts, the tail kept between
-# calls) the bound tests inspect: StreamDecoder itself until a compiled decoder takes that
-# public name and the Python one becomes PythonStreamDecoder.
-PythonDecoder = P.PythonStreamDecoder  # the pure-Python decoder, whichever StreamDecoder is
 
 
 def load_vectors() -> dict:

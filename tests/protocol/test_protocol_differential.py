@@ -13,8 +13,6 @@ from hypothesis import given, settings, strategies as st
 from protocol_support import frames, python_verdicts, reference_verdicts
 from mitotiani import protocol as P
 
-pytestmark = pytest.mark.usefixtures("each_stream_decoder")  # both decoders: conftest.py
-
 
 def cpp_verdicts(exe: Path, stream: bytes) -> list[tuple]:
     res = subprocess.run([str(exe)], input=stream, capture_output=True, timeout=30)

@@ -33,7 +33,6 @@ def test_round_trip_within_half_a_step(cls, data, seq):
     assert P.encode(frame.msg, seq) == wire
 
 
-@pytest.mark.usefixtures("each_stream_decoder")
 @settings(max_examples=100, deadline=None)
 @given(st.lists(frames, max_size=20))
 def test_stream_of_frames_decodes_in_order(sent):

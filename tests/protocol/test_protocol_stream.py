@@ -1,18 +1,19 @@
-"""The stream decoders on hostile input (every test runs on both, see conftest.py): never raises, never yields a frame that was
-not sent beyond what CRC-16 allows, resynchronises, stays bounded, ignores chunking, and
-agrees verdict by verdict with the generator's reference decoder."""
+"""The stream decoder on hostile input: never raises, never yields a frame that was not sent
+beyond what CRC-16 allows, resynchronises, stays bounded, ignores chunking, takes any
+bytes-like input, keeps no memory per frame, and agrees verdict by verdict with the
+generator's reference decoder."""
 from __future__ import annotations
 
+import gc
 import random
+import tracemalloc
 
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from protocol_support import (SIZES, PythonDecoder, frames, mutate, mutations_of, python_verdicts, reference,
+from protocol_support import (SIZES, frames, mutate, mutations_of, python_verdicts, reference,
                               reference_verdicts)
 from mitotiani import protocol as P
-
-pytestmark = pytest.mark.usefixtures("each_stream_decoder")
 
 
 def _wires(sent) -> list[bytes]:
@@ -83,19 +84,17 @@ def test_resynchronises_after_garbage(garbage, sent):
        frames)
 def test_buffer_stays_bounded_and_overlong_frame_is_one_bad_length(chunks, sent):
     total = sum(len(c) for c in chunks)
-    for decoder in dict.fromkeys([P.StreamDecoder, PythonDecoder]):  # public one, and the Python one
-        dec = decoder()
-        for chunk in chunks:
-            assert dec.feed(chunk) == []
-            if decoder is PythonDecoder:
-                assert len(dec._tail) <= P.MAX_ENCODED_SIZE  # what it keeps between calls
-        got = dec.feed(b"\0" + P.encode(sent[0], sent[1]))
-        assert _rewire(got) == _wires([sent])
-        # the garbage is one long frame ended by that 0x00: too long -> one BAD_LENGTH, else
-        # at most one other reject
-        if total > P.MAX_ENCODED_SIZE:
-            assert dec.rejected[P.Reject.BAD_LENGTH] == 1
-        assert sum(dec.rejected.values()) == (1 if total else 0)
+    dec = P.StreamDecoder()
+    for chunk in chunks:
+        assert dec.feed(chunk) == []
+        assert len(dec._tail) <= P.MAX_ENCODED_SIZE  # what it keeps between calls
+    got = dec.feed(b"\0" + P.encode(sent[0], sent[1]))
+    assert _rewire(got) == _wires([sent])
+    # the garbage is one long frame ended by that 0x00: too long -> one BAD_LENGTH, else
+    # at most one other reject
+    if total > P.MAX_ENCODED_SIZE:
+        assert dec.rejected[P.Reject.BAD_LENGTH] == 1
+    assert sum(dec.rejected.values()) == (1 if total else 0)
 
 
 def test_single_bit_to_three_bit_errors_in_a_frame_are_always_detected():
@@ -184,3 +183,73 @@ def test_feed_refuses_an_int_or_str_instead_of_reading_it_as_zeros():
         else:
             raise AssertionError(f"feed({bad!r}) was accepted")
     assert dec.rejected == dict.fromkeys(P.Reject, 0)
+
+
+# ----------------------------------------------------------------------------- input and memory
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(frames, min_size=1, max_size=30), st.integers(1, 64))
+def test_byte_at_a_time_and_odd_chunk_sizes_change_nothing(sent, step):
+    stream = b"".join(P.encode(m, s) for m, s in sent)
+    whole = P.StreamDecoder().feed(stream)
+    dec = P.StreamDecoder()
+    pieces = [f for k in range(0, len(stream), step) for f in dec.feed(stream[k:k + step])]
+    assert pieces == whole == [P.Frame(s, P.decode_frame(P.encode(m, s)[:-1]).msg) for m, s in sent]
+    assert dec.frames_ok == len(sent) and not any(dec.rejected.values())
+
+
+def test_overlong_frame_is_one_bad_length_and_the_next_frame_still_decodes():
+    dec = P.StreamDecoder()
+    ping = P.encode(P.Ping(token=7), 3)
+    got = dec.feed(b"\x01" * 10_000) + dec.feed(b"\x01" * 10_000 + b"\0" + ping)
+    assert got == [P.Frame(3, P.Ping(token=7))]
+    assert dec.rejected[P.Reject.BAD_LENGTH] == 1
+    dec.feed(ping[:5])
+    dec.reset()  # forgets the partial frame, keeps the counters
+    assert dec.feed(ping[5:]) == [] and dec.rejected[P.Reject.BAD_COBS] + dec.rejected[P.Reject.BAD_LENGTH] == 2
+
+
+@pytest.mark.parametrize("wrap", [bytes, bytearray, memoryview, list,
+                                  lambda b: memoryview(bytes(x for c in b for x in (c, 0xAA)))[::2]],
+                         ids=["bytes", "bytearray", "memoryview", "list", "strided"])
+def test_feed_takes_any_bytes_like_input(wrap):
+    data = P.encode(P.Pong(token=1, uptime_ms=2), 9)
+    assert P.StreamDecoder().feed(wrap(data)) == [P.Frame(9, P.Pong(1, 2))]
+
+
+@pytest.mark.parametrize("bad", [5, "abc", None, 1.5])
+def test_feed_refuses_what_is_not_bytes(bad):
+    with pytest.raises(TypeError):
+        P.StreamDecoder().feed(bad)
+
+
+def test_no_memory_is_kept_per_frame_or_per_reject():
+    good = b"".join(P.encode(P.Telemetry(uptime_ms=i, enc_left=-i * 70_000, enc_right=i, speed_left=1.5,
+                                         speed_right=-2.25, duty_left=0.5, duty_right=-0.5,
+                                         status=P.Status.HANDSHAKE_DONE, last_setpoint_seq=i % 256,
+                                         rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=0, rx_unknown_id=0,
+                                         rx_bad_version=0, loop_overruns=0, battery_mv=7400,
+                                         stack_free=300), i % 256) for i in range(500))
+    config = P.encode(P.Config(kp=0.1, ki=1.0, kd=0.0, kff=0.05, max_wheel_speed=20.0, max_wheel_accel=100.0,
+                               watchdog_ms=300, telemetry_hz=20), 1)
+    reply = P.encode(P.ConfigReply(result=P.ConfigResult.OUT_OF_RANGE, field_index=3), 2)
+    bad = bytes(b ^ 0x10 if i % 7 == 3 else b for i, b in enumerate(good))
+    stream = good + config + reply + bad + b"\x05\x01\0" * 50
+    dec = P.StreamDecoder()
+
+    def cycle():
+        for _ in range(20):
+            dec.feed(stream)
+
+    cycle()  # warm every cache first
+    gc.collect()
+    tracemalloc.start()
+    before = tracemalloc.get_traced_memory()[0]
+    cycle()
+    gc.collect()
+    grown = tracemalloc.get_traced_memory()[0] - before
+    tracemalloc.stop()
+    # 20 cycles of ~1,100 frames: keeping one object per frame would be > 500 kB
+    assert grown < 20_000, f"{grown} bytes still allocated after decoding and dropping every frame"
+    assert dec.rejected[P.Reject.BAD_CRC] > 0 and dec.frames_ok > 40 * 500

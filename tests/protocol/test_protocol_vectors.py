@@ -8,8 +8,6 @@ import pytest
 from protocol_support import load_vectors, python_verdicts
 from mitotiani import protocol as P
 
-pytestmark = pytest.mark.usefixtures("each_stream_decoder")  # both decoders: conftest.py
-
 VECTORS = load_vectors()
 
 

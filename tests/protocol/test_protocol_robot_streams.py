@@ -1,14 +1,13 @@
-"""The stream decoder's fast path: it remembers the zero layout of accepted frames of each
-length and checks later frames against it instead of walking their COBS chain. These streams
-are made to exercise it (many frames of one type whose zero bytes come and go, then corrupted):
-every verdict must still be the reference decoder's, and every frame the one a decoder with
-nothing learnt (decode_frame) gives for the same bytes."""
+"""The stream decoder on what a robot sends: many frames of one type whose zero bytes come and
+go (idle counters, small numbers), then corrupted. Every verdict must be the reference
+decoder's, and every frame the one decode_frame gives for the same bytes; a frame that differs
+from a good one only in version, id, length or CRC is refused for that reason."""
 from __future__ import annotations
 
 from hypothesis import given, settings, strategies as st
 
 from mitotiani import protocol as P
-from protocol_support import (SIZES, PythonDecoder, field_values, mutate, mutations_of, python_verdicts,
+from protocol_support import (SIZES, field_values, mutate, mutations_of, python_verdicts,
                               reference, reference_verdicts)
 
 ROBOT_TO_HOST = [P.Telemetry, P.Pong, P.Identity, P.ConfigReply]
@@ -82,7 +81,7 @@ def _code_bytes(seg: bytes) -> list[tuple[int, int]]:
     return out
 
 
-def test_a_learnt_layout_lets_through_no_other_version_id_length_or_bad_crc():
+def test_a_frame_like_a_good_one_but_for_version_id_length_or_crc_is_refused_for_that():
     msg = P.Telemetry(1000, 0, 0, 0.0, 0.0, 0.0, 0.0, P.Status(0), 0, 0, 0, 0, 0, 0, 0, 0, 0)
     unknown_id = next(i for i in range(1, 256) if i not in SIZES)
     for seq in range(256):  # one whose variants keep the chain (their new CRC may hold a zero)
@@ -100,15 +99,4 @@ def test_a_learnt_layout_lets_through_no_other_version_id_length_or_bad_crc():
         assert dec.feed(wire) == [P.Frame(seq, msg)]
         assert dec.feed(bad) == []
         assert dec.rejected[reason] == 1 and sum(dec.rejected.values()) == 1
-        assert dec.feed(wire) == [P.Frame(seq, msg)]  # and what it learnt still holds
-
-
-def test_layouts_stay_bounded_whatever_arrives():
-    dec = PythonDecoder()  # the layouts are its own state
-    for k in range(3000):
-        dec.feed(P.encode(P.Telemetry(k * 7919 % 2**32, k - 1500, 1500 - k, (k % 64 - 32) / 2, 0.0, 0.0, 0.0,
-                                      P.Status(k % 512), k % 256, k % 3, 0, 0, 0, 0, 0, 0, 0), k % 256))
-        dec.feed(P.encode(P.Pong(token=k * 65537 % 2**32, uptime_ms=k), k % 256))
-    # one usual layout and one spare per frame length
-    assert len(dec._layouts) == len(dec._spares) == 2
-    assert dec.frames_ok == 6000
+        assert dec.feed(wire) == [P.Frame(seq, msg)]  # and the decoder is still in step
