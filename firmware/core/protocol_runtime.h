@@ -146,9 +146,14 @@ constexpr uint32_t f32_key(uint32_t bits) {
   return bits == 0x80000000UL ? 0x80000000UL : ((bits & 0x80000000UL) ? ~bits : (bits | 0x80000000UL));
 }
 
-// Half away from zero, as the Python encoder rounds.
+// The fixed-point rule (protocol/README.md): x is the float32 product value * (1/scale);
+// the raw value is x rounded half away from zero, exactly. Not (x + 0.5f): that sum is
+// itself rounded in float32 (0.49999997f + 0.5f == 1.0f). In range |x| < 2^23, so the cast
+// truncates exactly and x - t, the fraction, is exact too.
 inline int32_t round_fixed(float x) {
-  return x >= 0.0f ? static_cast<int32_t>(x + 0.5f) : -static_cast<int32_t>(0.5f - x);
+  const int32_t t = static_cast<int32_t>(x);
+  const float frac = x - static_cast<float>(t);
+  return frac >= 0.5f ? t + 1 : (frac <= -0.5f ? t - 1 : t);
 }
 
 // The frame was written at out[1..]: add header and CRC, COBS-stuff it in place (one block,

@@ -172,15 +172,26 @@ def _type_error(where: str, value, expected: str) -> EncodeError:
                        field=where, value=value)
 
 
+_F32 = struct.Struct("<f")
+
+
+def f32(x: float) -> float:
+    """x rounded to the nearest IEEE-754 binary32 value (what a C++ float holds)."""
+    return _F32.unpack(_F32.pack(x))[0]
+
+
 def fixed(value, inv, scale, lo, hi, where, unit) -> int:
-    """Physical value -> wire integer, rounding half away from zero (as the C++ side does)."""
+    """Physical value -> wire integer by the rule of protocol/README.md, the C++ encoder's:
+    value rounded to float32, times 1/scale (`inv`, else divided by scale) in float32, then
+    rounded half away from zero. (A float32 product is exact in a double, and so is
+    x + 0.5 below, so the rounding is exact.)"""
     try:
         ok = lo <= value <= hi
     except TypeError:
         raise _type_error(where, value, "a number") from None
     if not ok:
         raise _range_error(where, value, lo, hi, unit)
-    x = value * inv if inv else value / scale
+    x = f32(f32(value) * inv) if inv else f32(f32(value) / f32(scale))
     return int(x + 0.5) if x >= 0 else -int(0.5 - x)
 
 

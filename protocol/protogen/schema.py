@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import re
+import struct
 import tomllib
 import zlib
 from dataclasses import dataclass
@@ -201,13 +202,19 @@ class Schema:
         return zlib.crc32(self.canonical_text().encode("utf-8")) & 0xFFFFFFFF
 
 
+def _f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
 def to_raw_float(field: Field, value: float) -> float:
+    """The first half of the fixed-point rule (protocol/README.md), as both encoders compute
+    it: the value rounded to float32, times 1/scale (else divided by the scale) in float32."""
     inv = field.inverse_scale
-    return value * inv if inv is not None else value / field.scale
+    return _f32(_f32(value) * inv) if inv is not None else _f32(_f32(value) / _f32(field.scale))
 
 
 def round_half_away(x: float) -> int:
-    """Round half away from zero: the rule both the C++ and the Python encoders use."""
+    """The second half: round half away from zero (exact for a float32 x held in a double)."""
     return int(x + 0.5) if x >= 0 else -int(0.5 - x)
 
 
