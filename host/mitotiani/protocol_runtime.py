@@ -367,7 +367,8 @@ class StreamDecoder:
                 except (_DecodeError, IndexError, TypeError):  # bad COBS, too short, unknown id
                     pass
                 else:
-                    if len(d) == size and d[0] >> 4 == version and _crc_hqx(d[:-2], 0xFFFF) == d[-2] | (d[-1] << 8):
+                    if (len(d) == size and d[0] >> 4 == version
+                            and _crc_hqx(d[:-2], 0xFFFF) == d[-2] | (d[-1] << 8)):
                         append(build(d))
                         continue
                 result = codec.verdict(seg)

@@ -7,7 +7,6 @@ import math
 import subprocess
 from pathlib import Path
 
-import pytest
 from hypothesis import given, settings, strategies as st
 
 from protocol_support import frames, python_verdicts, reference_verdicts
