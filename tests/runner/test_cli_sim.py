@@ -53,7 +53,7 @@ def test_sim_command_writes_every_output(tmp_path, capsys):
                  "error_norm.png", "perturbation.png", "video.mp4"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     for run in ("ring", "solo", "kick"):
-        for ext in ("csv", "meta.json", "events.jsonl"):
+        for ext in ("bin", "csv", "parquet", "meta.json", "events.jsonl"):
             assert (out / "logs" / f"{run}.{ext}").is_file()
         data = read_run(out / "logs", run)
         assert data.robots == ["a", "b", "c"]

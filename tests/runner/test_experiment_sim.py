@@ -57,12 +57,12 @@ def test_same_seed_gives_the_same_log_twice(tmp_path):
     cfg = config(6.0, seed=11)
     a = run_recorded(cfg, tmp_path / "a")
     b = run_recorded(cfg, tmp_path / "b")
-    csv_a = (tmp_path / "a" / "test.csv").read_bytes()
-    assert csv_a == (tmp_path / "b" / "test.csv").read_bytes()
+    log_a = (tmp_path / "a" / "test.bin").read_bytes()
+    assert log_a == (tmp_path / "b" / "test.bin").read_bytes()
     assert (tmp_path / "a" / "test.events.jsonl").read_bytes() == \
         (tmp_path / "b" / "test.events.jsonl").read_bytes()
     c = run_recorded(config(6.0, seed=12), tmp_path / "c")
-    assert (tmp_path / "c" / "test.csv").read_bytes() != csv_a
+    assert (tmp_path / "c" / "test.bin").read_bytes() != log_a
     assert len(a.data.t) == len(b.data.t) > 100
 
 
@@ -71,7 +71,7 @@ def test_same_seed_gives_the_same_log_with_rendered_frames(tmp_path):
     cfg = config(6.0, seed=4, pose_mode="rendered")
     run_recorded(cfg, tmp_path / "a")
     run_recorded(cfg, tmp_path / "b")
-    assert (tmp_path / "a" / "test.csv").read_bytes() == (tmp_path / "b" / "test.csv").read_bytes()
+    assert (tmp_path / "a" / "test.bin").read_bytes() == (tmp_path / "b" / "test.bin").read_bytes()
 
 
 @pytest.mark.parametrize("pose_mode", ["fast", "rendered"])

@@ -64,6 +64,10 @@ def test_write_report_gives_tables_and_figures(tmp_path):
     md = paths["table_md"].read_text()
     assert "t ≥ 1 s" in md and "| pert_n | no | r3 |" in md
     assert np.isfinite([float(r["formation_m"]) for r in rows]).all()
+    # each log exported beside its records
+    assert paths["logs"] == tmp_path
+    for name in ("full", "ring", "pert_c", "pert_n"):
+        assert (tmp_path / f"{name}.csv").is_file() and (tmp_path / f"{name}.parquet").is_file()
 
 
 def test_topdown_video_has_the_frames(tmp_path):
@@ -78,11 +82,13 @@ def test_topdown_video_has_the_frames(tmp_path):
 
 
 def test_a_log_torn_by_a_crash_reads_back_whole_frames(tmp_path):
-    """A process killed mid-write leaves a partial row; the reader keeps whole frames."""
+    """A process killed mid-write leaves part of a frame; the reader keeps whole frames."""
     write_synthetic_run(tmp_path, "torn", np.array([0.01, 0.02, 0.03]))
-    path = tmp_path / "torn.csv"
-    text = path.read_text()
-    path.write_text(text + text.splitlines()[1] + "\n" + text.splitlines()[2][:17])
+    path = tmp_path / "torn.bin"
+    data = path.read_bytes()
+    row = len(COLUMNS) * 8
+    path.write_bytes(data + data[-3 * row:-2 * row] + data[-row:][:17])   # 1 row and a bit
     run = read_run(tmp_path, "torn")
     assert run.table.shape[:2] == (40, 3)
     assert np.isfinite(run.t).all()
+    assert run.torn_bytes == row + 17

@@ -1,14 +1,17 @@
-"""Reports of a set of runs: the error-norm table (Markdown + CSV) and the figures."""
+"""Reports of a set of runs: the error-norm table (Markdown + CSV), the figures, and each
+run's log exported as CSV and Parquet next to it."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from mitotiani.report import figures, table
+from mitotiani.report import export, figures, table
 from mitotiani.runner.log import RunData
 
 
 def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
-    """Write table.md, table.csv and the figures of `runs` into `out_dir`; returns the paths."""
+    """Write table.md, table.csv and the figures of `runs` into `out_dir`, and each run's
+    <run>.csv and <run>.parquet beside its log; returns the paths (the logs' folder as
+    "logs")."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if not runs:
@@ -26,4 +29,7 @@ def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
     paths["error_norm"] = figures.error_over_time(shown, out / "error_norm.png")
     if perturbed:
         paths["perturbation"] = figures.perturbation(perturbed, out / "perturbation.png")
+    for run in runs:
+        if run.path is not None:
+            paths["logs"] = export.export_run(run)["csv"].parent
     return paths

@@ -2,12 +2,13 @@
 
 Three files per run, side by side:
   <run>.meta.json     written first: config, seed, versions, robot names (what repeats it)
-  <run>.csv           one row per robot per camera frame, flushed every frame
+  <run>.bin           one float64 record per robot per camera frame (runner.records),
+                      each frame written and flushed in one call as it comes
   <run>.events.jsonl  marker lost/found, link dropped/reconnected, interrupt, end
 
-The CSV is all numbers (robot by index, NaN when not measured) so that numpy reads it back
-in one call; floats are written with repr, so a deterministic run gives a bit-identical log.
-The rows are formatted and written by a helper process (runner.csv_sink), off the run loop.
+The records are all numbers (robot by index, NaN when not measured), copied as raw bytes,
+so a deterministic run gives a bit-identical log and the run loop never formats a float.
+`read_run` is the one reader; the report exports each log as CSV and Parquet (report.export).
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from mitotiani.runner.csv_sink import open_sink
+from mitotiani.runner.records import RecordsError, RecordWriter, read_records
 
 COLUMNS = (
     "t", "stage", "robot",
@@ -74,13 +75,12 @@ class RunLog:
         self.dir = Path(out_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.name = run_name
-        self.csv_path = self.dir / f"{run_name}.csv"
+        self.records_path = records_path(self.dir, run_name)
         self.events_path = self.dir / f"{run_name}.events.jsonl"
         self.meta_path = self.dir / f"{run_name}.meta.json"
-        # The header here, so that a directory we cannot write fails now, with its name.
-        self.csv_path.write_text(",".join(COLUMNS) + "\n")
+        # Opened here, so that a directory we cannot write fails now, with its name.
+        self._records = RecordWriter(self.records_path, COLUMNS)
         self._events = open(self.events_path, "w")
-        self._csv = open_sink(self.csv_path, len(COLUMNS))
         self.rows = 0
 
     def write_meta(self, meta: dict[str, Any]) -> None:
@@ -98,7 +98,7 @@ class RunLog:
         """One camera frame as an (n, len(COLUMNS)) array in COLUMNS order (robot filled in)."""
         n = len(table)
         table[:, _INDEX["robot"]] = np.arange(n)
-        self._csv.write(table)
+        self._records.write(table)
         self.rows += n
 
     def event(self, t: float, kind: str, robot: str | None = None, **detail: Any) -> None:
@@ -107,9 +107,9 @@ class RunLog:
         self._events.flush()
 
     def close(self) -> None:
-        """Close both files; the CSV is complete when this returns."""
+        """Close both files."""
         try:
-            self._csv.close()
+            self._records.close()
         finally:
             self._events.close()
 
@@ -118,6 +118,10 @@ class RunLog:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def records_path(folder: str | Path, run_name: str) -> Path:
+    return Path(folder) / f"{run_name}.bin"
 
 
 @dataclass
@@ -129,9 +133,16 @@ class RunData:
     t: np.ndarray            # (T,)
     table: np.ndarray        # (T, n, len(COLUMNS))
     events: list[dict]
+    path: Path | None = None   # the records file it was read from
+    torn_bytes: int = 0        # bytes of an incomplete final frame, left out (a kill)
 
     def col(self, name: str) -> np.ndarray:
         return self.table[:, :, _INDEX[name]]
+
+    @property
+    def rows(self) -> np.ndarray:
+        """(T * n, len(COLUMNS)): one row per robot per frame, as the log stores them."""
+        return self.table.reshape(-1, len(COLUMNS))
 
     @property
     def desired(self) -> np.ndarray:
@@ -154,32 +165,36 @@ class LogError(ValueError):
     """A log file that cannot be read back."""
 
 
-def read_run(dir_or_csv: str | Path, run_name: str | None = None) -> RunData:
-    """Read `<run>.csv`, `<run>.meta.json` and `<run>.events.jsonl` back."""
-    path = Path(dir_or_csv)
-    csv_path = path / f"{run_name}.csv" if run_name else path
-    name = csv_path.name.removesuffix(".csv")
-    meta_path = csv_path.with_name(f"{name}.meta.json")
-    if not csv_path.is_file() or not meta_path.is_file():
-        raise LogError(f"run {name!r}: {csv_path} or {meta_path} is missing")
+def read_run(folder_or_file: str | Path, run_name: str | None = None) -> RunData:
+    """Read `<run>.bin`, `<run>.meta.json` and `<run>.events.jsonl` back (the folder and
+    the run's name, or the path of its .bin). Whole frames only: an incomplete final frame
+    (the host was killed while writing it) is left out and counted in `torn_bytes`."""
+    path = Path(folder_or_file)
+    bin_path = records_path(path, run_name) if run_name else path
+    name = bin_path.name.removesuffix(".bin")
+    meta_path = bin_path.with_name(f"{name}.meta.json")
+    if not bin_path.is_file() or not meta_path.is_file():
+        raise LogError(f"run {name!r}: {bin_path} or {meta_path} is missing")
     meta = json.loads(meta_path.read_text())
     robots = list(meta.get("robots", []))
-    text = csv_path.read_text()
-    header, _, body = text.partition("\n")
-    if tuple(header.split(",")) != COLUMNS:
-        raise LogError(f"{csv_path}: unexpected columns {header.split(',')[:5]}...")
-    lines = body.split("\n")
-    lines.pop()                 # the text after the last newline: empty, or a torn row
-    flat = (np.loadtxt(lines, delimiter=",", ndmin=2) if lines
-            else np.empty((0, len(COLUMNS))))
+    try:
+        records = read_records(bin_path)
+    except RecordsError as exc:
+        raise LogError(str(exc)) from exc
+    if records.columns != COLUMNS:
+        raise LogError(f"{bin_path}: unexpected columns {list(records.columns[:5])}...")
+    flat = records.rows
     n = len(robots) or (int(flat[:, _INDEX["robot"]].max()) + 1 if flat.size else 0)
-    frames = flat.shape[0] // n if n else 0     # a frame cut short by a crash is left out
+    frames = flat.shape[0] // n if n else 0
     table = flat[: frames * n].reshape(frames, n, len(COLUMNS)) if n else np.empty((0, 0, len(COLUMNS)))
-    events_path = csv_path.with_name(f"{name}.events.jsonl")
+    torn = records.torn_bytes + (flat.shape[0] - frames * n) * flat.itemsize * len(COLUMNS)
+    events_path = bin_path.with_name(f"{name}.events.jsonl")
     events = [json.loads(line) for line in _lines(events_path)]
-    return RunData(name, meta, robots, table[:, 0, 0] if frames else np.empty(0), table, events)
+    return RunData(name, meta, robots, table[:, 0, 0] if frames else np.empty(0), table, events,
+                   bin_path, torn)
 
 
 def _lines(path: Path) -> Iterable[str]:
+    """The complete lines: a line cut by a kill has no newline yet and is left out."""
     if path.is_file():
-        yield from (line for line in path.read_text().splitlines() if line.strip())
+        yield from (line for line in path.read_text().split("\n")[:-1] if line.strip())

@@ -2,7 +2,8 @@
 
   results/
     config.toml, versions.json      the inputs, to repeat the job
-    logs/<run>.csv|.meta.json|.events.jsonl
+    logs/<run>.bin|.meta.json|.events.jsonl   written as the run goes (runner.log)
+    logs/<run>.csv|.parquet         the same log exported by the report
     table.md, table.csv             error norms (report.table)
     trajectories.png, error_norm.png, perturbation.png
     video.mp4                       ~10 s of one run, desired and measured positions drawn
