@@ -10,8 +10,7 @@ Why not an Arrow IPC stream: each message carries its own metadata, 2.6x the byt
 survive: everything before the first incomplete record is whole, whatever was cut, so the
 reader only has to drop the tail that does not fill a record (and say how much it dropped).
 
-Any tool reads the records with the header's offset:
-    np.fromfile(path, "<f8", offset=header_bytes).reshape(-1, len(columns))
+Any tool reads them after the header line:  f.readline(); np.fromfile(f, "<f8")
 """
 from __future__ import annotations
 
