@@ -4,7 +4,8 @@
               multiple of 64 bytes so that the records after it are aligned for np.memmap
     then      one record per row: len(columns) little-endian float64, nothing else
 
-Why not text: formatting floats exactly (repr) costs ~100x what copying their bytes does.
+Why not text: formatting a frame's floats exactly (repr) costs 17x (4 robots) to 140x
+(100 robots) writing their bytes (benchmarks/run_log_write.py).
 Why not an Arrow IPC stream: each message carries its own metadata, 2.6x the bytes of a
 4-robot frame and ~50x the time of a raw write here. Fixed records also make a kill easy to
 survive: everything before the first incomplete record is whole, whatever was cut, so the
