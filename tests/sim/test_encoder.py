@@ -46,10 +46,9 @@ def test_edges_replay_to_the_final_count(steps, t0):
 def test_edge_count_equals_angle_times_cpr_and_times_are_uniform(robot):
     plant = Plant(robot, np.zeros((1, 3)))
     w = 1000.0                                 # rad/s at the motor shaft, held constant
-    plant.drive.x[:, 1] = w
-    plant.drive.model = plant.model = plant.model.__class__(**{**plant.model.__dict__,
-                                                                "viscous": 0.0, "coulomb": 0.0,
-                                                                "k": 1e-12})
+    plant.x[:, 1] = w
+    plant.model = plant.model.__class__(**{**plant.model.__dict__, "viscous": 0.0, "coulomb": 0.0,
+                                           "k": 1e-12})
     edges, _ = plant.step(np.zeros((1, 2)), 0, 10_000)
     expected = w * 0.01 * robot.encoder.counts_per_motor_rev / (2 * np.pi)
     left = edges[edges["wheel"] == 0]

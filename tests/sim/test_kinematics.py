@@ -1,11 +1,24 @@
-"""Differential-drive kinematics: exact arcs."""
+"""Differential-drive kinematics of the compiled plant (kernel.bodies): exact arcs."""
 import numpy as np
 from hypothesis import given, settings, strategies as st
 from scipy.integrate import solve_ivp
 
-from mitotiani_sim.plant import Plant, arc_pose, integrate_arcs
+from mitotiani_sim.plant import Plant, kernel
+
+from .plant_oracle import arc_pose
 
 speeds = st.floats(-0.5, 0.5)
+
+
+def integrate_arcs(pose, d_left, d_right, base):
+    """kernel.bodies for ground travel d_left, d_right (K, n) per sub-step: the path (K+1, n, 3)."""
+    k, n = d_left.shape
+    states = np.zeros((k + 1, 2 * n, 3))
+    states[1:, 0::2, 2], states[1:, 1::2, 2] = np.cumsum(d_left, axis=0), np.cumsum(d_right, axis=0)
+    path, pose = np.empty((k + 1, n, 3)), pose.copy()
+    kernel.bodies(states, pose, 1.0, np.ones((k, 2 * n)), 0.5 / base, k, path)
+    path[-1] = pose                            # the final pose, heading wrapped
+    return path
 turns = st.floats(-8.0, 8.0)
 
 

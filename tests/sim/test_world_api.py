@@ -8,6 +8,8 @@ from mitotiani_sim import backends
 from mitotiani_sim.plant import Plant, Slip
 from mitotiani_sim.world import World
 
+from .plant_oracle import OraclePlant
+
 
 @pytest.mark.parametrize("kwargs, word", [
     (dict(initial_poses=[[0, 0]]), "shape"),
@@ -81,11 +83,9 @@ def test_slip_noise_perturbs_the_path_repeatably(robot):
        frac=st.floats(0, 1, exclude_max=True), compiled=st.booleans())
 def test_poses_inside_a_step_run_from_its_start_to_its_end(robot, duties, frac, compiled):
     """pose_at (what world.poses() asks) starts where the step started, ends where it
-    ended, stays between the sub-steps around it, and agrees with state_at."""
-    from mitotiani_sim.plant import kernel
-    if compiled and kernel.period is None:
-        return                                               # numba missing: numpy only
-    plant = Plant(robot, np.zeros((len(duties), 3)), use_kernel=compiled)
+    ended, stays between the sub-steps around it, and agrees with state_at (the plant and
+    its numpy oracle alike)."""
+    plant = (Plant if compiled else OraclePlant)(robot, np.zeros((len(duties), 3)))
     d = np.array(duties)
     for k in range(20):                                      # get the wheels moving
         plant.step(d, k * 10_000, 10_000)

@@ -1,8 +1,8 @@
-"""Plant models: DC gearmotors, quadrature encoders and DDR kinematics, vectorised over robots."""
+"""Plant models: DC gearmotors, quadrature encoders and DDR kinematics for n robots, stepped
+by one compiled period (kernel.py)."""
 from .encoder import EDGE_DTYPE, GRAY, ab_levels, counts, edges_between
-from .kinematics import arc_pose, integrate_arcs, wrap
-from .motor import DriveTrain, MotorModel
-from .plant import Plant, Slip
+from .motor import MotorModel
+from .plant import Plant, Slip, wrap
 
-__all__ = ["EDGE_DTYPE", "GRAY", "ab_levels", "counts", "edges_between", "arc_pose",
-           "integrate_arcs", "wrap", "DriveTrain", "MotorModel", "Plant", "Slip"]
+__all__ = ["EDGE_DTYPE", "GRAY", "ab_levels", "counts", "edges_between", "wrap",
+           "MotorModel", "Plant", "Slip"]

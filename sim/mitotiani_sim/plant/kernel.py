@@ -1,9 +1,10 @@
-"""The whole plant period — motors, encoder edges, body kinematics — as one compiled loop.
+"""The plant period — motors, body kinematics, encoder edges — as compiled loops.
 
-Same model and numerics as the numpy implementation (motor.py, encoder.py, kinematics.py,
-which stay the reference and the fallback when numba is missing), written as plain loops
-and compiled by numba: for the paper's four robots a period costs a few microseconds
-instead of a few dozen numpy calls. tests/sim/test_kernel.py checks the two agree.
+The one plant implementation the simulator runs: plain loops compiled by numba (for the
+paper's four robots a period costs a few microseconds; vectorised numpy needed ~20x
+longer at 4 robots and ~10x at 1,000). Without numba the same functions run interpreted,
+slowly. tests/sim/plant_oracle.py is an independent numpy implementation of the same model
+that tests/sim/test_plant_oracle.py holds these loops to.
 """
 from __future__ import annotations
 
@@ -13,23 +14,19 @@ import numpy as np
 
 try:
     from numba import njit
-except ImportError:          # pragma: no cover - numba is a dependency; numpy path otherwise
-    njit = None
+except ImportError:          # pragma: no cover - numba is a dependency
+    def njit(**_options):
+        return lambda f: f
 
 GRAY = (0, 1, 3, 2)
 
 
-def _period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps,
-            pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
-            path, states):
-    """Advance all wheels k_steps sub-steps in place (x (nw, 3), pose (n, 3)) with the
-    signed duties (nw,) clipped to [-1, 1] times the battery voltage; fill
-    path (K+1, n, 3) and states (K+1, nw, 3); return the edges as uint32 (m, 2) rows
-    [t_us, wheel | ab << 8], sorted by robot then time, and the robot of each edge."""
-    nw = x.shape[0]
-    n = nw // 2
-    # Motors: exact zero-order-hold sub-steps with stick-slip friction.
-    for w in range(nw):
+@njit(cache=True, nogil=True)
+def motors(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps, states):
+    """Advance every wheel's [current, shaft speed, shaft angle] (x (nw, 3), in place) by
+    k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times the
+    battery voltage, with stick-slip Coulomb friction; states (K+1, nw, 3) gets the path."""
+    for w in range(x.shape[0]):
         i, om, q = x[w, 0], x[w, 1], x[w, 2]
         v = min(max(duty[w], -1.0), 1.0) * battery_v
         drive = v * k_over_r
@@ -56,8 +53,13 @@ def _period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_st
                 i, om, q = ni, no, nq
             states[j + 1, w, 0], states[j + 1, w, 1], states[j + 1, w, 2] = i, om, q
         x[w, 0], x[w, 1], x[w, 2] = i, om, q
-    # Body: exact arcs per sub-step from the wheels' ground travel.
-    for r in range(n):
+
+
+@njit(cache=True, nogil=True)
+def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
+    """Move every robot (pose (n, 3), in place) along exact arcs, one per sub-step, from its
+    wheels' ground travel (shaft angle change x travel_scale x noise); path (K+1, n, 3)."""
+    for r in range(pose.shape[0]):
         px, py, th = pose[r, 0], pose[r, 1], pose[r, 2]
         path[0, r, 0], path[0, r, 1], path[0, r, 2] = px, py, th
         for j in range(k_steps):
@@ -72,23 +74,34 @@ def _period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_st
             path[j + 1, r, 0], path[j + 1, r, 1], path[j + 1, r, 2] = px, py, th
         pose[r, 0], pose[r, 1] = px, py
         pose[r, 2] = math.pi - ((math.pi - th) % (2.0 * math.pi))
-    # Encoders: one edge per count boundary crossed, timed within its sub-step.
+
+
+@njit(cache=True, nogil=True)
+def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
+    """One edge per count boundary (floor(angle x scale)) crossed between the samples of
+    angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation. Returns
+    uint32 (m, 2) rows [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot then
+    time (ties: lower wheel first), and each edge's robot; the A/B levels are those of
+    count - phase[wheel]."""
+    k_steps, nw = angles.shape[0] - 1, angles.shape[1]
     total = 0
     for w in range(nw):
         for j in range(k_steps):
-            total += abs(int(math.floor(states[j + 1, w, 2] * scale)) - int(math.floor(states[j, w, 2] * scale)))
+            total += abs(int(math.floor(angles[j + 1, w] * scale)) - int(math.floor(angles[j, w] * scale)))
     out = np.empty((total, 2), dtype=np.uint32)
     robot_of = np.empty(total, dtype=np.intp)
     tmp_t = np.empty(total)
     tmp_v = np.empty(total, dtype=np.uint32)
+    head = np.empty(wheels_per_robot, dtype=np.intp)
+    end = np.empty(wheels_per_robot, dtype=np.intp)
     m = 0
-    for r in range(n):
+    for r in range(nw // wheels_per_robot):
         start = m
-        split = m
-        for side in range(2):
-            w = 2 * r + side
+        for side in range(wheels_per_robot):
+            w = wheels_per_robot * r + side
+            head[side] = m
             for j in range(k_steps):
-                q0, q1 = states[j, w, 2], states[j + 1, w, 2]
+                q0, q1 = angles[j, w], angles[j + 1, w]
                 c0, c1 = int(math.floor(q0 * scale)), int(math.floor(q1 * scale))
                 step = 1 if c1 > c0 else -1
                 for c in range(c0, c1, step):
@@ -99,22 +112,27 @@ def _period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_st
                     new_count = (b if step > 0 else b - 1) - phase[w]
                     tmp_v[m] = side | (GRAY[new_count & 3] << 8)
                     m += 1
-            if side == 0:
-                split = m
-        # Merge the robot's two wheels by time (each is already in time order).
-        a, b, k = start, split, start
-        while a < split or b < m:
-            if b >= m or (a < split and tmp_t[a] <= tmp_t[b]):
-                src = a
-                a += 1
-            else:
-                src = b
-                b += 1
+            end[side] = m
+        # Merge the robot's wheels by time (each is already in time order).
+        for k in range(start, m):
+            best = -1
+            for side in range(wheels_per_robot):
+                if head[side] < end[side] and (best < 0 or tmp_t[head[side]] < tmp_t[head[best]]):
+                    best = side
+            src = head[best]
+            head[best] += 1
             out[k, 0] = np.uint32((t0_us + int(tmp_t[src])) & 0xFFFFFFFF)
             out[k, 1] = tmp_v[src]
             robot_of[k] = r
-            k += 1
     return out, robot_of
 
 
-period = njit(cache=True, nogil=True)(_period) if njit is not None else None
+@njit(cache=True, nogil=True)
+def period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps,
+           pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
+           path, states):
+    """One plant period for all robots (two wheels each): motors, then bodies, then the
+    encoder edges of the period, as `edges` returns them."""
+    motors(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps, states)
+    bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path)
+    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2)

@@ -1,4 +1,5 @@
-"""The plant of n robots: two gearmotors each, their encoders and the body kinematics.
+"""The plant of n robots: two gearmotors each, their encoders and the body kinematics,
+stepped a period at a time by the compiled loops of kernel.py.
 
 Wheel w of the flat wheel arrays is robot w // 2, side w % 2 (0 = left, 1 = right)."""
 from __future__ import annotations
@@ -11,10 +12,13 @@ import numpy as np
 from mitotiani.robot import RobotDescription
 
 from . import kernel
-from .encoder import EDGE_DTYPE, counts, edges_between
-from .kinematics import arc_steps, final_pose, path_from_steps, wrap
-from .motor import DriveTrain, MotorModel, zoh_matrices
+from .encoder import EDGE_DTYPE, counts
+from .motor import MotorModel, zoh_step
 
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Wrap to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
 
 @dataclass(frozen=True)
 class Slip:
@@ -34,7 +38,7 @@ class Slip:
 class Plant:
     def __init__(self, robot: RobotDescription, initial_poses: np.ndarray,
                  slip: Slip = Slip(), substep_s: float = 1e-3,
-                 rng: np.random.Generator | None = None, use_kernel: bool | None = None):
+                 rng: np.random.Generator | None = None):
         poses = np.array(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or not np.isfinite(poses).all():
             raise ValueError(f"initial poses must be a finite (n, 3) array of x, y, theta; got shape {poses.shape}")
@@ -44,29 +48,24 @@ class Plant:
         self.model = MotorModel.from_robot(robot)
         self.n = len(poses)
         self.pose = poses
-        self.drive = DriveTrain(self.model, 2 * self.n)
+        self.x = np.zeros((2 * self.n, 3))    # per wheel: current, shaft speed, shaft angle
         self.slip = slip
         self.substep_us = substep_s * 1e6
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._last = None
-        self._path = None
-        # The compiled period (kernel.py) when numba is there; the numpy one otherwise.
-        self.use_kernel = kernel.period is not None if use_kernel is None else use_kernel
-        if self.use_kernel and kernel.period is None:
-            raise ValueError("the compiled plant kernel needs numba: pip install numba")
-        self._kernel_args: dict[tuple[int, int], tuple] = {}
+        self._last = None                     # (t0_us, t1_us, sub-steps) of the last step
+        self._path = None                     # its (poses (K+1, n, 3), wheel states (K+1, 2n, 3))
+        self._constants: dict[tuple[int, int], tuple] = {}
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
-        self._to_ground = robot.geometry.wheel_radius_m / robot.encoder.gear_ratio
 
     def wheel_speeds(self) -> np.ndarray:
         """True wheel speeds [rad/s] at the wheel (after the gearbox), shape (n, 2)."""
-        return (self.drive.shaft_speed / self.model.gear_ratio).reshape(self.n, 2)
+        return (self.x[:, 1] / self.model.gear_ratio).reshape(self.n, 2)
 
     def wheel_angles(self) -> np.ndarray:
-        return (self.drive.shaft_angle / self.model.gear_ratio).reshape(self.n, 2)
+        return (self.x[:, 2] / self.model.gear_ratio).reshape(self.n, 2)
 
     def currents(self) -> np.ndarray:
-        return self.drive.current.reshape(self.n, 2)
+        return self.x[:, 0].reshape(self.n, 2)
 
     def state_at(self, t_us: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(poses (n, 3), wheel speeds (n, 2), wheel angles (n, 2)) at a time inside the last
@@ -87,8 +86,6 @@ class Plant:
     def _substep_at(self, t_us: float) -> tuple[int, float]:
         """(sub-step j, fraction f in it) of a time inside the last step."""
         t0, t1, k = self._last
-        if callable(self._path):     # numpy path: built on demand, most steps are never looked inside
-            self._path = self._path()
         h = (t1 - t0) / k
         j = min(max(int((t_us - t0) // h), 0), k - 1)
         return j, (t_us - t0 - j * h) / h
@@ -105,7 +102,7 @@ class Plant:
         """Make robot's encoders read A = B = 0 at their present angle, as the SIL firmware
         assumes after a reset (mitotiani_sil.h); their edges stay where they are."""
         w = slice(2 * robot, 2 * robot + 2)
-        self._phase[w] = counts(self.drive.shaft_angle[w], self.robot.encoder.counts_per_motor_rev)
+        self._phase[w] = counts(self.x[w, 2], self.robot.encoder.counts_per_motor_rev)
 
     def step(self, duty: np.ndarray, t0_us: int, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
         """Advance dt_us microseconds from t0_us (µs on the firmware clocks) with signed
@@ -115,50 +112,29 @@ class Plant:
         k = max(1, math.ceil(dt_us / self.substep_us))
         duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype == np.float64 \
             else np.asarray(duty, dtype=float).ravel()
-        noise = None
+        # Everything but the duties and the noise is fixed for a (dt_us, k): built once, so
+        # that a period costs the compiled loop plus a handful of Python operations.
+        c = self._constants.get((dt_us, k))
+        if c is None:
+            c = self._constants[(dt_us, k)] = self._period_constants(dt_us, k)
+        phi, gam, decay1, r_ohm, coulomb, k_over_r, travel, half_base_inv, scale, h_us, \
+            battery_v, ones, path, states = c
+        noise = ones
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         self._last = (t0_us, t0_us + dt_us, k)
-        if self.use_kernel:
-            return self._step_kernel(duty, t0_us, dt_us, k, noise)
-        return self._step_numpy(duty, t0_us, dt_us, k, noise)
-
-    def _step_kernel(self, duty, t0_us, dt_us, k, noise):
-        # Everything but the duties and the noise is fixed for a (dt_us, k): built once, so
-        # that a period costs the compiled loop plus a handful of Python operations.
-        c = self._kernel_args.get((dt_us, k))
-        if c is None:
-            c = self._kernel_args[(dt_us, k)] = self._kernel_constants(dt_us, k)
-        phi1, gam1, decay1, r_ohm, coulomb, k_over_r, travel, half_base_inv, scale, h_us, \
-            battery_v, ones, path, states = c
         rows, robot = kernel.period(
-            self.drive.x, duty, battery_v, phi1, gam1, decay1, r_ohm, coulomb, k_over_r, k,
-            self.pose, travel, ones if noise is None else noise, half_base_inv, scale,
+            self.x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k,
+            self.pose, travel, noise, half_base_inv, scale,
             int(t0_us), h_us, self._phase, path, states)
         self._path = (path, states)    # overwritten by the next step of this length: only
         return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
 
-    def _kernel_constants(self, dt_us, k) -> tuple:
+    def _period_constants(self, dt_us: int, k: int) -> tuple:
         m = self.model
-        _, phi1, gam1, decay = zoh_matrices(m, int(dt_us), int(k))
-        return (phi1, gam1, float(decay[0]), m.resistance_ohm, m.coulomb, m.k / m.resistance_ohm,
-                self._to_ground * self.slip.scale, 0.5 / self.robot.geometry.wheel_base_m,
+        phi, gam, decay1 = zoh_step(m, int(dt_us), int(k))
+        return (phi, gam, decay1, m.resistance_ohm, m.coulomb, m.k / m.resistance_ohm,
+                self.robot.geometry.wheel_radius_m / self.robot.encoder.gear_ratio * self.slip.scale,
+                0.5 / self.robot.geometry.wheel_base_m,
                 self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k, m.battery_v,
                 np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)), np.empty((k + 1, 2 * self.n, 3)))
-
-    def _step_numpy(self, duty, t0_us, dt_us, k, noise):
-        x0 = self.drive.x
-        xs = self.drive.step(duty, dt_us, k)
-        angles = np.concatenate([x0[None, :, 2], xs[:, :, 2]], axis=0)      # (K+1, n_wheels)
-        travel = np.diff(angles, axis=0)
-        travel *= self._to_ground * self.slip.scale
-        if noise is not None:
-            travel *= noise
-        pose0 = self.pose
-        steps, heading = arc_steps(pose0, travel[:, 0::2], travel[:, 1::2],
-                                   self.robot.geometry.wheel_base_m)
-        self._path = lambda: (np.concatenate([pose0[None], path_from_steps(pose0, steps, heading)], axis=0),
-                              np.concatenate([x0[None], xs], axis=0))
-        self.pose = final_pose(pose0, steps, heading)
-        return edges_between(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev,
-                             phase=self._phase)
