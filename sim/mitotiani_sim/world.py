@@ -16,9 +16,10 @@ from __future__ import annotations
 import ctypes
 import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Sequence
 
@@ -31,6 +32,9 @@ from .link import Link, LinkConfig
 from .link.endpoint import HostEnd, register, unregister
 from .plant import EDGE_DTYPE, Plant, Slip
 
+U32 = 0xFFFFFFFF                 # firmware clocks are uint32 µs and wrap
+NO_EDGES = np.zeros(0, EDGE_DTYPE)
+
 
 @dataclass(frozen=True)
 class RobotStats:
@@ -41,6 +45,42 @@ class RobotStats:
     to_robot: object           # link.ChannelStats
     to_host: object
     rx_overflow_bytes: int     # delivered to the MCU but refused by its full receive buffer
+
+
+class _Robot:
+    """One robot as the period loop drives it: its link ends, and its firmware's three
+    per-period calls in the C ABI's shape, bound once. A backend whose c_abi() gives its raw
+    functions (sil) is called straight through them, every Python-level call counting on
+    the hot path; any other backend (pil) through its methods, adapted to that shape."""
+
+    __slots__ = ("down", "up", "fw", "raw", "advance", "outputs", "read", "ticks", "rx_lost")
+
+    def __init__(self, link, fw, duty: np.ndarray, i: int):
+        self.down, self.up, self.fw = link.to_robot, link.to_host, fw
+        self.ticks = self.rx_lost = 0
+        abi = fw.c_abi() if hasattr(fw, "c_abi") else None
+        self.raw = abi is not None
+        if self.raw:
+            h, advance, outputs, read, rx, cap = abi
+            duty_at = duty.ctypes.data + duty.strides[0] * i
+            self.advance = partial(advance, h)                  # (clock, edge address, count)
+            self.outputs = partial(outputs, h, duty_at, duty_at + 4)
+
+            def read_raw() -> bytes:
+                got = read(h, rx, cap)
+                if not got:
+                    return b""
+                return ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"")
+            self.read = read_raw
+        else:
+            def advance_method(clock: int, edges_at: int | None, count: int) -> int:
+                edges = np.frombuffer((ctypes.c_char * (8 * count)).from_address(edges_at),
+                                      EDGE_DTYPE) if count else NO_EDGES
+                return fw.advance(clock, edges)
+
+            def outputs_method() -> None:
+                duty[i] = fw.outputs()
+            self.advance, self.outputs, self.read = advance_method, outputs_method, fw.uart_read
 
 
 class World:
@@ -103,30 +143,19 @@ class World:
             end.lock = self.lock              # one lock: the world and every port
             register(end)
         self._duty = np.zeros((n, 2), dtype=np.float32)      # written in place by the firmware
-        # Per robot, what the period loop touches; backends whose c_abi() gives their raw
-        # calls (sil) are called through them, writing duties straight into self._duty.
-        base = self._duty.ctypes.data
-        self._robots = []
-        for i, (fw, lk) in enumerate(zip(self.backends, self.links)):
-            abi = (fw.c_abi() if hasattr(fw, "c_abi") else None) or (None,) * 6
-            self._robots.append((lk.to_robot, lk.to_host, fw, *abi, base + 8 * i, base + 8 * i + 4))
-        self._reset_at = np.zeros(n, dtype=np.int64)       # world µs of each firmware's reset
-        self._reset_at_us = [0] * n
-        self._any_reset = False            # has any firmware been reset (clocks differ)?
+        self._robots = [_Robot(lk, fw, self._duty, i) for i, (lk, fw) in enumerate(zip(self.links, self.backends))]
+        self._reset_at: np.ndarray | None = None  # world µs of each firmware's reset, once there was one
         self._robot_starts = np.arange(n + 1)
-        self._raw = any(r[3] is not None for r in self._robots)
         self._pending_resets: set[int] = set()
-        self._ticks = [0] * n
-        self._rx_lost = [0] * n
         self._t_us = 0
         self._next_tick = 0
-        self._edges = np.zeros(0, EDGE_DTYPE)
+        self._edges = NO_EDGES         # the period's edges, the firmware's (address, count) of them
+        self._edge_args: list[tuple[int | None, int]] = []
         self._wall0: float | None = None
         self._pool = self._groups = None
         if parallel is None:
             parallel = n >= 2 and (os.cpu_count() or 1) >= 2 and all(
-                getattr(fw, "releases_gil", False) and self._robots[i][3] is None
-                for i, fw in enumerate(self.backends))
+                getattr(r.fw, "releases_gil", False) and not r.raw for r in self._robots)
         if parallel:
             workers = max(1, min(n, os.cpu_count() or 1))
             self._groups = [g.tolist() for g in np.array_split(np.arange(n), workers)]
@@ -171,81 +200,63 @@ class World:
 
     # ---- one firmware control period ---------------------------------------------------
     def _tick(self) -> None:
-        if self._pool is not None:
-            self._tick_parallel()
+        """Each robot: the bytes its link has delivered by now into the MCU, the firmware run
+        to now with the last period's edges, its duties and transmitted bytes out; then the
+        plant over the next period. Robots share nothing, so the firmware of different robots
+        may run in the pool (or not) with the same result."""
+        t = self._t_us
+        ts = t * 1e-6
+        robots = self._robots
+        for r in robots:
+            down = r.down
+            if down._queue and down.next_arrival() <= ts:
+                data = down.receive(ts)
+                # What the MCU's receive buffer cannot take is lost, as on the MCU.
+                r.rx_lost += len(data) - r.fw.uart_write(data)
+        clocks = self._firmware_clocks(t)
+        edge_args = self._edge_args
+        if self._pool is None:
+            for r, clock, (edges_at, count) in zip(robots, clocks, edge_args):
+                r.ticks += r.advance(clock, edges_at, count)
         else:
-            self._tick_serial()
+            def advance_group(group: list[int]) -> list[int]:
+                return [robots[i].advance(clocks[i], *edge_args[i]) for i in group]
+
+            for group, ticks in zip(self._groups, self._pool.map(advance_group, self._groups)):
+                for i, k in zip(group, ticks):
+                    robots[i].ticks += k
+        for r in robots:
+            r.outputs()
+            out = r.read()
+            if out:
+                r.up.send(out, ts)
         if self._pending_resets:
             self._apply_resets()
         self._step_plant()
 
-    def _tick_serial(self) -> None:
-        t = self._t_us
-        ts = t * 1e-6
-        edges_at, bounds = self._edges_addr, self._bounds
-        ticks, resets = self._ticks, self._reset_at_us
-        for i, (down, up, fw, h, advance, outputs, read, rx, cap, duty_l, duty_r) in enumerate(self._robots):
-            if down._queue and down.next_arrival() <= ts:
-                data = down.receive(ts)
-                # What the MCU's receive buffer cannot take is lost, as on the MCU.
-                self._rx_lost[i] += len(data) - fw.uart_write(data)
-            t_fw = (t - resets[i]) & 0xFFFFFFFF
-            first, n_edges = bounds[i], bounds[i + 1] - bounds[i]
-            if h is not None:          # raw C ABI: three calls, no Python wrappers
-                ticks[i] += advance(h, t_fw, edges_at + 8 * first if n_edges else None, n_edges)
-                outputs(h, duty_l, duty_r)
-                got = read(h, rx, cap)
-                if not got:
-                    continue
-                out = ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"")
-            else:
-                ticks[i] += fw.advance(t_fw, self._edges[first:first + n_edges])
-                self._duty[i] = fw.outputs()
-                out = fw.uart_read()
-            if out:
-                up.send(out, ts)
-
-    def _tick_parallel(self) -> None:
-        """The same calls per robot as _tick_serial, in the same order for each robot; only
-        the advances of different robots overlap. Every link and firmware is touched by one
-        thread at a time, so the run is the same as the serial one."""
-        t = self._t_us
-        ts = t * 1e-6
-        for i, (down, _, fw, *_rest) in enumerate(self._robots):
-            if down._queue and down.next_arrival() <= ts:
-                data = down.receive(ts)
-                self._rx_lost[i] += len(data) - fw.uart_write(data)
-        bounds, resets, edges = self._bounds, self._reset_at_us, self._edges
-
-        def advance_group(group: list[int]) -> list[int]:
-            return [self._robots[i][2].advance((t - resets[i]) & 0xFFFFFFFF, edges[bounds[i]:bounds[i + 1]])
-                    for i in group]
-
-        for group, ticks in zip(self._groups, self._pool.map(advance_group, self._groups)):
-            for i, k in zip(group, ticks):
-                self._ticks[i] += k
-        for i, (_, up, fw, *_rest) in enumerate(self._robots):
-            self._duty[i] = fw.outputs()
-            out = fw.uart_read()
-            if out:
-                up.send(out, ts)
+    def _firmware_clocks(self, t_us: int) -> list[int]:
+        """Each firmware's clock at world time t_us: µs since its last reset."""
+        if self._reset_at is None:
+            return [t_us & U32] * self.n
+        return ((t_us - self._reset_at) & U32).tolist()
 
     def _step_plant(self) -> None:
         t0 = self._t_us
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
-        if self._any_reset and len(edges):
+        if self._reset_at is not None and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
-        self._edges = edges
-        self._edges_addr = edges.ctypes.data if self._raw else 0
-        self._bounds = robot.searchsorted(self._robot_starts).tolist()
+        self._edges = edges            # kept alive: the firmware gets its address
+        base = edges.ctypes.data
+        bounds = robot.searchsorted(self._robot_starts).tolist()
+        self._edge_args = [(base + 8 * a if b > a else None, b - a) for a, b in zip(bounds, bounds[1:])]
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:
+        if self._reset_at is None:
+            self._reset_at = np.zeros(self.n, dtype=np.int64)
         for i in sorted(self._pending_resets):
             self.backends[i].reset()
             self._reset_at[i] = self._t_us
-            self._reset_at_us[i] = self._t_us
-            self._any_reset = True
             self._duty[i] = 0.0
             self.plant.rezero_encoders(i)
         self._pending_resets.clear()
@@ -280,8 +291,8 @@ class World:
 
     def stats(self, i: int) -> RobotStats:
         lk = self.links[i]
-        return RobotStats(self.names[i], int(self._ticks[i]), lk.to_robot.stats, lk.to_host.stats,
-                          self._rx_lost[i])
+        r = self._robots[i]
+        return RobotStats(self.names[i], r.ticks, lk.to_robot.stats, lk.to_host.stats, r.rx_lost)
 
     # ---- life cycle --------------------------------------------------------------------
     def close(self) -> None:
@@ -290,7 +301,8 @@ class World:
             self._pool = None
         for end in self._ends:
             unregister(end)
-        self._robots = []              # holds raw firmware handles: never use them after this
+        for r in self._robots:         # their raw calls hold the firmware handles closed below
+            r.advance = r.outputs = r.read = None
         for fw in self.backends:
             fw.close()
         self.backends = []
