@@ -63,7 +63,7 @@ class _Robot:
         if self.raw:
             h, advance, outputs, read, rx, cap = abi
             duty_at = duty.ctypes.data + duty.strides[0] * i
-            self.advance = partial(advance, h)                  # (clock, edge address, count)
+            self.advance = partial(advance, h)     # (clock, edge address, count), never read at count 0
             self.outputs = partial(outputs, h, duty_at, duty_at + 4)
 
             def read_raw() -> bytes:
@@ -73,7 +73,7 @@ class _Robot:
                 return ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"")
             self.read = read_raw
         else:
-            def advance_method(clock: int, edges_at: int | None, count: int) -> int:
+            def advance_method(clock: int, edges_at: int, count: int) -> int:
                 edges = np.frombuffer((ctypes.c_char * (8 * count)).from_address(edges_at),
                                       EDGE_DTYPE) if count else NO_EDGES
                 return fw.advance(clock, edges)
@@ -149,8 +149,6 @@ class World:
         self._pending_resets: set[int] = set()
         self._t_us = 0
         self._next_tick = 0
-        self._edges = NO_EDGES         # the period's edges, the firmware's (address, count) of them
-        self._edge_args: list[tuple[int | None, int]] = []
         self._wall0: float | None = None
         self._pool = self._groups = None
         if parallel is None:
@@ -214,17 +212,18 @@ class World:
                 # What the MCU's receive buffer cannot take is lost, as on the MCU.
                 r.rx_lost += len(data) - r.fw.uart_write(data)
         clocks = self._firmware_clocks(t)
-        edge_args = self._edge_args
-        if self._pool is None:
-            for r, clock, (edges_at, count) in zip(robots, clocks, edge_args):
-                r.ticks += r.advance(clock, edges_at, count)
-        else:
-            def advance_group(group: list[int]) -> list[int]:
-                return [robots[i].advance(clocks[i], *edge_args[i]) for i in group]
+        bounds, edges_at = self._bounds, self._edges_at
 
-            for group, ticks in zip(self._groups, self._pool.map(advance_group, self._groups)):
-                for i, k in zip(group, ticks):
-                    robots[i].ticks += k
+        def advance(group) -> None:
+            for i in group:
+                r, first = robots[i], bounds[i]
+                r.ticks += r.advance(clocks[i], edges_at + 8 * first, bounds[i + 1] - first)
+
+        if self._pool is None:
+            advance(range(len(robots)))
+        else:
+            for _ in self._pool.map(advance, self._groups):   # waits, and re-raises
+                pass
         for r in robots:
             r.outputs()
             out = r.read()
@@ -245,10 +244,9 @@ class World:
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
         if self._reset_at is not None and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
-        self._edges = edges            # kept alive: the firmware gets its address
-        base = edges.ctypes.data
-        bounds = robot.searchsorted(self._robot_starts).tolist()
-        self._edge_args = [(base + 8 * a if b > a else None, b - a) for a, b in zip(bounds, bounds[1:])]
+        self._edges = edges            # kept alive while the firmware reads it by address
+        self._edges_at = self.plant.edges_address
+        self._bounds = robot.searchsorted(self._robot_starts).tolist()   # robot i: [i] .. [i + 1]
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:

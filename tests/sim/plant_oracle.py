@@ -236,7 +236,8 @@ def numpy_edges(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: int
 
 class OraclePlant:
     """The numpy plant with the interface of mitotiani_sim.plant.Plant that the tests use:
-    step, pose, x, wheel_speeds, wheel_angles, state_at, pose_at."""
+    step, pose, x, wheel_speeds, wheel_angles, state_at, pose_at (and what the world uses:
+    rezero_encoders, edges_address)."""
 
     def __init__(self, robot, initial_poses, slip: Slip = Slip(), substep_s: float = 1e-3,
                  rng: np.random.Generator | None = None):
@@ -284,7 +285,9 @@ class OraclePlant:
         self._path = (np.concatenate([pose0[None], path_from_steps(pose0, steps, heading)], axis=0),
                       np.concatenate([x0[None], xs], axis=0))
         self.pose = final_pose(pose0, steps, heading)
-        return numpy_edges(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev, phase=self._phase)
+        edges, robot = numpy_edges(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev, phase=self._phase)
+        self.edges_address = edges.ctypes.data
+        return edges, robot
 
     def state_at(self, t_us: float):
         if self._last is None or t_us >= self._last[1]:

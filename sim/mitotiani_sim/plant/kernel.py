@@ -81,7 +81,8 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
     """One edge per count boundary (floor(angle x scale)) crossed between the samples of
     angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation. Returns
     uint32 (m, 2) rows [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot then
-    time (ties: lower wheel first), and each edge's robot; the A/B levels are those of
+    time (ties: lower wheel first), each edge's robot, and the rows' address (for the
+    firmware's C calls: numpy takes microseconds to tell it); the A/B levels are those of
     count - phase[wheel]."""
     k_steps, nw = angles.shape[0] - 1, angles.shape[1]
     total = 0
@@ -124,7 +125,7 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
             out[k, 0] = np.uint32((t0_us + int(tmp_t[src])) & 0xFFFFFFFF)
             out[k, 1] = tmp_v[src]
             robot_of[k] = r
-    return out, robot_of
+    return out, robot_of, out.ctypes.data
 
 
 @njit(cache=True, nogil=True)

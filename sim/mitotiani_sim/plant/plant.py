@@ -16,6 +16,9 @@ from .encoder import EDGE_DTYPE, counts
 from .motor import MotorModel, zoh_step
 
 
+_DUTY_TYPES = (np.float32, np.float64)
+
+
 def wrap(angle: np.ndarray) -> np.ndarray:
     """Wrap to (-pi, pi]."""
     return np.pi - np.mod(np.pi - angle, 2 * np.pi)
@@ -56,6 +59,7 @@ class Plant:
         self._path = None                     # its (poses (K+1, n, 3), wheel states (K+1, 2n, 3))
         self._constants: dict[tuple[int, int], tuple] = {}
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
+        self.edges_address = 0                # of the last step's edges, for C callers
 
     def wheel_speeds(self) -> np.ndarray:
         """True wheel speeds [rad/s] at the wheel (after the gearbox), shape (n, 2)."""
@@ -110,7 +114,8 @@ class Plant:
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
         k = max(1, math.ceil(dt_us / self.substep_us))
-        duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype == np.float64 \
+        # The world's float32 duties go in as they are (widening them is exact, in the loop).
+        duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype in _DUTY_TYPES \
             else np.asarray(duty, dtype=float).ravel()
         # Everything but the duties and the noise is fixed for a (dt_us, k): built once, so
         # that a period costs the compiled loop plus a handful of Python operations.
@@ -123,7 +128,7 @@ class Plant:
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         self._last = (t0_us, t0_us + dt_us, k)
-        rows, robot = kernel.period(
+        rows, robot, self.edges_address = kernel.period(
             self.x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k,
             self.pose, travel, noise, half_base_inv, scale,
             int(t0_us), h_us, self._phase, path, states)
