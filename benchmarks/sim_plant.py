@@ -5,8 +5,9 @@ Measured: simulated seconds per wall second of the lockstep loop a host runs at 
 (write one setpoint frame per robot, world.advance(1/30), read what arrived).
 Baselines, measured in the same run:
   * "1 ms steps": the same world advanced in 1 ms steps (a host polling at 1 kHz);
-  * "numpy plant": the same world or plant with the numpy reference plant instead of
-    the compiled period (plant/kernel.py);
+  * "numpy plant": the same world or plant with the vectorised numpy plant (the test
+    oracle, tests/sim/plant_oracle.py) instead of the compiled period (plant/kernel.py):
+    the measurement that keeps the compiled one on the simulator's path;
   * "Euler plant": the plant alone integrated by explicit Euler at 10 us (the step the
     0.16 ms electrical time constant needs), vs our exact zero-order-hold plant step.
 Each number is the best of 3 repetitions (the machine may be shared).
@@ -15,7 +16,9 @@ Run: .venv/bin/python benchmarks/sim_plant.py [--seconds S]
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import time
+from pathlib import Path
 
 import numpy as np
 import serial
@@ -29,11 +32,21 @@ from mitotiani_sim.world import World
 REPEATS = 3
 
 
+def oracle_plant_class():
+    """The numpy plant, from the tests (it is not part of the simulator)."""
+    path = Path(__file__).resolve().parents[1] / "tests" / "sim" / "plant_oracle.py"
+    spec = importlib.util.spec_from_file_location("plant_oracle", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.OraclePlant
+
+
 def world_rtf(n: int, seconds: float, dt: float, compiled: bool = True) -> float:
     grid = np.stack(np.meshgrid(np.linspace(-1.5, 1.5, 10), np.linspace(-0.8, 0.8, 10)), -1).reshape(-1, 2)
     poses = np.column_stack([grid[:n], np.zeros(n)])
     with World(poses, names=[f"bench{i}" for i in range(n)]) as world:
-        world.plant.use_kernel = compiled
+        if not compiled:                           # at rest, so the swap changes nothing else
+            world.plant = oracle_plant_class()(world.robot, poses)
         ports = [serial.serial_for_url(world.port_url(i), timeout=0) for i in range(n)]
         for p in ports:
             p.write(P.encode(P.Hello(P.FINGERPRINT)))
@@ -77,7 +90,7 @@ def euler_plant_rtf(n: int, seconds: float) -> float:
 
 
 def zoh_plant_rtf(n: int, seconds: float, compiled: bool = True) -> float:
-    plant = Plant(load_robot(), np.zeros((n, 3)), use_kernel=compiled)
+    plant = (Plant if compiled else oracle_plant_class())(load_robot(), np.zeros((n, 3)))
     duty = np.full((n, 2), 0.5)
     t, wall = 0, float("inf")
     for _ in range(REPEATS):
@@ -98,14 +111,15 @@ def main() -> None:
         fast = world_rtf(n, sim_s, 1 / 30)
         base = world_rtf(n, sim_s / 4, 1e-3)
         npy = world_rtf(n, sim_s / 2, 1 / 30, compiled=False)
-        print(f"  {n:3d} robots: {fast:7.1f}x real time | baseline '1 ms steps' {base:7.1f}x, ratio {fast / base:5.2f}"
+        print(f"  {n:3d} robots: {fast:7.1f}x real time ({1e6 / 30 / fast:6.0f} us per frame)"
+              f" | baseline '1 ms steps' {base:7.1f}x, ratio {fast / base:5.2f}"
               f" | baseline 'numpy plant' {npy:6.1f}x, ratio {fast / npy:5.2f}")
     print("plant only (motors + encoders + kinematics), real-time factor, 10 ms periods")
-    for n in (4, 100):
-        zoh = zoh_plant_rtf(n, 5.0)
-        npy = zoh_plant_rtf(n, 1.0, compiled=False)
+    for n in (4, 100, 1000):
+        zoh = zoh_plant_rtf(n, 5.0 * min(1.0, 100 / n))
+        npy = zoh_plant_rtf(n, 1.0 * min(1.0, 100 / n), compiled=False)
         euler = euler_plant_rtf(n, 0.2)
-        print(f"  {n:3d} robots: compiled {zoh:7.1f}x | baseline 'numpy plant' {npy:6.1f}x, ratio {zoh / npy:5.1f}"
+        print(f"  {n:4d} robots: compiled {zoh:7.1f}x | baseline 'numpy plant' {npy:6.1f}x, ratio {zoh / npy:5.1f}"
               f" | baseline 'Euler plant' 10 us {euler:5.2f}x, ratio {zoh / euler:5.0f}")
 
 
