@@ -15,13 +15,13 @@ from . import kernel
 from .encoder import EDGE_DTYPE, counts
 from .motor import MotorModel, zoh_step
 
-
 _DUTY_TYPES = (np.float32, np.float64)
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
     """Wrap to (-pi, pi]."""
     return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+
 
 @dataclass(frozen=True)
 class Slip:
