@@ -1,20 +1,20 @@
-"""Turn a parsed config into the control package's objects, translating its errors into
-the runner's `ConfigError` with the config key at fault."""
+"""Turn a parsed config into the control package's objects. The control package names
+keys of its own arguments ("offsets", "topology"); its errors are re-raised naming the
+config key at fault and the file."""
 from __future__ import annotations
 
+from mitotiani.config import ConfigError, ExperimentConfig
 from mitotiani.control import signals
 from mitotiani.control.consensus import ConsensusController, Perturbation
-from mitotiani.control.errors import ConfigError as ControlConfigError
 from mitotiani.control.formation import Formation, paper_circle
 from mitotiani.control.topology import Topology, from_config
-from mitotiani.runner.config import ConfigError, ExperimentConfig
 
 # The paper's "spanning tree" is not drawn; a path 1-2-3-4 is assumed (docs/experiments.md).
 _TOPOLOGY_NAMES = {"full": "complete", "tree": "path", "ring": "ring", "path": "path",
                    "star": "star"}
 
 
-def _wrap(exc: ControlConfigError, prefix: str, source: str) -> ConfigError:
+def _rekey(exc: ConfigError, prefix: str, source: str) -> ConfigError:
     key = exc.key if exc.key.startswith(prefix) else f"{prefix}.{exc.key.split('.', 1)[-1]}"
     return ConfigError(key, exc.reason, source)
 
@@ -30,7 +30,7 @@ def build_topology(cfg: ExperimentConfig) -> Topology:
         key, value = "topology", _TOPOLOGY_NAMES[ctrl.topology]
     try:
         return from_config(value, cfg.n, key="controller")
-    except ControlConfigError as exc:
+    except ConfigError as exc:
         # from_edges names the edge ("controller.edges[2]"); keep that, else the section key.
         where = exc.key if exc.key.startswith(f"controller.{key}") else f"controller.{key}"
         raise ConfigError(where, exc.reason, cfg.source) from exc
@@ -47,15 +47,16 @@ def build_formation(cfg: ExperimentConfig) -> Formation:
                          centre=signals.circle(f.center_amplitude_m, f.center_rate_rad_s),
                          orientation=signals.linear(0.0, f.rotation_rate_rad_s),
                          scale=f.radius_m)
-    except ControlConfigError as exc:
-        raise _wrap(exc, "formation", cfg.source) from exc
+    except ConfigError as exc:
+        raise _rekey(exc, "formation", cfg.source) from exc
 
 
 def build_controller(cfg: ExperimentConfig) -> ConsensusController:
+    # Built first: their errors already name the formation's or the graph's key.
+    formation, topology = build_formation(cfg), build_topology(cfg)
     perts = [Perturbation(p.agent, p.t0, p.t1, p.reference) for p in cfg.perturbations]
     try:
-        return ConsensusController(build_formation(cfg), build_topology(cfg),
-                                   cfg.controller.alpha, consensus=cfg.controller.consensus,
-                                   perturbations=perts)
-    except ControlConfigError as exc:
-        raise _wrap(exc, "controller", cfg.source) from exc
+        return ConsensusController(formation, topology, cfg.controller.alpha,
+                                   consensus=cfg.controller.consensus, perturbations=perts)
+    except ConfigError as exc:
+        raise _rekey(exc, "controller", cfg.source) from exc

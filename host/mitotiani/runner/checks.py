@@ -10,10 +10,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from mitotiani.control.errors import ConfigError as ControlConfigError
+from mitotiani.config import ConfigError, ExperimentConfig
 from mitotiani.control.formation import check_spacing, sample_times
 from mitotiani.runner.build import build_controller, build_formation
-from mitotiani.runner.config import ConfigError, ExperimentConfig
 
 # Random starts are drawn with rejection sampling; beyond this share of the free area
 # covered by robot footprints (squares of side 2 r) sampling stalls, so refuse earlier.
@@ -54,7 +53,7 @@ def check_formation(cfg: ExperimentConfig) -> None:
     side = 2 * body_radius(cfg)
     try:
         check_spacing(formation, side, horizon_s=cfg.duration_s, dt_s=SAMPLE_DT_S)
-    except ControlConfigError as exc:
+    except ConfigError as exc:
         raise ConfigError("formation", f"{exc.reason} (2 x robot body radius = {side:g} m)",
                           cfg.source) from exc
     w, h = cfg.workspace_m
