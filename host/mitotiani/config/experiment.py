@@ -96,7 +96,7 @@ class ExperimentConfig:
     @field_validator("experiment")
     @classmethod
     def _tell_duration(cls, exp: ExperimentSection, info: ValidationInfo) -> ExperimentSection:
-        context(info)["duration_s"] = exp.duration_s
+        context(info).update(duration_s=exp.duration_s)
         return exp
 
     @field_validator("stages")
@@ -119,8 +119,7 @@ class ExperimentConfig:
             if r.marker_id is None:
                 raise Below(f"[{i}].marker_id", "missing: the camera finds each robot by "
                                                 "its ArUco marker")
-        if isinstance(info.context, dict):
-            info.context.update(robot_names=[r.name for r in robots], n=len(robots))
+        context(info).update(robot_names=[r.name for r in robots], n=len(robots))
         return robots
 
     @field_validator("variants")

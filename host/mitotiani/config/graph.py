@@ -71,4 +71,5 @@ class Graph:
 
     @property
     def given(self) -> bool:
+        """Whether a graph was written here (a variant without one keeps the controller's)."""
         return any(getattr(self, k) is not None for k in GRAPH_KEYS)
