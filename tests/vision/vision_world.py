@@ -64,3 +64,15 @@ def floor_mat(renderer, markers, dictionary, texel_m: float = 0.002):
         tex[r0:r0 + img.shape[0], c0:c0 + img.shape[1]] = img
     R = np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]])
     return renderer.render_plane(tex, texel_m, R, np.array([-w_m / 2, h_m / 2, 0.0]))
+
+
+def cover_marker_corner(image, renderer, pose, corner: int = 0, radius_px: float = 5.0,
+                        grey: int = 255) -> np.ndarray:
+    """Paint a disc over one marker corner of the robot at pose (3,), in place: a sticker,
+    a cable or a finger. Detection loses the marker's square outline; the middle of its
+    four edges stays visible."""
+    import cv2
+    px = renderer.project(renderer.marker_corners_world(pose).reshape(-1, 3))[corner]
+    cv2.circle(image, tuple(int(v) for v in np.round(px * 16)), int(round(radius_px * 16)), grey,
+               -1, cv2.LINE_AA, shift=4)
+    return image

@@ -24,8 +24,9 @@ class LocalizerSettings:
     max_speed_m_s: float = 1.0        # bounds the region's growth between frames
     max_growth_m: float = 0.25        # ... and over time: a lost robot is looked for near
                                       # where it vanished, the full frame covers the rest
-    use_roi: bool = True              # False: full frame every time (the reference)
-    refine: bool = True               # track markers measured last frame by edge refinement
+    use_roi: bool = True              # False: full-frame detection every time, no edge
+                                      # tracking (the reference)
+    refine: bool = True               # follow tracked markers by edge refinement
     tracker: TrackerSettings = field(default_factory=TrackerSettings)
 
 
@@ -113,22 +114,24 @@ class Localizer:
                 or (not tracked.all() and self._since_full >= s.lost_search_every))
         raw = np.full((self.n, 3), np.nan)
         refined = 0
+        if s.refine and s.use_roi:
+            # Every tracked robot, coasting ones too, full-frame pass or not: a marker that
+            # only edge tracking can follow (a covered corner) would otherwise be dropped
+            # by the next pass that misses it, and never picked up again.
+            which = np.flatnonzero(tracked)
+            ref, ok = self.refiner.refine(self.detector.grey(frame.image),
+                                          self._predicted_corners(t, which), which)
+            if ok.any():
+                raw[which[ok]] = marker_poses(ref[ok], self.mapping, self.height_m)
+            refined = int(ok.sum())
         if full:
             corners, ids = self.detector.detect(frame.image)
             self._since_full = 0
         else:
-            # Tracked robots, and lost ones where they were last seen (an occluder that
-            # moves away: found again on the first frame, not at the next full pass).
-            search = tracked | ~np.isnan(self.tracker.value[:, 0])
-            if s.refine:
-                # Markers seen last frame: refine from the prediction, no detection.
-                grey = self.detector.grey(frame.image)
-                which = np.flatnonzero(self.tracker.missed == 0)
-                ref, ok = self.refiner.refine(grey, self._predicted_corners(t, which), which)
-                if ok.any():
-                    raw[which[ok]] = marker_poses(ref[ok], self.mapping, self.height_m)
-                    search[which[ok]] = False
-                refined = int(ok.sum())
+            # Tracked robots not refined, and lost ones where they were last seen (an
+            # occluder that moves away: found again on the first frame, not at the next
+            # full pass).
+            search = (tracked | ~np.isnan(self.tracker.value[:, 0])) & np.isnan(raw[:, 0])
             corners, ids = ((self.detector.detect_in(frame.image, self._search_regions(t)[search]))
                             if search.any() else (np.zeros((0, 4, 2)), np.zeros(0, int)))
         robot = self._robot_of[ids] if len(ids) else np.zeros(0, int)
