@@ -10,6 +10,7 @@ import numpy as np
 
 from .detect import MarkerDetector, marker_poses
 from .errors import VisionError
+from .frame_checks import check_image, check_timestamp
 from .geometry import PlaneMapping
 from .refine import MarkerRefiner
 from .sources import Frame
@@ -102,12 +103,13 @@ class Localizer:
         return self.mapping.project(pts).reshape(-1, 4, 2)
 
     def update(self, frame: Frame) -> LocalizerResult:
-        s, t = self.settings, frame.timestamp_s
-        intr = self.mapping.intrinsics
-        if frame.image.shape[:2] != (intr.height, intr.width):
-            raise VisionError(f"frame is {frame.image.shape[1]}x{frame.image.shape[0]} but the camera "
-                              f"was calibrated at {intr.width}x{intr.height}; set the camera to "
-                              "that resolution or calibrate it at this one")
+        if not isinstance(frame, Frame):
+            raise VisionError(f"no frame (got {type(frame).__name__}): a source's read() returns "
+                              "None when it has no more frames; stop there")
+        s, intr = self.settings, self.mapping.intrinsics
+        # Both checked before anything changes: a refused frame leaves the state as it was.
+        t = check_timestamp(frame.timestamp_s, self.tracker.last_t)
+        check_image(frame.image, intr.width, intr.height)
         tracked = self.tracker.tracked
         self._since_full += 1
         full = (not s.use_roi or self._since_full >= s.full_frame_every

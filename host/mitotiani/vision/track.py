@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .frame_checks import check_timestamp
+
 
 @dataclass(frozen=True)
 class TrackerSettings:
@@ -41,6 +43,7 @@ class Tracker:
         self.p11 = np.zeros((n, 3))
         self.time = np.full(n, np.nan)
         self.missed = np.full(n, settings.max_coast_frames + 1)
+        self.last_t = -np.inf
         self.q = np.array([settings.accel_sigma, settings.accel_sigma, settings.alpha_sigma]) ** 2
         self.r = np.array([settings.meas_sigma_m, settings.meas_sigma_m, settings.meas_sigma_rad]) ** 2
 
@@ -50,7 +53,6 @@ class Tracker:
         return self.missed <= self.settings.max_coast_frames
 
     def elapsed(self, t: float) -> np.ndarray:
-        # A repeated or out-of-order timestamp updates without predicting backwards.
         return np.maximum(np.where(np.isnan(self.time), 0.0, t - self.time), 0.0)
 
     def predict(self, t: float) -> np.ndarray:
@@ -69,7 +71,9 @@ class Tracker:
 
     def update(self, t: float, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Advance to time t with measurements (n, 3), NaN rows where a robot was not
-        seen. Returns (accepted, rejected) masks (n,)."""
+        seen. Returns (accepted, rejected) masks (n,). A non-finite t, or one before the
+        previous update's, raises VisionError and changes nothing."""
+        t = check_timestamp(t, self.last_t)
         s = self.settings
         z = np.asarray(measured, np.float64).reshape(self.n, 3)
         has = ~np.isnan(z).any(axis=1)
@@ -115,6 +119,7 @@ class Tracker:
         self.rate, self.p00, self.p01, self.p11 = rate, p00, p01, p11
         self.time = np.where(live, t, self.time)
         self.missed = np.where(accept, 0, np.minimum(self.missed + 1, s.max_coast_frames + 1))
+        self.last_t = t
         # A lost robot's last velocity means nothing any more: keep its last position.
         self.rate[~self.tracked] = 0.0
         return accept, rejected
