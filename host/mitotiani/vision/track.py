@@ -11,8 +11,13 @@ from .frame_checks import check_timestamp
 
 @dataclass(frozen=True)
 class TrackerSettings:
-    accel_sigma: float = 2.0          # m/s^2: white-noise acceleration of a robot
-    alpha_sigma: float = 20.0         # rad/s^2: same for the heading
+    # Acceleration standard deviation per frame (piecewise-constant white acceleration),
+    # half the reference robot's maximum as Bar-Shalom et al. advise: wheels 120 rad/s^2
+    # x 21.5 mm = 2.6 m/s^2, and 2 x 2.6 / 0.095 m = 54 rad/s^2 for the heading.
+    accel_sigma: float = 1.3          # m/s^2
+    alpha_sigma: float = 27.0         # rad/s^2
+    # Frame-to-frame measurement noise assumed for a real camera (rendered frames repeat
+    # to ~0.05 mm): with the process noise above it sets how much the filter smooths.
     meas_sigma_m: float = 0.001
     meas_sigma_rad: float = 0.005
     gate_m: float = 0.08              # innovation radius beyond which a detection is refused
@@ -66,7 +71,7 @@ class Tracker:
         """Predicted position standard deviation (n,), for sizing search regions."""
         dt = self.elapsed(t)
         p00 = self.p00[:, :2] + 2 * dt[:, None] * self.p01[:, :2] + dt[:, None] ** 2 * self.p11[:, :2] \
-            + self.q[:2] * dt[:, None] ** 3 / 3
+            + self.q[:2] * dt[:, None] ** 4 / 4
         return np.sqrt(p00.sum(axis=1))
 
     def update(self, t: float, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -79,11 +84,12 @@ class Tracker:
         has = ~np.isnan(z).any(axis=1)
         fresh = ~self.tracked  # lost or never seen: any detection restarts the track
         dt = self.elapsed(t)[:, None]
-        # Predict: F = [[1, dt], [0, 1]], Q from white-noise acceleration.
+        # Predict: F = [[1, dt], [0, 1]]; Q = G G^T sigma^2 with G = [dt^2 / 2, dt], a
+        # constant acceleration of standard deviation sigma over the interval.
         v = self.value + self.rate * dt
-        p00 = self.p00 + 2 * dt * self.p01 + dt ** 2 * self.p11 + self.q * dt ** 3 / 3
-        p01 = self.p01 + dt * self.p11 + self.q * dt ** 2 / 2
-        p11 = self.p11 + self.q * dt
+        p00 = self.p00 + 2 * dt * self.p01 + dt ** 2 * self.p11 + self.q * dt ** 4 / 4
+        p01 = self.p01 + dt * self.p11 + self.q * dt ** 3 / 2
+        p11 = self.p11 + self.q * dt ** 2
         # Innovation, heading unwrapped around the prediction.
         innov = z - v
         innov[:, 2] = wrap(innov[:, 2])
