@@ -6,10 +6,11 @@ from .geometry import CameraPose, Intrinsics, PlaneMapping
 from .localize import Localizer, LocalizerResult, LocalizerSettings
 from .sources import (CallbackSource, CameraSource, Frame, FrameSource, ImageFolderSource,
                       VideoFileSource, open_source)
-from .track import Tracker, TrackerSettings
+from .track import Tracker, TrackerSettings, TrackState
 
 __all__ = ["CallbackSource", "CameraPose", "CameraSource", "Frame", "FrameSource",
            "ImageFolderSource", "Intrinsics", "Localizer", "LocalizerResult",
-           "LocalizerSettings", "MarkerDetector", "PlaneMapping", "Tracker", "TrackerSettings",
+           "LocalizerSettings", "MarkerDetector", "PlaneMapping", "TrackState", "Tracker",
+           "TrackerSettings",
            "VideoFileSource", "VisionError", "marker_poses", "open_source",
            "small_marker_parameters"]

@@ -14,7 +14,7 @@ from .frame_checks import check_image, check_timestamp
 from .geometry import PlaneMapping
 from .refine import MarkerRefiner
 from .sources import Frame
-from .track import Tracker, TrackerSettings
+from .track import Tracker, TrackerSettings, TrackState
 
 
 @dataclass(frozen=True)
@@ -34,8 +34,9 @@ class LocalizerSettings:
 @dataclass
 class LocalizerResult:
     poses: np.ndarray                 # (n, 3) filtered x, y, theta (NaN: never seen)
-    valid: np.ndarray                 # (n,) measured now or coasting
+    valid: np.ndarray                 # (n,) measured now, or coasting on a velocity
     lost: np.ndarray                  # (n,) = ~valid: stop these robots
+    state: np.ndarray                 # (n,) TrackState: why a pose is valid or not
     measured: np.ndarray              # (n,) a detection was accepted this frame
     raw: np.ndarray                   # (n, 3) this frame's marker poses (NaN: none)
     full_frame: bool                  # this frame used the full-frame pass
@@ -142,7 +143,8 @@ class Localizer:
             fresh = np.isnan(raw[robot[known], 0])  # a refined robot keeps its refinement
             raw[robot[known][fresh]] = marker_poses(corners[known][fresh], self.mapping, self.height_m)
         accepted, rejected = self.tracker.update(t, raw)
-        valid = self.tracker.tracked
+        state = self.tracker.state()
+        valid = state <= TrackState.COASTING
         stats = {"detections": int(known.sum()), "refined": refined, "unknown_ids": int((~known).sum()),
                  "rejected": int(rejected.sum()), "full_frame": bool(full)}
         self.frames += 1
@@ -151,5 +153,5 @@ class Localizer:
         tot["full_frame_passes"] += int(full)
         for key in ("detections", "refined", "unknown_ids", "rejected"):
             tot[key] += stats[key]
-        return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid,
+        return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid, state=state,
                                measured=accepted, raw=raw, full_frame=full, stats=stats)

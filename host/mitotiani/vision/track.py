@@ -3,10 +3,28 @@ angle unwrapping, outlier gating, coasting for a few frames, then lost."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
 from .frame_checks import check_timestamp
+
+# Rate standard deviation of a (re)started track: nothing is known but that robots are
+# slow (m/s, m/s, rad/s). A track has a velocity estimate once measurements have at least
+# halved it.
+RESTART_RATE_SIGMA = np.array([0.5, 0.5, 4.0])
+KNOWN_RATE_FRACTION = 0.5
+
+
+class TrackState(IntEnum):
+    """What a robot's pose is worth, best first; MEASURED and COASTING are valid."""
+    MEASURED = 0        # a detection was accepted this frame
+    COASTING = 1        # predicted from its last measurement with a velocity estimate
+    NO_VELOCITY = 2     # missed, and its track has no velocity yet (measured at one
+                        # instant since it (re)started): where it went is unknown, so
+                        # its pose is not valid (it is still searched for)
+    LOST = 3            # missed more than max_coast_frames
+    NEVER_SEEN = 4
 
 
 @dataclass(frozen=True)
@@ -48,14 +66,27 @@ class Tracker:
         self.p11 = np.zeros((n, 3))
         self.time = np.full(n, np.nan)
         self.missed = np.full(n, settings.max_coast_frames + 1)
+        self.rate_known = np.zeros(n, bool)   # the last measurement left a velocity estimate
         self.last_t = -np.inf
         self.q = np.array([settings.accel_sigma, settings.accel_sigma, settings.alpha_sigma]) ** 2
         self.r = np.array([settings.meas_sigma_m, settings.meas_sigma_m, settings.meas_sigma_rad]) ** 2
 
     @property
     def tracked(self) -> np.ndarray:
-        """Robots with a current estimate (measured recently enough)."""
+        """Robots with a track (measured recently enough): searched for and gated."""
         return self.missed <= self.settings.max_coast_frames
+
+    def state(self) -> np.ndarray:
+        """(n,) TrackState values (uint8) after the last update."""
+        out = np.where(self.rate_known, TrackState.COASTING, TrackState.NO_VELOCITY)
+        out = np.where(self.missed == 0, TrackState.MEASURED, out)
+        out = np.where(self.tracked, out, TrackState.LOST)
+        return np.where(np.isnan(self.time), TrackState.NEVER_SEEN, out).astype(np.uint8)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Robots whose pose can be used: measured now, or coasting on a velocity."""
+        return self.state() <= TrackState.COASTING
 
     def elapsed(self, t: float) -> np.ndarray:
         return np.maximum(np.where(np.isnan(self.time), 0.0, t - self.time), 0.0)
@@ -119,12 +150,16 @@ class Tracker:
             rate = np.where(r, 0.0, rate)
             p00 = np.where(r, self.r, p00)
             p01 = np.where(r, 0.0, p01)
-            p11 = np.where(r, np.array([0.5, 0.5, 4.0]) ** 2, p11)
+            p11 = np.where(r, RESTART_RATE_SIGMA ** 2, p11)
         live = ~np.isnan(self.time) | restart
         self.value = np.where(live[:, None], v, self.value)
         self.rate, self.p00, self.p01, self.p11 = rate, p00, p01, p11
         self.time = np.where(live, t, self.time)
         self.missed = np.where(accept, 0, np.minimum(self.missed + 1, s.max_coast_frames + 1))
+        # p11 is the posterior where a measurement was accepted: judged there, kept while
+        # coasting (the predicted p11 grows with every missed frame).
+        known = (p11 <= (KNOWN_RATE_FRACTION * RESTART_RATE_SIGMA) ** 2).all(axis=1)
+        self.rate_known = np.where(accept, known, self.rate_known & self.tracked)
         self.last_t = t
         # A lost robot's last velocity means nothing any more: keep its last position.
         self.rate[~self.tracked] = 0.0
