@@ -30,8 +30,9 @@ class TrackState(IntEnum):
 @dataclass(frozen=True)
 class TrackerSettings:
     # Acceleration standard deviation per frame (piecewise-constant white acceleration),
-    # half the reference robot's maximum as Bar-Shalom et al. advise: wheels 120 rad/s^2
-    # x 21.5 mm = 2.6 m/s^2, and 2 x 2.6 / 0.095 m = 54 rad/s^2 for the heading.
+    # half the reference robot's maximum (Bar-Shalom et al. advise 0.5 to 1 times it; the
+    # low end smooths most): wheels 120 rad/s^2 x 21.5 mm = 2.6 m/s^2, and
+    # 2 x 2.6 / 0.095 m = 54 rad/s^2 for the heading.
     accel_sigma: float = 1.3          # m/s^2
     alpha_sigma: float = 27.0         # rad/s^2
     # Frame-to-frame measurement noise assumed for a real camera (rendered frames repeat
