@@ -10,10 +10,11 @@ import numpy as np
 
 from .detect import MarkerDetector, marker_poses
 from .errors import VisionError
+from .frame_checks import check_image, check_timestamp
 from .geometry import PlaneMapping
 from .refine import MarkerRefiner
 from .sources import Frame
-from .track import Tracker, TrackerSettings
+from .track import Tracker, TrackerSettings, TrackState
 
 
 @dataclass(frozen=True)
@@ -24,16 +25,18 @@ class LocalizerSettings:
     max_speed_m_s: float = 1.0        # bounds the region's growth between frames
     max_growth_m: float = 0.25        # ... and over time: a lost robot is looked for near
                                       # where it vanished, the full frame covers the rest
-    use_roi: bool = True              # False: full frame every time (the reference)
-    refine: bool = True               # track markers measured last frame by edge refinement
+    use_roi: bool = True              # False: full-frame detection every time, no edge
+                                      # tracking (the reference)
+    refine: bool = True               # follow tracked markers by edge refinement
     tracker: TrackerSettings = field(default_factory=TrackerSettings)
 
 
 @dataclass
 class LocalizerResult:
     poses: np.ndarray                 # (n, 3) filtered x, y, theta (NaN: never seen)
-    valid: np.ndarray                 # (n,) measured now or coasting
+    valid: np.ndarray                 # (n,) measured now, or coasting on a velocity
     lost: np.ndarray                  # (n,) = ~valid: stop these robots
+    state: np.ndarray                 # (n,) TrackState: why a pose is valid or not
     measured: np.ndarray              # (n,) a detection was accepted this frame
     raw: np.ndarray                   # (n, 3) this frame's marker poses (NaN: none)
     full_frame: bool                  # this frame used the full-frame pass
@@ -101,34 +104,37 @@ class Localizer:
         return self.mapping.project(pts).reshape(-1, 4, 2)
 
     def update(self, frame: Frame) -> LocalizerResult:
-        s, t = self.settings, frame.timestamp_s
-        intr = self.mapping.intrinsics
-        if frame.image.shape[:2] != (intr.height, intr.width):
-            raise VisionError(f"frame is {frame.image.shape[1]}x{frame.image.shape[0]} but the camera "
-                              f"was calibrated at {intr.width}x{intr.height}; set the camera to "
-                              "that resolution or calibrate it at this one")
+        if not isinstance(frame, Frame):
+            raise VisionError(f"no frame (got {type(frame).__name__}): a source's read() returns "
+                              "None when it has no more frames; stop there")
+        s, intr = self.settings, self.mapping.intrinsics
+        # Both checked before anything changes: a refused frame leaves the state as it was.
+        t = check_timestamp(frame.timestamp_s, self.tracker.last_t)
+        check_image(frame.image, intr.width, intr.height)
         tracked = self.tracker.tracked
         self._since_full += 1
         full = (not s.use_roi or self._since_full >= s.full_frame_every
                 or (not tracked.all() and self._since_full >= s.lost_search_every))
         raw = np.full((self.n, 3), np.nan)
         refined = 0
+        if s.refine and s.use_roi:
+            # Every tracked robot, coasting ones too, full-frame pass or not: a marker that
+            # only edge tracking can follow (a covered corner) would otherwise be dropped
+            # by the next pass that misses it, and never picked up again.
+            which = np.flatnonzero(tracked)
+            ref, ok = self.refiner.refine(self.detector.grey(frame.image),
+                                          self._predicted_corners(t, which), which)
+            if ok.any():
+                raw[which[ok]] = marker_poses(ref[ok], self.mapping, self.height_m)
+            refined = int(ok.sum())
         if full:
             corners, ids = self.detector.detect(frame.image)
             self._since_full = 0
         else:
-            # Tracked robots, and lost ones where they were last seen (an occluder that
-            # moves away: found again on the first frame, not at the next full pass).
-            search = tracked | ~np.isnan(self.tracker.value[:, 0])
-            if s.refine:
-                # Markers seen last frame: refine from the prediction, no detection.
-                grey = self.detector.grey(frame.image)
-                which = np.flatnonzero(self.tracker.missed == 0)
-                ref, ok = self.refiner.refine(grey, self._predicted_corners(t, which), which)
-                if ok.any():
-                    raw[which[ok]] = marker_poses(ref[ok], self.mapping, self.height_m)
-                    search[which[ok]] = False
-                refined = int(ok.sum())
+            # Tracked robots not refined, and lost ones where they were last seen (an
+            # occluder that moves away: found again on the first frame, not at the next
+            # full pass).
+            search = (tracked | ~np.isnan(self.tracker.value[:, 0])) & np.isnan(raw[:, 0])
             corners, ids = ((self.detector.detect_in(frame.image, self._search_regions(t)[search]))
                             if search.any() else (np.zeros((0, 4, 2)), np.zeros(0, int)))
         robot = self._robot_of[ids] if len(ids) else np.zeros(0, int)
@@ -137,7 +143,8 @@ class Localizer:
             fresh = np.isnan(raw[robot[known], 0])  # a refined robot keeps its refinement
             raw[robot[known][fresh]] = marker_poses(corners[known][fresh], self.mapping, self.height_m)
         accepted, rejected = self.tracker.update(t, raw)
-        valid = self.tracker.tracked
+        state = self.tracker.state()
+        valid = state <= TrackState.COASTING
         stats = {"detections": int(known.sum()), "refined": refined, "unknown_ids": int((~known).sum()),
                  "rejected": int(rejected.sum()), "full_frame": bool(full)}
         self.frames += 1
@@ -146,5 +153,5 @@ class Localizer:
         tot["full_frame_passes"] += int(full)
         for key in ("detections", "refined", "unknown_ids", "rejected"):
             tot[key] += stats[key]
-        return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid,
+        return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid, state=state,
                                measured=accepted, raw=raw, full_frame=full, stats=stats)
