@@ -1,12 +1,12 @@
 """The ATmega328P image: builds with avr-gcc, and its size against the budgets."""
 import shutil
 import subprocess
+import sys
 
 import pytest
 
-from mitotiani.firmware import (AVR_FLASH_BUDGET, AVR_RAM_BUDGET, FirmwareBuildError, build_avr,
-                                firmware_dir)
-from mitotiani.firmware.build import elf_sizes
+from mitotiani.firmware import AVR_FLASH_BUDGET, AVR_RAM_BUDGET, FirmwareBuildError, build_avr
+from mitotiani.firmware.build import elf_sizes, enforce_budget
 
 pytestmark = pytest.mark.skipif(not shutil.which("avr-g++"), reason="gcc-avr is not installed")
 
@@ -59,11 +59,25 @@ def test_budget_check_follows_the_image_size(image):
             build_avr(check_budget=True)
 
 
-def test_makefile_fails_when_over_budget(tmp_path, image):
-    """The plain `make` build (what CI and users run) enforces the budget too."""
-    proc = subprocess.run(["make", "-s", "-C", str(firmware_dir() / "targets" / "avr"),
-                           f"BUILD={tmp_path}", "FLASH_BUDGET=1024"], capture_output=True, text=True)
-    assert proc.returncode != 0 and "OVER BUDGET" in proc.stdout + proc.stderr
+def _firmware_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mitotiani.firmware", *args], capture_output=True, text=True)
+
+
+def test_command_line_build_prints_the_image_and_its_size(image):
+    """`python -m mitotiani.firmware` (what users run without PlatformIO)."""
+    proc = _firmware_cli()
+    assert proc.returncode == 0, proc.stderr
+    elf, hexfile, summary = proc.stdout.splitlines()
+    assert elf.endswith(".elf") and hexfile.endswith(".hex")
+    assert summary == f"flash {image.flash_bytes} / 8192 B, static RAM {image.ram_bytes} / 512 B"
+
+
+def test_command_line_build_fails_when_over_budget(image):
+    """The plain command-line build (what CI and users run) enforces the budget too."""
+    proc = _firmware_cli("--flash-budget", str(image.flash_bytes - 1))
+    assert proc.returncode != 0 and "over budget" in proc.stdout + proc.stderr
+    with pytest.raises(FirmwareBuildError, match="over budget"):
+        enforce_budget(image, ram_budget=image.ram_bytes - 1)
 
 
 def test_baud_is_configurable_at_build_time():

@@ -1,29 +1,24 @@
 """The command-link fuzzer (libFuzzer + ASan/UBSan), time-boxed: hostile bytes never
 crash the firmware and never move a motor without a valid handshake and setpoint."""
-import shutil
 import subprocess
 from pathlib import Path
 
 import mitotiani.protocol as proto
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+from mitotiani.firmware import FirmwareBuildError
+from mitotiani.firmware.unit_tests import build_fuzzer, find_clang
+
 FUZZ_SECONDS = 15
 
 
 @pytest.fixture(scope="module")
 def fuzzer():
-    clang = shutil.which("clang++-14") or shutil.which("clang++")
-    if not clang:
-        pytest.skip("clang++ with libFuzzer is not installed (clang-14 in scripts/apt-packages.txt)")
-    build = REPO / "build" / "firmware" / "fuzz"
-    build.mkdir(parents=True, exist_ok=True)
-    subprocess.run(["cmake", "-S", str(REPO / "firmware"), "-B", str(build), f"-DCMAKE_CXX_COMPILER={clang}",
-                    "-DMT_FUZZ=ON", "-DMT_TESTS=OFF"], check=True, capture_output=True)
-    proc = subprocess.run(["cmake", "--build", str(build), "--target", "command_link_fuzzer"],
-                          capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
-    return build / "command_link_fuzzer"
+    try:
+        clang = find_clang()
+    except FirmwareBuildError as exc:
+        pytest.skip(str(exc))
+    return build_fuzzer(clang)
 
 
 def _seed_corpus(path: Path) -> None:

@@ -4,6 +4,9 @@
 - `build_avr()` -> `AvrImage` (ELF, HEX, flash and RAM bytes, checked against the budgets)
 - `flash(port, hex)` -> runs avrdude against the board's bootloader
 - `check_flash_prerequisites(port)` -> the port exists and avrdude is installed (before a build)
+
+Every build reads firmware/build.toml (description.py); `python -m mitotiani.firmware`
+builds the image from the command line.
 """
 from mitotiani.firmware.build import (AVR_FLASH_BUDGET, AVR_RAM_BUDGET, AvrImage,
                                       FirmwareBuildError, build_avr, build_sil,
