@@ -1,11 +1,9 @@
-# SCons build script of the offline platform: the same compiler and flags as
-# firmware/targets/avr/Makefile, with the system avr-gcc, producing firmware.elf/.hex.
+# SCons build script of the offline platform: the system avr-gcc toolchain, and what the
+# standard atmelavr platform adds for a bare-metal board (-mmcu, F_CPU, the HEX file).
+# The project's sources and flags come from firmware/platformio_build.py (build.toml).
 from SCons.Script import AlwaysBuild, Builder, Default, DefaultEnvironment
 
 env = DefaultEnvironment()
-mcu = env.GetProjectOption("board_build.mcu", "atmega328p")
-f_cpu = env.GetProjectOption("board_build.f_cpu", "16000000UL")
-
 env.Replace(
     AR="avr-gcc-ar", AS="avr-gcc", CC="avr-gcc", CXX="avr-g++", GDB="avr-gdb",
     OBJCOPY="avr-objcopy", RANLIB="avr-gcc-ranlib", SIZETOOL="avr-size", LINK="avr-g++",
@@ -14,14 +12,12 @@ env.Replace(
     SIZEDATAREGEXP=r"^(?:\.data|\.bss|\.noinit)\s+(\d+).*",
     SIZECHECKCMD="$SIZETOOL -A -d $TARGET",
 )
-common = ["-mmcu=%s" % mcu, "-Os", "-flto", "-mrelax"]  # as firmware/targets/avr/Makefile
 env.Append(
-    CPPDEFINES=[("F_CPU", f_cpu)],
-    CCFLAGS=common + ["-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra", "-Werror"],
-    CXXFLAGS=["-std=gnu++14", "-fno-exceptions", "-fno-rtti", "-fno-threadsafe-statics"],
-    # .S sources (the encoder interrupts) are preprocessed with ASPPFLAGS, not CCFLAGS
-    ASPPFLAGS=["-mmcu=%s" % mcu, "-x", "assembler-with-cpp"],
-    LINKFLAGS=common + ["-Wl,--gc-sections"],
+    CPPDEFINES=[("F_CPU", "$BOARD_F_CPU")],
+    CXXFLAGS=["-mmcu=$BOARD_MCU"],
+    # .S sources (the interrupt handlers) are preprocessed with ASPPFLAGS, not CXXFLAGS
+    ASPPFLAGS=["-mmcu=$BOARD_MCU", "-x", "assembler-with-cpp"],
+    LINKFLAGS=["-mmcu=$BOARD_MCU"],
     BUILDERS=dict(ElfToHex=Builder(
         action=env.VerboseAction("$OBJCOPY -O ihex -R .eeprom $SOURCES $TARGET", "Building $TARGET"),
         suffix=".hex")),

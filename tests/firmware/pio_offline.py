@@ -1,4 +1,5 @@
-"""Build platformio.ini's `nano_offline` env without the PlatformIO registry.
+"""Build platformio.ini's `nano_offline` env without the PlatformIO registry (for
+test_firmware_platformio.py: PlatformIO and the reference build make the same image).
 
 PlatformIO runs every build through its `tool-scons` package, which it would download.
 Here a project-local core dir gets that package made from the SCons wheel on PyPI
@@ -22,7 +23,7 @@ SCONS_VERSION = "4.11.1"
 # PlatformIO 6.x asks for tool-scons "~4.41101.0": SCons 4.11.1 in its version scheme.
 SCONS_PACKAGE_VERSION = "4.41101.0"
 
-_LAUNCHER = '''"""SCons launcher of the tool-scons package (made by mitotiani.firmware.pio_offline)."""
+_LAUNCHER = '''"""SCons launcher of the tool-scons package (made by the Mitotiani tests)."""
 import os
 import sys
 
