@@ -60,8 +60,8 @@ def test_every_env_takes_sources_and_flags_from_the_build_description(ini):
     assert set(envs) == {"env:nano", "env:uno", "env:nano_offline"}
     for name, section in envs.items():
         assert section["extra_scripts"] == "pre:firmware/platformio_build.py", name
-        assert not {"build_flags", "build_src_filter", "board_build.mcu", "board_build.f_cpu"} & set(section), \
-            f"[{name}] writes what build.toml says"
+        written_twice = {"build_flags", "build_src_filter", "board_build.mcu", "board_build.f_cpu"}
+        assert not written_twice & set(section), f"[{name}] writes what build.toml says"
     script = (REPO / "firmware" / "platformio_build.py").read_text()
     assert '"build.toml"' in script
 

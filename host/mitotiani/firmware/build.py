@@ -152,5 +152,6 @@ def build_avr(baud: int | None = None, robot_id: int = 0, extra_defines: tuple[s
 def build_tick_bench() -> Path:
     """The cycle-count benchmark ELF (build.toml [tick_bench]), not a robot image."""
     out = cache_dir() / f"avr-bench-{source_key('tick_bench')}"
-    cache.build_once(out, lambda tmp: build_avr_program("tick_bench", tmp / "tick_bench.elf", []), directory=True)
+    cache.build_once(out, lambda tmp: build_avr_program("tick_bench", tmp / "tick_bench.elf", []),
+                     directory=True)
     return out / "tick_bench.elf"
