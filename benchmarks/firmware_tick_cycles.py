@@ -3,7 +3,8 @@ measured in simavr, each against its budget with a met/missed verdict:
 
 1. the tick as the budget defines it (Drive::tick: speed estimation + setpoint handling
    + PID, both wheels), timed with Timer1 at clk/1 in a benchmark build
-   (firmware/targets/avr/bench); also the encoder interrupt's cycles per edge there;
+   (firmware/targets/avr/bench, build.toml [tick_bench]); also the encoder interrupt's
+   cycles per edge there;
 2. the tick in the real robot image, driven over its UART and encoder pins by the PIL
    harness, from read_encoders() entry to set_outputs() return (adds the ISR-safe
    encoder reads and their widening, the PWM writes, and interrupts landing inside);
