@@ -15,9 +15,6 @@ env.Replace(
     BOARD_MCU=avr["mcu"], BOARD_F_CPU=avr["f_cpu"],  # the platform adds -mmcu and F_CPU from these
     SRC_FILTER=["-<*>"] + ["+<%s>" % pattern for pattern in avr["sources"]])
 env.Append(CXXFLAGS=avr["optimize"] + avr["cxxflags"], LINKFLAGS=avr["optimize"] + avr["ldflags"])
-if "BOARD" in env:  # a real board: its upload options and size check follow build.toml too
-    board = env.BoardConfig()
-    for key, value in (("build.mcu", avr["mcu"]), ("build.f_cpu", avr["f_cpu"]),
-                       ("upload.maximum_size", avr["flash_budget"]),
-                       ("upload.maximum_ram_size", avr["ram_budget"])):
-        board.update(key, value)
+if "BOARD" in env:  # a real board: what else reads its MCU and clock follows build.toml too
+    env.BoardConfig().update("build.mcu", avr["mcu"])
+    env.BoardConfig().update("build.f_cpu", avr["f_cpu"])

@@ -22,8 +22,8 @@ from .description import FirmwareBuildError, firmware_dir
 __all__ = ["AVR_FLASH_BUDGET", "AVR_RAM_BUDGET", "AvrImage", "FirmwareBuildError", "build_avr",
            "build_sil", "build_tick_bench", "cache_dir", "elf_sizes", "enforce_budget", "firmware_dir"]
 
-AVR_FLASH_BUDGET = description.section("avr")["flash_budget"]  # bytes of .text + .data
-AVR_RAM_BUDGET = description.section("avr")["ram_budget"]      # bytes of .data + .bss + .noinit
+AVR_FLASH_BUDGET = 8 * 1024   # bytes of program memory (.text + .data initialisers)
+AVR_RAM_BUDGET = 512          # bytes of static RAM (.data + .bss + .noinit)
 
 
 def cache_dir() -> Path:
