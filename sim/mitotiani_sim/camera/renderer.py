@@ -2,10 +2,12 @@
 simulated overhead camera, with lens distortion, blur, noise and JPEG.
 
 How: textures are planar, so texture -> ideal (undistorted) image is a homography per
-robot. Each output pixel is super-sampled, taken back through the lens (the cached
-distorted -> ideal map), through the inverse homography into a texture atlas, and
-area-averaged: exact distortion and anti-aliasing. Only the robots' bounding boxes are
-rendered and degraded each frame; the rest comes from a cached, degraded background.
+robot. Each output pixel (or each of its supersample x supersample sub-samples) is taken
+back through the lens (the cached distorted -> ideal map), through the inverse homography
+into a texture atlas that was box-filtered once to a sample's footprint, and read there
+(area-averaged over the sub-samples): exact distortion, and anti-aliasing without paying
+for sub-samples every frame. Only the top plates' bounding boxes are sampled, and only the
+robots' boxes degraded, each frame; the rest comes from a cached, degraded background.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ from mitotiani.robot import RobotDescription, load_robot
 
 from .effects import Effects
 from .model import CameraModel
-from .textures import SIDE_GREY, PlateGeometry, floor_radiance, plate_texture
+from .textures import SIDE_GREY, PlateGeometry, box_prefilter, floor_radiance, plate_texture
 
 JPEG_BLOCK = 8
 # Texture coordinates are exact at pixel centres and interpolated to the sub-samples, so
@@ -82,7 +84,7 @@ class Renderer:
     def __init__(self, camera: CameraModel, marker_ids: Sequence[int], *,
                  robot: RobotDescription | None = None, margin_m: float | None = None,
                  dictionary: int = cv2.aruco.DICT_4X4_50, effects: Effects = Effects(),
-                 supersample: int = 3, full_frame_effects: bool = False, seed: int = 0,
+                 supersample: int = 1, full_frame_effects: bool = False, seed: int = 0,
                  occluders: Iterable[Occluder] = ()):
         robot = robot or load_robot()
         g = robot.geometry
@@ -112,9 +114,17 @@ class Renderer:
         gap = np.zeros((TILE_GAP,) + tiles[0].shape[1:], np.float32) if tiles else None
         atlas = (np.concatenate([x for t in tiles for x in (t, gap)], axis=0) if tiles
                  else np.zeros((1, 1, 2), np.float32))
-        # 8-bit premultiplied atlas: fast fixed-point remap, 1/255 coverage steps.
-        self._atlas = self._to_atlas(atlas)
         self._ideal = camera.ideal_from_pixel_map()
+        # Plates look alike everywhere under an overhead camera: filter for the footprint
+        # of a plate under the image centre (the lens and perspective change it by ~10 %,
+        # far less than the camera's own blur spreads).
+        footprint = 1.0
+        if tiles:
+            centre = camera.project(np.array([[0.0, 0.0, self.plate.height_m]]))[0]
+            footprint = self._footprint_texels(self._plate_homographies(np.zeros((1, 3)))[0],
+                                               centre)
+        # 8-bit premultiplied atlas: fast fixed-point remap, 1/255 coverage steps.
+        self._atlas = self._to_atlas(box_prefilter(atlas, footprint / self.supersample))
         self._ideal_u = np.ascontiguousarray(self._ideal[..., 0]).ravel()
         self._ideal_v = np.ascontiguousarray(self._ideal[..., 1]).ravel()
         self._gain = effects.gain_map(camera.width, camera.height)
@@ -153,6 +163,16 @@ class Renderer:
         local = np.concatenate([circ, circ, card])  # (2k+4, 2)
         z = np.r_[np.zeros(k), np.full(k + 4, self.plate.height_m)]
         return local, z
+
+    def _footprint_texels(self, Hinv: np.ndarray, pixel: np.ndarray) -> float:
+        """Texels per side of the distorted pixel at ``pixel`` (x, y) under Hinv (ideal
+        image -> texture): the square root of the area ratio, through the lens map."""
+        x = int(np.clip(round(float(pixel[0])), 0, self.camera.width - 2))
+        y = int(np.clip(round(float(pixel[1])), 0, self.camera.height - 2))
+        ideal = self._ideal[[y, y, y + 1], [x, x + 1, x]].astype(np.float64)
+        h = np.c_[ideal, np.ones(3)] @ Hinv.T
+        tex = h[:, :2] / h[:, 2:]
+        return float(np.sqrt(abs(np.linalg.det(np.c_[tex[1] - tex[0], tex[2] - tex[0]]))))
 
     def _robot_outline_points(self, poses: np.ndarray) -> np.ndarray:
         """Body circle at floor and at plate height plus the card corners, (n, 2k+4, 3)."""
@@ -296,16 +316,20 @@ class Renderer:
         world = R_plane @ [x, y, 0] + t_plane, where texture pixel (column j, row i)
         covers plane coordinates [j, j+1) x [i, i+1) times texel_m. (H, W) uint8."""
         tex = np.asarray(texture, np.float32)
-        alpha = np.ones_like(tex)
         cam = self.camera
-        A = np.diag([texel_m, texel_m, 1.0])
-        M = cam.R @ np.c_[R_plane[:, 0], R_plane[:, 1], np.asarray(t_plane, float)]
-        M[:, 2] += cam.t
-        Hinv = np.linalg.inv(cam.K @ M @ A)
         w, h = tex.shape[1], tex.shape[0]
         corners = np.array([[0, 0], [w, 0], [w, h], [0, h]], float) * texel_m
         world = (R_plane[:, :2] @ corners.T).T + t_plane
         px = cam.project(world)
+        M = cam.R @ np.c_[R_plane[:, 0], R_plane[:, 1], np.asarray(t_plane, float)]
+        M[:, 2] += cam.t
+        H = cam.K @ M @ np.diag([texel_m, texel_m, 1.0])
+        footprint = self._footprint_texels(np.linalg.inv(H), px.mean(axis=0)) / self.supersample
+        # A transparent rim wide enough for the prefilter to spread the edges into.
+        pad = int(np.ceil(footprint / 2)) + 1
+        padded = np.pad(np.dstack([tex, np.ones_like(tex)]), ((pad, pad), (pad, pad), (0, 0)))
+        shift = np.array([[1.0, 0.0, -pad], [0.0, 1.0, -pad], [0.0, 0.0, 1.0]])
+        Hinv = np.linalg.inv(H @ shift)
         lo = np.clip(np.floor(px.min(axis=0)).astype(int) - 1, 0, [cam.width, cam.height])
         hi = np.clip(np.ceil(px.max(axis=0)).astype(int) + 2, 0, [cam.width, cam.height])
         canvas = self._floor.copy()
@@ -313,8 +337,8 @@ class Renderer:
         saved = self._atlas, self._tile_size
         try:
             # Reuse the robots' sampler with the target as a one-tile atlas.
-            self._atlas = self._to_atlas(np.dstack([tex, alpha]))
-            self._tile_size = max(w, h)
+            self._atlas = self._to_atlas(box_prefilter(padded, footprint))
+            self._tile_size = max(w, h) + 2 * pad
             patch = self._sample(Hinv[None], lo[None], size, np.zeros(1, int))[0]
         finally:
             self._atlas, self._tile_size = saved

@@ -60,6 +60,21 @@ def plate_texture(dictionary: cv2.aruco.Dictionary, marker_id: int,
     return np.dstack([grey * alpha, alpha]).astype(np.float32), texel_m
 
 
+def box_prefilter(texture: np.ndarray, width_texels: float) -> np.ndarray:
+    """The texture averaged over a centred box ``width_texels`` wide along each axis (the
+    end taps weigh their fraction), transparent beyond its edges. Sampled once where a
+    sample stands for that many texels, it gives the area average that many sub-samples
+    would: the box's spectrum vanishes at the sample rate and its harmonics, so summed
+    coverage stays exact; bilinear sampling adds only its one-texel tent."""
+    half = max(float(width_texels), 1.0) / 2.0
+    r = int(np.ceil(half - 0.5))
+    k = np.arange(-r, r + 1, dtype=np.float64)
+    kernel = np.minimum(k + 0.5, half) - np.maximum(k - 0.5, -half)
+    kernel = (kernel / kernel.sum()).astype(np.float32)
+    return cv2.sepFilter2D(np.asarray(texture, np.float32), -1, kernel, kernel,
+                           borderType=cv2.BORDER_CONSTANT)
+
+
 def floor_radiance(camera: CameraModel, rng: np.random.Generator,
                    tile_m: float = 0.6, level: float = 190.0) -> np.ndarray:
     """A light grey floor with low-frequency mottling, fine grain, and tile joints drawn
