@@ -42,19 +42,28 @@ class DdrGeometry:
                    lim.max_wheel_speed_rad_s)
 
 
+# Planar rotations as complex numbers: e^{iθ} is cos θ and sin θ in one call, and turning a
+# vector is one multiplication. A handful of robots pays numpy's per-call overhead (~0.5 µs),
+# not its arithmetic, so fewer calls is what makes the small-fleet step fast.
+
+
+def _as_complex(xy: np.ndarray) -> np.ndarray:
+    """(n, 2) floats -> (n,) complex x + iy (a view when already contiguous)."""
+    return np.ascontiguousarray(xy, dtype=np.float64).view(np.complex128).reshape(-1)
+
+
 def control_point(pose: np.ndarray, ell: float) -> np.ndarray:
     """P (n, 2) from poses (n, 3) = (x, y, θ)."""
-    theta = pose[:, 2]
-    return pose[:, :2] + ell * np.column_stack([np.cos(theta), np.sin(theta)])
+    offset = ell * np.exp(1j * pose[:, 2])
+    return pose[:, :2] + offset.view(np.float64).reshape(-1, 2)
 
 
 def unicycle_from_point_velocity(u: np.ndarray, theta: np.ndarray,
                                  ell: float) -> tuple[np.ndarray, np.ndarray]:
-    """(v, ω), each (n,), that move P with velocity u (n, 2): eq. 11 inverted."""
-    c, s = np.cos(theta), np.sin(theta)
-    v = c * u[:, 0] + s * u[:, 1]
-    omega = (c * u[:, 1] - s * u[:, 0]) / ell
-    return v, omega
+    """(v, ω), each (n,), that move P with velocity u (n, 2): eq. 11 inverted, i.e. u
+    turned by −θ into the body frame is (v, ℓω)."""
+    body = _as_complex(u) * np.exp(-1j * np.asarray(theta, dtype=np.float64))
+    return body.real, body.imag / ell
 
 
 def point_velocity_from_unicycle(v: np.ndarray, omega: np.ndarray, theta: np.ndarray,

@@ -113,9 +113,10 @@ class Formation:
         # array instead of building R, dR/dθ and two matrix products.
         s, s_dot = (float(x) for x in self.scale(t))
         theta, theta_dot = (float(x) for x in self.orientation(t))
-        turned = cmath.exp(1j * theta) * self._complex_offsets
-        xi = complex(c[0], c[1]) + s * turned
-        xi_dot = complex(c_dot[0], c_dot[1]) + complex(s_dot, s * theta_dot) * turned
+        turn = cmath.exp(1j * theta)   # scalars first: two array operations per output
+        xi = (s * turn) * self._complex_offsets + complex(c[0], c[1])
+        xi_dot = (complex(s_dot, s * theta_dot) * turn) * self._complex_offsets \
+            + complex(c_dot[0], c_dot[1])
         # complex128 viewed as float64 pairs is (x, y) per row
         return xi.view(np.float64).reshape(-1, 2), xi_dot.view(np.float64).reshape(-1, 2)
 

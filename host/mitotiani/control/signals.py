@@ -10,6 +10,7 @@ scalar t is sampled one time after another, so user signals need not handle arra
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -126,7 +127,12 @@ def linear(start: Any, rate: Any) -> Signal:
     start, rate = np.asarray(start, dtype=float), np.asarray(rate, dtype=float)
     shape = np.broadcast_shapes(start.shape, rate.shape)
     col = lambda ts: ts.reshape(ts.shape + (1,) * len(shape))  # noqa: E731
-    return Signal(lambda t: start + rate * t, lambda t: rate,
+    if shape == ():   # a scalar (an angle): plain floats, numpy's scalar calls cost µs
+        start_f, rate_f = float(start), float(rate)
+        value = lambda t: start_f + rate_f * t  # noqa: E731
+    else:
+        value = lambda t: start + rate * t  # noqa: E731
+    return Signal(value, lambda t: rate,
                   lambda ts: (start + rate * col(ts),
                               np.broadcast_to(rate, ts.shape + shape)))
 
@@ -152,7 +158,10 @@ def circle(radius: float, omega: float, centre: Any = (0.0, 0.0), phase: float =
         cs, sn = np.cos(a), np.sin(a)
         return (c + radius * np.stack([cs, sn], axis=-1),
                 radius * omega * np.stack([-sn, cs], axis=-1))
+    # One time at a time with the math module: per frame, numpy's scalar calls cost more.
+    speed = radius * omega
     return Signal(
-        lambda t: c + radius * np.array([np.cos(omega * t + phase), np.sin(omega * t + phase)]),
-        lambda t: radius * omega * np.array([-np.sin(omega * t + phase),
-                                             np.cos(omega * t + phase)]), many)
+        lambda t: c + np.array((radius * math.cos(omega * t + phase),
+                                radius * math.sin(omega * t + phase))),
+        lambda t: np.array((-speed * math.sin(omega * t + phase),
+                            speed * math.cos(omega * t + phase))), many)
