@@ -64,24 +64,31 @@ def naive_step(neighbours: list[list[int]], geom: DdrGeometry, t: float, pose: l
     return left, right
 
 
-def per_step_seconds(fn, budget_s: float = 0.5, repeats: int = 7) -> float:
-    """Median over ``repeats`` batches of the mean time per call."""
+def _calls_per_batch(fn, batch_s: float) -> int:
     fn()
     calls = 1
-    while True:   # calls per batch so that a batch lasts about budget_s / repeats
+    while True:
         start = time.perf_counter()
         for _ in range(calls):
             fn()
-        if time.perf_counter() - start > budget_s / repeats:
-            break
+        if time.perf_counter() - start > batch_s:
+            return calls
         calls *= 2
-    batches = []
+
+
+def per_step_seconds(*fns, budget_s: float = 0.5, repeats: int = 7) -> list[float]:
+    """Median over ``repeats`` batches of the mean time per call, one per function; the
+    functions' batches take turns, so that other processes on a shared machine slow them
+    alike and their ratio stays meaningful."""
+    calls = [_calls_per_batch(fn, budget_s / repeats / len(fns)) for fn in fns]
+    batches: list[list[float]] = [[] for _ in fns]
     for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        batches.append((time.perf_counter() - start) / calls)
-    return statistics.median(batches)
+        for fn, k, out in zip(fns, calls, batches):
+            start = time.perf_counter()
+            for _ in range(k):
+                fn()
+            out.append((time.perf_counter() - start) / k)
+    return [statistics.median(b) for b in batches]
 
 
 def main() -> None:
@@ -96,7 +103,6 @@ def main() -> None:
         ring = topology.ring(n)
         controller = ConsensusController(paper_circle(n), ring, ALPHA, sparse=n > 100)
         pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
-        fast = per_step_seconds(lambda: vectorised_step(controller, mapper, t, pose))
         kind = "sparse" if n > 100 else "dense"
         if n <= 100:
             neighbours = [list(ring.adjacency.indices[ring.adjacency.indptr[i]:
@@ -106,10 +112,12 @@ def main() -> None:
             ref_l, ref_r = naive_step(neighbours, geom, t, pose_list)
             got_l, got_r = vectorised_step(controller, mapper, t, pose)
             assert np.allclose(got_l, ref_l, atol=1e-9) and np.allclose(got_r, ref_r, atol=1e-9)
-            slow = per_step_seconds(lambda: naive_step(neighbours, geom, t, pose_list))
+            fast, slow = per_step_seconds(lambda: vectorised_step(controller, mapper, t, pose),
+                                          lambda: naive_step(neighbours, geom, t, pose_list))
             print(f"{n:>7} {kind:>9} {fast * 1e6:>9.1f} µs {slow * 1e6:>9.1f} µs "
                   f"{slow / fast:>7.2f}x")
         else:
+            fast, = per_step_seconds(lambda: vectorised_step(controller, mapper, t, pose))
             print(f"{n:>7} {kind:>9} {fast * 1e6:>9.1f} µs {'—':>12} {'—':>8}   "
                   f"target ≤ {TARGET_10K_S * 1e3:g} ms: {fast / TARGET_10K_S:.2f} of it "
                   f"({'met' if fast <= TARGET_10K_S else 'NOT met'})")
