@@ -4,6 +4,7 @@ renderer can degrade only the regions that change from frame to frame."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import cv2
 import numpy as np
@@ -54,20 +55,41 @@ class Effects:
 
     def apply(self, radiance: np.ndarray, gain: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """float32 radiance region (grey levels) -> degraded uint8 region."""
-        img = radiance * gain
-        if self.blur_sigma_px > 0:
-            img = cv2.GaussianBlur(img, (0, 0), self.blur_sigma_px, borderType=cv2.BORDER_REFLECT)
+        return self.apply_many([radiance], [gain], rng)[0]
+
+    def apply_many(self, radiances: Sequence[np.ndarray], gains: Sequence[np.ndarray],
+                   rng: np.random.Generator) -> list[np.ndarray]:
+        """Degrade 8-pixel-aligned regions of one frame, as ``apply`` would one after
+        another (the same noise draws, the same pixels), but stacked into one image for
+        the noise, the rounding and one JPEG round trip: per region those calls cost more
+        than their pixels. Blur stays per region, reflected at the region's own edges.
+        JPEG blocks are coded independently, so stacking changes none of them."""
         kernel = self._motion_kernel()
-        if kernel is not None:
-            img = cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REFLECT)
-        if self.noise_sigma > 0:
-            noise = rng.standard_normal(img.shape, dtype=np.float32)
+        heights = [r.shape[0] for r in radiances]
+        width = max((r.shape[1] for r in radiances), default=0)
+        stack = np.zeros((sum(heights), width), np.float32)
+        rows = np.cumsum([0] + heights)
+        noise = (rng.standard_normal(sum(r.size for r in radiances), dtype=np.float32)
+                 if self.noise_sigma > 0 else None)
+        if noise is not None:
             noise *= np.float32(self.noise_sigma)
-            noise += img                       # in place: the same sums, no temporaries
-            img = noise
-        img += np.float32(0.5)                 # img is always a new array here
-        out = np.clip(img, 0, 255, out=img).astype(np.uint8)
-        if self.jpeg_quality is not None:
+        at = 0
+        for radiance, gain, y0, y1 in zip(radiances, gains, rows[:-1], rows[1:]):
+            img = radiance * gain
+            if self.blur_sigma_px > 0:
+                img = cv2.GaussianBlur(img, (0, 0), self.blur_sigma_px,
+                                       borderType=cv2.BORDER_REFLECT)
+            if kernel is not None:
+                img = cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REFLECT)
+            region = stack[y0:y1, :img.shape[1]]
+            if noise is not None:   # noise + image, in that order: the sums apply() made
+                np.add(noise[at:at + img.size].reshape(img.shape), img, out=region)
+                at += img.size
+            else:
+                region[...] = img
+        stack += np.float32(0.5)
+        out = np.clip(stack, 0, 255, out=stack).astype(np.uint8)
+        if self.jpeg_quality is not None and out.size:
             ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, int(self.jpeg_quality)])
             out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
-        return out
+        return [out[y0:y1, :r.shape[1]] for r, y0, y1 in zip(radiances, rows[:-1], rows[1:])]

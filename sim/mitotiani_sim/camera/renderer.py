@@ -265,6 +265,7 @@ class Renderer:
             size = int((np.ceil(top.max(axis=1)).astype(int) + 2 - top_lo).max())
             tiles = np.array([self._tile[int(i)] for i in ids[idx]])
             patches = self._sample(self._plate_homographies(poses[idx]), top_lo, size, tiles)
+        canvases = []
         for x0, y0, x1, y1 in boxes:
             canvas = self._floor[y0:y1, x0:x1].copy()
             for j, r in enumerate(idx):
@@ -275,7 +276,11 @@ class Renderer:
                 poly = o.polygon_px(cam) - [x0, y0]
                 cv2.fillPoly(canvas, [np.round(poly * 16).astype(np.int32)], float(o.grey),
                              cv2.LINE_8, shift=4)
-            frame[y0:y1, x0:x1] = self.effects.apply(canvas, self._gain[y0:y1, x0:x1], self.rng)
+            canvases.append(canvas)
+        degraded = self.effects.apply_many(canvases, [self._gain[y0:y1, x0:x1]
+                                                      for x0, y0, x1, y1 in boxes], self.rng)
+        for (x0, y0, x1, y1), region in zip(boxes, degraded):
+            frame[y0:y1, x0:x1] = region
         return frame
 
     def _effect_boxes(self, lo, hi, occluders) -> list[list[int]]:
