@@ -127,5 +127,8 @@ def marker_poses(corners: np.ndarray, mapping: PlaneMapping, height_m: float) ->
     c0, c1, c2, c3 = plane[:, 0], plane[:, 1], plane[:, 2], plane[:, 3]
     x_axis = (c1 - c0) + (c2 - c3)
     y_axis = (c0 - c3) + (c1 - c2)
-    d = x_axis + np.c_[y_axis[:, 1], -y_axis[:, 0]]  # all four edges, rotated onto x
-    return np.c_[centre, np.arctan2(d[:, 1], d[:, 0])]
+    d = x_axis + y_axis[:, ::-1] * (1.0, -1.0)  # all four edges, rotated onto x
+    pose = np.empty((k, 3))
+    pose[:, :2] = centre
+    pose[:, 2] = np.arctan2(d[:, 1], d[:, 0])
+    return pose

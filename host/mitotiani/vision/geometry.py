@@ -233,6 +233,6 @@ class PlaneMapping:
             return np.zeros((0, 2))
         normal = cv2.undistortPoints(px, self.intrinsics.K, self.intrinsics.dist,
                                      criteria=_UNDISTORT).reshape(-1, 2)
-        rays = np.c_[normal, np.ones(len(normal))] @ self._R  # = (R^T d^T)^T
+        rays = normal @ self._R[:2] + self._R[2]  # [x, y, 1] R = (R^T d^T)^T
         s = (np.asarray(z, np.float64) - self._C[2]) / rays[:, 2]
         return self._C[:2] + s[:, None] * rays[:, :2]

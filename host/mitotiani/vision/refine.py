@@ -45,7 +45,7 @@ class MarkerRefiner:
         self._cell_w = np.stack([(1 - u) * (1 - v), u * (1 - v), u * v, (1 - u) * v], axis=-1)
 
     def _distort(self, ideal: np.ndarray) -> np.ndarray:
-        norm = np.c_[ideal, np.ones(len(ideal))] @ self._Kinv.T
+        norm = ideal @ self._Kinv[:, :2].T + self._Kinv[:, 2]   # K⁻¹ [u, v, 1]
         px, _ = cv2.projectPoints(norm, self._zero, self._zero, self._K, self._dist)
         return px.reshape(-1, 2)
 
@@ -101,7 +101,7 @@ class MarkerRefiner:
         finite = np.isfinite(corners_ideal).all(axis=(1, 2))
         corners_ideal[~finite] = predicted[~finite]
         # Distort the corners and the cell centres in one call.
-        centres = np.einsum("ck,mkd->mcd", self._cell_w, corners_ideal)
+        centres = self._cell_w @ corners_ideal                                # (m, cells, 2)
         px = self._distort(np.concatenate([corners_ideal.reshape(-1, 2), centres.reshape(-1, 2)]))
         corners = px[:4 * m].reshape(m, 4, 2)
         ok = finite & (strong.sum(axis=-1) >= EDGE_POINTS - 2).all(axis=1)
