@@ -42,9 +42,9 @@ class DdrGeometry:
                    lim.max_wheel_speed_rad_s)
 
 
-# Planar rotations as complex numbers: e^{iθ} is cos θ and sin θ in one call, and turning a
-# vector is one multiplication. A handful of robots pays numpy's per-call overhead (~0.5 µs),
-# not its arithmetic, so fewer calls is what makes the small-fleet step fast.
+# A handful of robots pays numpy's per-call overhead (~0.5 µs), not its arithmetic, so
+# fewer calls is what makes the small-fleet step fast: turning u into the body frame is one
+# complex multiplication by e^{−iθ} instead of six real operations.
 
 
 def _as_complex(xy: np.ndarray) -> np.ndarray:
@@ -54,8 +54,14 @@ def _as_complex(xy: np.ndarray) -> np.ndarray:
 
 def control_point(pose: np.ndarray, ell: float) -> np.ndarray:
     """P (n, 2) from poses (n, 3) = (x, y, θ)."""
-    offset = ell * np.exp(1j * pose[:, 2])
-    return pose[:, :2] + offset.view(np.float64).reshape(-1, 2)
+    theta = pose[:, 2]
+    # cos and sin straight into the columns (complex exp is slower for many robots)
+    p = np.empty((len(theta), 2))
+    np.cos(theta, out=p[:, 0])
+    np.sin(theta, out=p[:, 1])
+    p *= ell
+    p += pose[:, :2]
+    return p
 
 
 def unicycle_from_point_velocity(u: np.ndarray, theta: np.ndarray,
