@@ -94,7 +94,16 @@ class CameraModel:
 
     @property
     def rvec(self) -> np.ndarray:
-        return cv2.Rodrigues(self.R)[0].reshape(3)
+        return self._rvec().copy()
+
+    def _rvec(self) -> np.ndarray:
+        """R as a Rodrigues vector, converted once: every projection needs it, several
+        per rendered frame. Read only."""
+        rvec = self._cache.get("rvec")
+        if rvec is None:
+            rvec = self._cache["rvec"] = cv2.Rodrigues(self.R)[0].reshape(3)
+            rvec.flags.writeable = False
+        return rvec
 
     @property
     def position(self) -> np.ndarray:
@@ -105,7 +114,7 @@ class CameraModel:
         pts = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
         if len(pts) == 0:
             return np.zeros((0, 2))
-        px, _ = cv2.projectPoints(pts, self.rvec, self.t, self.K, self.dist)
+        px, _ = cv2.projectPoints(pts, self._rvec(), self.t, self.K, self.dist)
         return px.reshape(-1, 2)
 
     def ideal_from_pixel_map(self) -> np.ndarray:

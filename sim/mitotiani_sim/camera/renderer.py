@@ -285,18 +285,17 @@ class Renderer:
 
     def _effect_boxes(self, lo, hi, occluders) -> list[list[int]]:
         W, Hh, m = self.camera.width, self.camera.height, self.effects.margin_px
-        boxes = [[*(l - m), *(h + m)] for l, h in zip(lo, hi)]
+        boxes = [np.concatenate([lo - m, hi + m], axis=1).reshape(-1, 4)]
         for o in occluders:
             p = o.polygon_px(self.camera)
-            boxes.append([*(np.floor(p.min(axis=0)).astype(int) - m),
-                          *(np.ceil(p.max(axis=0)).astype(int) + m)])
-        aligned = []
-        for x0, y0, x1, y1 in boxes:
-            # Align to the JPEG block grid so that blocks outside the boxes stay untouched.
-            x0, y0 = max(0, x0 // JPEG_BLOCK * JPEG_BLOCK), max(0, y0 // JPEG_BLOCK * JPEG_BLOCK)
-            x1, y1 = min(W, -(-x1 // JPEG_BLOCK) * JPEG_BLOCK), min(Hh, -(-y1 // JPEG_BLOCK) * JPEG_BLOCK)
-            if x1 > x0 and y1 > y0:
-                aligned.append([x0, y0, x1, y1])
+            boxes.append(np.r_[np.floor(p.min(axis=0)).astype(int) - m,
+                               np.ceil(p.max(axis=0)).astype(int) + m][None])
+        b = np.concatenate(boxes)
+        # Align to the JPEG block grid so that blocks outside the boxes stay untouched.
+        lo_px = np.maximum(0, b[:, :2] // JPEG_BLOCK * JPEG_BLOCK)
+        hi_px = np.minimum([W, Hh], -(-b[:, 2:] // JPEG_BLOCK) * JPEG_BLOCK)
+        keep = (hi_px > lo_px).all(axis=1)
+        aligned = np.concatenate([lo_px, hi_px], axis=1)[keep].tolist()
         return _merge_boxes(aligned)
 
     def _draw_robot(self, canvas, offset, outline_px, origin, patch) -> None:
