@@ -67,19 +67,22 @@ class MarkerRefiner:
             return predicted, np.zeros(0, bool)
         d = predicted[:, NEXT] - predicted
         # ArUco corners run clockwise in the image, so (dy, -dx) points out of the marker.
-        normal = np.stack([d[..., 1], -d[..., 0]], axis=-1)
+        normal = d[..., ::-1] * (1.0, -1.0)
         normal /= np.sqrt((normal ** 2).sum(-1))[..., None]
         base = predicted[:, :, None, :] + self._f * d[:, :, None, :]           # (m, 4, E, 2)
         prof = base[..., None, :] + self._s[:, None] * normal[:, :, None, None, :]
-        grad = np.diff(self._sample(grey, prof), axis=-1)     # dark (in) -> bright (out)
+        profile = self._sample(grey, prof)
+        grad = profile[..., 1:] - profile[..., :-1]           # dark (in) -> bright (out)
         flat = grad.reshape(-1, grad.shape[-1])
         k = flat.argmax(axis=-1)
         rows = np.arange(len(flat))
         last = flat.shape[1] - 1
-        gm, g0, gp = (flat[rows, np.clip(k - 1, 0, last)], flat[rows, k],
-                      flat[rows, np.clip(k + 1, 0, last)])
+        # (np.clip's Python wrapper costs more than the arithmetic on these few values)
+        gm, g0, gp = (flat[rows, np.maximum(k - 1, 0)], flat[rows, k],
+                      flat[rows, np.minimum(k + 1, last)])
         denom = gm - 2 * g0 + gp
-        offset = np.clip(0.5 * (gm - gp) / np.where(np.abs(denom) > 1e-6, denom, -1e30), -0.5, 0.5)
+        offset = np.minimum(np.maximum(0.5 * (gm - gp) / np.where(np.abs(denom) > 1e-6, denom, -1e30),
+                                       -0.5), 0.5)
         # grad[k] sits between samples k and k + 1.
         s_edge = (self._s[0] + (k + 0.5 + offset) * PROFILE_STEP_PX).reshape(grad.shape[:-1])
         strong = ((g0 >= MIN_STEP_GREY * PROFILE_STEP_PX) & (k > 0) & (k < last)).reshape(s_edge.shape)
@@ -96,8 +99,10 @@ class MarkerRefiner:
         # Corner k is where edge PREV[k] (into it) meets edge k (out of it).
         ax, ay, ac = nx[:, PREV], ny[:, PREV], c[:, PREV]
         hw = ax * ny - ay * nx
+        corners_ideal = np.empty(hw.shape + (2,))
         with np.errstate(divide="ignore", invalid="ignore"):                  # parallel: refused
-            corners_ideal = np.stack([(ay * c - ac * ny) / hw, (ac * nx - ax * c) / hw], axis=-1)
+            np.divide(ay * c - ac * ny, hw, out=corners_ideal[..., 0])
+            np.divide(ac * nx - ax * c, hw, out=corners_ideal[..., 1])
         finite = np.isfinite(corners_ideal).all(axis=(1, 2))
         corners_ideal[~finite] = predicted[~finite]
         # Distort the corners and the cell centres in one call.
