@@ -9,6 +9,10 @@ Baselines, measured in the same run: the wall clock itself (1x = real time) and 
 alone (the same robots and simulated time with the firmware, plant and links, but no host:
 no localization, control, protocol or logging), so the host's share is visible.
 
+The targets hold with a core free. On a shared machine wall time also counts the waits for
+a core, so the CPU time of this process is printed too (simulated seconds per CPU second):
+it is what the run costs, and what another process's load disturbs least.
+
     .venv/bin/python benchmarks/sim_realtime.py [--seconds S] [--repeat N]
 """
 from __future__ import annotations
@@ -50,8 +54,9 @@ def hundred(seconds: float) -> dict:
     return d
 
 
-def run_host(data: dict, out: Path) -> tuple[float, float, float]:
-    """(simulated s, wall s of the run loop, wall s to connect) of one run through the runner."""
+def run_host(data: dict, out: Path) -> tuple[float, float, float, float]:
+    """(simulated s, wall s of the run loop, CPU s of it, wall s to connect) of one run
+    through the runner."""
     cfg = parse_config(data, "benchmark")
     check_config(cfg)
     t0 = time.perf_counter()
@@ -61,15 +66,16 @@ def run_host(data: dict, out: Path) -> tuple[float, float, float]:
         with RunLog(out, cfg.name) as log:
             exp = Experiment(cfg, session.source, session.observe, session.links, log,
                              lockstep=True, time_origin=session.time_origin)
-            t_run = time.perf_counter()
+            t_run, c_run = time.perf_counter(), time.process_time()
             result = exp.run()
         wall = time.perf_counter() - t_run      # until the log is complete on disk
+        cpu = time.process_time() - c_run
     finally:
         session.close()
-    return result.t_end, wall, t1 - t0
+    return result.t_end, wall, cpu, t1 - t0
 
 
-def run_world_alone(data: dict) -> tuple[float, float]:
+def run_world_alone(data: dict) -> tuple[float, float, float]:
     """The same world advanced frame by frame with nobody driving it."""
     from mitotiani_sim.world import World
     cfg = parse_config(data, "benchmark")
@@ -77,11 +83,11 @@ def run_world_alone(data: dict) -> tuple[float, float]:
                names=[r.name for r in cfg.robots], seed=cfg.seed) as world:
         period = 1.0 / cfg.camera.fps
         frames = int(round(cfg.duration_s / period))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(frames):
             world.advance(period)
             world.poses()
-        return frames * period, time.perf_counter() - t0
+        return frames * period, time.perf_counter() - t0, time.process_time() - c0
 
 
 def main() -> None:
@@ -96,18 +102,22 @@ def main() -> None:
              ("100 robots, fast poses", hundred(max(s / 2, 6.0)), 1.0)]
     print(f"real-time factor = simulated seconds / wall seconds (baseline: wall clock = 1x)")
     print(f"{'case':30s} {'sim s':>6s} {'wall s':>7s} {'RTF':>8s} {'target':>7s} "
-          f"{'world alone RTF':>16s} {'host share':>10s} {'connect s':>9s}")
+          f"{'world alone RTF':>16s} {'host share':>10s} {'connect s':>9s} "
+          f"{'CPU RTF':>8s} {'world CPU RTF':>13s}")
     with tempfile.TemporaryDirectory() as tmp:
         for name, data, target in cases:
-            sim_s, wall, connect = min((run_host(data, Path(tmp)) for _ in range(args.repeat)),
-                                       key=lambda r: r[1] / r[0])
-            w_sim, w_wall = min((run_world_alone(data) for _ in range(args.repeat)),
-                                key=lambda r: r[1] / r[0])
+            runs = [run_host(data, Path(tmp)) for _ in range(args.repeat)]
+            sim_s, wall, _, connect = min(runs, key=lambda r: r[1] / r[0])
+            cpu_rtf = max(r[0] / r[2] for r in runs)
+            worlds = [run_world_alone(data) for _ in range(args.repeat)]
+            w_sim, w_wall, _ = min(worlds, key=lambda r: r[1] / r[0])
+            w_cpu_rtf = max(r[0] / r[2] for r in worlds)
             rtf, w_rtf = sim_s / wall, w_sim / w_wall
             share = 1.0 - (w_wall / w_sim) / (wall / sim_s)
             verdict = "ok" if rtf >= target else "MISSED"
             print(f"{name:30s} {sim_s:6.1f} {wall:7.2f} {rtf:7.1f}x {target:6.0f}x "
-                  f"{w_rtf:15.1f}x {share * 100:9.0f}% {connect:9.2f}  {verdict}")
+                  f"{w_rtf:15.1f}x {share * 100:9.0f}% {connect:9.2f} {cpu_rtf:7.1f}x "
+                  f"{w_cpu_rtf:12.1f}x  {verdict}")
 
 
 if __name__ == "__main__":
