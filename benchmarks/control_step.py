@@ -2,7 +2,8 @@
 saturation) for n = 4, 100 and 10,000 robots on a ring with a sparse Laplacian.
 
 Baseline: the same step written as a naive per-robot Python loop (math module, adjacency
-lists), measured in this run for n = 4 and 100; both give the same wheel speeds (checked).
+lists), measured in this run for n = 4 and 100, batches of the two taking turns; both give
+the same wheel speeds (checked).
 Target: ≤ 2 ms per step at n = 10,000.
 
     .venv/bin/python benchmarks/control_step.py
