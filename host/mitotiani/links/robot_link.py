@@ -38,6 +38,10 @@ _HANDSHAKE_DONE = int(protocol.Status.HANDSHAKE_DONE)
 _REASON_KEYS = {reason: reason.name.lower() for reason in protocol.Reject}
 _Setpoint = protocol.Setpoint
 _encode = protocol.encode
+# Looking up an Enum member on its class costs ~0.3 µs on Python 3.11; the per-frame paths
+# (poll, send, telemetry) compare against these instead.
+_READY, _HANDSHAKING = LinkState.READY, LinkState.HANDSHAKING
+_OPENING = (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING)
 
 
 def _hex(fp: int) -> str:
@@ -188,7 +192,7 @@ class RobotLink:
         """Stream one wheel-speed setpoint; never waits. Returns its seq, or None when not ready."""
         msg = _Setpoint(float(left_rad_s), float(right_rad_s))
         with self._lock:
-            if self.state != LinkState.READY:
+            if self.state != _READY:
                 self.counters.setpoints_not_ready += 1
                 return None
             seq = self._next_seq()
@@ -312,7 +316,7 @@ class RobotLink:
 
     def _open_due(self, now: float) -> bool:
         """Under the lock: is a connection attempt due? Marks a lost link as reconnecting."""
-        if self.state not in (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING):
+        if self.state not in _OPENING:
             return False
         if now < self._next_attempt_s:
             return False
@@ -413,7 +417,7 @@ class RobotLink:
 
     def _check_timers(self, now: float) -> None:
         s = self.settings
-        if self.state == LinkState.HANDSHAKING and now >= self._hello_deadline_s:
+        if self.state == _HANDSHAKING and now >= self._hello_deadline_s:
             if self._hello_tries < s.handshake_tries:
                 self._send_hello(now)
             else:
@@ -422,7 +426,7 @@ class RobotLink:
                     f"{s.handshake_timeout_s:.2f} s ({s.handshake_tries} tries): is it powered, "
                     f"is the baud rate {s.baud}, is the Mitotiani firmware flashed (mitotiani flash)?")
                 self._fail(str(err), err, retry=self._ever_ready)
-        elif self.state == LinkState.READY:
+        elif self.state == _READY:
             if now - self._last_rx_s > s.silence_timeout_s:
                 err = LinkError(f"robot {self.name} at {self.url}: no frame for {now - self._last_rx_s:.2f} s")
                 self._fail(str(err), err, retry=True)
@@ -504,7 +508,7 @@ class RobotLink:
                 self.rtt.echo.append(rtt)
         reset = prev is not None and int(tm.uptime_ms) < int(prev.uptime_ms)
         lost_handshake = not int(tm.status) & _HANDSHAKE_DONE
-        if self.state == LinkState.READY and (reset or lost_handshake):
+        if self.state == _READY and (reset or lost_handshake):
             # The robot rebooted behind a live radio link: it needs hello (and config) again.
             self.counters.robot_resets += 1
             self._setpoint_sent.clear()
