@@ -77,6 +77,21 @@ def test_same_seed_same_frames_other_seed_other_noise(camera, robot):
     assert (a != c).mean() > 0.1
 
 
+def test_regions_degraded_together_are_those_degraded_one_by_one():
+    """Stacking regions for the noise and one JPEG round trip changes no pixel, also for
+    regions that end inside a JPEG block."""
+    rng = np.random.default_rng(3)
+    shapes = [(64, 64), (50, 37), (9, 13), (56, 72)]
+    regions = [rng.uniform(0, 255, s).astype(np.float32) for s in shapes]
+    gains = [rng.uniform(0.7, 1.0, s).astype(np.float32) for s in shapes]
+    for effects in (Effects(), Effects(motion_blur_px=2.0, jpeg_quality=60)):
+        seq = np.random.default_rng(9)   # one generator: region after region
+        one_by_one = [effects.apply(r, g, seq) for r, g in zip(regions, gains)]
+        together = effects.apply_many(regions, gains, np.random.default_rng(9))
+        for a, b in zip(one_by_one, together):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_occluder_hides_the_marker(camera, robot):
     r = Renderer(camera, [0, 1], robot=robot)
     poses = np.array([[-0.6, 0.0, 0.0], [0.6, 0.0, 0.0]])

@@ -9,6 +9,8 @@ from typing import Sequence
 import cv2
 import numpy as np
 
+JPEG_BLOCK = 8
+
 
 @dataclass(frozen=True)
 class Effects:
@@ -59,29 +61,33 @@ class Effects:
 
     def apply_many(self, radiances: Sequence[np.ndarray], gains: Sequence[np.ndarray],
                    rng: np.random.Generator) -> list[np.ndarray]:
-        """Degrade 8-pixel-aligned regions of one frame, as ``apply`` would one after
-        another (the same noise draws, the same pixels), but stacked into one image for
-        the noise, the rounding and one JPEG round trip: per region those calls cost more
-        than their pixels. Blur stays per region, reflected at the region's own edges.
-        JPEG blocks are coded independently, so stacking changes none of them."""
+        """Degrade regions of one frame, as ``apply`` would one after another (the same
+        noise draws, the same pixels), but stacked into one image for the noise, the
+        rounding and one JPEG round trip: per region those calls cost more than their
+        pixels. Blur stays per region, reflected at the region's own edges. JPEG codes
+        8x8 blocks independently, so each region starts on a block row, and a region that
+        ends inside a block is padded by repeating its last row and column, as the
+        encoder pads an image's edge: no block of a region changes."""
         kernel = self._motion_kernel()
-        heights = [r.shape[0] for r in radiances]
-        width = max((r.shape[1] for r in radiances), default=0)
-        stack = np.zeros((sum(heights), width), np.float32)
-        rows = np.cumsum([0] + heights)
+        block = lambda x: -(-x // JPEG_BLOCK) * JPEG_BLOCK  # noqa: E731
+        heights = [block(r.shape[0]) for r in radiances]
+        stack = np.zeros((sum(heights), max((block(r.shape[1]) for r in radiances), default=0)),
+                         np.float32)
+        rows = np.cumsum([0] + heights)[:-1]
         noise = (rng.standard_normal(sum(r.size for r in radiances), dtype=np.float32)
                  if self.noise_sigma > 0 else None)
         if noise is not None:
             noise *= np.float32(self.noise_sigma)
         at = 0
-        for radiance, gain, y0, y1 in zip(radiances, gains, rows[:-1], rows[1:]):
+        for radiance, gain, y0 in zip(radiances, gains, rows):
             img = radiance * gain
             if self.blur_sigma_px > 0:
                 img = cv2.GaussianBlur(img, (0, 0), self.blur_sigma_px,
                                        borderType=cv2.BORDER_REFLECT)
             if kernel is not None:
                 img = cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REFLECT)
-            region = stack[y0:y1, :img.shape[1]]
+            h, w = img.shape
+            region = stack[y0:y0 + h, :w]
             if noise is not None:   # noise + image, in that order: the sums apply() made
                 np.add(noise[at:at + img.size].reshape(img.shape), img, out=region)
                 at += img.size
@@ -90,6 +96,10 @@ class Effects:
         stack += np.float32(0.5)
         out = np.clip(stack, 0, 255, out=stack).astype(np.uint8)
         if self.jpeg_quality is not None and out.size:
+            for r, y0 in zip(radiances, rows):
+                h, w = r.shape
+                out[y0 + h:y0 + block(h), :w] = out[y0 + h - 1, :w]
+                out[y0:y0 + block(h), w:block(w)] = out[y0:y0 + block(h), w - 1:w]
             ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, int(self.jpeg_quality)])
             out = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
-        return [out[y0:y1, :r.shape[1]] for r, y0, y1 in zip(radiances, rows[:-1], rows[1:])]
+        return [out[y0:y0 + r.shape[0], :r.shape[1]] for r, y0 in zip(radiances, rows)]

@@ -20,11 +20,10 @@ import numpy as np
 
 from mitotiani.robot import RobotDescription, load_robot
 
-from .effects import Effects
+from .effects import JPEG_BLOCK, Effects
 from .model import CameraModel
 from .textures import SIDE_GREY, PlateGeometry, box_prefilter, floor_radiance, plate_texture
 
-JPEG_BLOCK = 8
 # Texture coordinates are exact at pixel centres and interpolated to the sub-samples, so
 # only centres far outside a tile may be marked "outside" (a marked centre spoils the
 # interpolation next to it); the atlas leaves transparent rows between tiles so that
