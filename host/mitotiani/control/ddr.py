@@ -42,19 +42,34 @@ class DdrGeometry:
                    lim.max_wheel_speed_rad_s)
 
 
+# A handful of robots pays numpy's per-call overhead (~0.5 µs), not its arithmetic, so
+# fewer calls is what makes the small-fleet step fast: turning u into the body frame is one
+# complex multiplication by e^{−iθ} instead of six real operations.
+
+
+def _as_complex(xy: np.ndarray) -> np.ndarray:
+    """(n, 2) floats -> (n,) complex x + iy (a view when already contiguous)."""
+    return np.ascontiguousarray(xy, dtype=np.float64).view(np.complex128).reshape(-1)
+
+
 def control_point(pose: np.ndarray, ell: float) -> np.ndarray:
     """P (n, 2) from poses (n, 3) = (x, y, θ)."""
     theta = pose[:, 2]
-    return pose[:, :2] + ell * np.column_stack([np.cos(theta), np.sin(theta)])
+    # cos and sin straight into the columns (complex exp is slower for many robots)
+    p = np.empty((len(theta), 2))
+    np.cos(theta, out=p[:, 0])
+    np.sin(theta, out=p[:, 1])
+    p *= ell
+    p += pose[:, :2]
+    return p
 
 
 def unicycle_from_point_velocity(u: np.ndarray, theta: np.ndarray,
                                  ell: float) -> tuple[np.ndarray, np.ndarray]:
-    """(v, ω), each (n,), that move P with velocity u (n, 2): eq. 11 inverted."""
-    c, s = np.cos(theta), np.sin(theta)
-    v = c * u[:, 0] + s * u[:, 1]
-    omega = (c * u[:, 1] - s * u[:, 0]) / ell
-    return v, omega
+    """(v, ω), each (n,), that move P with velocity u (n, 2): eq. 11 inverted, i.e. u
+    turned by −θ into the body frame is (v, ℓω)."""
+    body = _as_complex(u) * np.exp(-1j * np.asarray(theta, dtype=np.float64))
+    return body.real, body.imag / ell
 
 
 def point_velocity_from_unicycle(v: np.ndarray, omega: np.ndarray, theta: np.ndarray,
