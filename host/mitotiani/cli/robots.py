@@ -22,13 +22,19 @@ def register(subparsers) -> None:
     p.add_argument("--simulate", action="store_true",
                    help="serve the sim:// ports from a simulated world running the SIL firmware, in "
                         "lockstep (no hardware needed; every robot must have a sim:// port)")
+    p.add_argument("--scan", action="store_true",
+                   help="list the serial ports (and any --port URLs) with the robot id that answers "
+                        "on each, instead of connecting to a fleet")
+    p.add_argument("--scan-timeout", type=float, default=1.5, metavar="S",
+                   help="--scan: seconds to wait for each port's identity (default 1.5)")
     p.set_defaults(func=run)
 
 
 def _entries(args):
     from mitotiani.links.fleet_config import FleetConfigError, load_robots, robots_from_urls
     if not args.config and not args.port:
-        raise CommandError("give --config lab.toml (with [[robots]] name/port/marker_id) or --port URL")
+        raise CommandError("give --config lab.toml (with [[robots]] name/port/marker_id) or --port URL, "
+                           "or --scan to find which robot answers on which port")
     try:
         entries = load_robots(args.config) if args.config else []
         taken = {e.port for e in entries}
@@ -72,10 +78,27 @@ def _simulated_world(entries):
         raise CommandError(f"cannot start the simulated world: {exc}") from exc
 
 
+def _scan(args) -> int:
+    from mitotiani.links.port_scan import PortToScan, format_scan, scan, serial_ports
+    from mitotiani.links.settings import LinkSettings
+    if args.config or args.simulate or args.configure:
+        raise CommandError("--scan lists the serial ports; it takes --port and --scan-timeout only")
+    if not args.scan_timeout > 0:
+        raise CommandError(f"--scan-timeout must be > 0 seconds, got {args.scan_timeout}")
+    ports = serial_ports()
+    listed = {p.device for p in ports}
+    ports += [PortToScan(url) for url in args.port if url not in listed]
+    answers = scan(ports, args.scan_timeout, LinkSettings.for_robot())
+    print(format_scan(answers))
+    return 0 if any(a.robot_id is not None for a in answers) else 1
+
+
 def run(args: argparse.Namespace) -> int:
     from mitotiani.links.fleet import FleetError, LinkManager
     from mitotiani.links.state import LinkState
 
+    if args.scan:
+        return _scan(args)
     if args.listen < 0:
         raise CommandError(f"--listen must be >= 0 seconds, got {args.listen}")
     entries = _entries(args)
