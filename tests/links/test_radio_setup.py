@@ -194,3 +194,22 @@ def test_uart_error_matches_the_atmega328p_datasheet_at_16_mhz():
     assert uart_error_percent(38400) == pytest.approx(0.16, abs=0.01)
     assert uart_error_percent(57600) == pytest.approx(0.79, abs=0.01)    # U2X
     assert uart_error_percent(115200) == pytest.approx(2.12, abs=0.01)   # U2X
+
+
+def test_a_port_that_does_not_open_names_the_adapter(capsys):
+    assert _setup("/dev/ttyUSB-radio-test-none") == 2
+    err = capsys.readouterr().err
+    assert "cannot open /dev/ttyUSB-radio-test-none" in err and "USB-serial adapter" in err
+
+
+def test_radio_without_an_action_prints_its_usage(capsys):
+    assert main(["radio"]) == 2
+    assert "setup" in capsys.readouterr().out
+
+
+def test_a_port_that_goes_away_is_an_error_not_a_traceback(module):
+    url = module(Hc05Module())
+    port = serial.serial_for_url(url, baudrate=AT_BAUD, timeout=0.01)
+    port.close()
+    with pytest.raises(AtNoAnswer, match="cannot send AT: .*unplugged"):
+        AtSession(port, url, timeout_s=0.1).command("AT")

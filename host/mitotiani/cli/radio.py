@@ -75,7 +75,9 @@ def run_setup(args: argparse.Namespace) -> int:
     try:
         port = open_port(args.port, AT_BAUD, timeout_s=min(0.05, args.timeout))
     except LinkError as exc:
-        raise CommandError(str(exc)) from exc
+        # The module sits on a USB-serial adapter here, not behind a paired radio link.
+        raise CommandError(f"cannot open {args.port}: is the USB-serial adapter the module is "
+                           f"wired to plugged in, and is this its port? ({exc.__cause__ or exc})") from exc
     try:
         got = configure(AtSession(port, args.port, timeout_s=args.timeout), setup)
     except LinkError as exc:

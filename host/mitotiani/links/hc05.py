@@ -110,12 +110,19 @@ class AtSession:
 
         Raises AtCommandError for ERROR:(n) / FAIL, AtNoAnswer when nothing ends the answer.
         """
-        self.port.write(line.encode("ascii") + b"\r\n")
+        try:
+            self.port.write(line.encode("ascii") + b"\r\n")
+        except (serial.SerialException, OSError) as exc:
+            raise AtNoAnswer(f"{self.url}: cannot send {line}: {exc} (adapter unplugged?)") from exc
         values: list[AtAnswer] = []
         noise = 0
         deadline = self.clock() + self.timeout_s
         while self.clock() < deadline:
-            data = self.port.read(self.port.in_waiting or 1)
+            try:
+                data = self.port.read(self.port.in_waiting or 1)
+            except (serial.SerialException, OSError) as exc:
+                raise AtNoAnswer(f"{self.url}: reading the answer to {line} failed: {exc} "
+                                 "(adapter unplugged?)") from exc
             for text in self._reader.feed(data):
                 answer = parse_answer(text)
                 if answer.kind == "ok":
@@ -222,10 +229,11 @@ def read_back(session: AtSession) -> RadioReadBack:
     return RadioReadBack(version, name, pins[0].strip('"'), (baud, stop, parity), role_n)
 
 
-def mismatches(setup: RadioSetup, got: RadioReadBack) -> list[str]:
+def mismatches(setup: RadioSetup, got: RadioReadBack) -> dict[str, str]:
+    """{setting: what differs} for every setting that did not read back as written."""
     wanted = {"name": setup.name, "PIN": setup.pin, "UART": (setup.baud, 0, 0), "role": setup.role}
     have = {"name": got.name, "PIN": got.pin, "UART": got.uart, "role": got.role}
-    return [f"{k} reads back {have[k]!r}, expected {v!r}" for k, v in wanted.items() if have[k] != v]
+    return {k: f"{k} reads back {have[k]!r}, expected {v!r}" for k, v in wanted.items() if have[k] != v}
 
 
 def configure(session: AtSession, setup: RadioSetup) -> RadioReadBack:
@@ -240,5 +248,5 @@ def configure(session: AtSession, setup: RadioSetup) -> RadioReadBack:
     wrong = mismatches(setup, got)
     if wrong:
         raise ReadBackMismatch(f"{session.url}: the module did not keep what was written: "
-                               f"{'; '.join(wrong)}", [w.split(" ", 1)[0] for w in wrong])
+                               f"{'; '.join(wrong.values())}", list(wrong))
     return got
