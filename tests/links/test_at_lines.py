@@ -1,10 +1,12 @@
-"""The HC-05 answer parser: any line ends, padding and chunking give the same lines."""
+"""The HC-05 answer parser: any line ends, padding and chunking give the same lines, in the
+reader and through a session reading a port."""
 from __future__ import annotations
 
 from hypothesis import given
 from hypothesis import strategies as st
 
 from mitotiani.links.at_lines import AtLineReader, parse_answer
+from mitotiani.links.hc05 import AtSession
 
 # Answer text as a module sends it: printable, no line ends, no padding of its own.
 _text = st.text(st.characters(min_codepoint=0x21, max_codepoint=0x7E), min_size=1, max_size=12)
@@ -65,3 +67,37 @@ def test_noise_without_a_line_end_stays_pending():
     reader = AtLineReader()
     assert reader.feed(bytes([0xF3, 0x9A, 0x81])) == []
     assert reader.pending == bytes([0xF3, 0x9A, 0x81])
+
+
+class _ChunkedPort:
+    """Hands a scripted answer back in the given chunk sizes, one chunk per read."""
+    baudrate = 38400
+
+    def __init__(self, answer: bytes, sizes: list[int]):
+        self.chunks, rest = [], answer
+        for n in sizes:
+            self.chunks.append(rest[:n])
+            rest = rest[n:]
+        self.chunks.append(rest)
+        self.written = b""
+
+    def write(self, data: bytes) -> int:
+        self.written += data
+        return len(data)
+
+    @property
+    def in_waiting(self) -> int:
+        return len(self.chunks[0]) if self.chunks else 0
+
+    def read(self, size: int = 1) -> bytes:
+        return self.chunks.pop(0) if self.chunks else b""
+
+
+@given(st.lists(_text, min_size=0, max_size=3), _line_end, _pad,
+       st.lists(st.integers(1, 5), max_size=20))
+def test_a_session_reads_values_then_ok_from_any_chunking(values, end, pad, sizes):
+    answer = b"".join(b"+UART:" + v.encode() + pad + end for v in values) + b"OK" + pad + end
+    port = _ChunkedPort(answer, sizes)
+    got = AtSession(port, "test://chunked", timeout_s=5).command("AT+UART?")
+    assert [(a.key, a.value) for a in got] == [("UART", v) for v in values]
+    assert port.written == b"AT+UART?\r\n"
