@@ -135,7 +135,7 @@ class Hc05Module:
             if not quoted:
                 return _error(E_FORM)
             param = param[1:-1]
-        pin = param               # 2.0 keeps whatever it is given, quotes included
+        pin = param               # assumed: 2.0 stores what it is given, quotes included
         if not pin:
             return _error(E_PIN_EMPTY)
         if len(pin) > 16:

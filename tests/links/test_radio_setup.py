@@ -148,6 +148,14 @@ def test_a_setting_that_reads_back_different_is_named(module, capsys):
     assert _setup(url) == 1 and "did not keep" in capsys.readouterr().err
 
 
+def test_a_pin_stored_with_its_quotes_is_caught_by_the_read_back(module, capsys):
+    # Claims 3.0 (so the PIN goes quoted) but keeps the quotes as part of the PIN, as 2.0 would.
+    m = Hc05Module(dataclasses.replace(FIRMWARE_2_0, version="3.0-20170601"))
+    assert _setup(module(m)) == 1
+    assert m.pin == '"4827"'
+    assert """PIN reads back '"4827"', expected '4827'""" in capsys.readouterr().err
+
+
 def test_name_query_silence_on_2_0_says_to_hold_the_button(module, capsys):
     assert _setup(module(Hc05Module(key_held=False))) == 1
     assert "AT+NAME? only while the button is held" in capsys.readouterr().err

@@ -216,7 +216,9 @@ def read_back(session: AtSession) -> RadioReadBack:
         if exc.code != 0:
             raise
         pin_answer = session.command("AT+PIN?")   # firmwares that renamed the query
-    pins = [a.value for a in pin_answer if a.key in ("PSWD", "PIN")]
+    # +PIN:"4827" quotes the PIN; +PSWD: shows it as stored, so stray quotes count as a mismatch
+    pins = [a.value.strip('"') if a.key == "PIN" else a.value
+            for a in pin_answer if a.key in ("PSWD", "PIN")]
     if not pins:
         raise AtNoAnswer(f"{session.url}: the PIN query was answered without +PSWD:/+PIN:")
     uart = session.query("AT+UART?", "UART")
@@ -226,7 +228,7 @@ def read_back(session: AtSession) -> RadioReadBack:
         role_n = int(role)
     except ValueError as exc:
         raise AtNoAnswer(f"{session.url}: cannot read +UART:{uart} / +ROLE:{role} ({exc})") from None
-    return RadioReadBack(version, name, pins[0].strip('"'), (baud, stop, parity), role_n)
+    return RadioReadBack(version, name, pins[0], (baud, stop, parity), role_n)
 
 
 def mismatches(setup: RadioSetup, got: RadioReadBack) -> dict[str, str]:
