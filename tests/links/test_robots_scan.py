@@ -66,3 +66,21 @@ def test_scan_with_no_ports_says_so(listed_ports, capsys):
 def test_scan_refuses_fleet_options_and_a_zero_timeout(extra, capsys):
     assert main(["robots", "--scan", *extra]) == 2
     assert "--scan" in capsys.readouterr().err
+
+
+def test_scan_finds_a_simulated_robot_behind_the_socket_bridge(listed_ports, capsys):
+    """The SIL firmware in a real-time world answers the scan's hello with its own id."""
+    bridge_mod = pytest.importorskip("mitotiani_sim.bridge")
+    from mitotiani_sim.world import World
+    with World([[0.0, 0.0, 0.0]], names=["scan0"], robot_ids=[42], realtime=True) as world:
+        bridge = bridge_mod.SocketBridge(world, base_port=0).start()
+        try:
+            url = bridge.urls()[0]
+            listed_ports(_listed(url, "simulated robot scan0", "n/a"))
+            # a generous limit: a loaded machine slows the real-time world, not the result
+            code = main(["robots", "--scan", "--scan-timeout", "10"])
+        finally:
+            bridge.stop()
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "robot id 42" in _row(out, url)
