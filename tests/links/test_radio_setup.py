@@ -186,11 +186,18 @@ def _robot_at(tmp_path, baud: int) -> str:
     return str(path)
 
 
-def test_57600_and_115200_are_set_with_a_warning_about_the_uart_error(module, tmp_path, capsys):
+@pytest.mark.parametrize("baud, error", [(57600, "0.8 %"), (115200, "2.1 %")])
+def test_57600_and_115200_are_set_with_a_warning_about_the_uart_error(module, tmp_path, capsys,
+                                                                      baud, error):
     m = Hc05Module()
-    assert _setup(module(m), "--robot", _robot_at(tmp_path, 115200), "--baud", "115200") == 0
-    assert m.uart == (115200, 0, 0)
-    assert "115200 baud is 2.1 % off" in capsys.readouterr().err
+    assert _setup(module(m), "--robot", _robot_at(tmp_path, baud), "--baud", str(baud)) == 0
+    assert m.uart == (baud, 0, 0)
+    assert f"warning: {baud} baud is {error} off" in capsys.readouterr().err
+
+
+def test_38400_is_set_without_a_warning(module, capsys):
+    assert _setup(module(Hc05Module()), "--baud", "38400") == 0
+    assert "warning" not in capsys.readouterr().err
 
 
 def test_a_baud_the_16_mhz_uart_cannot_make_is_refused(module, tmp_path, capsys):
