@@ -100,8 +100,9 @@ class Hc05Module:
         command, eq, param = line[3:].partition("=")
         if not eq:
             return self._query(command[:-1]) if command.endswith("?") else _error(E_COMMAND)
-        setter = getattr(self, f"_set_{command.lower()}", None)
-        return setter(param) if setter is not None and command.isupper() else _error(E_COMMAND)
+        setter = {"NAME": self._set_name, "PSWD": self._set_pswd, "UART": self._set_uart,
+                  "ROLE": self._set_role}.get(command)
+        return setter(param) if setter is not None else _error(E_COMMAND)
 
     def _query(self, what: str) -> list[str]:
         fw = self.firmware
