@@ -9,6 +9,7 @@
 
 #include "../../../core/drive.h"
 #include "../../../core/robot_defaults.h"
+#include "../../../core/siphash.h"
 #include "../board.h"
 #include "../clock.h"
 #include "../encoders.h"
@@ -199,6 +200,22 @@ void encoder_isr() {
   both.print("encoder_isr_per_edge");
 }
 
+// The MAC of one setpoint: SipHash-2-4 over the 18 bytes an authenticated setpoint
+// covers (protocol/README.md, "Authenticated frames").
+void mac() {
+  static uint8_t key[kSipKeySize], msg[18];
+  for (uint8_t i = 0; i < sizeof(key); ++i) key[i] = i;
+  Stats st;
+  static uint8_t tag[8];
+  for (uint8_t k = 0; k < 20; ++k) {
+    msg[0] = k;
+    start();
+    siphash24(key, msg, sizeof(msg), tag);
+    st.add(stop());
+  }
+  st.print("mac_setpoint");
+}
+
 }  // namespace
 
 int main() {
@@ -215,6 +232,7 @@ int main() {
   run("tick_driving_20", 20.0f, -20.0f, true);
   pieces();
   encoder_isr();
+  mac();
   put_str("done\n");
   while (!(UCSR0A & _BV(TXC0))) {
   }
