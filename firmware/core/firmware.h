@@ -7,7 +7,7 @@
 //      garbage on the UART cannot starve the control tick);
 //   3. telemetry when due.
 // Safety rules: motors stay off until a hello with this firmware's schema fingerprint
-// AND a valid setpoint; link silence (watchdog_ms) or a stop turns them off; a reset
+// AND a valid setpoint with a valid MAC (frame_auth.h); link silence (watchdog_ms) or a stop turns them off; a reset
 // starts over from "no handshake".
 #pragma once
 #include <stdint.h>
@@ -19,6 +19,7 @@
 #include "config_check.h"
 #include "drive.h"
 #include "f32_fixed.h"
+#include "frame_auth.h"
 #include "periodic_task.h"
 #include "robot_defaults.h"
 #include "version.h"
@@ -41,10 +42,14 @@ class Firmware {
   const Hal& hal() const { return hal_; }
 
   // Power-up state: default configuration, no handshake, motors off. baud is the UART
-  // rate, used to refuse telemetry rates the link cannot carry.
-  void begin(uint8_t robot_id, uint32_t baud = defaults::kBaud) {
+  // rate, used to refuse telemetry rates the link cannot carry; boot numbers the resets
+  // (the high half of every session nonce, so no nonce repeats across resets).
+  void begin(uint8_t robot_id, uint32_t baud = defaults::kBaud, uint16_t boot = 0) {
     robot_id_ = robot_id;
     baud_ = baud;
+    boot_ = boot;
+    hellos_ = 0;
+    auth_.reset();
     const uint32_t now = hal_.micros();
     config_.kp = f32_bits(defaults::kKp);
     config_.ki = f32_bits(defaults::kKi);
@@ -105,6 +110,7 @@ class Firmware {
     if (drive_.saturated(kRight)) s |= st::kSaturatedRight;
     if (hal_.reset_by_watchdog()) s |= st::kResetByWatchdog;
     if (hal_.rx_overflowed()) s |= st::kRxOverflow;
+    if (auth_.in_backoff()) s |= st::kAuthBackoff;
     return s;
   }
 
@@ -112,6 +118,7 @@ class Firmware {
   const Drive& drive() const { return drive_; }
   const CommandLink& link() const { return link_; }
   const LinkStats& stats() const { return stats_; }
+  const FrameAuth& auth() const { return auth_; }
   uint16_t loop_overruns() const { return control_.overruns(); }
   bool handshake_done() const { return handshake_done_; }
 
@@ -143,13 +150,34 @@ class Firmware {
     telemetry_.start(now, c.telemetry_hz ? 1000000UL / c.telemetry_hz : 0);
   }
 
+  // The MAC verdict on a frame (kOk for messages without one). A setpoint before the
+  // handshake is refused below without a MAC check, as before authentication existed.
+  FrameAuth::Verdict authenticate(const proto::Frame& f) {
+    if (!proto::Schema::authenticated(f.id)) return FrameAuth::Verdict::kOk;
+    if (f.id == proto::Setpoint::kId && !handshake_done_) return FrameAuth::Verdict::kOk;
+    return auth_.check(f, uptime_ms_);
+  }
+
+  void start_session() {
+    uint8_t key[kSipKeySize];
+    hal_.read_key(key);
+    ++hellos_;
+    auth_.start_session(key, proto::kFingerprint, robot_id_, session());
+  }
+  uint32_t session() const { return (static_cast<uint32_t>(boot_) << 16) | hellos_; }
+
   void dispatch(const proto::Frame& f, uint32_t now) {
+    const FrameAuth::Verdict auth = authenticate(f);
+    if (auth != FrameAuth::Verdict::kOk && f.id != proto::Config::kId) return;
     switch (f.id) {
       case proto::Hello::kId: {
         proto::Hello hello;
         if (!proto::decode(f, &hello)) break;  // cannot fail after the decoder's checks
         handshake_done_ = hello.fingerprint == proto::kFingerprint;
-        if (!handshake_done_) {
+        if (handshake_done_) {
+          start_session();
+        } else {
+          auth_.end_session();
           drive_.stop();
           set_outputs();
         }
@@ -161,6 +189,7 @@ class Firmware {
         id.protocol_version = proto::kProtocolVersion;
         id.fingerprint = proto::kFingerprint;
         id.accepted = handshake_done_ ? 1 : 0;
+        id.session = handshake_done_ ? session() : 0;
         link_.send(hal_, id);
         break;
       }
@@ -182,10 +211,17 @@ class Firmware {
         set_outputs();
         break;
       case proto::Config::kId: {
-        proto::raw::Config c;
-        if (!proto::decode(f, &c)) break;  // cannot fail after the decoder's checks
-        const ConfigVerdict v = check_config(c, baud_);
-        if (v.result == proto::ConfigResult::kAccepted) apply(c, now);
+        // A config whose MAC fails is answered with bad_mac: a host with the wrong key
+        // learns it at once. Replays and frames during the back-off get no answer.
+        ConfigVerdict v = {proto::ConfigResult::kBadMac, 0xFF};
+        if (auth == FrameAuth::Verdict::kOk) {
+          proto::raw::Config c;
+          if (!proto::decode(f, &c)) break;  // cannot fail after the decoder's checks
+          v = check_config(c, baud_);
+          if (v.result == proto::ConfigResult::kAccepted) apply(c, now);
+        } else if (auth != FrameAuth::Verdict::kBadMac && auth != FrameAuth::Verdict::kNoSession) {
+          break;
+        }
         proto::ConfigReply reply;
         reply.result = v.result;
         reply.field_index = v.field_index;
@@ -223,6 +259,8 @@ class Firmware {
     t.rx_bad_crc = link_.rejected(proto::Verdict::kBadCrc);
     t.rx_unknown_id = link_.rejected(proto::Verdict::kUnknownId);
     t.rx_bad_version = link_.rejected(proto::Verdict::kBadVersion);
+    t.rx_bad_mac = auth_.bad_mac();
+    t.rx_replayed = auth_.replayed();
     t.loop_overruns = control_.overruns();
     t.battery_mv = hal_.battery_mv();
     t.stack_free = hal_.stack_free();
@@ -243,6 +281,7 @@ class Firmware {
   proto::raw::Config config_;
   Drive drive_;
   CommandLink link_;
+  FrameAuth auth_;
   PeriodicTask control_;
   PeriodicTask telemetry_;
   EncoderReading readings_[kWheels];
@@ -251,6 +290,8 @@ class Firmware {
   uint32_t uptime_mark_us_;
   uint8_t last_setpoint_seq_;
   bool handshake_done_;
+  uint16_t boot_;
+  uint16_t hellos_;  // sessions since reset: the low half of the session nonce
 };
 
 }  // namespace mitotiani

@@ -8,6 +8,12 @@
 
 #include "hot_path.h"
 
+#if defined(__AVR__)
+#include <avr/pgmspace.h>
+// The rounds in assembly (targets/avr/siphash_rounds.S): ~400 cycles a round, not ~650.
+extern "C" void mt_sip_rounds(void* v, uint8_t n);
+#endif
+
 namespace mitotiani {
 
 constexpr size_t kSipKeySize = 16;
@@ -60,48 +66,76 @@ MT_HOT_INLINE uint32_t load32(const uint8_t* p) {
          (static_cast<uint32_t>(p[3]) << 24);
 }
 
+MT_HOT_INLINE void store32(uint8_t* p, uint32_t v) {
+  for (uint8_t i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
+}
+
+// v0..v3 as 32 little-endian bytes: the outer steps are byte loops (small), and the AVR's
+// assembly rounds work on them in place.
 struct State {
-  Word v0, v1, v2, v3;
-  MT_HOT_FUNCTION void rounds(uint8_t n) {
-    Word a = v0, b = v1, c = v2, d = v3;  // locals: the compiler keeps more in registers
+  uint8_t v[32];
+#if defined(__AVR__)
+  void rounds(uint8_t n) { mt_sip_rounds(v, n); }
+#else
+  void rounds(uint8_t n) {
+    Word a = {load32(v), load32(v + 4)}, b = {load32(v + 8), load32(v + 12)},
+         c = {load32(v + 16), load32(v + 20)}, d = {load32(v + 24), load32(v + 28)};
     while (n--) {
       add(a, b); rotl16(b); rotr3(b); xor_in(b, a); swap_halves(a);  // b <<< 13, a <<< 32
       add(c, d); rotl16(d); xor_in(d, c);                            // d <<< 16
       add(a, d); rotl24(d); rotr3(d); xor_in(d, a);                  // d <<< 21
       add(c, b); rotl16(b); rotl1(b); xor_in(b, c); swap_halves(c);  // b <<< 17, c <<< 32
     }
-    v0 = a;
-    v1 = b;
-    v2 = c;
-    v3 = d;
+    const Word w[4] = {a, b, c, d};
+    for (uint8_t i = 0; i < 4; ++i) {
+      store32(v + 8 * i, w[i].lo);
+      store32(v + 8 * i + 4, w[i].hi);
+    }
   }
-  MT_HOT_INLINE void compress(const Word& m) {
-    xor_in(v3, m);
+#endif
+  void compress(const uint8_t* m) {
+    for (uint8_t i = 0; i < 8; ++i) v[24 + i] ^= m[i];
     rounds(2);
-    xor_in(v0, m);
+    for (uint8_t i = 0; i < 8; ++i) v[i] ^= m[i];
   }
 };
+
+// "somepseudorandomlygeneratedbytes", the initial v0..v3 as little-endian bytes; in flash
+// on the AVR (a const table would be copied to its 2 KB of RAM).
+#if defined(__AVR__)
+const uint8_t kInit[32] PROGMEM = {
+#else
+const uint8_t kInit[32] = {
+#endif
+    0x75, 0x65, 0x73, 0x70, 0x65, 0x6d, 0x6f, 0x73, 0x6d, 0x6f, 0x64, 0x6e, 0x61, 0x72, 0x6f, 0x64,
+    0x61, 0x72, 0x65, 0x6e, 0x65, 0x67, 0x79, 0x6c, 0x73, 0x65, 0x74, 0x79, 0x62, 0x64, 0x65, 0x74};
+inline uint8_t init_byte(uint8_t i) {
+#if defined(__AVR__)
+  return pgm_read_byte(&kInit[i]);
+#else
+  return kInit[i];
+#endif
+}
 
 }  // namespace sip_detail
 
 // The 64-bit SipHash-2-4 tag of in[0..n) under key[0..16), little-endian in tag[0..8).
-inline MT_HOT_FUNCTION void siphash24(const uint8_t* key, const uint8_t* in, size_t n, uint8_t* tag) {
+inline MT_NOINLINE void siphash24(const uint8_t* key, const uint8_t* in, size_t n, uint8_t* tag) {
   using namespace sip_detail;
-  const Word k0 = {load32(key), load32(key + 4)}, k1 = {load32(key + 8), load32(key + 12)};
-  State s = {{k0.lo ^ 0x70736575u, k0.hi ^ 0x736f6d65u}, {k1.lo ^ 0x6e646f6du, k1.hi ^ 0x646f7261u},
-             {k0.lo ^ 0x6e657261u, k0.hi ^ 0x6c796765u}, {k1.lo ^ 0x79746573u, k1.hi ^ 0x74656462u}};
-  const size_t full = n & ~static_cast<size_t>(7);
-  for (size_t i = 0; i < full; i += 8) s.compress(Word{load32(in + i), load32(in + i + 4)});
-  uint8_t last[8] = {0, 0, 0, 0, 0, 0, 0, static_cast<uint8_t>(n)};
-  for (uint8_t i = 0; i < (n & 7); ++i) last[i] = in[full + i];
-  s.compress(Word{load32(last), load32(last + 4)});
-  s.v2.lo ^= 0xFF;
-  s.rounds(4);
-  const Word t = {s.v0.lo ^ s.v1.lo ^ s.v2.lo ^ s.v3.lo, s.v0.hi ^ s.v1.hi ^ s.v2.hi ^ s.v3.hi};
-  for (uint8_t i = 0; i < 4; ++i) {
-    tag[i] = static_cast<uint8_t>(t.lo >> (8 * i));
-    tag[4 + i] = static_cast<uint8_t>(t.hi >> (8 * i));
+  State s;
+  for (uint8_t i = 0; i < 32; ++i) s.v[i] = static_cast<uint8_t>(init_byte(i) ^ key[i & 15]);  // k0 k1 k0 k1
+  for (size_t at = 0;; at += 8) {
+    uint8_t block[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    const bool last = n - at < 8;  // the final block: the tail, zeros, the length's low byte
+    const uint8_t take = last ? static_cast<uint8_t>(n - at) : 8;
+    for (uint8_t i = 0; i < take; ++i) block[i] = in[at + i];
+    if (last) block[7] = static_cast<uint8_t>(n);
+    s.compress(block);
+    if (last) break;
   }
+  s.v[16] ^= 0xFF;
+  s.rounds(4);
+  for (uint8_t i = 0; i < 8; ++i) tag[i] = static_cast<uint8_t>(s.v[i] ^ s.v[8 + i] ^ s.v[16 + i] ^ s.v[24 + i]);
 }
 
 // The same as one 64-bit number (the reference vectors' form).

@@ -1,5 +1,7 @@
 // Test rig: the whole firmware on the SIL HAL, a main loop stepping simulated time, and
-// helpers to send host frames and collect the robot's replies.
+// helpers to send host frames and collect the robot's replies. Like an honest host, the rig
+// signs authenticated messages with the robot's key for the session its last identity
+// reply announced (send_unsigned() does not).
 #pragma once
 #include <math.h>
 #include <stdint.h>
@@ -43,10 +45,28 @@ class FirmwareRig {
 
   template <class M>
   void send(const M& m, uint8_t seq = 0) {
+    send_unsigned(sign(m, seq), seq);
+  }
+
+  template <class M>
+  void send_unsigned(const M& m, uint8_t seq = 0) {
     uint8_t buf[proto::kMaxWireSize];
     const size_t n = proto::encode(m, seq, buf, sizeof(buf));
     ASSERT_GT(n, 0u) << "test frame does not encode";
     bytes(buf, n);
+  }
+
+  // m with the MAC the robot expects next for this seq (m itself when not authenticated).
+  template <class M>
+  M sign(M m, uint8_t seq) {
+    if (!proto::Schema::authenticated(M::kId)) return m;
+    const uint32_t counter = next_counter(seq);
+    uint8_t buf[proto::kMaxWireSize];
+    const size_t n = proto::encode(m, seq, buf, sizeof(buf));
+    proto::Frame f;
+    if (n == 0 || proto::decode_frame_in_place(buf, n - 1, &f) != proto::Verdict::kFrame) return m;
+    mac_of(&m, FrameAuth::tag(session_key, counter, M::kId, f.payload, static_cast<uint8_t>(f.payload_size - 4)));
+    return m;
   }
 
   void bytes(const uint8_t* p, size_t n) {
@@ -88,23 +108,57 @@ class FirmwareRig {
     return out;
   }
 
+  // Writes the MAC into the last 4 bytes of a hand-made authenticated payload.
+  void sign_payload(uint8_t id, uint8_t seq, uint8_t* p, size_t n) {
+    const uint32_t tag = FrameAuth::tag(session_key, next_counter(seq), id, p, static_cast<uint8_t>(n - 4));
+    for (uint8_t i = 0; i < 4; ++i) p[n - 4 + i] = static_cast<uint8_t>(tag >> (8 * i));
+  }
+
+  // The counter the robot reconstructs from seq: the next after the last one used.
+  uint32_t next_counter(uint8_t seq) {
+    uint32_t counter = (counter_ & 0xFFFFFF00UL) | seq;
+    if (counter <= counter_) counter += 0x100;
+    counter_ = counter;
+    return counter;
+  }
+
+  // The session key the robot derives from hello (frame_auth.h), from this identity.
+  void start_session(const proto::Identity& id) {
+    uint8_t key[16];
+    hal().read_key(key);
+    FrameAuth robot_side;
+    robot_side.reset();
+    robot_side.start_session(key, proto::kFingerprint, id.robot_id, id.session);
+    robot_side.copy_session_key(session_key);
+    counter_ = 0;
+  }
+
   sil::SilHal& hal() { return fw.hal(); }
   int16_t duty(uint8_t w) { return hal().duty[w]; }
 
   Firmware<sil::SilHal> fw{};
   std::vector<Reply> replies;
+  uint8_t session_key[16] = {};
 
  private:
+  static void mac_of(proto::Setpoint* m, uint32_t tag) { m->mac = tag; }
+  static void mac_of(proto::Config* m, uint32_t tag) { m->mac = tag; }
+  template <class M>
+  static void mac_of(M*, uint32_t) {}
+
   void collect() {
     uint8_t b;
     while (hal().tx.pop(b)) {
       if (decoder_.feed(b) == proto::Verdict::kFrame) {
         const proto::Frame& f = decoder_.frame();
         replies.push_back(Reply{f.id, f.seq, std::vector<uint8_t>(f.payload, f.payload + f.payload_size)});
+        proto::Identity id;
+        if (proto::decode(f, &id) && id.accepted) start_session(id);
       }
     }
   }
   proto::StreamDecoder decoder_;
+  uint32_t counter_ = 0;
 };
 
 inline proto::Config default_config() {

@@ -88,6 +88,7 @@ TEST(CommandLink, LinkSilenceStopsTheMotorsAndSetsTheFlag) {
 
 TEST(CommandLink, ValidConfigIsAcceptedAndApplied) {
   FirmwareRig rig;
+  rig.handshake();  // a config is authenticated: it needs a session
   proto::Config c = default_config();
   c.kp = 0.1f;
   c.max_wheel_speed = 4.0f;
@@ -128,6 +129,7 @@ const BadConfig kBadConfigs[] = {
 TEST(CommandLink, BadConfigIsRejectedNamingTheFieldAndTheOldValuesStay) {
   for (const BadConfig& bad : kBadConfigs) {
     FirmwareRig rig;
+    rig.handshake();  // a config is authenticated: it needs a session
     proto::Config good = default_config();
     good.kp = 0.2f;
     rig.send(good);
@@ -149,6 +151,7 @@ TEST(CommandLink, BadConfigIsRejectedNamingTheFieldAndTheOldValuesStay) {
     memcpy(p + 18, &accel, 2);
     memcpy(p + 20, &c.watchdog_ms, 2);
     p[22] = c.telemetry_hz;
+    rig.sign_payload(proto::Config::kId, 0, p, sizeof(p));
     rig.raw_frame(proto::kProtocolVersion, proto::Config::kId, p, sizeof(p));
     rig.run_for(1000);
 
@@ -163,6 +166,7 @@ TEST(CommandLink, BadConfigIsRejectedNamingTheFieldAndTheOldValuesStay) {
 TEST(CommandLink, GainsAtTheirBoundsAndNegativeZeroAreAccepted) {
   // As the float comparisons of the schema's range would: -0.0 >= 0.0, and 10.0 <= 10.0.
   FirmwareRig rig;
+  rig.handshake();  // a config is authenticated: it needs a session
   proto::Config c = default_config();
   c.kp = 10.0f;
   c.ki = 100.0f;
@@ -183,6 +187,7 @@ TEST(CommandLink, GainsAtTheirBoundsAndNegativeZeroAreAccepted) {
 
 TEST(CommandLink, TelemetryTheLinkCannotCarryIsInconsistent) {
   FirmwareRig rig(1, 9600);  // 9600 baud: ~10 telemetry frames/s at most
+  rig.handshake();  // a config is authenticated: it needs a session
   proto::Config c = default_config();
   c.telemetry_hz = 30;
   rig.send(c);
@@ -197,6 +202,7 @@ TEST(CommandLink, TelemetryTheLinkCannotCarryIsInconsistent) {
 TEST(CommandLink, TelemetryComesAtTheConfiguredRate) {
   for (uint8_t hz : {0, 5, 20, 50}) {
     FirmwareRig rig;
+    rig.handshake();  // a config is authenticated: it needs a session
     proto::Config c = default_config();
     c.telemetry_hz = hz;
     rig.send(c);

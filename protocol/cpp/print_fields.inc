@@ -19,6 +19,7 @@ void print_fields(const Frame& f) {
       printf(" protocol_version=%lld", static_cast<long long>(m.protocol_version));
       printf(" fingerprint=%lld", static_cast<long long>(m.fingerprint));
       printf(" accepted=%lld", static_cast<long long>(m.accepted));
+      printf(" session=%lld", static_cast<long long>(m.session));
       return;
     }
     case Setpoint::kId: {
@@ -26,6 +27,7 @@ void print_fields(const Frame& f) {
       if (!decode(f, &m)) return;
       print_value("left", static_cast<double>(m.left));
       print_value("right", static_cast<double>(m.right));
+      printf(" mac=%lld", static_cast<long long>(m.mac));
       return;
     }
     case Stop::kId: {
@@ -44,6 +46,7 @@ void print_fields(const Frame& f) {
       print_value("max_wheel_accel", static_cast<double>(m.max_wheel_accel));
       printf(" watchdog_ms=%lld", static_cast<long long>(m.watchdog_ms));
       printf(" telemetry_hz=%lld", static_cast<long long>(m.telemetry_hz));
+      printf(" mac=%lld", static_cast<long long>(m.mac));
       return;
     }
     case ConfigReply::kId: {
@@ -70,6 +73,8 @@ void print_fields(const Frame& f) {
       printf(" rx_bad_crc=%lld", static_cast<long long>(m.rx_bad_crc));
       printf(" rx_unknown_id=%lld", static_cast<long long>(m.rx_unknown_id));
       printf(" rx_bad_version=%lld", static_cast<long long>(m.rx_bad_version));
+      printf(" rx_bad_mac=%lld", static_cast<long long>(m.rx_bad_mac));
+      printf(" rx_replayed=%lld", static_cast<long long>(m.rx_replayed));
       printf(" loop_overruns=%lld", static_cast<long long>(m.loop_overruns));
       printf(" battery_mv=%lld", static_cast<long long>(m.battery_mv));
       printf(" stack_free=%lld", static_cast<long long>(m.stack_free));

@@ -65,7 +65,7 @@ class Checker {
     ++checks;
     const Frame f{0, M::kId, 0, static_cast<uint8_t>(M::kPayloadSize), payload};
     M m;
-    typename RawOf<M>::type r;
+    typename RawOf<M>::type r{};  // printed below even when decode() fails
     if (!decode(f, &m) || !decode(f, &r) || first_bad_field(m) != first_bad_field(r)) {
       printf("FAIL %s: raw first_bad_field() %d, float %d\n", name, first_bad_field(r), first_bad_field(m));
       ++failures;

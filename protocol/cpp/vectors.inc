@@ -6,75 +6,75 @@ static const uint8_t kValid1[] = {0x0A, 0x10, 0x01, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF
 static const uint8_t kValid2[] = {0x04, 0x10, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x44, 0x29, 0x00};
 static const uint8_t kValid3[] = {0x0A, 0x10, 0x01, 0x2A, 0xBA, 0x3D, 0x6F, 0xC9, 0xF0, 0x80, 0x00};
 static const uint8_t kValid4[] = {0x0A, 0x10, 0x01, 0xC0, 0xAA, 0x49, 0xDF, 0x76, 0x04, 0xAA, 0x00};
-static const uint8_t kValid5[] = {0x03, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x52, 0x38, 0x00};
-static const uint8_t kValid6[] = {0x10, 0x10, 0x02, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x0F, 0xFF, 0xFF, 0xFF, 0xFF, 0x01, 0xEC, 0x59, 0x00};
-static const uint8_t kValid7[] = {0x04, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x1B, 0xE0, 0x00};
-static const uint8_t kValid8[] = {0x10, 0x10, 0x02, 0x41, 0xAA, 0x9F, 0x30, 0x2E, 0x05, 0xDC, 0x7C, 0xEE, 0x10, 0x01, 0x61, 0xD9, 0x00};
-static const uint8_t kValid9[] = {0x0D, 0x10, 0x02, 0xD8, 0x7A, 0x03, 0x34, 0x06, 0x03, 0x58, 0xDA, 0x95, 0x42, 0x03, 0x3E, 0x6D, 0x00};
-static const uint8_t kValid10[] = {0x03, 0x10, 0x03, 0x01, 0x02, 0x83, 0x04, 0x83, 0xB4, 0xCB, 0x00};
-static const uint8_t kValid11[] = {0x04, 0x10, 0x03, 0xFF, 0x02, 0x7D, 0x04, 0x7D, 0x99, 0x67, 0x00};
-static const uint8_t kValid12[] = {0x04, 0x10, 0x03, 0x01, 0x01, 0x01, 0x01, 0x03, 0x04, 0xA2, 0x00};
-static const uint8_t kValid13[] = {0x0A, 0x10, 0x03, 0xD7, 0xC5, 0xC7, 0xAA, 0x35, 0xA6, 0x60, 0x00};
-static const uint8_t kValid14[] = {0x0A, 0x10, 0x03, 0x6B, 0x3C, 0xF5, 0x1E, 0x2C, 0x9D, 0x53, 0x00};
+static const uint8_t kValid5[] = {0x03, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x84, 0x99, 0x00};
+static const uint8_t kValid6[] = {0x14, 0x10, 0x02, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x0F, 0xFF, 0xFF, 0xFF, 0xFF, 0x01, 0xFF, 0xFF, 0xFF, 0xFF, 0xD3, 0xCA, 0x00};
+static const uint8_t kValid7[] = {0x04, 0x10, 0x02, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x78, 0x37, 0x00};
+static const uint8_t kValid8[] = {0x14, 0x10, 0x02, 0x03, 0xAA, 0x9F, 0x30, 0x2E, 0x05, 0xDC, 0x7C, 0xEE, 0x10, 0x01, 0xE6, 0x59, 0xA4, 0xE7, 0xA0, 0xAF, 0x00};
+static const uint8_t kValid9[] = {0x13, 0x10, 0x02, 0x45, 0x06, 0x34, 0x85, 0x3B, 0x05, 0x74, 0x70, 0x22, 0x68, 0x01, 0x75, 0xBA, 0xFC, 0x88, 0x92, 0x01, 0x00};
+static const uint8_t kValid10[] = {0x03, 0x10, 0x03, 0x01, 0x02, 0x83, 0x02, 0x83, 0x01, 0x01, 0x01, 0x03, 0x84, 0x8F, 0x00};
+static const uint8_t kValid11[] = {0x04, 0x10, 0x03, 0xFF, 0x02, 0x7D, 0x08, 0x7D, 0xFF, 0xFF, 0xFF, 0xFF, 0x98, 0x77, 0x00};
+static const uint8_t kValid12[] = {0x04, 0x10, 0x03, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0xDE, 0xDB, 0x00};
+static const uint8_t kValid13[] = {0x0E, 0x10, 0x03, 0xB4, 0x1E, 0x2C, 0x60, 0x4D, 0x55, 0xBC, 0x9B, 0x32, 0x70, 0x87, 0x00};
+static const uint8_t kValid14[] = {0x0E, 0x10, 0x03, 0x88, 0xB7, 0x98, 0x0A, 0x73, 0x54, 0x7D, 0xB9, 0x46, 0x88, 0x09, 0x00};
 static const uint8_t kValid15[] = {0x03, 0x10, 0x04, 0x03, 0x3B, 0x43, 0x00};
-static const uint8_t kValid16[] = {0x03, 0x10, 0x05, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x64, 0x02, 0x0A, 0x02, 0x32, 0x01, 0x03, 0xE6, 0x8B, 0x00};
-static const uint8_t kValid17[] = {0x04, 0x10, 0x05, 0xFF, 0x01, 0x03, 0x20, 0x41, 0x01, 0x03, 0xC8, 0x42, 0x01, 0x03, 0x80, 0x3F, 0x01, 0x03, 0x80, 0x3F, 0x09, 0x7D, 0x20, 0x4E, 0x88, 0x13, 0x32, 0x63, 0x4E, 0x00};
-static const uint8_t kValid18[] = {0x04, 0x10, 0x05, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x64, 0x02, 0x0A, 0x02, 0x32, 0x01, 0x03, 0xE5, 0xBC, 0x00};
-static const uint8_t kValid19[] = {0x1D, 0x10, 0x05, 0xA2, 0x7E, 0xE5, 0x04, 0x41, 0x44, 0xAB, 0xA4, 0x42, 0x74, 0x7E, 0x77, 0x3F, 0x18, 0x5B, 0x67, 0x3E, 0xE2, 0x58, 0xC4, 0x16, 0x5B, 0x04, 0x23, 0x4F, 0x8B, 0x00};
-static const uint8_t kValid20[] = {0x1D, 0x10, 0x05, 0xC6, 0x50, 0x29, 0xA3, 0x40, 0x1E, 0x1D, 0x49, 0x42, 0x29, 0xD7, 0x2E, 0x3F, 0x9C, 0xB4, 0x32, 0x3F, 0xA0, 0x6A, 0xC5, 0x1A, 0x74, 0x0A, 0x1F, 0x04, 0x9D, 0x00};
+static const uint8_t kValid16[] = {0x03, 0x10, 0x05, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x64, 0x02, 0x0A, 0x02, 0x32, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0xB6, 0xD1, 0x00};
+static const uint8_t kValid17[] = {0x04, 0x10, 0x05, 0xFF, 0x01, 0x03, 0x20, 0x41, 0x01, 0x03, 0xC8, 0x42, 0x01, 0x03, 0x80, 0x3F, 0x01, 0x03, 0x80, 0x3F, 0x0D, 0x7D, 0x20, 0x4E, 0x88, 0x13, 0x32, 0xFF, 0xFF, 0xFF, 0xFF, 0x32, 0x97, 0x00};
+static const uint8_t kValid18[] = {0x04, 0x10, 0x05, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x64, 0x02, 0x0A, 0x02, 0x32, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x22, 0xF5, 0x00};
+static const uint8_t kValid19[] = {0x21, 0x10, 0x05, 0xC6, 0x50, 0x29, 0xA3, 0x40, 0x1E, 0x1D, 0x49, 0x42, 0x29, 0xD7, 0x2E, 0x3F, 0x9C, 0xB4, 0x32, 0x3F, 0xA0, 0x6A, 0xC5, 0x1A, 0x74, 0x0A, 0x1F, 0x2F, 0x2F, 0xAA, 0xA8, 0xD9, 0xAC, 0x00};
+static const uint8_t kValid20[] = {0x21, 0x10, 0x05, 0xA1, 0x93, 0xE7, 0xFF, 0x40, 0x15, 0x14, 0x75, 0x42, 0xA7, 0x60, 0x02, 0x3F, 0x34, 0x1F, 0x58, 0x3E, 0x11, 0x11, 0x57, 0x1E, 0x49, 0x07, 0x26, 0x5C, 0xCB, 0x16, 0x3E, 0x94, 0xFE, 0x00};
 static const uint8_t kValid21[] = {0x03, 0x10, 0x06, 0x01, 0x01, 0x03, 0xCF, 0x32, 0x00};
-static const uint8_t kValid22[] = {0x08, 0x10, 0x06, 0xFF, 0x03, 0xFF, 0x0F, 0xB6, 0x00};
+static const uint8_t kValid22[] = {0x08, 0x10, 0x06, 0xFF, 0x04, 0xFF, 0x98, 0x2F, 0x00};
 static const uint8_t kValid23[] = {0x04, 0x10, 0x06, 0x01, 0x01, 0x03, 0xFF, 0x05, 0x00};
-static const uint8_t kValid24[] = {0x08, 0x10, 0x06, 0xFB, 0x01, 0x71, 0xEB, 0x7C, 0x00};
-static const uint8_t kValid25[] = {0x08, 0x10, 0x06, 0xA1, 0x01, 0x88, 0xD2, 0x9B, 0x00};
-static const uint8_t kValid26[] = {0x03, 0x10, 0x07, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x80, 0x01, 0x01, 0x0A, 0x80, 0x01, 0x80, 0x01, 0x80, 0xF0, 0xD8, 0xF0, 0xD8, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x09, 0x6F, 0x00};
-static const uint8_t kValid27[] = {0x2D, 0x10, 0x07, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x7F, 0xFF, 0xFF, 0xFF, 0x7F, 0xFF, 0x7F, 0xFF, 0x7F, 0x10, 0x27, 0x10, 0x27, 0xFF, 0x01, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x29, 0xF9, 0x00};
-static const uint8_t kValid28[] = {0x04, 0x10, 0x07, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0xE2, 0xE6, 0x00};
-static const uint8_t kValid29[] = {0x19, 0x10, 0x07, 0x87, 0xDA, 0x85, 0xDA, 0x7F, 0x0F, 0x02, 0x77, 0x59, 0x4B, 0x21, 0x09, 0x17, 0x55, 0x19, 0xDE, 0x72, 0xD5, 0xDD, 0xF4, 0x22, 0xE2, 0x14, 0x5F, 0x7B, 0x0C, 0x48, 0xBB, 0x13, 0x9F, 0xE7, 0x6F, 0x35, 0xA6, 0xFF, 0x77, 0xFD, 0xDE, 0x44, 0x2D, 0x84, 0xC9, 0x00};
-static const uint8_t kValid30[] = {0x19, 0x10, 0x07, 0x58, 0xDA, 0x28, 0x38, 0x28, 0x81, 0x66, 0xDD, 0xD3, 0xC3, 0xF3, 0x74, 0xCA, 0x5D, 0x68, 0x5D, 0x30, 0x66, 0x16, 0x90, 0x0B, 0xCF, 0x14, 0xEC, 0x83, 0x90, 0x70, 0xF7, 0xDF, 0xA4, 0x8D, 0xFC, 0x69, 0xC1, 0xA7, 0x14, 0xCB, 0xDB, 0x3F, 0xEC, 0x9B, 0xAA, 0x00};
+static const uint8_t kValid24[] = {0x08, 0x10, 0x06, 0x85, 0x04, 0xFF, 0x51, 0x30, 0x00};
+static const uint8_t kValid25[] = {0x08, 0x10, 0x06, 0x13, 0x02, 0x7E, 0xC7, 0xD1, 0x00};
+static const uint8_t kValid26[] = {0x03, 0x10, 0x07, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x02, 0x80, 0x01, 0x01, 0x0A, 0x80, 0x01, 0x80, 0x01, 0x80, 0xF0, 0xD8, 0xF0, 0xD8, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0xAD, 0x13, 0x00};
+static const uint8_t kValid27[] = {0x31, 0x10, 0x07, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x7F, 0xFF, 0xFF, 0xFF, 0x7F, 0xFF, 0x7F, 0xFF, 0x7F, 0x10, 0x27, 0x10, 0x27, 0xFF, 0x03, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x12, 0x36, 0x00};
+static const uint8_t kValid28[] = {0x04, 0x10, 0x07, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x22, 0x6D, 0x00};
+static const uint8_t kValid29[] = {0x31, 0x10, 0x07, 0xF7, 0x80, 0x84, 0x1A, 0x53, 0x70, 0x95, 0x7E, 0xEF, 0x3B, 0xC9, 0x65, 0x0A, 0xF1, 0x4C, 0x97, 0x1A, 0x80, 0x0A, 0x77, 0x07, 0x41, 0x01, 0x6C, 0xBA, 0xA7, 0x54, 0x81, 0x99, 0x6F, 0xE9, 0x94, 0x5A, 0x6B, 0xDA, 0xF5, 0x83, 0xCA, 0xF9, 0x67, 0x73, 0xEC, 0x83, 0x90, 0x8C, 0x8D, 0x00};
+static const uint8_t kValid30[] = {0x19, 0x10, 0x07, 0xEF, 0x4E, 0xF0, 0x9E, 0xD5, 0xF0, 0xB5, 0x1F, 0xF6, 0x37, 0x9C, 0x1A, 0x53, 0xDB, 0x25, 0xDD, 0xBE, 0x7B, 0x0C, 0x7D, 0xF6, 0xFC, 0x18, 0x2A, 0x59, 0xDB, 0xF2, 0xA5, 0xB5, 0x34, 0xFF, 0xAA, 0x75, 0xBD, 0x76, 0xEC, 0xB7, 0x55, 0x41, 0x1C, 0xC9, 0xF5, 0xFC, 0x23, 0xF3, 0x58, 0x00};
 static const uint8_t kValid31[] = {0x03, 0x10, 0x08, 0x01, 0x01, 0x01, 0x01, 0x03, 0xF7, 0xCB, 0x00};
 static const uint8_t kValid32[] = {0x0A, 0x10, 0x08, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x97, 0x08, 0x00};
 static const uint8_t kValid33[] = {0x04, 0x10, 0x08, 0x01, 0x01, 0x01, 0x01, 0x03, 0xA6, 0x61, 0x00};
-static const uint8_t kValid34[] = {0x0A, 0x10, 0x08, 0xAA, 0xD9, 0x0E, 0xF9, 0x52, 0xA6, 0x34, 0x00};
-static const uint8_t kValid35[] = {0x0A, 0x10, 0x08, 0xF5, 0x5C, 0x4C, 0x3B, 0x76, 0x0D, 0x42, 0x00};
+static const uint8_t kValid34[] = {0x0A, 0x10, 0x08, 0x0A, 0x54, 0x4A, 0xE1, 0x58, 0x81, 0x10, 0x00};
+static const uint8_t kValid35[] = {0x0A, 0x10, 0x08, 0xFA, 0x7E, 0x61, 0x9F, 0x46, 0xAC, 0xDE, 0x00};
 static const uint8_t kValid36[] = {0x03, 0x10, 0x09, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x3C, 0xA4, 0x00};
 static const uint8_t kValid37[] = {0x0E, 0x10, 0x09, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xE0, 0x8E, 0x00};
 static const uint8_t kValid38[] = {0x04, 0x10, 0x09, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x03, 0x1F, 0x4F, 0x00};
-static const uint8_t kValid39[] = {0x0E, 0x10, 0x09, 0x48, 0xBE, 0x3A, 0xFC, 0xA2, 0xC8, 0xD0, 0xF0, 0x08, 0x17, 0x68, 0x00};
-static const uint8_t kValid40[] = {0x0E, 0x10, 0x09, 0xFA, 0xE9, 0xBC, 0xA6, 0x9B, 0x7E, 0x61, 0x9F, 0x46, 0xFD, 0x1C, 0x00};
-static const uint8_t kStream0[] = {0x0A, 0x10, 0x03, 0x07, 0xA2, 0xDB, 0xC3, 0xDD, 0x4E, 0xE7, 0x00};
+static const uint8_t kValid39[] = {0x0E, 0x10, 0x09, 0xB9, 0x80, 0x74, 0x2C, 0xAD, 0x60, 0x51, 0x63, 0xFE, 0x07, 0xC0, 0x00};
+static const uint8_t kValid40[] = {0x0E, 0x10, 0x09, 0x9A, 0x88, 0x39, 0xAC, 0x88, 0xBB, 0x76, 0x8F, 0x76, 0x55, 0x6C, 0x00};
+static const uint8_t kStream0[] = {0x0E, 0x10, 0x03, 0x07, 0xA2, 0xDB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x72, 0x00};
 static const Verdict kVerdicts0[] = {Verdict::kBadCrc};
-static const uint8_t kStream1[] = {0x0A, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x4E, 0xE6, 0x00};
+static const uint8_t kStream1[] = {0x0E, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x73, 0x00};
 static const Verdict kVerdicts1[] = {Verdict::kBadCrc};
 static const uint8_t kStream2[] = {0x09, 0x11, 0x22, 0x00};
 static const Verdict kVerdicts2[] = {Verdict::kBadCobs};
-static const uint8_t kStream3[] = {0x19, 0x10, 0x07, 0x09, 0x34, 0xC5, 0xE1, 0xC7, 0xB5, 0x08, 0xA4, 0x9E, 0x82, 0x94, 0x99, 0xB5, 0x5C, 0x48, 0xB4, 0x17, 0xA4, 0xE7, 0x00};
+static const uint8_t kStream3[] = {0x30, 0x10, 0x07, 0x09, 0xB5, 0x08, 0xA4, 0x1E, 0x82, 0x94, 0x99, 0xB5, 0x7C, 0x91, 0x68, 0x9D, 0x47, 0x82, 0xFC, 0x7E, 0x32, 0xE0, 0x14, 0xE6, 0x00};
 static const Verdict kVerdicts3[] = {Verdict::kBadCobs};
-static const uint8_t kStream4[] = {0x05, 0x10, 0x07, 0x09, 0x34, 0x00};
+static const uint8_t kStream4[] = {0x05, 0x10, 0x07, 0x09, 0xB5, 0x00};
 static const Verdict kVerdicts4[] = {Verdict::kBadLength};
-static const uint8_t kStream5[] = {0x8E, 0xD3, 0x96, 0xCD, 0xB9, 0x6B, 0x13, 0x58, 0x1D, 0x3B, 0x1F, 0x04, 0xB9, 0x31, 0x6C, 0x36, 0x8A, 0x1E, 0xA9, 0xF8, 0x83, 0x05, 0xC9, 0x10, 0x65, 0xF8, 0x49, 0xC4, 0x57, 0xF0, 0xC4, 0x43, 0x8F, 0x98, 0x29, 0x02, 0xEE, 0x19, 0x03, 0xD8, 0x7F, 0x11, 0x52, 0x17, 0x67, 0xE3, 0x00};
+static const uint8_t kStream5[] = {0x1F, 0x04, 0xB9, 0x31, 0x6C, 0x36, 0x8A, 0x1E, 0xA9, 0xF8, 0x83, 0x05, 0xC9, 0x10, 0x65, 0xF8, 0x49, 0xC4, 0x57, 0xF0, 0xC4, 0x43, 0x8F, 0x98, 0x29, 0x02, 0xEE, 0x19, 0x03, 0xD8, 0x7F, 0x11, 0x52, 0x17, 0x67, 0xE3, 0xBC, 0xE8, 0x15, 0x6D, 0xCE, 0xCB, 0xF2, 0x33, 0x23, 0x8A, 0xE9, 0xCE, 0xFE, 0x70, 0x00};
 static const Verdict kVerdicts5[] = {Verdict::kBadLength};
-static const uint8_t kStream6[] = {0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x00, 0x0A, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x4E, 0xE7, 0x00};
+static const uint8_t kStream6[] = {0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x55, 0x00, 0x0E, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x72, 0x00};
 static const Verdict kVerdicts6[] = {Verdict::kBadLength, Verdict::kFrame};
 static const uint8_t kStream7[] = {0x04, 0x10, 0xFF, 0x03, 0x01, 0x01, 0x01, 0x03, 0xD8, 0x7C, 0x00};
 static const Verdict kVerdicts7[] = {Verdict::kUnknownId};
-static const uint8_t kStream8[] = {0x0A, 0x20, 0x03, 0x03, 0xA2, 0xCB, 0xC3, 0xDD, 0xC5, 0x37, 0x00};
+static const uint8_t kStream8[] = {0x0E, 0x20, 0x03, 0x03, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0xF4, 0x11, 0x00};
 static const Verdict kVerdicts8[] = {Verdict::kBadVersion};
-static const uint8_t kStream9[] = {0x09, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0x16, 0x5B, 0x00};
+static const uint8_t kStream9[] = {0x0D, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xA9, 0x16, 0x00};
 static const Verdict kVerdicts9[] = {Verdict::kBadLength};
-static const uint8_t kStream10[] = {0x0B, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x01, 0xE8, 0xD3, 0x00};
+static const uint8_t kStream10[] = {0x0F, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x01, 0xF4, 0x12, 0x00};
 static const Verdict kVerdicts10[] = {Verdict::kBadLength};
 static const uint8_t kStream11[] = {0x00, 0x00, 0x00};
 static const Verdict kVerdicts11[] = {Verdict::kNone};
-static const uint8_t kStream12[] = {0x0A, 0x15, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0xE9, 0x9E, 0x00};
+static const uint8_t kStream12[] = {0x0E, 0x15, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x52, 0xFB, 0x00};
 static const Verdict kVerdicts12[] = {Verdict::kFrame};
-static const uint8_t kStream13[] = {0x0A, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x4E, 0xE7, 0x00, 0x19, 0x10, 0x07, 0x09, 0x34, 0xC5, 0xE1, 0xC7, 0xB5, 0x08, 0xA4, 0x9E, 0x82, 0x94, 0x99, 0xB5, 0x5C, 0x48, 0xB4, 0x17, 0xA4, 0xE7, 0x5C, 0xDF, 0x09, 0x14, 0x1D, 0x93, 0x34, 0x90, 0x6B, 0xCB, 0xB3, 0x71, 0x12, 0x3D, 0x8B, 0xCE, 0x22, 0x1B, 0x43, 0xCB, 0x05, 0x2C, 0x8F, 0x00};
+static const uint8_t kStream13[] = {0x0E, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x72, 0x00, 0x30, 0x10, 0x07, 0x09, 0xB5, 0x08, 0xA4, 0x1E, 0x82, 0x94, 0x99, 0xB5, 0x7C, 0x91, 0x68, 0x9D, 0x47, 0x82, 0xFC, 0x7E, 0x32, 0xE0, 0x14, 0xE6, 0xAE, 0x01, 0xB3, 0x71, 0x12, 0x3D, 0x8B, 0xCE, 0x22, 0x1B, 0x43, 0xCB, 0x05, 0x26, 0xD5, 0x1D, 0x24, 0x54, 0xAE, 0xB7, 0x39, 0x14, 0x75, 0xBB, 0x01, 0x00};
 static const Verdict kVerdicts13[] = {Verdict::kFrame, Verdict::kFrame};
-static const uint8_t kStream14[] = {0x13, 0x37, 0xAB, 0x00, 0x0A, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x4E, 0xE7, 0x00};
+static const uint8_t kStream14[] = {0x13, 0x37, 0xAB, 0x00, 0x0E, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x72, 0x00};
 static const Verdict kVerdicts14[] = {Verdict::kBadCobs, Verdict::kFrame};
-static const uint8_t kStream15[] = {0x13, 0x37, 0xAB, 0x0A, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x4E, 0xE7, 0x00};
+static const uint8_t kStream15[] = {0x13, 0x37, 0xAB, 0x0E, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x72, 0x00};
 static const Verdict kVerdicts15[] = {Verdict::kBadCobs};
-static const uint8_t kStream16[] = {0x0A, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x4E, 0xE7};
+static const uint8_t kStream16[] = {0x0E, 0x10, 0x03, 0x07, 0xA2, 0xCB, 0xC3, 0xDD, 0x34, 0xC5, 0xE1, 0xC7, 0x5C, 0x72};
 static const Verdict kVerdicts16[] = {Verdict::kNone};
 static const uint8_t kStream17[] = {0x01, 0x00};
 static const Verdict kVerdicts17[] = {Verdict::kBadLength};
@@ -150,6 +150,7 @@ void run_vectors(Checker& c) {
     m.protocol_version = 0;
     m.fingerprint = 0UL;
     m.accepted = 0;
+    m.session = 0UL;
     Identity d{};
     if (c.valid("identity#0_min", m, 0, kValid5, sizeof kValid5, &d)) {
       c.same("identity#0_min.robot_id", d.robot_id, m.robot_id, 0.0);
@@ -159,6 +160,7 @@ void run_vectors(Checker& c) {
       c.same("identity#0_min.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#0_min.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#0_min.accepted", d.accepted, m.accepted, 0.0);
+      c.same("identity#0_min.session", d.session, m.session, 0.0);
     }
   }
   {  // identity#1_max
@@ -170,6 +172,7 @@ void run_vectors(Checker& c) {
     m.protocol_version = 15;
     m.fingerprint = 4294967295UL;
     m.accepted = 1;
+    m.session = 4294967295UL;
     Identity d{};
     if (c.valid("identity#1_max", m, 255, kValid6, sizeof kValid6, &d)) {
       c.same("identity#1_max.robot_id", d.robot_id, m.robot_id, 0.0);
@@ -179,6 +182,7 @@ void run_vectors(Checker& c) {
       c.same("identity#1_max.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#1_max.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#1_max.accepted", d.accepted, m.accepted, 0.0);
+      c.same("identity#1_max.session", d.session, m.session, 0.0);
     }
   }
   {  // identity#2_zero
@@ -190,6 +194,7 @@ void run_vectors(Checker& c) {
     m.protocol_version = 0;
     m.fingerprint = 0UL;
     m.accepted = 0;
+    m.session = 0UL;
     Identity d{};
     if (c.valid("identity#2_zero", m, 1, kValid7, sizeof kValid7, &d)) {
       c.same("identity#2_zero.robot_id", d.robot_id, m.robot_id, 0.0);
@@ -199,6 +204,7 @@ void run_vectors(Checker& c) {
       c.same("identity#2_zero.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#2_zero.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#2_zero.accepted", d.accepted, m.accepted, 0.0);
+      c.same("identity#2_zero.session", d.session, m.session, 0.0);
     }
   }
   {  // identity#3_random
@@ -210,8 +216,9 @@ void run_vectors(Checker& c) {
     m.protocol_version = 5;
     m.fingerprint = 284064988UL;
     m.accepted = 1;
+    m.session = 3886307814UL;
     Identity d{};
-    if (c.valid("identity#3_random", m, 65, kValid8, sizeof kValid8, &d)) {
+    if (c.valid("identity#3_random", m, 3, kValid8, sizeof kValid8, &d)) {
       c.same("identity#3_random.robot_id", d.robot_id, m.robot_id, 0.0);
       c.same("identity#3_random.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#3_random.fw_minor", d.fw_minor, m.fw_minor, 0.0);
@@ -219,19 +226,21 @@ void run_vectors(Checker& c) {
       c.same("identity#3_random.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#3_random.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#3_random.accepted", d.accepted, m.accepted, 0.0);
+      c.same("identity#3_random.session", d.session, m.session, 0.0);
     }
   }
   {  // identity#4_random
     Identity m{};
-    m.robot_id = 122;
-    m.fw_major = 3;
-    m.fw_minor = 52;
-    m.fw_patch = 6;
-    m.protocol_version = 3;
-    m.fingerprint = 1117117016UL;
-    m.accepted = 0;
+    m.robot_id = 6;
+    m.fw_major = 52;
+    m.fw_minor = 133;
+    m.fw_patch = 59;
+    m.protocol_version = 5;
+    m.fingerprint = 1747087476UL;
+    m.accepted = 1;
+    m.session = 2298264181UL;
     Identity d{};
-    if (c.valid("identity#4_random", m, 216, kValid9, sizeof kValid9, &d)) {
+    if (c.valid("identity#4_random", m, 69, kValid9, sizeof kValid9, &d)) {
       c.same("identity#4_random.robot_id", d.robot_id, m.robot_id, 0.0);
       c.same("identity#4_random.fw_major", d.fw_major, m.fw_major, 0.0);
       c.same("identity#4_random.fw_minor", d.fw_minor, m.fw_minor, 0.0);
@@ -239,56 +248,67 @@ void run_vectors(Checker& c) {
       c.same("identity#4_random.protocol_version", d.protocol_version, m.protocol_version, 0.0);
       c.same("identity#4_random.fingerprint", d.fingerprint, m.fingerprint, 0.0);
       c.same("identity#4_random.accepted", d.accepted, m.accepted, 0.0);
+      c.same("identity#4_random.session", d.session, m.session, 0.0);
     }
   }
   {  // setpoint#0_min
     Setpoint m{};
     m.left = -32.0f;
     m.right = -32.0f;
+    m.mac = 0UL;
     Setpoint d{};
     if (c.valid("setpoint#0_min", m, 0, kValid10, sizeof kValid10, &d)) {
       c.same("setpoint#0_min.left", d.left, m.left, 1e-06);
       c.same("setpoint#0_min.right", d.right, m.right, 1e-06);
+      c.same("setpoint#0_min.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // setpoint#1_max
     Setpoint m{};
     m.left = 32.0f;
     m.right = 32.0f;
+    m.mac = 4294967295UL;
     Setpoint d{};
     if (c.valid("setpoint#1_max", m, 255, kValid11, sizeof kValid11, &d)) {
       c.same("setpoint#1_max.left", d.left, m.left, 1e-06);
       c.same("setpoint#1_max.right", d.right, m.right, 1e-06);
+      c.same("setpoint#1_max.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // setpoint#2_zero
     Setpoint m{};
     m.left = 0.0f;
     m.right = 0.0f;
+    m.mac = 0UL;
     Setpoint d{};
     if (c.valid("setpoint#2_zero", m, 1, kValid12, sizeof kValid12, &d)) {
       c.same("setpoint#2_zero.left", d.left, m.left, 1e-06);
       c.same("setpoint#2_zero.right", d.right, m.right, 1e-06);
+      c.same("setpoint#2_zero.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // setpoint#3_random
     Setpoint m{};
-    m.left = -14.395f;
-    m.right = 13.738f;
+    m.left = 11.294f;
+    m.right = 19.808f;
+    m.mac = 849067093UL;
     Setpoint d{};
-    if (c.valid("setpoint#3_random", m, 215, kValid13, sizeof kValid13, &d)) {
+    if (c.valid("setpoint#3_random", m, 180, kValid13, sizeof kValid13, &d)) {
       c.same("setpoint#3_random.left", d.left, m.left, 1e-06);
       c.same("setpoint#3_random.right", d.right, m.right, 1e-06);
+      c.same("setpoint#3_random.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // setpoint#4_random
     Setpoint m{};
-    m.left = -2.756f;
-    m.right = 11.294f;
+    m.left = -26.441f;
+    m.right = 29.45f;
+    m.mac = 1186561364UL;
     Setpoint d{};
-    if (c.valid("setpoint#4_random", m, 107, kValid14, sizeof kValid14, &d)) {
+    if (c.valid("setpoint#4_random", m, 136, kValid14, sizeof kValid14, &d)) {
       c.same("setpoint#4_random.left", d.left, m.left, 1e-06);
       c.same("setpoint#4_random.right", d.right, m.right, 1e-06);
+      c.same("setpoint#4_random.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // stop#0_zero
@@ -307,6 +327,7 @@ void run_vectors(Checker& c) {
     m.max_wheel_accel = 1.0f;
     m.watchdog_ms = 50;
     m.telemetry_hz = 0;
+    m.mac = 0UL;
     Config d{};
     if (c.valid("config#0_min", m, 0, kValid16, sizeof kValid16, &d)) {
       c.same("config#0_min.kp", d.kp, m.kp, 0.0);
@@ -317,6 +338,7 @@ void run_vectors(Checker& c) {
       c.same("config#0_min.max_wheel_accel", d.max_wheel_accel, m.max_wheel_accel, 0.0001);
       c.same("config#0_min.watchdog_ms", d.watchdog_ms, m.watchdog_ms, 0.0);
       c.same("config#0_min.telemetry_hz", d.telemetry_hz, m.telemetry_hz, 0.0);
+      c.same("config#0_min.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // config#1_max
@@ -329,6 +351,7 @@ void run_vectors(Checker& c) {
     m.max_wheel_accel = 2000.0f;
     m.watchdog_ms = 5000;
     m.telemetry_hz = 50;
+    m.mac = 4294967295UL;
     Config d{};
     if (c.valid("config#1_max", m, 255, kValid17, sizeof kValid17, &d)) {
       c.same("config#1_max.kp", d.kp, m.kp, 0.0);
@@ -339,6 +362,7 @@ void run_vectors(Checker& c) {
       c.same("config#1_max.max_wheel_accel", d.max_wheel_accel, m.max_wheel_accel, 0.0001);
       c.same("config#1_max.watchdog_ms", d.watchdog_ms, m.watchdog_ms, 0.0);
       c.same("config#1_max.telemetry_hz", d.telemetry_hz, m.telemetry_hz, 0.0);
+      c.same("config#1_max.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // config#2_zero
@@ -351,6 +375,7 @@ void run_vectors(Checker& c) {
     m.max_wheel_accel = 1.0f;
     m.watchdog_ms = 50;
     m.telemetry_hz = 0;
+    m.mac = 0UL;
     Config d{};
     if (c.valid("config#2_zero", m, 1, kValid18, sizeof kValid18, &d)) {
       c.same("config#2_zero.kp", d.kp, m.kp, 0.0);
@@ -361,31 +386,10 @@ void run_vectors(Checker& c) {
       c.same("config#2_zero.max_wheel_accel", d.max_wheel_accel, m.max_wheel_accel, 0.0001);
       c.same("config#2_zero.watchdog_ms", d.watchdog_ms, m.watchdog_ms, 0.0);
       c.same("config#2_zero.telemetry_hz", d.telemetry_hz, m.telemetry_hz, 0.0);
+      c.same("config#2_zero.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // config#3_random
-    Config m{};
-    m.kp = 8.306028366088867f;
-    m.ki = 82.33450317382812f;
-    m.kd = 0.966773271560669f;
-    m.kff = 0.22593343257904053f;
-    m.max_wheel_speed = 22.754f;
-    m.max_wheel_accel = 582.8f;
-    m.watchdog_ms = 1115;
-    m.telemetry_hz = 35;
-    Config d{};
-    if (c.valid("config#3_random", m, 162, kValid19, sizeof kValid19, &d)) {
-      c.same("config#3_random.kp", d.kp, m.kp, 0.0);
-      c.same("config#3_random.ki", d.ki, m.ki, 0.0);
-      c.same("config#3_random.kd", d.kd, m.kd, 0.0);
-      c.same("config#3_random.kff", d.kff, m.kff, 0.0);
-      c.same("config#3_random.max_wheel_speed", d.max_wheel_speed, m.max_wheel_speed, 1e-06);
-      c.same("config#3_random.max_wheel_accel", d.max_wheel_accel, m.max_wheel_accel, 0.0001);
-      c.same("config#3_random.watchdog_ms", d.watchdog_ms, m.watchdog_ms, 0.0);
-      c.same("config#3_random.telemetry_hz", d.telemetry_hz, m.telemetry_hz, 0.0);
-    }
-  }
-  {  // config#4_random
     Config m{};
     m.kp = 5.098793029785156f;
     m.ki = 50.27843475341797f;
@@ -395,8 +399,33 @@ void run_vectors(Checker& c) {
     m.max_wheel_accel = 685.3f;
     m.watchdog_ms = 2676;
     m.telemetry_hz = 31;
+    m.mac = 2829725487UL;
     Config d{};
-    if (c.valid("config#4_random", m, 198, kValid20, sizeof kValid20, &d)) {
+    if (c.valid("config#3_random", m, 198, kValid19, sizeof kValid19, &d)) {
+      c.same("config#3_random.kp", d.kp, m.kp, 0.0);
+      c.same("config#3_random.ki", d.ki, m.ki, 0.0);
+      c.same("config#3_random.kd", d.kd, m.kd, 0.0);
+      c.same("config#3_random.kff", d.kff, m.kff, 0.0);
+      c.same("config#3_random.max_wheel_speed", d.max_wheel_speed, m.max_wheel_speed, 1e-06);
+      c.same("config#3_random.max_wheel_accel", d.max_wheel_accel, m.max_wheel_accel, 0.0001);
+      c.same("config#3_random.watchdog_ms", d.watchdog_ms, m.watchdog_ms, 0.0);
+      c.same("config#3_random.telemetry_hz", d.telemetry_hz, m.telemetry_hz, 0.0);
+      c.same("config#3_random.mac", d.mac, m.mac, 0.0);
+    }
+  }
+  {  // config#4_random
+    Config m{};
+    m.kp = 7.997018337249756f;
+    m.ki = 61.26961135864258f;
+    m.kd = 0.5092872977256775f;
+    m.kff = 0.21105653047561646f;
+    m.max_wheel_speed = 4.369f;
+    m.max_wheel_accel = 776.7f;
+    m.watchdog_ms = 1865;
+    m.telemetry_hz = 38;
+    m.mac = 1041681244UL;
+    Config d{};
+    if (c.valid("config#4_random", m, 161, kValid20, sizeof kValid20, &d)) {
       c.same("config#4_random.kp", d.kp, m.kp, 0.0);
       c.same("config#4_random.ki", d.ki, m.ki, 0.0);
       c.same("config#4_random.kd", d.kd, m.kd, 0.0);
@@ -405,6 +434,7 @@ void run_vectors(Checker& c) {
       c.same("config#4_random.max_wheel_accel", d.max_wheel_accel, m.max_wheel_accel, 0.0001);
       c.same("config#4_random.watchdog_ms", d.watchdog_ms, m.watchdog_ms, 0.0);
       c.same("config#4_random.telemetry_hz", d.telemetry_hz, m.telemetry_hz, 0.0);
+      c.same("config#4_random.mac", d.mac, m.mac, 0.0);
     }
   }
   {  // config_reply#0_min
@@ -419,7 +449,7 @@ void run_vectors(Checker& c) {
   }
   {  // config_reply#1_max
     ConfigReply m{};
-    m.result = static_cast<ConfigResult>(3);
+    m.result = static_cast<ConfigResult>(4);
     m.field_index = 255;
     ConfigReply d{};
     if (c.valid("config_reply#1_max", m, 255, kValid22, sizeof kValid22, &d)) {
@@ -439,20 +469,20 @@ void run_vectors(Checker& c) {
   }
   {  // config_reply#3_random
     ConfigReply m{};
-    m.result = static_cast<ConfigResult>(1);
-    m.field_index = 113;
+    m.result = static_cast<ConfigResult>(4);
+    m.field_index = 255;
     ConfigReply d{};
-    if (c.valid("config_reply#3_random", m, 251, kValid24, sizeof kValid24, &d)) {
+    if (c.valid("config_reply#3_random", m, 133, kValid24, sizeof kValid24, &d)) {
       c.same("config_reply#3_random.result", static_cast<int>(d.result), static_cast<int>(m.result), 0.0);
       c.same("config_reply#3_random.field_index", d.field_index, m.field_index, 0.0);
     }
   }
   {  // config_reply#4_random
     ConfigReply m{};
-    m.result = static_cast<ConfigResult>(1);
-    m.field_index = 136;
+    m.result = static_cast<ConfigResult>(2);
+    m.field_index = 126;
     ConfigReply d{};
-    if (c.valid("config_reply#4_random", m, 161, kValid25, sizeof kValid25, &d)) {
+    if (c.valid("config_reply#4_random", m, 19, kValid25, sizeof kValid25, &d)) {
       c.same("config_reply#4_random.result", static_cast<int>(d.result), static_cast<int>(m.result), 0.0);
       c.same("config_reply#4_random.field_index", d.field_index, m.field_index, 0.0);
     }
@@ -473,6 +503,8 @@ void run_vectors(Checker& c) {
     m.rx_bad_crc = 0;
     m.rx_unknown_id = 0;
     m.rx_bad_version = 0;
+    m.rx_bad_mac = 0;
+    m.rx_replayed = 0;
     m.loop_overruns = 0;
     m.battery_mv = 0;
     m.stack_free = 0;
@@ -492,6 +524,8 @@ void run_vectors(Checker& c) {
       c.same("telemetry#0_min.rx_bad_crc", d.rx_bad_crc, m.rx_bad_crc, 0.0);
       c.same("telemetry#0_min.rx_unknown_id", d.rx_unknown_id, m.rx_unknown_id, 0.0);
       c.same("telemetry#0_min.rx_bad_version", d.rx_bad_version, m.rx_bad_version, 0.0);
+      c.same("telemetry#0_min.rx_bad_mac", d.rx_bad_mac, m.rx_bad_mac, 0.0);
+      c.same("telemetry#0_min.rx_replayed", d.rx_replayed, m.rx_replayed, 0.0);
       c.same("telemetry#0_min.loop_overruns", d.loop_overruns, m.loop_overruns, 0.0);
       c.same("telemetry#0_min.battery_mv", d.battery_mv, m.battery_mv, 0.0);
       c.same("telemetry#0_min.stack_free", d.stack_free, m.stack_free, 0.0);
@@ -506,13 +540,15 @@ void run_vectors(Checker& c) {
     m.speed_right = 32.767f;
     m.duty_left = 1.0f;
     m.duty_right = 1.0f;
-    m.status = 511;
+    m.status = 1023;
     m.last_setpoint_seq = 255;
     m.rx_bad_cobs = 65535;
     m.rx_bad_length = 65535;
     m.rx_bad_crc = 65535;
     m.rx_unknown_id = 65535;
     m.rx_bad_version = 65535;
+    m.rx_bad_mac = 65535;
+    m.rx_replayed = 65535;
     m.loop_overruns = 65535;
     m.battery_mv = 65535;
     m.stack_free = 65535;
@@ -532,6 +568,8 @@ void run_vectors(Checker& c) {
       c.same("telemetry#1_max.rx_bad_crc", d.rx_bad_crc, m.rx_bad_crc, 0.0);
       c.same("telemetry#1_max.rx_unknown_id", d.rx_unknown_id, m.rx_unknown_id, 0.0);
       c.same("telemetry#1_max.rx_bad_version", d.rx_bad_version, m.rx_bad_version, 0.0);
+      c.same("telemetry#1_max.rx_bad_mac", d.rx_bad_mac, m.rx_bad_mac, 0.0);
+      c.same("telemetry#1_max.rx_replayed", d.rx_replayed, m.rx_replayed, 0.0);
       c.same("telemetry#1_max.loop_overruns", d.loop_overruns, m.loop_overruns, 0.0);
       c.same("telemetry#1_max.battery_mv", d.battery_mv, m.battery_mv, 0.0);
       c.same("telemetry#1_max.stack_free", d.stack_free, m.stack_free, 0.0);
@@ -553,6 +591,8 @@ void run_vectors(Checker& c) {
     m.rx_bad_crc = 0;
     m.rx_unknown_id = 0;
     m.rx_bad_version = 0;
+    m.rx_bad_mac = 0;
+    m.rx_replayed = 0;
     m.loop_overruns = 0;
     m.battery_mv = 0;
     m.stack_free = 0;
@@ -572,6 +612,8 @@ void run_vectors(Checker& c) {
       c.same("telemetry#2_zero.rx_bad_crc", d.rx_bad_crc, m.rx_bad_crc, 0.0);
       c.same("telemetry#2_zero.rx_unknown_id", d.rx_unknown_id, m.rx_unknown_id, 0.0);
       c.same("telemetry#2_zero.rx_bad_version", d.rx_bad_version, m.rx_bad_version, 0.0);
+      c.same("telemetry#2_zero.rx_bad_mac", d.rx_bad_mac, m.rx_bad_mac, 0.0);
+      c.same("telemetry#2_zero.rx_replayed", d.rx_replayed, m.rx_replayed, 0.0);
       c.same("telemetry#2_zero.loop_overruns", d.loop_overruns, m.loop_overruns, 0.0);
       c.same("telemetry#2_zero.battery_mv", d.battery_mv, m.battery_mv, 0.0);
       c.same("telemetry#2_zero.stack_free", d.stack_free, m.stack_free, 0.0);
@@ -579,25 +621,27 @@ void run_vectors(Checker& c) {
   }
   {  // telemetry#3_random
     Telemetry m{};
-    m.uptime_ms = 2145027546UL;
-    m.enc_left = static_cast<int32_t>(1500971535LL);
-    m.enc_right = static_cast<int32_t>(386474315LL);
-    m.speed_left = 6.485f;
-    m.speed_right = 29.406f;
-    m.duty_left = -0.8747f;
-    m.duty_right = 0.8948f;
-    m.status = 226;
-    m.last_setpoint_seq = 95;
-    m.rx_bad_cobs = 3195;
-    m.rx_bad_length = 47944;
-    m.rx_bad_crc = 40723;
-    m.rx_unknown_id = 28647;
-    m.rx_bad_version = 42549;
-    m.loop_overruns = 30719;
-    m.battery_mv = 57085;
-    m.stack_free = 11588;
+    m.uptime_ms = 1394246784UL;
+    m.enc_left = static_cast<int32_t>(-276916880LL);
+    m.enc_right = static_cast<int32_t>(174442811LL);
+    m.speed_left = 19.697f;
+    m.speed_right = 6.807f;
+    m.duty_left = 0.2688f;
+    m.duty_right = 0.1911f;
+    m.status = 321;
+    m.last_setpoint_seq = 108;
+    m.rx_bad_cobs = 42938;
+    m.rx_bad_length = 33108;
+    m.rx_bad_crc = 28569;
+    m.rx_unknown_id = 38121;
+    m.rx_bad_version = 27482;
+    m.rx_bad_mac = 62938;
+    m.rx_replayed = 51843;
+    m.loop_overruns = 26617;
+    m.battery_mv = 60531;
+    m.stack_free = 36995;
     Telemetry d{};
-    if (c.valid("telemetry#3_random", m, 135, kValid29, sizeof kValid29, &d)) {
+    if (c.valid("telemetry#3_random", m, 247, kValid29, sizeof kValid29, &d)) {
       c.same("telemetry#3_random.uptime_ms", d.uptime_ms, m.uptime_ms, 0.0);
       c.same("telemetry#3_random.enc_left", d.enc_left, m.enc_left, 0.0);
       c.same("telemetry#3_random.enc_right", d.enc_right, m.enc_right, 0.0);
@@ -612,6 +656,8 @@ void run_vectors(Checker& c) {
       c.same("telemetry#3_random.rx_bad_crc", d.rx_bad_crc, m.rx_bad_crc, 0.0);
       c.same("telemetry#3_random.rx_unknown_id", d.rx_unknown_id, m.rx_unknown_id, 0.0);
       c.same("telemetry#3_random.rx_bad_version", d.rx_bad_version, m.rx_bad_version, 0.0);
+      c.same("telemetry#3_random.rx_bad_mac", d.rx_bad_mac, m.rx_bad_mac, 0.0);
+      c.same("telemetry#3_random.rx_replayed", d.rx_replayed, m.rx_replayed, 0.0);
       c.same("telemetry#3_random.loop_overruns", d.loop_overruns, m.loop_overruns, 0.0);
       c.same("telemetry#3_random.battery_mv", d.battery_mv, m.battery_mv, 0.0);
       c.same("telemetry#3_random.stack_free", d.stack_free, m.stack_free, 0.0);
@@ -619,25 +665,27 @@ void run_vectors(Checker& c) {
   }
   {  // telemetry#4_random
     Telemetry m{};
-    m.uptime_ms = 674769114UL;
-    m.enc_left = static_cast<int32_t>(-740465023LL);
-    m.enc_right = static_cast<int32_t>(-898305085LL);
-    m.speed_left = 26.717f;
-    m.speed_right = 12.381f;
-    m.duty_left = 0.5734f;
-    m.duty_right = 0.296f;
-    m.status = 207;
-    m.last_setpoint_seq = 236;
-    m.rx_bad_cobs = 36995;
-    m.rx_bad_length = 63344;
-    m.rx_bad_crc = 42207;
-    m.rx_unknown_id = 64653;
-    m.rx_bad_version = 49513;
-    m.loop_overruns = 5287;
-    m.battery_mv = 56267;
-    m.stack_free = 60479;
+    m.uptime_ms = 3583963214UL;
+    m.enc_left = static_cast<int32_t>(-165693968LL);
+    m.enc_right = static_cast<int32_t>(1394252855LL);
+    m.speed_left = 9.691f;
+    m.speed_right = -16.675f;
+    m.duty_left = 0.3195f;
+    m.duty_right = -0.2435f;
+    m.status = 252;
+    m.last_setpoint_seq = 42;
+    m.rx_bad_cobs = 56153;
+    m.rx_bad_length = 42482;
+    m.rx_bad_crc = 13493;
+    m.rx_unknown_id = 43775;
+    m.rx_bad_version = 48501;
+    m.rx_bad_mac = 60534;
+    m.rx_replayed = 21943;
+    m.loop_overruns = 7233;
+    m.battery_mv = 62921;
+    m.stack_free = 9212;
     Telemetry d{};
-    if (c.valid("telemetry#4_random", m, 88, kValid30, sizeof kValid30, &d)) {
+    if (c.valid("telemetry#4_random", m, 239, kValid30, sizeof kValid30, &d)) {
       c.same("telemetry#4_random.uptime_ms", d.uptime_ms, m.uptime_ms, 0.0);
       c.same("telemetry#4_random.enc_left", d.enc_left, m.enc_left, 0.0);
       c.same("telemetry#4_random.enc_right", d.enc_right, m.enc_right, 0.0);
@@ -652,6 +700,8 @@ void run_vectors(Checker& c) {
       c.same("telemetry#4_random.rx_bad_crc", d.rx_bad_crc, m.rx_bad_crc, 0.0);
       c.same("telemetry#4_random.rx_unknown_id", d.rx_unknown_id, m.rx_unknown_id, 0.0);
       c.same("telemetry#4_random.rx_bad_version", d.rx_bad_version, m.rx_bad_version, 0.0);
+      c.same("telemetry#4_random.rx_bad_mac", d.rx_bad_mac, m.rx_bad_mac, 0.0);
+      c.same("telemetry#4_random.rx_replayed", d.rx_replayed, m.rx_replayed, 0.0);
       c.same("telemetry#4_random.loop_overruns", d.loop_overruns, m.loop_overruns, 0.0);
       c.same("telemetry#4_random.battery_mv", d.battery_mv, m.battery_mv, 0.0);
       c.same("telemetry#4_random.stack_free", d.stack_free, m.stack_free, 0.0);
@@ -683,17 +733,17 @@ void run_vectors(Checker& c) {
   }
   {  // ping#3_random
     Ping m{};
-    m.token = 1392053977UL;
+    m.token = 1491159636UL;
     Ping d{};
-    if (c.valid("ping#3_random", m, 170, kValid34, sizeof kValid34, &d)) {
+    if (c.valid("ping#3_random", m, 10, kValid34, sizeof kValid34, &d)) {
       c.same("ping#3_random.token", d.token, m.token, 0.0);
     }
   }
   {  // ping#4_random
     Ping m{};
-    m.token = 1983597660UL;
+    m.token = 1184850302UL;
     Ping d{};
-    if (c.valid("ping#4_random", m, 245, kValid35, sizeof kValid35, &d)) {
+    if (c.valid("ping#4_random", m, 250, kValid35, sizeof kValid35, &d)) {
       c.same("ping#4_random.token", d.token, m.token, 0.0);
     }
   }
@@ -729,20 +779,20 @@ void run_vectors(Checker& c) {
   }
   {  // pong#3_random
     Pong m{};
-    m.token = 2734439102UL;
-    m.uptime_ms = 149999816UL;
+    m.token = 2905371776UL;
+    m.uptime_ms = 4267921760UL;
     Pong d{};
-    if (c.valid("pong#3_random", m, 72, kValid39, sizeof kValid39, &d)) {
+    if (c.valid("pong#3_random", m, 185, kValid39, sizeof kValid39, &d)) {
       c.same("pong#3_random.token", d.token, m.token, 0.0);
       c.same("pong#3_random.uptime_ms", d.uptime_ms, m.uptime_ms, 0.0);
     }
   }
   {  // pong#4_random
     Pong m{};
-    m.token = 2611395817UL;
-    m.uptime_ms = 1184850302UL;
+    m.token = 2292988296UL;
+    m.uptime_ms = 1989113531UL;
     Pong d{};
-    if (c.valid("pong#4_random", m, 250, kValid40, sizeof kValid40, &d)) {
+    if (c.valid("pong#4_random", m, 154, kValid40, sizeof kValid40, &d)) {
       c.same("pong#4_random.token", d.token, m.token, 0.0);
       c.same("pong#4_random.uptime_ms", d.uptime_ms, m.uptime_ms, 0.0);
     }
@@ -756,603 +806,658 @@ void run_vectors(Checker& c) {
     m.protocol_version = 16;
     m.fingerprint = 1024637812UL;
     m.accepted = 0;
+    m.session = 2381863848UL;
     c.refused("identity.protocol_version_above", m, 4);
   }
   {  // identity.accepted_above
     Identity m{};
-    m.robot_id = 153;
-    m.fw_major = 31;
-    m.fw_minor = 12;
-    m.fw_patch = 60;
-    m.protocol_version = 3;
-    m.fingerprint = 2456445720UL;
+    m.robot_id = 12;
+    m.fw_major = 60;
+    m.fw_minor = 58;
+    m.fw_patch = 17;
+    m.protocol_version = 13;
+    m.fingerprint = 283463311UL;
     m.accepted = 2;
+    m.session = 803064074UL;
     c.refused("identity.accepted_above", m, 6);
   }
   {  // setpoint.left_below
     Setpoint m{};
     m.left = -32.001f;
-    m.right = 19.016f;
+    m.right = 19.432f;
+    m.mac = 2699997235UL;
     c.refused("setpoint.left_below", m, 0);
   }
   {  // setpoint.left_above
     Setpoint m{};
     m.left = 32.001f;
-    m.right = -20.843f;
+    m.right = 31.881f;
+    m.mac = 4069845265UL;
     c.refused("setpoint.left_above", m, 0);
   }
   {  // setpoint.left_nan
     Setpoint m{};
     m.left = NAN;
-    m.right = -19.747f;
+    m.right = -18.943f;
+    m.mac = 473955401UL;
     c.refused("setpoint.left_nan", m, 0);
   }
   {  // setpoint.right_below
     Setpoint m{};
-    m.left = -29.996f;
+    m.left = -2.31f;
     m.right = -32.001f;
+    m.mac = 3154432068UL;
     c.refused("setpoint.right_below", m, 1);
   }
   {  // setpoint.right_above
     Setpoint m{};
-    m.left = 19.432f;
+    m.left = 24.739f;
     m.right = 32.001f;
+    m.mac = 1260958748UL;
     c.refused("setpoint.right_above", m, 1);
   }
   {  // setpoint.right_nan
     Setpoint m{};
-    m.left = 2.241f;
+    m.left = 27.823f;
     m.right = NAN;
+    m.mac = 1624613246UL;
     c.refused("setpoint.right_nan", m, 1);
   }
   {  // config.kp_below
     Config m{};
     m.kp = -0.01f;
-    m.ki = 75.73947143554688f;
-    m.kd = 0.9475846886634827f;
-    m.kff = 0.6630397439002991f;
-    m.max_wheel_speed = 18.714f;
-    m.max_wheel_accel = 362.5f;
-    m.watchdog_ms = 2622;
-    m.telemetry_hz = 28;
+    m.ki = 60.94458770751953f;
+    m.kd = 0.6203854084014893f;
+    m.kff = 0.17330481112003326f;
+    m.max_wheel_speed = 23.907f;
+    m.max_wheel_accel = 1668.1f;
+    m.watchdog_ms = 3357;
+    m.telemetry_hz = 45;
+    m.mac = 1545092492UL;
     c.refused("config.kp_below", m, 0);
   }
   {  // config.kp_above
     Config m{};
     m.kp = 10.01f;
-    m.ki = 61.21968078613281f;
-    m.kd = 0.2150406390428543f;
-    m.kff = 0.1855650246143341f;
-    m.max_wheel_speed = 21.317f;
-    m.max_wheel_accel = 963.0f;
-    m.watchdog_ms = 491;
-    m.telemetry_hz = 19;
+    m.ki = 62.83631896972656f;
+    m.kd = 0.6371041536331177f;
+    m.kff = 0.7210919857025146f;
+    m.max_wheel_speed = 17.698f;
+    m.max_wheel_accel = 1113.0f;
+    m.watchdog_ms = 1477;
+    m.telemetry_hz = 23;
+    m.mac = 2798589287UL;
     c.refused("config.kp_above", m, 0);
   }
   {  // config.kp_nan
     Config m{};
     m.kp = NAN;
-    m.ki = 37.82597351074219f;
-    m.kd = 0.6749390959739685f;
-    m.kff = 0.6094458699226379f;
-    m.max_wheel_speed = 20.428f;
-    m.max_wheel_accel = 570.0f;
-    m.watchdog_ms = 1469;
-    m.telemetry_hz = 12;
+    m.ki = 50.97976303100586f;
+    m.kd = 0.3643815219402313f;
+    m.kff = 0.26379087567329407f;
+    m.max_wheel_speed = 20.941f;
+    m.max_wheel_accel = 858.6f;
+    m.watchdog_ms = 3322;
+    m.telemetry_hz = 14;
+    m.mac = 2725209461UL;
     c.refused("config.kp_nan", m, 0);
   }
   {  // config.ki_below
     Config m{};
-    m.kp = 7.265425205230713f;
+    m.kp = 3.543081760406494f;
     m.ki = -0.1f;
-    m.kd = 0.7125415802001953f;
-    m.kff = 0.7911220788955688f;
-    m.max_wheel_speed = 17.858f;
-    m.max_wheel_accel = 859.8f;
-    m.watchdog_ms = 1203;
-    m.telemetry_hz = 23;
+    m.kd = 0.6067062616348267f;
+    m.kff = 0.2542218565940857f;
+    m.max_wheel_speed = 27.54f;
+    m.max_wheel_accel = 835.8f;
+    m.watchdog_ms = 3323;
+    m.telemetry_hz = 46;
+    m.mac = 3392888292UL;
     c.refused("config.ki_below", m, 1);
   }
   {  // config.ki_above
     Config m{};
-    m.kp = 3.499434232711792f;
+    m.kp = 7.0831522941589355f;
     m.ki = 100.1f;
-    m.kd = 0.057882215827703476f;
-    m.kff = 0.2063329517841339f;
-    m.max_wheel_speed = 22.765f;
-    m.max_wheel_accel = 1760.8f;
-    m.watchdog_ms = 2830;
-    m.telemetry_hz = 11;
+    m.kd = 0.4644225537776947f;
+    m.kff = 0.24045203626155853f;
+    m.max_wheel_speed = 9.748f;
+    m.max_wheel_accel = 992.1f;
+    m.watchdog_ms = 3205;
+    m.telemetry_hz = 10;
+    m.mac = 4229671953UL;
     c.refused("config.ki_above", m, 1);
   }
   {  // config.ki_nan
     Config m{};
-    m.kp = 3.6244566440582275f;
-    m.ki = NAN;
-    m.kd = 0.007555510848760605f;
-    m.kff = 0.3243568241596222f;
-    m.max_wheel_speed = 21.568f;
-    m.max_wheel_accel = 865.3f;
-    m.watchdog_ms = 4886;
-    m.telemetry_hz = 40;
-    c.refused("config.ki_nan", m, 1);
-  }
-  {  // config.kd_below
-    Config m{};
-    m.kp = 2.6174561977386475f;
-    m.ki = 22.917720794677734f;
-    m.kd = -0.001f;
-    m.kff = 0.586395800113678f;
-    m.max_wheel_speed = 25.967f;
-    m.max_wheel_accel = 297.9f;
-    m.watchdog_ms = 2952;
-    m.telemetry_hz = 41;
-    c.refused("config.kd_below", m, 2);
-  }
-  {  // config.kd_above
-    Config m{};
-    m.kp = 6.067062854766846f;
-    m.ki = 25.42218589782715f;
-    m.kd = 1.001f;
-    m.kff = 0.3995584547519684f;
-    m.max_wheel_speed = 23.671f;
-    m.max_wheel_accel = 1353.6f;
-    m.watchdog_ms = 1474;
-    m.telemetry_hz = 30;
-    c.refused("config.kd_above", m, 2);
-  }
-  {  // config.kd_nan
-    Config m{};
-    m.kp = 1.102388858795166f;
-    m.ki = 42.93901443481445f;
-    m.kd = NAN;
-    m.kff = 0.9180952906608582f;
-    m.max_wheel_speed = 24.325f;
-    m.max_wheel_accel = 1263.3f;
-    m.watchdog_ms = 1338;
-    m.telemetry_hz = 10;
-    c.refused("config.kd_nan", m, 2);
-  }
-  {  // config.kff_below
-    Config m{};
     m.kp = 2.76486873626709f;
-    m.ki = 45.50856018066406f;
+    m.ki = NAN;
     m.kd = 0.442229300737381f;
-    m.kff = -0.001f;
+    m.kff = 0.5751821398735046f;
     m.max_wheel_speed = 9.049f;
     m.max_wheel_accel = 996.1f;
     m.watchdog_ms = 2150;
     m.telemetry_hz = 23;
+    m.mac = 2566838607UL;
+    c.refused("config.ki_nan", m, 1);
+  }
+  {  // config.kd_below
+    Config m{};
+    m.kp = 4.343288421630859f;
+    m.ki = 88.24275207519531f;
+    m.kd = -0.001f;
+    m.kff = 0.2614455223083496f;
+    m.max_wheel_speed = 5.381f;
+    m.max_wheel_accel = 1779.2f;
+    m.watchdog_ms = 1427;
+    m.telemetry_hz = 15;
+    m.mac = 2313430349UL;
+    c.refused("config.kd_below", m, 2);
+  }
+  {  // config.kd_above
+    Config m{};
+    m.kp = 6.792700290679932f;
+    m.ki = 67.34945678710938f;
+    m.kd = 1.001f;
+    m.kff = 0.7982438802719116f;
+    m.max_wheel_speed = 8.261f;
+    m.max_wheel_accel = 1829.8f;
+    m.watchdog_ms = 4366;
+    m.telemetry_hz = 13;
+    m.mac = 2070849771UL;
+    c.refused("config.kd_above", m, 2);
+  }
+  {  // config.kd_nan
+    Config m{};
+    m.kp = 8.832215309143066f;
+    m.ki = 76.61402130126953f;
+    m.kd = NAN;
+    m.kff = 0.158928781747818f;
+    m.max_wheel_speed = 15.808f;
+    m.max_wheel_accel = 1086.6f;
+    m.watchdog_ms = 2308;
+    m.telemetry_hz = 34;
+    m.mac = 3299957216UL;
+    c.refused("config.kd_nan", m, 2);
+  }
+  {  // config.kff_below
+    Config m{};
+    m.kp = 1.879176378250122f;
+    m.ki = 53.542694091796875f;
+    m.kd = 0.6492211818695068f;
+    m.kff = -0.001f;
+    m.max_wheel_speed = 18.97f;
+    m.max_wheel_accel = 74.6f;
+    m.watchdog_ms = 3475;
+    m.telemetry_hz = 6;
+    m.mac = 3221890747UL;
     c.refused("config.kff_below", m, 3);
   }
   {  // config.kff_above
     Config m{};
-    m.kp = 5.976387023925781f;
-    m.ki = 43.432884216308594f;
-    m.kd = 0.8824275732040405f;
+    m.kp = 0.14054152369499207f;
+    m.ki = 55.5362434387207f;
+    m.kd = 0.6968542337417603f;
     m.kff = 1.001f;
-    m.max_wheel_speed = 8.667f;
-    m.max_wheel_accel = 1399.4f;
-    m.watchdog_ms = 1370;
-    m.telemetry_hz = 34;
+    m.max_wheel_speed = 27.422f;
+    m.max_wheel_accel = 444.3f;
+    m.watchdog_ms = 2873;
+    m.telemetry_hz = 40;
+    m.mac = 2773586808UL;
     c.refused("config.kff_above", m, 3);
   }
   {  // config.kff_nan
     Config m{};
-    m.kp = 1.6813172101974487f;
-    m.ki = 19.008342742919922f;
-    m.kd = 0.5386374592781067f;
+    m.kp = 5.292962074279785f;
+    m.ki = 83.94380950927734f;
+    m.kd = 0.06602389365434647f;
     m.kff = NAN;
-    m.max_wheel_speed = 22.169f;
-    m.max_wheel_accel = 809.9f;
-    m.watchdog_ms = 2090;
-    m.telemetry_hz = 46;
+    m.max_wheel_speed = 17.225f;
+    m.max_wheel_accel = 1473.7f;
+    m.watchdog_ms = 2613;
+    m.telemetry_hz = 20;
+    m.mac = 2105842092UL;
     c.refused("config.kff_nan", m, 3);
   }
   {  // config.max_wheel_speed_below
     Config m{};
-    m.kp = 5.581159591674805f;
-    m.ki = 21.296875f;
-    m.kd = 0.2301897406578064f;
-    m.kff = 0.1892518401145935f;
+    m.kp = 0.4811646044254303f;
+    m.ki = 18.6544132232666f;
+    m.kd = 0.43049028515815735f;
+    m.kff = 0.5844929218292236f;
     m.max_wheel_speed = 0.099f;
-    m.max_wheel_accel = 654.3f;
-    m.watchdog_ms = 1351;
-    m.telemetry_hz = 27;
+    m.max_wheel_accel = 1787.6f;
+    m.watchdog_ms = 1856;
+    m.telemetry_hz = 35;
+    m.mac = 444149328UL;
     c.refused("config.max_wheel_speed_below", m, 4);
   }
   {  // config.max_wheel_speed_above
     Config m{};
-    m.kp = 4.793937683105469f;
-    m.ki = 27.563573837280273f;
-    m.kd = 0.5371721982955933f;
-    m.kff = 0.6425525546073914f;
+    m.kp = 1.336618423461914f;
+    m.ki = 75.19842529296875f;
+    m.kd = 0.4258376359939575f;
+    m.kff = 0.7567435503005981f;
     m.max_wheel_speed = 32.001f;
-    m.max_wheel_accel = 1684.9f;
-    m.watchdog_ms = 2120;
-    m.telemetry_hz = 12;
+    m.max_wheel_accel = 51.7f;
+    m.watchdog_ms = 2987;
+    m.telemetry_hz = 4;
+    m.mac = 298331217UL;
     c.refused("config.max_wheel_speed_above", m, 4);
   }
   {  // config.max_wheel_speed_nan
     Config m{};
-    m.kp = 4.577710151672363f;
-    m.ki = 3.1710450649261475f;
-    m.kd = 0.6084980368614197f;
-    m.kff = 0.6633771061897278f;
+    m.kp = 8.799020767211914f;
+    m.ki = 17.329011917114258f;
+    m.kd = 0.7040529847145081f;
+    m.kff = 0.3470134139060974f;
     m.max_wheel_speed = NAN;
-    m.max_wheel_accel = 74.6f;
-    m.watchdog_ms = 3475;
-    m.telemetry_hz = 6;
+    m.max_wheel_accel = 1474.8f;
+    m.watchdog_ms = 2157;
+    m.telemetry_hz = 4;
+    m.mac = 885044515UL;
     c.refused("config.max_wheel_speed_nan", m, 4);
   }
   {  // config.max_wheel_accel_below
     Config m{};
-    m.kp = 9.855363845825195f;
-    m.ki = 75.01548767089844f;
-    m.kd = 0.014054153114557266f;
-    m.kff = 0.5553624033927917f;
-    m.max_wheel_speed = 22.934f;
+    m.kp = 9.02480697631836f;
+    m.ki = 71.19771575927734f;
+    m.kd = 0.3666520416736603f;
+    m.kff = 0.4842163324356079f;
+    m.max_wheel_speed = 11.25f;
     m.max_wheel_accel = 0.9f;
-    m.watchdog_ms = 1158;
-    m.telemetry_hz = 22;
+    m.watchdog_ms = 1719;
+    m.telemetry_hz = 0;
+    m.mac = 209641866UL;
     c.refused("config.max_wheel_accel_below", m, 5);
   }
   {  // config.max_wheel_accel_above
     Config m{};
-    m.kp = 6.293944358825684f;
-    m.ki = 74.48171997070312f;
-    m.kd = 0.35480597615242004f;
-    m.kff = 0.35201016068458557f;
-    m.max_wheel_speed = 5.02f;
+    m.kp = 3.116084098815918f;
+    m.ki = 88.35478973388672f;
+    m.kd = 0.9994325637817383f;
+    m.kff = 0.8389909863471985f;
+    m.max_wheel_speed = 12.022f;
     m.max_wheel_accel = 2000.1f;
-    m.watchdog_ms = 4834;
-    m.telemetry_hz = 41;
+    m.watchdog_ms = 1187;
+    m.telemetry_hz = 27;
+    m.mac = 3125085772UL;
     c.refused("config.max_wheel_accel_above", m, 5);
   }
   {  // config.max_wheel_accel_nan
     Config m{};
-    m.kp = 6.460513591766357f;
-    m.ki = 79.01543426513672f;
-    m.kd = 0.449443519115448f;
-    m.kff = 0.31365570425987244f;
-    m.max_wheel_speed = 21.962f;
+    m.kp = 0.837407112121582f;
+    m.ki = 45.652767181396484f;
+    m.kd = 0.45028918981552124f;
+    m.kff = 0.12971362471580505f;
+    m.max_wheel_speed = 20.036f;
     m.max_wheel_accel = NAN;
-    m.watchdog_ms = 3172;
-    m.telemetry_hz = 3;
+    m.watchdog_ms = 904;
+    m.telemetry_hz = 21;
+    m.mac = 3911767047UL;
     c.refused("config.max_wheel_accel_nan", m, 5);
   }
   {  // config.watchdog_ms_below
     Config m{};
-    m.kp = 8.99649429321289f;
-    m.ki = 57.6419792175293f;
-    m.kd = 0.7268475890159607f;
-    m.kff = 0.3957299292087555f;
-    m.max_wheel_speed = 25.602f;
-    m.max_wheel_accel = 1787.6f;
+    m.kp = 4.212127208709717f;
+    m.ki = 20.375064849853516f;
+    m.kd = 0.27444857358932495f;
+    m.kff = 0.27650249004364014f;
+    m.max_wheel_speed = 27.543f;
+    m.max_wheel_accel = 1982.4f;
     m.watchdog_ms = 49;
-    m.telemetry_hz = 35;
+    m.telemetry_hz = 43;
+    m.mac = 1480338842UL;
     c.refused("config.watchdog_ms_below", m, 6);
   }
   {  // config.watchdog_ms_above
     Config m{};
-    m.kp = 1.0341156721115112f;
-    m.ki = 13.36618423461914f;
-    m.kd = 0.7519842386245728f;
-    m.kff = 0.4258376359939575f;
-    m.max_wheel_speed = 24.896f;
-    m.max_wheel_accel = 1000.2f;
+    m.kp = 7.267457962036133f;
+    m.ki = 36.67786407470703f;
+    m.kd = 0.2517557442188263f;
+    m.kff = 0.8502597212791443f;
+    m.max_wheel_speed = 2.125f;
+    m.max_wheel_accel = 391.1f;
     m.watchdog_ms = 5001;
-    m.telemetry_hz = 22;
+    m.telemetry_hz = 20;
+    m.mac = 2727031128UL;
     c.refused("config.watchdog_ms_above", m, 6);
   }
   {  // config.telemetry_hz_above
     Config m{};
-    m.kp = 0.7520946264266968f;
-    m.ki = 85.40778350830078f;
-    m.kd = 0.9728052020072937f;
-    m.kff = 0.1256895214319229f;
-    m.max_wheel_speed = 9.17f;
-    m.max_wheel_accel = 568.8f;
-    m.watchdog_ms = 2223;
+    m.kp = 9.257929801940918f;
+    m.ki = 86.67178344726562f;
+    m.kd = 0.009838162921369076f;
+    m.kff = 0.7134707570075989f;
+    m.max_wheel_speed = 12.991f;
+    m.max_wheel_accel = 1576.9f;
+    m.watchdog_ms = 4742;
     m.telemetry_hz = 51;
+    m.mac = 1106155248UL;
     c.refused("config.telemetry_hz_above", m, 7);
   }
   {  // config_reply.result_above
     ConfigReply m{};
-    m.result = static_cast<ConfigResult>(4);
-    m.field_index = 177;
+    m.result = static_cast<ConfigResult>(5);
+    m.field_index = 236;
     c.refused("config_reply.result_above", m, 0);
   }
   {  // telemetry.speed_left_below
     Telemetry m{};
-    m.uptime_ms = 192725064UL;
-    m.enc_left = static_cast<int32_t>(729995580LL);
-    m.enc_right = static_cast<int32_t>(-1042321035LL);
+    m.uptime_ms = 1034364108UL;
+    m.enc_left = static_cast<int32_t>(-1388948866LL);
+    m.enc_right = static_cast<int32_t>(797823971LL);
     m.speed_left = -32.768f;
-    m.speed_right = -26.608f;
-    m.duty_left = 0.3381f;
-    m.duty_right = 0.2014f;
-    m.status = 495;
-    m.last_setpoint_seq = 174;
-    m.rx_bad_cobs = 63220;
-    m.rx_bad_length = 26709;
-    m.rx_bad_crc = 1126;
-    m.rx_unknown_id = 6397;
-    m.rx_bad_version = 8234;
-    m.loop_overruns = 40843;
-    m.battery_mv = 26785;
-    m.stack_free = 47691;
+    m.speed_right = -29.171f;
+    m.duty_left = -0.0938f;
+    m.duty_right = 0.9743f;
+    m.status = 402;
+    m.last_setpoint_seq = 9;
+    m.rx_bad_cobs = 37582;
+    m.rx_bad_length = 2229;
+    m.rx_bad_crc = 26304;
+    m.rx_unknown_id = 37531;
+    m.rx_bad_version = 2626;
+    m.rx_bad_mac = 31471;
+    m.rx_replayed = 46442;
+    m.loop_overruns = 60414;
+    m.battery_mv = 38461;
+    m.stack_free = 567;
     c.refused("telemetry.speed_left_below", m, 3);
   }
   {  // telemetry.speed_left_above
     Telemetry m{};
-    m.uptime_ms = 2738955381UL;
-    m.enc_left = static_cast<int32_t>(1459367882LL);
-    m.enc_right = static_cast<int32_t>(-322343475LL);
+    m.uptime_ms = 1965025516UL;
+    m.enc_left = static_cast<int32_t>(1296590032LL);
+    m.enc_right = static_cast<int32_t>(-1746037858LL);
     m.speed_left = 32.768f;
-    m.speed_right = 19.495f;
-    m.duty_left = -0.093f;
-    m.duty_right = -0.7256f;
-    m.status = 280;
-    m.last_setpoint_seq = 233;
-    m.rx_bad_cobs = 59020;
-    m.rx_bad_length = 17001;
-    m.rx_bad_crc = 48088;
-    m.rx_unknown_id = 29006;
-    m.rx_bad_version = 13668;
-    m.loop_overruns = 44239;
-    m.battery_mv = 8247;
-    m.stack_free = 26668;
+    m.speed_right = 4.438f;
+    m.duty_left = 0.5555f;
+    m.duty_right = 0.247f;
+    m.status = 290;
+    m.last_setpoint_seq = 126;
+    m.rx_bad_cobs = 25454;
+    m.rx_bad_length = 60943;
+    m.rx_bad_crc = 8152;
+    m.rx_unknown_id = 49433;
+    m.rx_bad_version = 65439;
+    m.rx_bad_mac = 23785;
+    m.rx_replayed = 25179;
+    m.loop_overruns = 44335;
+    m.battery_mv = 21107;
+    m.stack_free = 15089;
     c.refused("telemetry.speed_left_above", m, 3);
   }
   {  // telemetry.speed_left_nan
     Telemetry m{};
-    m.uptime_ms = 1809094798UL;
-    m.enc_left = static_cast<int32_t>(-968735967LL);
-    m.enc_right = static_cast<int32_t>(1696025857LL);
+    m.uptime_ms = 3344980935UL;
+    m.enc_left = static_cast<int32_t>(1977529766LL);
+    m.enc_right = static_cast<int32_t>(-453717759LL);
     m.speed_left = NAN;
-    m.speed_right = -0.969f;
-    m.duty_left = 0.1294f;
-    m.duty_right = -0.1425f;
-    m.status = 375;
-    m.last_setpoint_seq = 128;
-    m.rx_bad_cobs = 38794;
-    m.rx_bad_length = 28041;
-    m.rx_bad_crc = 8101;
-    m.rx_unknown_id = 15605;
-    m.rx_bad_version = 31787;
-    m.loop_overruns = 42135;
-    m.battery_mv = 45370;
-    m.stack_free = 8512;
+    m.speed_right = -3.265f;
+    m.duty_left = -0.1371f;
+    m.duty_right = 0.5774f;
+    m.status = 151;
+    m.last_setpoint_seq = 27;
+    m.rx_bad_cobs = 14301;
+    m.rx_bad_length = 7127;
+    m.rx_bad_crc = 21576;
+    m.rx_unknown_id = 31288;
+    m.rx_bad_version = 4814;
+    m.rx_bad_mac = 23157;
+    m.rx_replayed = 2693;
+    m.loop_overruns = 56164;
+    m.battery_mv = 60798;
+    m.stack_free = 52490;
     c.refused("telemetry.speed_left_nan", m, 3);
   }
   {  // telemetry.speed_right_below
     Telemetry m{};
-    m.uptime_ms = 3479914294UL;
-    m.enc_left = static_cast<int32_t>(-1548779678LL);
-    m.enc_right = static_cast<int32_t>(-1113119540LL);
-    m.speed_left = -32.569f;
+    m.uptime_ms = 388137382UL;
+    m.enc_left = static_cast<int32_t>(1862135056LL);
+    m.enc_right = static_cast<int32_t>(-793557006LL);
+    m.speed_left = -27.251f;
     m.speed_right = -32.768f;
-    m.duty_left = -0.4213f;
-    m.duty_right = -0.818f;
-    m.status = 65;
-    m.last_setpoint_seq = 6;
-    m.rx_bad_cobs = 7193;
-    m.rx_bad_length = 36250;
-    m.rx_bad_crc = 25746;
-    m.rx_unknown_id = 2313;
-    m.rx_bad_version = 37582;
-    m.loop_overruns = 2229;
-    m.battery_mv = 26304;
-    m.stack_free = 37531;
-    c.refused("telemetry.speed_right_below", m, 4);
-  }
-  {  // telemetry.speed_right_above
-    Telemetry m{};
-    m.uptime_ms = 86069151UL;
-    m.enc_left = static_cast<int32_t>(-625650999LL);
-    m.enc_right = static_cast<int32_t>(65367970LL);
-    m.speed_left = -32.484f;
-    m.speed_right = 32.768f;
-    m.duty_left = -0.6213f;
-    m.duty_right = -0.5778f;
-    m.status = 468;
-    m.last_setpoint_seq = 183;
-    m.rx_bad_cobs = 63214;
-    m.rx_bad_length = 12251;
-    m.rx_bad_crc = 14374;
-    m.rx_unknown_id = 9330;
-    m.rx_bad_version = 62220;
-    m.loop_overruns = 49882;
-    m.battery_mv = 18595;
-    m.stack_free = 32449;
-    c.refused("telemetry.speed_right_above", m, 4);
-  }
-  {  // telemetry.speed_right_nan
-    Telemetry m{};
-    m.uptime_ms = 3205969076UL;
-    m.enc_left = static_cast<int32_t>(-1880331667LL);
-    m.enc_right = static_cast<int32_t>(-3176630LL);
-    m.speed_left = 22.654f;
-    m.speed_right = NAN;
-    m.duty_left = 0.1083f;
-    m.duty_right = -0.4724f;
-    m.status = 117;
-    m.last_setpoint_seq = 250;
-    m.rx_bad_cobs = 50290;
-    m.rx_bad_length = 21445;
-    m.rx_bad_crc = 58175;
-    m.rx_unknown_id = 51689;
-    m.rx_bad_version = 3230;
-    m.loop_overruns = 48253;
-    m.battery_mv = 59004;
-    m.stack_free = 34516;
-    c.refused("telemetry.speed_right_nan", m, 4);
-  }
-  {  // telemetry.duty_left_below
-    Telemetry m{};
-    m.uptime_ms = 2703790454UL;
-    m.enc_left = static_cast<int32_t>(391278691LL);
-    m.enc_right = static_cast<int32_t>(-1678865161LL);
-    m.speed_left = 23.442f;
-    m.speed_right = 32.571f;
-    m.duty_left = -1.0001f;
-    m.duty_right = -0.2178f;
-    m.status = 37;
-    m.last_setpoint_seq = 90;
-    m.rx_bad_cobs = 2693;
-    m.rx_bad_length = 56164;
-    m.rx_bad_crc = 60798;
-    m.rx_unknown_id = 52490;
-    m.rx_bad_version = 11845;
-    m.loop_overruns = 4086;
-    m.battery_mv = 58808;
-    m.stack_free = 55315;
-    c.refused("telemetry.duty_left_below", m, 5);
-  }
-  {  // telemetry.duty_left_above
-    Telemetry m{};
-    m.uptime_ms = 3182760923UL;
-    m.enc_left = static_cast<int32_t>(-938503510LL);
-    m.enc_right = static_cast<int32_t>(1522056396LL);
-    m.speed_left = -12.999f;
-    m.speed_right = 29.123f;
-    m.duty_left = 1.0001f;
-    m.duty_right = -0.4542f;
-    m.status = 282;
-    m.last_setpoint_seq = 151;
-    m.rx_bad_cobs = 64730;
-    m.rx_bad_length = 30142;
-    m.rx_bad_crc = 946;
-    m.rx_unknown_id = 29350;
-    m.rx_bad_version = 31240;
+    m.duty_left = 0.0208f;
+    m.duty_right = -0.0116f;
+    m.status = 813;
+    m.last_setpoint_seq = 85;
+    m.rx_bad_cobs = 36178;
+    m.rx_bad_length = 38723;
+    m.rx_bad_crc = 64730;
+    m.rx_unknown_id = 30142;
+    m.rx_bad_version = 946;
+    m.rx_bad_mac = 29350;
+    m.rx_replayed = 31240;
     m.loop_overruns = 8923;
     m.battery_mv = 5569;
     m.stack_free = 26255;
-    c.refused("telemetry.duty_left_above", m, 5);
+    c.refused("telemetry.speed_right_below", m, 4);
   }
-  {  // telemetry.duty_left_nan
+  {  // telemetry.speed_right_above
     Telemetry m{};
     m.uptime_ms = 2128162025UL;
     m.enc_left = static_cast<int32_t>(1186464456LL);
     m.enc_right = static_cast<int32_t>(-218006371LL);
     m.speed_left = 8.098f;
-    m.speed_right = 11.409f;
-    m.duty_left = NAN;
+    m.speed_right = 32.768f;
+    m.duty_left = 0.6689f;
     m.duty_right = 0.198f;
-    m.status = 463;
+    m.status = 927;
     m.last_setpoint_seq = 113;
     m.rx_bad_cobs = 14459;
     m.rx_bad_length = 47969;
     m.rx_bad_crc = 37584;
     m.rx_unknown_id = 7016;
     m.rx_bad_version = 38082;
-    m.loop_overruns = 59777;
-    m.battery_mv = 42505;
-    m.stack_free = 49084;
+    m.rx_bad_mac = 59777;
+    m.rx_replayed = 42505;
+    m.loop_overruns = 49084;
+    m.battery_mv = 20534;
+    m.stack_free = 730;
+    c.refused("telemetry.speed_right_above", m, 4);
+  }
+  {  // telemetry.speed_right_nan
+    Telemetry m{};
+    m.uptime_ms = 1040961006UL;
+    m.enc_left = static_cast<int32_t>(-1489647140LL);
+    m.enc_right = static_cast<int32_t>(-536979232LL);
+    m.speed_left = 9.865f;
+    m.speed_right = NAN;
+    m.duty_left = -0.6486f;
+    m.duty_right = 0.1548f;
+    m.status = 300;
+    m.last_setpoint_seq = 45;
+    m.rx_bad_cobs = 16987;
+    m.rx_bad_length = 10555;
+    m.rx_bad_crc = 61072;
+    m.rx_unknown_id = 10063;
+    m.rx_bad_version = 51391;
+    m.rx_bad_mac = 41833;
+    m.rx_replayed = 16029;
+    m.loop_overruns = 49252;
+    m.battery_mv = 35722;
+    m.stack_free = 44315;
+    c.refused("telemetry.speed_right_nan", m, 4);
+  }
+  {  // telemetry.duty_left_below
+    Telemetry m{};
+    m.uptime_ms = 597116169UL;
+    m.enc_left = static_cast<int32_t>(239846330LL);
+    m.enc_right = static_cast<int32_t>(555270892LL);
+    m.speed_left = 15.349f;
+    m.speed_right = -28.53f;
+    m.duty_left = -1.0001f;
+    m.duty_right = 0.0234f;
+    m.status = 835;
+    m.last_setpoint_seq = 71;
+    m.rx_bad_cobs = 59439;
+    m.rx_bad_length = 21617;
+    m.rx_bad_crc = 17437;
+    m.rx_unknown_id = 64680;
+    m.rx_bad_version = 16088;
+    m.rx_bad_mac = 8205;
+    m.rx_replayed = 24062;
+    m.loop_overruns = 54386;
+    m.battery_mv = 43818;
+    m.stack_free = 16104;
+    c.refused("telemetry.duty_left_below", m, 5);
+  }
+  {  // telemetry.duty_left_above
+    Telemetry m{};
+    m.uptime_ms = 2133794977UL;
+    m.enc_left = static_cast<int32_t>(934287488LL);
+    m.enc_right = static_cast<int32_t>(1562494569LL);
+    m.speed_left = -7.283f;
+    m.speed_right = -24.776f;
+    m.duty_left = 1.0001f;
+    m.duty_right = -0.5556f;
+    m.status = 401;
+    m.last_setpoint_seq = 137;
+    m.rx_bad_cobs = 24380;
+    m.rx_bad_length = 9534;
+    m.rx_bad_crc = 423;
+    m.rx_unknown_id = 38000;
+    m.rx_bad_version = 22947;
+    m.rx_bad_mac = 49013;
+    m.rx_replayed = 10910;
+    m.loop_overruns = 27262;
+    m.battery_mv = 27009;
+    m.stack_free = 45332;
+    c.refused("telemetry.duty_left_above", m, 5);
+  }
+  {  // telemetry.duty_left_nan
+    Telemetry m{};
+    m.uptime_ms = 3644946245UL;
+    m.enc_left = static_cast<int32_t>(2032778486LL);
+    m.enc_right = static_cast<int32_t>(698805181LL);
+    m.speed_left = -30.875f;
+    m.speed_right = -4.905f;
+    m.duty_left = NAN;
+    m.duty_right = -0.2931f;
+    m.status = 351;
+    m.last_setpoint_seq = 130;
+    m.rx_bad_cobs = 59669;
+    m.rx_bad_length = 42961;
+    m.rx_bad_crc = 32259;
+    m.rx_unknown_id = 65100;
+    m.rx_bad_version = 41599;
+    m.rx_bad_mac = 35047;
+    m.rx_replayed = 26282;
+    m.loop_overruns = 29122;
+    m.battery_mv = 952;
+    m.stack_free = 27539;
     c.refused("telemetry.duty_left_nan", m, 5);
   }
   {  // telemetry.duty_right_below
     Telemetry m{};
-    m.uptime_ms = 23941378UL;
-    m.enc_left = static_cast<int32_t>(1179543212LL);
-    m.enc_right = static_cast<int32_t>(-1350576144LL);
-    m.speed_left = 27.733f;
-    m.speed_right = -8.193f;
-    m.duty_left = -0.964f;
+    m.uptime_ms = 2700357051UL;
+    m.enc_left = static_cast<int32_t>(23170940LL);
+    m.enc_right = static_cast<int32_t>(721434399LL);
+    m.speed_left = -32.202f;
+    m.speed_right = 17.745f;
+    m.duty_left = -0.4198f;
     m.duty_right = -1.0001f;
-    m.status = 109;
-    m.last_setpoint_seq = 180;
-    m.rx_bad_cobs = 19262;
-    m.rx_bad_length = 11691;
-    m.rx_bad_crc = 16987;
-    m.rx_unknown_id = 10555;
-    m.rx_bad_version = 61072;
-    m.loop_overruns = 10063;
-    m.battery_mv = 51391;
-    m.stack_free = 41833;
+    m.status = 51;
+    m.last_setpoint_seq = 152;
+    m.rx_bad_cobs = 22694;
+    m.rx_bad_length = 15245;
+    m.rx_bad_crc = 2588;
+    m.rx_unknown_id = 33089;
+    m.rx_bad_version = 60192;
+    m.rx_bad_mac = 61232;
+    m.rx_replayed = 11401;
+    m.loop_overruns = 61482;
+    m.battery_mv = 23267;
+    m.stack_free = 41396;
     c.refused("telemetry.duty_right_below", m, 6);
   }
   {  // telemetry.duty_right_above
     Telemetry m{};
-    m.uptime_ms = 525268542UL;
-    m.enc_left = static_cast<int32_t>(279573784LL);
-    m.enc_right = static_cast<int32_t>(967275863LL);
-    m.speed_left = 2.638f;
-    m.speed_right = -23.656f;
-    m.duty_left = -0.6331f;
+    m.uptime_ms = 2706255144UL;
+    m.enc_left = static_cast<int32_t>(560850479LL);
+    m.enc_right = static_cast<int32_t>(639364866LL);
+    m.speed_left = -13.391f;
+    m.speed_right = 15.033f;
+    m.duty_left = 0.1515f;
     m.duty_right = 1.0001f;
-    m.status = 30;
-    m.last_setpoint_seq = 218;
-    m.rx_bad_cobs = 7117;
-    m.rx_bad_length = 8474;
-    m.rx_bad_crc = 50251;
-    m.rx_unknown_id = 40937;
-    m.rx_bad_version = 53466;
-    m.loop_overruns = 18300;
-    m.battery_mv = 59439;
-    m.stack_free = 21617;
+    m.status = 737;
+    m.last_setpoint_seq = 37;
+    m.rx_bad_cobs = 55433;
+    m.rx_bad_length = 23487;
+    m.rx_bad_crc = 29909;
+    m.rx_unknown_id = 57927;
+    m.rx_bad_version = 61249;
+    m.rx_bad_mac = 21945;
+    m.rx_replayed = 13943;
+    m.loop_overruns = 28109;
+    m.battery_mv = 53307;
+    m.stack_free = 22826;
     c.refused("telemetry.duty_right_above", m, 6);
   }
   {  // telemetry.duty_right_nan
     Telemetry m{};
-    m.uptime_ms = 571407930UL;
-    m.enc_left = static_cast<int32_t>(-1620307362LL);
-    m.enc_right = static_cast<int32_t>(-1358997778LL);
-    m.speed_left = 22.099f;
-    m.speed_right = 5.752f;
-    m.duty_left = 0.6394f;
+    m.uptime_ms = 1936662724UL;
+    m.enc_left = static_cast<int32_t>(-2055378262LL);
+    m.enc_right = static_cast<int32_t>(-1375262758LL);
+    m.speed_left = 16.979f;
+    m.speed_right = -18.193f;
+    m.duty_left = 0.3231f;
     m.duty_right = NAN;
-    m.status = 125;
-    m.last_setpoint_seq = 229;
-    m.rx_bad_cobs = 52057;
-    m.rx_bad_length = 65118;
-    m.rx_bad_crc = 7136;
-    m.rx_unknown_id = 47415;
-    m.rx_bad_version = 25144;
-    m.loop_overruns = 38339;
-    m.battery_mv = 64116;
-    m.stack_free = 50969;
+    m.status = 853;
+    m.last_setpoint_seq = 143;
+    m.rx_bad_cobs = 9668;
+    m.rx_bad_length = 30657;
+    m.rx_bad_crc = 26770;
+    m.rx_unknown_id = 61419;
+    m.rx_bad_version = 36634;
+    m.rx_bad_mac = 54639;
+    m.rx_replayed = 44771;
+    m.loop_overruns = 46655;
+    m.battery_mv = 4811;
+    m.stack_free = 56491;
     c.refused("telemetry.duty_right_nan", m, 6);
   }
   {  // telemetry.status_above
     Telemetry m{};
-    m.uptime_ms = 523738733UL;
-    m.enc_left = static_cast<int32_t>(387865289LL);
-    m.enc_right = static_cast<int32_t>(1585963308LL);
-    m.speed_left = 12.454f;
-    m.speed_right = -28.0f;
-    m.duty_left = -0.9895f;
-    m.duty_right = -0.05f;
-    m.status = 512;
-    m.last_setpoint_seq = 191;
-    m.rx_bad_cobs = 10910;
-    m.rx_bad_length = 27262;
-    m.rx_bad_crc = 27009;
-    m.rx_unknown_id = 45332;
-    m.rx_bad_version = 42946;
-    m.loop_overruns = 62791;
-    m.battery_mv = 43910;
-    m.stack_free = 28490;
+    m.uptime_ms = 592198322UL;
+    m.enc_left = static_cast<int32_t>(-1058226653LL);
+    m.enc_right = static_cast<int32_t>(-12102900LL);
+    m.speed_left = 21.802f;
+    m.speed_right = -19.294f;
+    m.duty_left = 0.3073f;
+    m.duty_right = -0.5311f;
+    m.status = 1024;
+    m.last_setpoint_seq = 255;
+    m.rx_bad_cobs = 2148;
+    m.rx_bad_length = 27968;
+    m.rx_bad_crc = 49465;
+    m.rx_unknown_id = 48363;
+    m.rx_bad_version = 12549;
+    m.rx_bad_mac = 14505;
+    m.rx_replayed = 9083;
+    m.loop_overruns = 44542;
+    m.battery_mv = 60983;
+    m.stack_free = 31475;
     c.refused("telemetry.status_above", m, 7);
   }
-  c.stream("bad_crc", kStream0, 11, kVerdicts0, 1);
-  c.stream("bad_crc_in_crc", kStream1, 11, kVerdicts1, 1);
+  c.stream("bad_crc", kStream0, 15, kVerdicts0, 1);
+  c.stream("bad_crc_in_crc", kStream1, 15, kVerdicts1, 1);
   c.stream("bad_cobs_code_past_end", kStream2, 4, kVerdicts2, 1);
-  c.stream("truncated_frame", kStream3, 23, kVerdicts3, 1);
+  c.stream("truncated_frame", kStream3, 25, kVerdicts3, 1);
   c.stream("truncated_to_header", kStream4, 6, kVerdicts4, 1);
-  c.stream("too_long", kStream5, 47, kVerdicts5, 1);
-  c.stream("too_long_then_resync", kStream6, 312, kVerdicts6, 2);
+  c.stream("too_long", kStream5, 51, kVerdicts5, 1);
+  c.stream("too_long_then_resync", kStream6, 316, kVerdicts6, 2);
   c.stream("unknown_id", kStream7, 11, kVerdicts7, 1);
-  c.stream("wrong_version", kStream8, 11, kVerdicts8, 1);
-  c.stream("payload_too_short_for_id", kStream9, 10, kVerdicts9, 1);
-  c.stream("payload_too_long_for_id", kStream10, 12, kVerdicts10, 1);
+  c.stream("wrong_version", kStream8, 15, kVerdicts8, 1);
+  c.stream("payload_too_short_for_id", kStream9, 14, kVerdicts9, 1);
+  c.stream("payload_too_long_for_id", kStream10, 16, kVerdicts10, 1);
   c.stream("empty_frames", kStream11, 3, kVerdicts11, 0);
-  c.stream("flags_nibble_ignored", kStream12, 11, kVerdicts12, 1);
-  c.stream("concatenated", kStream13, 57, kVerdicts13, 2);
-  c.stream("garbage_then_flush_then_frame", kStream14, 15, kVerdicts14, 2);
-  c.stream("garbage_glued_to_frame", kStream15, 14, kVerdicts15, 1);
-  c.stream("no_delimiter_yet", kStream16, 10, kVerdicts16, 0);
+  c.stream("flags_nibble_ignored", kStream12, 15, kVerdicts12, 1);
+  c.stream("concatenated", kStream13, 65, kVerdicts13, 2);
+  c.stream("garbage_then_flush_then_frame", kStream14, 19, kVerdicts14, 2);
+  c.stream("garbage_glued_to_frame", kStream15, 18, kVerdicts15, 1);
+  c.stream("no_delimiter_yet", kStream16, 14, kVerdicts16, 0);
   c.stream("single_code_byte", kStream17, 2, kVerdicts17, 1);
   c.cobs(kCobsRaw0, 0, kCobsEnc0, 1);
   c.cobs(kCobsRaw1, 1, kCobsEnc1, 2);

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import struct
 
-from .schema import Field, Message, Schema
+from .schema import MAC_FIELD, Field, Message, Schema
 
 _CTYPE = {"u8": "uint8_t", "u16": "uint16_t", "u32": "uint32_t", "i8": "int8_t",
           "i16": "int16_t", "i32": "int32_t", "f32": "float"}
@@ -86,6 +86,10 @@ struct Schema {
       default: return -1;
     }
   }
+  // Whether frames of this id end with a MAC the robot must check (field `mac`).
+  static bool authenticated(uint8_t id) {
+    return %(auth)s;
+  }
 };
 
 using StreamDecoder = BasicStreamDecoder<Schema>;
@@ -132,7 +136,8 @@ def _emit_struct(m: Message, schema: Schema) -> list[str]:
            f"  enum : uint8_t {{ kId = {m.id}, kPayloadSize = {m.payload_size} }};"]
     for f in m.fields:
         rng = f"[{f.lo!r}, {f.hi!r}] {f.unit}" + (f", step {f.scale!r}" if f.scale is not None else "")
-        out.append(f"  {_field_type(f, schema)} {f.name};  // {f.doc}: {rng}")
+        init = " = 0" if m.authenticated and f.name == MAC_FIELD else ""  # the link signs it
+        out.append(f"  {_field_type(f, schema)} {f.name}{init};  // {f.doc}: {rng}")
     out.append("};")
     return out
 
@@ -339,7 +344,8 @@ def emit_cpp(schema: Schema) -> str:
         lines += _emit_raw_struct(m, schema)
     lines.append("}  // namespace raw")
     cases = "\n".join(f"      case {m.id}: return {m.payload_size};  // {m.name}" for m in schema.messages)
-    lines.append((_DECODER % {"cases": cases}).rstrip("\n"))
+    auth = " || ".join(f"id == {m.id}" for m in schema.messages if m.authenticated) or "false"
+    lines.append((_DECODER % {"cases": cases, "auth": auth}).rstrip("\n"))
     lines += ["", "// ---------------------------------------------------------------- per message"]
     for m in schema.messages:
         lines += _emit_functions(m, schema)

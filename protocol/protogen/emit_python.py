@@ -90,7 +90,9 @@ def _emit_types(schema: Schema) -> list[str]:
 def _emit_message_class(m: Message, schema: Schema) -> list[str]:
     names = [f'"{f.name}"' for f in m.fields]
     head = f'class {m.class_name}(_rt.MessageBase, collections.namedtuple("{m.class_name}", ('
-    tail = f'{"," if len(names) == 1 else ""}), module=__name__)):'
+    # an authenticated message's mac defaults to 0: the link signs it (links/frame_auth.py)
+    defaults = ", defaults=(0,)" if m.authenticated else ""
+    tail = f'{"," if len(names) == 1 else ""}), module=__name__{defaults})):'
     out = ["", ""] + _call_lines(head, names, tail, "        ")
     out += [
            f'    """{m.doc}.', "",
@@ -99,6 +101,7 @@ def _emit_message_class(m: Message, schema: Schema) -> list[str]:
            f"    MSG_ID: ClassVar[int] = {m.id}",
            f'    NAME: ClassVar[str] = "{m.name}"',
            f"    PAYLOAD_SIZE: ClassVar[int] = {m.payload_size}",
+           f"    AUTHENTICATED: ClassVar[bool] = {m.authenticated}",
            "    FIELDS: ClassVar[tuple[FieldSpec, ...]] = ("]
     for f in m.fields:
         out.append(f'        FieldSpec("{f.name}", "{f.type}", "{f.unit}", {_pyrepr(f.scale)}, '

@@ -28,7 +28,8 @@ CRC_SIZE = 2
 DIRECTIONS = ("host_to_robot", "robot_to_host", "both")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _FIELD_KEYS = {"name", "type", "unit", "scale", "min", "max", "doc", "enum", "flags"}
-_MESSAGE_KEYS = {"name", "id", "direction", "doc", "fields"}
+_MESSAGE_KEYS = {"name", "id", "direction", "doc", "fields", "authenticated"}
+MAC_FIELD = "mac"  # the last field of an authenticated message: its truncated SipHash-2-4 tag
 
 
 class SchemaError(ValueError):
@@ -102,6 +103,7 @@ class Message:
     direction: str
     doc: str
     fields: tuple[Field, ...]
+    authenticated: bool = False  # carries a MAC (protocol/README.md, "Authenticated frames")
 
     @property
     def class_name(self) -> str:
@@ -188,7 +190,7 @@ class Schema:
         for es in sorted(self.enums.values(), key=lambda e: e.name):
             lines.append(f"enum {es.name} " + " ".join(es.values))
         for m in sorted(self.messages, key=lambda m: m.id):
-            lines.append(f"message {m.id} {m.name} {m.direction}")
+            lines.append(f"message {m.id} {m.name} {m.direction}" + (" authenticated" if m.authenticated else ""))
             for f in m.fields:
                 scale = "-" if f.scale is None else repr(float(f.scale))
                 lines.append(
@@ -373,7 +375,16 @@ def load_schema(path: Path) -> Schema:
             seen.add(field.name)
             fields.append(field)
             offset += field.size
-        msg = Message(name, mid, direction, str(spec.get("doc", "")), tuple(fields))
+        authenticated = spec.get("authenticated", False)
+        if not isinstance(authenticated, bool):
+            raise _fail(where, f"authenticated = {authenticated!r} must be true or false")
+        if authenticated and direction != "host_to_robot":
+            raise _fail(where, "only host_to_robot messages are authenticated (the robot checks the MAC)")
+        if authenticated and (not fields or fields[-1].name != MAC_FIELD or fields[-1].type != "u32"):
+            raise _fail(where, f"an authenticated message ends with the field {{ name = \"{MAC_FIELD}\", type = \"u32\" }}")
+        if not authenticated and any(f.name == MAC_FIELD for f in fields):
+            raise _fail(where, f"field name {MAC_FIELD!r} is reserved for authenticated messages")
+        msg = Message(name, mid, direction, str(spec.get("doc", "")), tuple(fields), authenticated)
         if msg.frame_size > 253:
             raise _fail(where, f"frame of {msg.frame_size} bytes exceeds 253 (one COBS block)")
         messages.append(msg)

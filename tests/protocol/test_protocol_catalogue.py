@@ -12,8 +12,9 @@ def test_crc16_ccitt_false_check_value():
 
 
 def test_setpoint_frame_fits_the_budget():
-    # DESIGN §5: <= 12 bytes on the wire (MAVLink v2 needs 12 bytes of overhead alone)
-    assert len(P.encode(P.Setpoint(left=-31.5, right=31.5), seq=200)) <= 12
+    # DESIGN §5: <= 12 bytes on the wire (MAVLink v2 needs 12 bytes of overhead alone),
+    # <= 16 once it carries a MAC (it does: 4 bytes of SipHash-2-4)
+    assert len(P.encode(P.Setpoint(left=-31.5, right=31.5, mac=0xFFFFFFFF), seq=200)) <= 16
 
 
 @settings(max_examples=300, deadline=None)

@@ -75,7 +75,7 @@ def test_keyword_construction_names_a_missing_or_unknown_field():
 
 
 def test_repr_and_help_show_fields_with_their_schema_docs():
-    assert repr(P.Setpoint(left=1.5, right=-2.0)) == "Setpoint(left=1.5, right=-2.0)"
+    assert repr(P.Setpoint(left=1.5, right=-2.0)) == "Setpoint(left=1.5, right=-2.0, mac=0)"
     for cls in P.MESSAGES:
         for spec in cls.FIELDS:
             assert getattr(cls, spec.name).__doc__.startswith(spec.doc)

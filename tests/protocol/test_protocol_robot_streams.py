@@ -82,7 +82,7 @@ def _code_bytes(seg: bytes) -> list[tuple[int, int]]:
 
 
 def test_a_frame_like_a_good_one_but_for_version_id_length_or_crc_is_refused_for_that():
-    msg = P.Telemetry(1000, 0, 0, 0.0, 0.0, 0.0, 0.0, P.Status(0), 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    msg = P.Telemetry(1000, 0, 0, 0.0, 0.0, 0.0, 0.0, P.Status(0), 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
     unknown_id = next(i for i in range(1, 256) if i not in SIZES)
     for seq in range(256):  # one whose variants keep the chain (their new CRC may hold a zero)
         wire = P.encode(msg, seq)

@@ -101,7 +101,7 @@ def test_single_bit_to_three_bit_errors_in_a_frame_are_always_detected():
     # CRC-16/CCITT has Hamming distance 4 at these lengths: every 1-3 bit error is caught
     rng = random.Random(7)
     msg = P.Telemetry(123456, -1000, 2000, 1.5, -2.5, 0.25, -0.5, P.Status.MOTORS_ENABLED, 9,
-                      0, 0, 0, 0, 0, 0, 7400, 300)
+                      0, 0, 0, 0, 0, 0, 0, 0, 7400, 300)  # rx_* (bad_mac, replayed too), overruns
     frame = P.cobs_decode(P.encode(msg, 42)[:-1])
     nbits = 8 * len(frame)
     for _ in range(3000):
@@ -229,7 +229,8 @@ def test_no_memory_is_kept_per_frame_or_per_reject():
                                          speed_right=-2.25, duty_left=0.5, duty_right=-0.5,
                                          status=P.Status.HANDSHAKE_DONE, last_setpoint_seq=i % 256,
                                          rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=0, rx_unknown_id=0,
-                                         rx_bad_version=0, loop_overruns=0, battery_mv=7400,
+                                         rx_bad_version=0, rx_bad_mac=0, rx_replayed=0,
+                                         loop_overruns=0, battery_mv=7400,
                                          stack_free=300), i % 256) for i in range(500))
     config = P.encode(P.Config(kp=0.1, ki=1.0, kd=0.0, kff=0.05, max_wheel_speed=20.0, max_wheel_accel=100.0,
                                watchdog_ms=300, telemetry_hz=20), 1)

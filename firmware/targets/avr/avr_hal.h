@@ -5,6 +5,7 @@
 #include "../../hal/hal.h"
 #include "battery.h"
 #include "clock.h"
+#include "eeprom.h"
 #include "encoders.h"
 #include "motors.h"
 #include "system.h"
@@ -30,6 +31,7 @@ class AvrHal {
   void kick_watchdog() { watchdog_kick(); }
   uint16_t stack_free() { return avr::stack_free(); }
   uint16_t battery_mv() { return battery_sample_mv(); }
+  void read_key(uint8_t* out) { eeprom_key(out); }
 };
 
 }  // namespace avr

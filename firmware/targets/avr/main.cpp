@@ -5,7 +5,6 @@
 // and 512 B of static RAM, and the firmware needs Timer0/Timer1, both external
 // interrupts and the UART interrupts to itself (Arduino's core claims Timer0 and the
 // UART ISRs and adds ~1 KB of code and ~150 B of RAM we would not use).
-#include <avr/eeprom.h>
 #include <avr/interrupt.h>
 
 #include "../../core/firmware.h"
@@ -22,13 +21,6 @@
 using namespace mitotiani;
 
 namespace {
-// EEPROM byte 0 holds the robot id (avrdude -U eeprom:w:3:m sets robot 3); an erased
-// EEPROM (0xFF) falls back to the id given at build time.
-uint8_t robot_id() {
-  const uint8_t id = eeprom_read_byte(reinterpret_cast<const uint8_t*>(0));
-  return id == 0xFF ? static_cast<uint8_t>(MT_ROBOT_ID) : id;
-}
-
 Firmware<avr::AvrHal> g_firmware;  // zero-initialised .bss; begin() sets it up
 }  // namespace
 
@@ -39,7 +31,9 @@ int main() {
   sei();  // the encoders read the clock at init
   avr::encoders_init();
   avr::battery_init();
-  g_firmware.begin(robot_id(), MT_BAUD);
+  // EEPROM byte 0 holds the robot id (avrdude -U eeprom:w:3:m sets robot 3); an erased
+  // EEPROM (0xFF) falls back to the id given at build time. eeprom.h has the rest.
+  g_firmware.begin(avr::eeprom_robot_id(MT_ROBOT_ID), MT_BAUD, avr::eeprom_count_boot());
   avr::watchdog_start();
   for (;;) {
     g_firmware.poll();

@@ -16,9 +16,10 @@ struct mt_sil {
   explicit mt_sil(uint8_t id) : robot_id(id), firmware(), hal(firmware.hal()) { reset(); }
   void reset() {
     hal.reset();
-    firmware.begin(robot_id);
+    firmware.begin(robot_id, mitotiani::defaults::kBaud, boots++);  // nonces never repeat in this object
   }
   uint8_t robot_id;
+  uint16_t boots = 0;
   Firmware<SilHal> firmware;
   SilHal& hal;
 };
@@ -41,6 +42,14 @@ extern "C" {
 uint32_t mt_sil_abi_version(void) { return MT_SIL_ABI_VERSION; }
 
 mt_sil* mt_sil_create(uint8_t robot_id) { return new (std::nothrow) mt_sil(robot_id); }
+
+mt_sil* mt_sil_create_with_key(uint8_t robot_id, const uint8_t key[16]) {
+  mt_sil* s = mt_sil_create(robot_id);
+  if (s && key) {
+    for (uint8_t i = 0; i < 16; ++i) s->hal.key[i] = key[i];
+  }
+  return s;
+}
 
 void mt_sil_destroy(mt_sil* s) { delete s; }
 

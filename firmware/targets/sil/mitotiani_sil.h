@@ -45,7 +45,10 @@ typedef struct {
 } mt_sil_edge;
 
 MT_SIL_API uint32_t mt_sil_abi_version(void);
+/* A robot with the test key 00 01 .. 0f (what the host uses when a robot has no key). */
 MT_SIL_API mt_sil* mt_sil_create(uint8_t robot_id);
+/* A robot with its own 128-bit MAC key (its EEPROM key on the MCU); kept across resets. */
+MT_SIL_API mt_sil* mt_sil_create_with_key(uint8_t robot_id, const uint8_t key[16]);
 MT_SIL_API void mt_sil_destroy(mt_sil* s);
 /* Power cycle: time back to 0, encoders to 00, buffers emptied, motors off until a new
  * handshake. */

@@ -64,6 +64,9 @@ class SilHal {
   void kick_watchdog() {}
   uint16_t stack_free() const { return 0; }  // not measurable on the host
   uint16_t battery_mv() const { return 0; }  // no battery in the simulator: "not measured"
+  void read_key(uint8_t* out) const {
+    for (uint8_t i = 0; i < 16; ++i) out[i] = key[i];
+  }
 
   uint32_t now_us = 0;
   QuadratureDecoder decoders[kWheels];
@@ -71,6 +74,7 @@ class SilHal {
   ByteQueue<256> rx;
   ByteQueue<4096> tx;
   bool rx_overflow = false;
+  uint8_t key[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};  // the test key (mt_sil_create)
 };
 
 }  // namespace sil

@@ -22,7 +22,7 @@ from .description import FirmwareBuildError, firmware_dir
 __all__ = ["AVR_FLASH_BUDGET", "AVR_RAM_BUDGET", "AvrImage", "FirmwareBuildError", "build_avr",
            "build_sil", "build_tick_bench", "cache_dir", "elf_sizes", "enforce_budget", "firmware_dir"]
 
-AVR_FLASH_BUDGET = 8 * 1024   # bytes of program memory (.text + .data initialisers)
+AVR_FLASH_BUDGET = 10 * 1024  # bytes of program memory (.text + .data initialisers); 8 KB before MACs
 AVR_RAM_BUDGET = 512          # bytes of static RAM (.data + .bss + .noinit)
 
 

@@ -200,10 +200,10 @@ void encoder_isr() {
   both.print("encoder_isr_per_edge");
 }
 
-// The MAC of one setpoint: SipHash-2-4 over the 18 bytes an authenticated setpoint
-// covers (protocol/README.md, "Authenticated frames").
+// The MAC check of one setpoint: SipHash-2-4 under the session key over the 9 bytes
+// counter, id and payload (core/frame_auth.h).
 void mac() {
-  static uint8_t key[kSipKeySize], msg[18];
+  static uint8_t key[kSipKeySize], msg[9];
   for (uint8_t i = 0; i < sizeof(key); ++i) key[i] = i;
   Stats st;
   static uint8_t tag[8];
@@ -214,6 +214,21 @@ void mac() {
     st.add(stop());
   }
   st.print("mac_setpoint");
+  // The 64 reference vectors (key 00..0f, messages 00 01 .. n-1) through the AVR code,
+  // folded by XOR: "mac_reference_vectors 64 1 0" when the fold is the reference's.
+  static uint8_t ref[64];
+  for (uint8_t i = 0; i < 64; ++i) ref[i] = i;
+  uint8_t fold[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  for (uint8_t n = 0; n < 64; ++n) {
+    siphash24(key, ref, n, tag);
+    for (uint8_t i = 0; i < 8; ++i) fold[i] ^= tag[i];
+  }
+  static const uint8_t kFold[8] = {0x5e, 0x11, 0x4e, 0x8c, 0xdb, 0x2f, 0x13, 0x45};  // 0x45132fdb8c4e115e
+  bool ok = true;
+  for (uint8_t i = 0; i < 8; ++i) ok = ok && fold[i] == kFold[i];
+  put_str("mac_reference_vectors 64 ");
+  put_u32(ok ? 1 : 0);
+  put_str(" 0\n");
 }
 
 }  // namespace
