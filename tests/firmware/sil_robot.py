@@ -6,6 +6,7 @@ import ctypes
 from pathlib import Path
 
 import mitotiani.protocol as proto
+from mitotiani.links.frame_auth import FrameSigner, TEST_KEY
 
 
 class Edge(ctypes.Structure):
@@ -20,6 +21,8 @@ def load(path: Path) -> ctypes.CDLL:
     lib.mt_sil_abi_version.restype = u32
     lib.mt_sil_create.restype = vp
     lib.mt_sil_create.argtypes = [u8]
+    lib.mt_sil_create_with_key.restype = vp
+    lib.mt_sil_create_with_key.argtypes = [u8, ctypes.c_char_p]
     lib.mt_sil_destroy.argtypes = [vp]
     lib.mt_sil_reset.argtypes = [vp]
     lib.mt_sil_advance.restype = u32
@@ -33,12 +36,18 @@ def load(path: Path) -> ctypes.CDLL:
 
 
 class SilRobot:
-    def __init__(self, lib: ctypes.CDLL, robot_id: int = 0):
+    """One SIL robot and an honest host for it: send() signs authenticated messages with
+    `host_key` for the session of the last identity read (send_unsigned() does not)."""
+
+    def __init__(self, lib: ctypes.CDLL, robot_id: int = 0, key: bytes | None = None,
+                 host_key: bytes | None = None):
         self.lib = lib
-        self.h = lib.mt_sil_create(robot_id)
+        self.h = lib.mt_sil_create(robot_id) if key is None else lib.mt_sil_create_with_key(robot_id, key)
         assert self.h
         self.t_us = 0
         self.decoder = proto.StreamDecoder()
+        self.host_key = host_key or key or TEST_KEY
+        self.signer: FrameSigner | None = None
 
     def close(self) -> None:
         if self.h:
@@ -49,8 +58,12 @@ class SilRobot:
         return self.lib.mt_sil_uart_write(self.h, data, len(data))
 
     def send(self, msg, seq: int = 0) -> None:
+        self.send_unsigned(self.signer.sign(msg, seq) if self.signer else msg, seq)
+
+    def send_unsigned(self, msg, seq: int = 0) -> bytes:
         frame = proto.encode(msg, seq)
         assert self.write(frame) == len(frame)
+        return frame
 
     def advance(self, dt_us: int, edges: list[tuple[int, int, int]] = ()) -> int:
         self.t_us += dt_us
@@ -67,7 +80,11 @@ class SilRobot:
     def read_frames(self) -> list:
         buf = ctypes.create_string_buffer(4096)
         n = self.lib.mt_sil_uart_read(self.h, buf, len(buf))
-        return [f.msg for f in self.decoder.feed(buf.raw[:n])]
+        msgs = [f.msg for f in self.decoder.feed(buf.raw[:n])]
+        for m in msgs:
+            if isinstance(m, proto.Identity) and m.accepted:
+                self.signer = FrameSigner(self.host_key, proto.FINGERPRINT, m.robot_id, m.session)
+        return msgs
 
     def handshake(self) -> list:
         self.send(proto.Hello(fingerprint=proto.FINGERPRINT))

@@ -69,7 +69,7 @@ def test_command_line_build_prints_the_image_and_its_size(image):
     assert proc.returncode == 0, proc.stderr
     elf, hexfile, summary = proc.stdout.splitlines()
     assert elf.endswith(".elf") and hexfile.endswith(".hex")
-    assert summary == f"flash {image.flash_bytes} / 8192 B, static RAM {image.ram_bytes} / 512 B"
+    assert summary == f"flash {image.flash_bytes} / 10240 B, static RAM {image.ram_bytes} / 512 B"
 
 
 def test_command_line_build_fails_when_over_budget(image):

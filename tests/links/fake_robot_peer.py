@@ -26,6 +26,7 @@ def telemetry(uptime_ms: int, last_seq: int, status: int, **over) -> "protocol.T
     values = dict(uptime_ms=uptime_ms, enc_left=0, enc_right=0, speed_left=0.0, speed_right=0.0,
                   duty_left=0.0, duty_right=0.0, status=status, last_setpoint_seq=last_seq,
                   rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=0, rx_unknown_id=0, rx_bad_version=0,
+                  rx_bad_mac=0, rx_replayed=0,
                   loop_overruns=0, battery_mv=7400, stack_free=512)
     values.update(over)
     return protocol.Telemetry(**values)
@@ -106,7 +107,7 @@ class ScriptedRobot:
             self.handshake_done = bool(ok)
             return self.frame(protocol.Identity(robot_id=s.robot_id, fw_major=1, fw_minor=2, fw_patch=3,
                                                 protocol_version=s.protocol_version,
-                                                fingerprint=s.fingerprint, accepted=ok))
+                                                fingerprint=s.fingerprint, accepted=ok, session=self.hellos))
         if isinstance(msg, protocol.Setpoint):
             self.setpoints.append((seq, msg.left, msg.right))
             return self.telemetry_frame() if s.telemetry_per_setpoint else b""
@@ -115,7 +116,7 @@ class ScriptedRobot:
         elif isinstance(msg, protocol.Ping):
             return self.frame(protocol.Pong(token=msg.token, uptime_ms=self._uptime_ms))
         elif isinstance(msg, protocol.Config):
-            self.configs.append(msg)
+            self.configs.append(msg._replace(mac=0))  # this fake does not check MACs
             names = [f.name for f in dataclasses.fields(protocol.Config)]
             if s.config_reject_field is not None:
                 result = protocol.ConfigResult[s.config_reject_result.upper()]

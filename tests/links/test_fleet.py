@@ -123,7 +123,7 @@ def test_status_shows_the_robots_own_receive_rejects_by_reason(clock):
     link.poll()
     link.port.write(protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
                                                       protocol_version=protocol.PROTOCOL_VERSION,
-                                                      fingerprint=protocol.FINGERPRINT, accepted=1)))
+                                                      fingerprint=protocol.FINGERPRINT, accepted=1, session=1)))
     status = int(protocol.Status.HANDSHAKE_DONE | protocol.Status.ENCODER_FAULT_LEFT)
     link.port.write(protocol.encode(telemetry(10, 0, status, rx_bad_crc=4, rx_unknown_id=2, loop_overruns=9), seq=1))
     link.poll()

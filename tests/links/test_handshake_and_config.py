@@ -147,7 +147,7 @@ def test_an_unknown_config_verdict_is_a_rejection_naming_the_field(clock):
     link.poll()
     link.port.write(protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
                                                       protocol_version=protocol.PROTOCOL_VERSION,
-                                                      fingerprint=protocol.FINGERPRINT, accepted=1)))
+                                                      fingerprint=protocol.FINGERPRINT, accepted=1, session=1)))
     link.poll()
     link.request_config(config_from_robot())
     # The encoder refuses verdicts the schema does not know: build the frame by hand.

@@ -24,7 +24,7 @@ def ready_loop_link(clock) -> RobotLink:
     assert link.state == LinkState.HANDSHAKING
     link.port.write(protocol.encode(protocol.Identity(
         robot_id=7, fw_major=1, fw_minor=0, fw_patch=0, protocol_version=protocol.PROTOCOL_VERSION,
-        fingerprint=protocol.FINGERPRINT, accepted=1), seq=0))
+        fingerprint=protocol.FINGERPRINT, accepted=1, session=1), seq=0))
     link.poll()
     assert link.state == LinkState.READY
     return link

@@ -42,3 +42,12 @@ class ConfigTimeout(LinkError):
 
 class LinkNotReady(LinkError):
     """An operation needs a link in the ready state."""
+
+
+class WrongKey(LinkError):
+    """The robot refuses our MACs: the key the host has is not the robot's."""
+
+    def __init__(self, message: str, robot: str, key_source: str):
+        super().__init__(message)
+        self.robot = robot
+        self.key_source = key_source

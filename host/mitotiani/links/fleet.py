@@ -20,8 +20,9 @@ from mitotiani.robot import RobotDescription
 
 # Valid setpoint range per column (left, right), from the schema: checked for the whole
 # fleet before anything is sent, so a bad row never leaves half the robots commanded.
-_SETPOINT_LO = np.array([f.min for f in protocol.Setpoint.FIELDS])
-_SETPOINT_HI = np.array([f.max for f in protocol.Setpoint.FIELDS])
+_WHEELS = protocol.Setpoint.FIELDS[:2]  # left, right (then the mac the link writes)
+_SETPOINT_LO = np.array([f.min for f in _WHEELS])
+_SETPOINT_HI = np.array([f.max for f in _WHEELS])
 
 
 class RobotLike(Protocol):
@@ -160,7 +161,7 @@ class LinkManager:
         outside = (w < _SETPOINT_LO) | (w > _SETPOINT_HI)
         if outside.any():
             i, j = np.argwhere(outside)[0]
-            field = protocol.Setpoint.FIELDS[j]
+            field = _WHEELS[j]
             raise ValueError(f"robot {self.links[i].name}: setpoint.{field.name} = {float(w[i, j])!r} {field.unit} "
                              f"outside [{field.min}, {field.max}]; saturate the wheel speeds first "
                              f"({int(outside.any(axis=1).sum())} robot(s) out of range, nothing was sent)")

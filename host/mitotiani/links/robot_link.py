@@ -24,7 +24,8 @@ from mitotiani import protocol
 from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
-                                    LinkNotReady, PortOpenError)
+                                    LinkNotReady, PortOpenError, WrongKey)
+from mitotiani.links.frame_auth import TEST_KEY, FrameSigner
 from mitotiani.links.ports import close_port, open_port, read_available
 from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
@@ -61,7 +62,8 @@ class RobotLink:
                  events: "queue.SimpleQueue[StateChange] | None" = None,
                  on_state: Callable[[StateChange], None] | None = None,
                  fingerprint: int = protocol.FINGERPRINT,
-                 opener: Callable[[str, int, float | None], serial.SerialBase] = open_port):
+                 opener: Callable[[str, int, float | None], serial.SerialBase] = open_port,
+                 key: bytes = TEST_KEY, key_source: str = "the built-in test key"):
         self.url = url
         self.name = name or url
         self.clock = clock
@@ -70,6 +72,9 @@ class RobotLink:
         self.on_state = on_state
         self.fingerprint = fingerprint
         self.opener = opener  # (url, baud, read timeout) -> open port; raises PortOpenError
+        self._key = bytes(key)  # the robot's MAC key; never logged
+        self.key_source = key_source  # where it came from, for error messages
+        self._signer: FrameSigner | None = None  # per session, from identity.session
 
         self.state = LinkState.CLOSED
         self.last_error: Exception | None = None
@@ -195,8 +200,7 @@ class RobotLink:
             if self.state != _READY:
                 self.counters.setpoints_not_ready += 1
                 return None
-            seq = self._next_seq()
-            frame = _encode(msg, seq)  # EncodeError (a ValueError) names the field
+            seq, frame = self._frame(msg)  # EncodeError (a ValueError) names the field
             self._setpoint_sent.sent(seq, self.clock())
             if self._write(frame):
                 self.counters.setpoints_sent += 1
@@ -208,7 +212,7 @@ class RobotLink:
         with self._lock:
             if self._port is None:
                 return False
-            return self._write(protocol.encode(protocol.Stop(), seq=self._next_seq()))
+            return self._write(self._frame(protocol.Stop())[1])
 
     def ping(self) -> int | None:
         with self._lock:
@@ -220,7 +224,7 @@ class RobotLink:
             if len(self._pings) > 64:  # unanswered pings: keep the newest only
                 for old in sorted(self._pings)[:-64]:
                     del self._pings[old]
-            if self._write(protocol.encode(protocol.Ping(token=token), seq=self._next_seq())):
+            if self._write(self._frame(protocol.Ping(token=token))[1]):
                 self.counters.pings_sent += 1
             return token
 
@@ -229,7 +233,7 @@ class RobotLink:
         with self._lock:
             if self.state != LinkState.READY:
                 raise LinkNotReady(f"robot {self.name} at {self.url}: cannot send config while {self.state}")
-            frame = protocol.encode(config, seq=self._next_seq())  # validates before we keep it
+            frame = self._frame(config)[1]  # validates before we keep it
             self._config = config
             self._config_reply = None
             self._write(frame)
@@ -254,6 +258,8 @@ class RobotLink:
         if not self.wait_for(lambda: self._config_reply is not None, timeout_s, step):
             raise ConfigTimeout(f"robot {self.name} at {self.url}: no config_reply within {timeout_s:.1f} s")
         outcome = self.config_outcome
+        if outcome.result == "bad_mac":
+            raise self._wrong_key()
         if not outcome.accepted:
             value = getattr(config, outcome.field, "?")
             raise ConfigRejected(
@@ -261,6 +267,14 @@ class RobotLink:
                 f"({outcome.result}); its previous configuration is kept", outcome.field, outcome.result)
 
     # ------------------------------------------------------------------ internals
+    def _frame(self, msg) -> tuple[int, bytes]:
+        """The one place outgoing frames are built: seq, then the MAC of an authenticated
+        message under this session's key (links/frame_auth.py), then the wire bytes."""
+        seq = self._next_seq()
+        if msg.AUTHENTICATED and self._signer is not None:
+            msg = self._signer.sign(msg, seq)
+        return seq, _encode(msg, seq)
+
     def _next_seq(self) -> int:
         seq = self._seq
         self._seq = (seq + 1) % SEQ_MOD
@@ -358,7 +372,8 @@ class RobotLink:
     def _send_hello(self, now: float) -> None:
         self._hello_tries += 1
         self._hello_deadline_s = now + self.settings.handshake_timeout_s
-        self._write(protocol.encode(protocol.Hello(fingerprint=self.fingerprint), seq=self._next_seq()))
+        self._signer = None  # the identity reply starts a new session
+        self._write(self._frame(protocol.Hello(fingerprint=self.fingerprint))[1])
 
     def _run(self) -> None:
         while not self._stop_thread.is_set():
@@ -456,7 +471,9 @@ class RobotLink:
         elif isinstance(msg, protocol.ConfigReply):
             self._config_reply = msg
             outcome = self.config_outcome
-            if not outcome.accepted:
+            if outcome.result == "bad_mac":
+                self.last_error = self._wrong_key()
+            elif not outcome.accepted:
                 self.last_error = ConfigRejected(
                     f"robot {self.name} rejected config field '{outcome.field}' ({outcome.result})",
                     outcome.field, outcome.result)
@@ -481,6 +498,7 @@ class RobotLink:
             self._fail(str(err), err, retry=False)
             return
         self.identity = ident
+        self._signer = FrameSigner(self._key, self.fingerprint, int(ident.robot_id), int(ident.session))
         if self._dropped:
             self.counters.reconnects += 1
             self._dropped = False
@@ -492,7 +510,13 @@ class RobotLink:
                                          f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}")
         if self._config is not None:  # the robot may have reset: give it its config again
             self._config_reply = None
-            self._write(protocol.encode(self._config, seq=self._next_seq()))
+            self._write(self._frame(self._config)[1])
+
+    def _wrong_key(self) -> WrongKey:
+        robot = f"id {self.identity.robot_id}" if self.identity is not None else "id unknown"
+        return WrongKey(f"robot {self.name} ({robot}) at {self.url} refuses our MAC: the key from "
+                        f"{self.key_source} is not this robot's key (write it with mitotiani flash, "
+                        f"or give the robot's own key)", self.name, self.key_source)
 
     def _on_telemetry(self, tm: "protocol.Telemetry", now: float) -> None:
         prev = self.telemetry

@@ -1,0 +1,53 @@
+"""The host's half of authenticated frames (protocol/README.md, "Authenticated frames";
+the robot's half is firmware/core/frame_auth.h): the session key and the MAC of every
+setpoint and config, with the siphash24 package's SipHash-2-4."""
+from __future__ import annotations
+
+import struct
+
+import siphash24
+
+from mitotiani import protocol
+
+KEY_SIZE = 16
+# The key of a robot nobody gave one: mt_sil_create's and the AVR image's .eeprom default.
+TEST_KEY = bytes(range(KEY_SIZE))
+_MAC = struct.Struct("<I")
+
+
+def _sip(key: bytes, data: bytes) -> bytes:
+    return siphash24.siphash24(data, key=key).digest()
+
+
+def session_key(key: bytes, fingerprint: int, robot_id: int, session: int) -> bytes:
+    """SipHash-2-4(K, ctx || 0) || SipHash-2-4(K, ctx || 1), ctx = fingerprint, robot id, nonce."""
+    if len(key) != KEY_SIZE:
+        raise ValueError(f"a robot key is {KEY_SIZE} bytes, got {len(key)}")
+    ctx = struct.pack("<IBI", fingerprint, robot_id, session)
+    return _sip(key, ctx + b"\0") + _sip(key, ctx + b"\1")
+
+
+def tag(skey: bytes, counter: int, msg_id: int, payload: bytes) -> int:
+    """The 32-bit MAC of one frame: SipHash-2-4 over counter u32, id u8, payload without mac."""
+    return _MAC.unpack_from(_sip(skey, struct.pack("<IB", counter, msg_id) + payload))[0]
+
+
+class FrameSigner:
+    """Signs the authenticated messages of one session. The replay counter mirrors the
+    robot's: the next value above the last one used whose low byte is the frame's seq."""
+
+    def __init__(self, key: bytes, fingerprint: int, robot_id: int, session: int):
+        self._skey = session_key(key, fingerprint, robot_id, session)
+        self.counter = 0
+
+    def sign(self, msg, seq: int):
+        """msg with its mac field set for a frame with this seq (msg itself when unauthenticated)."""
+        if not msg.AUTHENTICATED:
+            return msg
+        counter = (self.counter & ~0xFF) | seq
+        if counter <= self.counter:
+            counter += 0x100
+        self.counter = counter
+        body = protocol.cobs_decode(protocol.encode(msg, seq)[:-1])  # header, payload, CRC
+        payload = body[protocol.HEADER_SIZE:-protocol.CRC_SIZE - 4]  # without the mac
+        return msg._replace(mac=tag(self._skey, counter, msg.MSG_ID, payload))
