@@ -78,8 +78,10 @@ class FrameAuth {
   }
   // Repeated refusals and no valid frame since: frames are checked only between pauses.
   bool in_backoff() const { return failures_ >= kFailuresBeforeBackoff; }
-  uint16_t bad_mac() const { return bad_mac_; }
-  uint16_t replayed() const { return replayed_; }
+  // One byte each, saturating: telemetry (48 B) and a pong (15 B) must fit the AVR's
+  // 63-byte transmit ring together.
+  uint8_t bad_mac() const { return bad_mac_; }
+  uint8_t replayed() const { return replayed_; }
   bool has_session() const { return has_session_; }
   // For the host-side twins in tests: the key the session's MACs are made with.
   void copy_session_key(uint8_t* out16) const {
@@ -105,7 +107,7 @@ class FrameAuth {
     return tag(session_key_, counter, f.id, f.payload, n) == proto::detail::get32(f.payload + n);
   }
 
-  Verdict refuse(uint16_t& counter, Verdict v, uint32_t now_ms) {
+  Verdict refuse(uint8_t& counter, Verdict v, uint32_t now_ms) {
     count(counter);
     if (failures_ < 0xFF) ++failures_;
     if (failures_ >= kFailuresBeforeBackoff) {
@@ -115,15 +117,15 @@ class FrameAuth {
     return v;
   }
 
-  static void count(uint16_t& n) {
-    if (n != 0xFFFF) ++n;
+  static void count(uint8_t& n) {
+    if (n != 0xFF) ++n;
   }
 
   uint8_t session_key_[kSipKeySize];
   uint32_t last_counter_;
   uint32_t backoff_until_ms_;
-  uint16_t bad_mac_;
-  uint16_t replayed_;
+  uint8_t bad_mac_;
+  uint8_t replayed_;
   uint8_t failures_;
   bool has_session_;
 };

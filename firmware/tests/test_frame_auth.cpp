@@ -96,7 +96,7 @@ TEST(FrameAuth, RepeatedFailuresBackOffAndAValidFrameEndsIt) {
   rig.send(forward(), 10);  // valid, but inside the first pause: not even checked
   rig.run_for(1000);
   EXPECT_FALSE(rig.fw.drive().enabled());
-  EXPECT_EQ(rig.fw.auth().bad_mac(), FrameAuth::kFailuresBeforeBackoff);
+  EXPECT_EQ(rig.fw.auth().bad_mac(), static_cast<int>(FrameAuth::kFailuresBeforeBackoff));
   rig.run_for(FrameAuth::kFirstBackoffMs * 1000u);
   rig.send(forward(), 11);  // the host goes on after the pause
   rig.run_for(20000);

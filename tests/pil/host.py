@@ -9,6 +9,7 @@ import numpy as np
 import serial
 
 from mitotiani import protocol as P
+from mitotiani.links.frame_auth import TEST_KEY, FrameSigner
 
 FRAME_S = 1 / 30
 _CONFIG = struct.Struct("<ffffHHHB")   # schema order: kp ki kd kff max_speed max_accel watchdog telemetry
@@ -21,10 +22,12 @@ def raw_frame(msg_id: int, payload: bytes, seq: int = 0) -> bytes:
 
 
 def raw_config(kp=0.1, ki=1.0, kd=0.0, kff=0.05, max_speed_mrad=20000, max_accel_drad=1200,
-               watchdog_ms=300, telemetry_hz=20) -> bytes:
-    """A Config frame from wire integers, so out-of-range values can be sent."""
-    return raw_frame(P.Config.MSG_ID, _CONFIG.pack(kp, ki, kd, kff, max_speed_mrad, max_accel_drad,
-                                                   watchdog_ms, telemetry_hz))
+               watchdog_ms=300, telemetry_hz=20, signer: FrameSigner | None = None) -> bytes:
+    """A Config frame from wire integers, so out-of-range values can be sent; signed (seq 0)
+    by `signer`, else with mac 0."""
+    payload = _CONFIG.pack(kp, ki, kd, kff, max_speed_mrad, max_accel_drad, watchdog_ms, telemetry_hz)
+    mac = signer.mac(P.Config.MSG_ID, 0, payload) if signer else 0
+    return raw_frame(P.Config.MSG_ID, payload + struct.pack("<I", mac))
 
 
 class Host:
@@ -35,10 +38,14 @@ class Host:
         self.decoder = P.StreamDecoder()
         self.received: list[tuple[float, object]] = []          # (arrival time, message)
         self.seq = 0
+        self.signer: FrameSigner | None = None  # from the last identity: signs like the links
         self.t, self.speed, self.angle, self.duty = [], [], [], []
 
     def send(self, msg_or_bytes) -> None:
-        data = msg_or_bytes if isinstance(msg_or_bytes, (bytes, bytearray)) else P.encode(msg_or_bytes)
+        if isinstance(msg_or_bytes, (bytes, bytearray)):
+            data = msg_or_bytes
+        else:
+            data = P.encode(self.signer.sign(msg_or_bytes, 0) if self.signer else msg_or_bytes)
         self.port.write(bytes(data))
 
     def hello(self, fingerprint: int = P.FINGERPRINT) -> None:
@@ -49,7 +56,8 @@ class Host:
         for _ in range(int(round(seconds / FRAME_S))):
             if setpoint is not None:
                 self.seq = (self.seq + 1) & 0xFF
-                self.port.write(P.encode(P.Setpoint(*setpoint), seq=self.seq))
+                sp = P.Setpoint(*setpoint)
+                self.port.write(P.encode(self.signer.sign(sp, self.seq) if self.signer else sp, seq=self.seq))
             self.world.advance(FRAME_S)
             now = self.world.now()
             self.t.append(now)
@@ -58,6 +66,8 @@ class Host:
             self.duty.append(self.world.duties()[self.i].copy())
             for frame in self.decoder.feed(self.port.read(65536)):
                 self.received.append((now, frame.msg))
+                if isinstance(frame.msg, P.Identity) and frame.msg.accepted:
+                    self.signer = FrameSigner(TEST_KEY, P.FINGERPRINT, frame.msg.robot_id, frame.msg.session)
 
     def messages(self, kind, after: float = -1.0, before: float = float("inf")) -> list:
         return [m for when, m in self.received if isinstance(m, kind) and after < when < before]

@@ -35,7 +35,7 @@ def test_every_sil_function_has_a_pil_twin_with_the_same_parameters():
     for name, params in sil.items():
         want = _types(params)
         got = _types(pil[name])
-        if name == "create":
+        if name.startswith("create"):  # create, create_with_key
             assert got[0] == "const char*"               # the ELF image to load
             got = got[1:]
         assert [t.replace("mt_sil_edge", "edge") for t in want] == \

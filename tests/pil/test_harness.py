@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mitotiani import protocol as P
+from mitotiani.links.frame_auth import TEST_KEY, FrameSigner
 from mitotiani.robot import load_robot
 from mitotiani_sim import backends
 from mitotiani_sim.pil.backend import EmulatorStopped, PilBackend
@@ -37,6 +38,11 @@ def booted_with_hello(robot_id: int) -> tuple[PilBackend, P.StreamDecoder]:
 
 def drain(b: PilBackend, decoder: P.StreamDecoder) -> list:
     return [f.msg for f in decoder.feed(b.uart_read())]
+
+
+def signer(identity: "P.Identity") -> FrameSigner:
+    """Signs setpoints as the host's link would, with the image's EEPROM key (the test key)."""
+    return FrameSigner(TEST_KEY, P.FINGERPRINT, identity.robot_id, identity.session)
 
 
 def test_registered_as_backend_pil():
@@ -119,7 +125,7 @@ def test_instances_are_independent():
     ids_a = [m for m in drain(a, da) if isinstance(m, P.Identity)]
     ids_c = [m for m in drain(c, dc) if isinstance(m, P.Identity)]
     assert [m.robot_id for m in ids_a] == [11] and ids_c == []
-    a.uart_write(P.encode(P.Setpoint(10.0, -10.0), seq=1))
+    a.uart_write(P.encode(signer(ids_a[0]).sign(P.Setpoint(10.0, -10.0), 1), seq=1))
     c.uart_write(P.encode(P.Setpoint(10.0, -10.0), seq=1))
     a.advance(260_000, NONE)
     c.advance(260_000, NONE)
@@ -133,13 +139,15 @@ def test_instances_are_independent():
 def test_duty_follows_timer1_and_direction_pins_through_reversals():
     b, dec = booted_with_hello(2)
     b.advance(20_000, NONE)
+    sg = signer(next(m for m in drain(b, dec) if isinstance(m, P.Identity)))
     top = b.peek(ICR1L) | (b.peek(ICR1H) << 8)
     assert top > 0
     t = 20_000
     for k, sp in enumerate([(5.0, -5.0), (-5.0, 5.0), (5.0, -5.0), (-20.0, 20.0)]):
         for j in range(30):                            # 0.3 s: past the slew limit
             t += 10_000
-            b.uart_write(P.encode(P.Setpoint(*sp), seq=(k * 30 + j) & 0xFF))
+            seq = (k * 30 + j) & 0xFF
+            b.uart_write(P.encode(sg.sign(P.Setpoint(*sp), seq), seq=seq))
             b.advance(t, NONE)
         left, right = b.outputs()
         assert np.sign(left) == np.sign(sp[0]) and np.sign(right) == np.sign(sp[1])
@@ -157,10 +165,12 @@ def test_duty_follows_timer1_and_direction_pins_through_reversals():
 
 def test_reset_is_a_power_cycle():
     b, dec = booted_with_hello(9)
-    t = 5000
+    t = 15_000
+    b.advance(t, NONE)
+    sg = signer(next(m for m in drain(b, dec) if isinstance(m, P.Identity)))
     for k in range(30):
         t += 10_000
-        b.uart_write(P.encode(P.Setpoint(8.0, 8.0), seq=k))
+        b.uart_write(P.encode(sg.sign(P.Setpoint(8.0, 8.0), k), seq=k))
         b.advance(t, NONE)
     assert b.outputs()[0] > 0
     b.reset()

@@ -107,7 +107,7 @@ def test_bad_config_is_rejected_by_field_and_the_old_one_kept(world, fields, res
     host = Host(world)
     host.hello()
     host.run(0.2)
-    host.send(raw_config(**fields))
+    host.send(raw_config(**fields, signer=host.signer))
     host.run(0.3)
     (reply,) = host.messages(P.ConfigReply)
     assert reply.result == result

@@ -44,10 +44,14 @@ class FrameSigner:
         """msg with its mac field set for a frame with this seq (msg itself when unauthenticated)."""
         if not msg.AUTHENTICATED:
             return msg
+        body = protocol.cobs_decode(protocol.encode(msg, seq)[:-1])  # header, payload, CRC
+        payload = body[protocol.HEADER_SIZE:-protocol.CRC_SIZE - 4]  # without the mac
+        return msg._replace(mac=self.mac(msg.MSG_ID, seq, payload))
+
+    def mac(self, msg_id: int, seq: int, payload: bytes) -> int:
+        """The MAC of the next frame of this id and seq, its payload given without the mac."""
         counter = (self.counter & ~0xFF) | seq
         if counter <= self.counter:
             counter += 0x100
         self.counter = counter
-        body = protocol.cobs_decode(protocol.encode(msg, seq)[:-1])  # header, payload, CRC
-        payload = body[protocol.HEADER_SIZE:-protocol.CRC_SIZE - 4]  # without the mac
-        return msg._replace(mac=tag(self._skey, counter, msg.MSG_ID, payload))
+        return tag(self._skey, counter, msg_id, bytes(payload))

@@ -330,6 +330,17 @@ MT_PIL_API mt_pil* mt_pil_create(const char* elf_path, uint8_t robot_id) {
   return p;
 }
 
+/* The robot's MAC key in EEPROM bytes 16..31 (firmware/targets/avr/eeprom.h), where
+ * `mitotiani flash` writes it; mt_pil_create leaves the image's own (the test key). */
+MT_PIL_API mt_pil* mt_pil_create_with_key(const char* elf_path, uint8_t robot_id, const uint8_t key[16]) {
+  mt_pil* p = mt_pil_create(elf_path, robot_id);
+  if (p && key) {
+    avr_eeprom_desc_t ee = {.ee = (uint8_t*)key, .offset = 16, .size = 16};
+    avr_ioctl(p->avr, AVR_IOCTL_EEPROM_SET, &ee);
+  }
+  return p;
+}
+
 MT_PIL_API void mt_pil_destroy(mt_pil* p) {
   if (!p) return;
   avr_terminate(p->avr);
