@@ -9,13 +9,15 @@ measured in simavr, each against its budget with a met/missed verdict:
    harness, from read_encoders() entry to set_outputs() return (adds the ISR-safe
    encoder reads and their widening, the PWM writes, and interrupts landing inside);
 3. the TOTAL CPU load of the robot image with both wheels at 5, 10 and 25 rad/s (937.5
-   edges per wheel revolution) while it takes setpoints at 50 Hz and sends telemetry at
-   its default rate: control ticks + every interrupt (encoders, UART, clock), counted
-   once each (interrupts inside a tick are not added twice).
+   edges per wheel revolution) while it takes signed setpoints at 30 Hz and sends
+   telemetry at its default rate: control ticks + every interrupt (encoders, UART,
+   clock), counted once each (interrupts inside a tick are not added twice), plus the
+   MAC check of every setpoint (timed in part 1; it runs in the main loop).
 
 Baseline (same run): the tick with the motors off (estimation only, PID skipped), and
 the image idle (motors off, wheels still) for the total load.
-Budgets: tick <= 2,000 cycles, total load <= 5 %, flash <= 8 KB, static RAM <= 512 B.
+Budgets: tick <= 2,000 cycles, MAC check <= 6,000 cycles, total load with MAC checks
+<= 6 %, flash <= 10 KB, static RAM <= 512 B.
 
     .venv/bin/python benchmarks/firmware_tick_cycles.py
 """
@@ -28,11 +30,14 @@ import numpy as np
 
 import mitotiani.protocol as proto
 from mitotiani.firmware import AVR_FLASH_BUDGET, AVR_RAM_BUDGET, build_avr
+from mitotiani.links.frame_auth import TEST_KEY, FrameSigner
 from mitotiani.robot import load_robot
 
 F_CPU = 16_000_000
 TICK_BUDGET_CYCLES = 2000
-LOAD_BUDGET = 0.05
+LOAD_BUDGET = 0.06  # with the MAC checks (5 % before them)
+MAC_BUDGET_CYCLES = 6000  # one setpoint's MAC check
+SETPOINT_HZ = 30
 ISR_TARGET_CYCLES = 80  # per edge: what keeps 25 rad/s on both wheels under the load budget
 SECONDS = 3.0
 LOAD_SPEEDS = (5.0, 10.0, 25.0)
@@ -82,14 +87,22 @@ def run(elf, speeds: tuple[float, float], drive: bool) -> ImageRun:
         # the host retries its hello): let it boot first.
         t = 50_000
         robot.advance(t, wheel_edges(np.zeros(2), (0.0, 0.0), 0, t))
-        if drive:
+        signer = None
+        if drive:  # a session, then setpoints signed as the host's link signs them
             robot.uart_write(proto.encode(proto.Hello(fingerprint=proto.FINGERPRINT)))
+            robot.advance(t + 60_000, wheel_edges(np.zeros(2), (0.0, 0.0), t, t + 60_000))
+            t += 60_000  # the identity may wait for a telemetry frame to leave the UART
+            dec = proto.StreamDecoder()
+            ident = next(f.msg for f in dec.feed(robot.uart_read()) if isinstance(f.msg, proto.Identity))
+            signer = FrameSigner(TEST_KEY, proto.FINGERPRINT, ident.robot_id, ident.session)
         tick0, isr0, cyc0 = robot.tick_cycles(), robot.interrupt_cycles(), robot.core_state()[2]
         angles = np.full(2, 0.5 * rad_per_count)  # half a count in: no edge right at the start
-        for k in range(int(SECONDS * 50)):  # 20 ms steps, setpoints at 50 Hz
+        step_us = round(1e6 / SETPOINT_HZ)
+        for k in range(int(SECONDS * SETPOINT_HZ)):  # one setpoint per step
             if drive:
-                robot.uart_write(proto.encode(proto.Setpoint(left=speeds[0], right=speeds[1]), k % 256))
-            t1 = t + 20_000
+                sp = signer.sign(proto.Setpoint(left=speeds[0], right=speeds[1]), k % 256)
+                robot.uart_write(proto.encode(sp, k % 256))
+            t1 = t + step_us
             robot.advance(t1, wheel_edges(angles, speeds, t, t1))
             robot.uart_read()
             t = t1
@@ -148,6 +161,15 @@ def main() -> int:
               f"(A edge {a[1]}, B edge {b[1]}; max {isr[2]})")
         verdicts.append(("encoder interrupt, mean per edge", f"{isr[1]} cycles", f"<= {ISR_TARGET_CYCLES}",
                          isr[1] <= ISR_TARGET_CYCLES))
+    mac = iso.get("mac_setpoint")
+    ref = iso.get("mac_reference_vectors")
+    mac_cycles = mac[1] if mac else 0
+    if mac:
+        print(f"MAC check of a setpoint (SipHash-2-4 over 9 bytes): {mac[1]} cycles mean, {mac[2]} max")
+        verdicts.append(("MAC check per setpoint, max", f"{mac[2]} cycles", f"<= {MAC_BUDGET_CYCLES}",
+                         mac[2] <= MAC_BUDGET_CYCLES))
+    verdicts.append(("SipHash reference vectors on the AVR", "pass" if ref and ref[1] == 1 else "FAIL",
+                     "64/64", bool(ref and ref[1] == 1)))
     print()
     image = build_avr(check_budget=False)
     print(f"AVR image {image.elf}")
@@ -177,21 +199,23 @@ def main() -> int:
         print(f"{label:38s} {r.ticks:6d} {r.tick_mean:9.0f} {r.tick_max:8d} {ratio:7.2f} "
               f"{r.tick_max / TICK_BUDGET_CYCLES:10.0%} {r.tick_mean * rate / F_CPU:9.2%}"
               + (f"   duty {r.duty[0]:+.2f} {r.duty[1]:+.2f}" if r.duty else ""))
-    print(f"\n3. TOTAL CPU load of the robot image: ticks + all interrupts, each cycle once "
-          f"(setpoints at 50 Hz, telemetry at its default rate)")
+    print(f"\n3. TOTAL CPU load of the robot image: ticks + all interrupts, each cycle once, + the "
+          f"MAC checks (signed setpoints at {SETPOINT_HZ} Hz, telemetry at its default rate)")
     print(f"{'case':38s} {'edges/s':>8s} {'ticks':>7s} {'encoders':>9s} {'UART':>7s} {'other':>7s} "
-          f"{'TOTAL':>7s} {'x base':>7s}")
+          f"{'MAC':>7s} {'TOTAL':>7s} {'x base':>7s}")
     for label, w, r in rows:
         enc = sum(c for n, c in r.interrupts.items() if n in ("INT0", "INT1", "PCINT2"))
         uart = sum(c for n, c in r.interrupts.items() if n.startswith("USART"))
         other = sum(r.interrupts.values()) - enc - uart
         tot = r.total_cycles
+        mac_load = mac_cycles * SETPOINT_HZ / F_CPU if w else 0.0
+        load = r.load + mac_load
         print(f"{label:38s} {2 * w * counts_per_rad:8.0f} {r.tick_mean * r.ticks / tot:7.2%} "
-              f"{enc / tot:9.2%} {uart / tot:7.2%} {other / tot:7.2%} {r.load:7.2%} "
-              f"{r.load / idle.load:7.2f}")
+              f"{enc / tot:9.2%} {uart / tot:7.2%} {other / tot:7.2%} {mac_load:7.2%} {load:7.2%} "
+              f"{load / idle.load:7.2f}")
         if w:
-            verdicts.append((f"TOTAL CPU load at {w:g} rad/s", f"{r.load:.2%}", f"<= {LOAD_BUDGET:.0%}",
-                             r.load <= LOAD_BUDGET))
+            verdicts.append((f"TOTAL CPU load at {w:g} rad/s", f"{load:.2%}", f"<= {LOAD_BUDGET:.0%}",
+                             load <= LOAD_BUDGET))
     print("\nbudgets")
     for what, value, limit, ok in verdicts:
         print(f"  {what:36s} {value:>12s}  {limit:>8s}  {verdict(ok)}")

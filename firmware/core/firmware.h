@@ -63,6 +63,7 @@ class Firmware {
     drive_.begin(readings_);
     link_.reset();
     handshake_done_ = false;
+    identity_due_ = false;
     last_setpoint_seq_ = 0;
     stats_ = LinkStats{0, 0, 0};
     uptime_ms_ = 0;
@@ -86,6 +87,9 @@ class Firmware {
       const proto::Frame* frame = link_.feed(byte);
       if (frame) dispatch(*frame, now);
     }
+    // identity (21 B) and a telemetry frame (48 B) do not fit the AVR's 63-byte ring
+    // together: the identity waits for room instead of being dropped.
+    if (identity_due_ && hal_.write_space() >= proto::Identity::kPayloadSize + 7u) send_identity();
     if (telemetry_.due(now)) send_telemetry();
     return ticked;
   }
@@ -181,16 +185,7 @@ class Firmware {
           drive_.stop();
           set_outputs();
         }
-        proto::Identity id;
-        id.robot_id = robot_id_;
-        id.fw_major = kFirmwareMajor;
-        id.fw_minor = kFirmwareMinor;
-        id.fw_patch = kFirmwarePatch;
-        id.protocol_version = proto::kProtocolVersion;
-        id.fingerprint = proto::kFingerprint;
-        id.accepted = handshake_done_ ? 1 : 0;
-        id.session = handshake_done_ ? session() : 0;
-        link_.send(hal_, id);
+        identity_due_ = true;  // sent by poll() as soon as it fits the transmit buffer
         break;
       }
       case proto::Setpoint::kId: {
@@ -219,7 +214,7 @@ class Firmware {
           if (!proto::decode(f, &c)) break;  // cannot fail after the decoder's checks
           v = check_config(c, baud_);
           if (v.result == proto::ConfigResult::kAccepted) apply(c, now);
-        } else if (auth != FrameAuth::Verdict::kBadMac && auth != FrameAuth::Verdict::kNoSession) {
+        } else if (auth != FrameAuth::Verdict::kBadMac) {
           break;
         }
         proto::ConfigReply reply;
@@ -241,6 +236,20 @@ class Firmware {
         count(stats_.unexpected);
         break;
     }
+  }
+
+  void send_identity() {
+    proto::Identity id;
+    id.robot_id = robot_id_;
+    id.fw_major = kFirmwareMajor;
+    id.fw_minor = kFirmwareMinor;
+    id.fw_patch = kFirmwarePatch;
+    id.protocol_version = proto::kProtocolVersion;
+    id.fingerprint = proto::kFingerprint;
+    id.accepted = handshake_done_ ? 1 : 0;
+    id.session = session();  // meaningful only when accepted
+    link_.send(hal_, id);
+    identity_due_ = false;
   }
 
   void send_telemetry() {
@@ -290,6 +299,7 @@ class Firmware {
   uint32_t uptime_mark_us_;
   uint8_t last_setpoint_seq_;
   bool handshake_done_;
+  bool identity_due_;  // a hello awaits its identity reply
   uint16_t boot_;
   uint16_t hellos_;  // sessions since reset: the low half of the session nonce
 };

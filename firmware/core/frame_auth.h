@@ -22,7 +22,7 @@ namespace mitotiani {
 
 class FrameAuth {
  public:
-  enum class Verdict : uint8_t { kOk, kNoSession, kBadMac, kReplayed, kBackingOff };
+  enum class Verdict : uint8_t { kOk, kBadMac, kReplayed, kBackingOff };  // kBadMac: no session too
 
   // Consecutive refusals before the robot stops checking, and the first pause; each
   // further refusal doubles it up to kMaxBackoffMs, so a forger soon gets one try per 8 s:
@@ -59,7 +59,7 @@ class FrameAuth {
   // The verdict on an authenticated frame received at now_ms; counts refusals.
   Verdict check(const proto::Frame& f, uint32_t now_ms) {
     if (backing_off(now_ms)) return Verdict::kBackingOff;  // not even checked: no CPU for a forger
-    if (!has_session_) return refuse(bad_mac_, Verdict::kNoSession, now_ms);
+    if (!has_session_) return refuse(bad_mac_, Verdict::kBadMac, now_ms);
     uint32_t counter = (last_counter_ & 0xFFFFFF00UL) | f.seq;
     if (counter <= last_counter_) counter += 0x100;
     if (tag_matches(f, counter)) {
@@ -68,8 +68,8 @@ class FrameAuth {
       return Verdict::kOk;
     }
     // Worth a second MAC only on this path: a frame signed for the counter 256 below is
-    // one already used, i.e. a replay, not a forgery.
-    if (counter > 0x100 && tag_matches(f, counter - 0x100)) return refuse(replayed_, Verdict::kReplayed, now_ms);
+    // one already used, i.e. a replay, not a forgery (below 256 it wraps: no match).
+    if (tag_matches(f, counter - 0x100)) return refuse(replayed_, Verdict::kReplayed, now_ms);
     return refuse(bad_mac_, Verdict::kBadMac, now_ms);
   }
 
@@ -109,10 +109,9 @@ class FrameAuth {
 
   Verdict refuse(uint8_t& counter, Verdict v, uint32_t now_ms) {
     count(counter);
-    if (failures_ < 0xFF) ++failures_;
+    if (failures_ < kFailuresBeforeBackoff + 5) ++failures_;  // 5 doublings reach the longest pause
     if (failures_ >= kFailuresBeforeBackoff) {
-      const uint8_t doublings = static_cast<uint8_t>(failures_ - kFailuresBeforeBackoff);
-      backoff_until_ms_ = now_ms + (static_cast<uint16_t>(kFirstBackoffMs) << (doublings < 5 ? doublings : 5));
+      backoff_until_ms_ = now_ms + (static_cast<uint16_t>(kFirstBackoffMs) << (failures_ - kFailuresBeforeBackoff));
     }
     return v;
   }

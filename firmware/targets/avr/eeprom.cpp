@@ -27,8 +27,11 @@ uint8_t eeprom_robot_id(uint8_t fallback) {
 }
 
 uint16_t eeprom_count_boot() {
-  const uint16_t boot = static_cast<uint16_t>(eeprom_read_word(&g_eeprom.boots) + 1);  // erased 0xFFFF -> 0
-  eeprom_update_word(&g_eeprom.boots, boot);
+  uint8_t b[2];  // read as a block: that routine is linked for the key already
+  eeprom_read_block(b, &g_eeprom.boots, 2);
+  const uint16_t boot = static_cast<uint16_t>((b[0] | (b[1] << 8)) + 1);  // erased 0xFFFF -> 0
+  eeprom_update_byte(reinterpret_cast<uint8_t*>(&g_eeprom.boots), static_cast<uint8_t>(boot));
+  eeprom_update_byte(reinterpret_cast<uint8_t*>(&g_eeprom.boots) + 1, static_cast<uint8_t>(boot >> 8));
   return boot;
 }
 
