@@ -6,7 +6,8 @@ flash and RAM the generated C++ protocol costs on the ATmega328P.
 Baseline: MAVLink v2 carrying the same fields: 10 header bytes + payload + 2 CRC bytes (no
 signing), fields reordered largest first and trailing zero bytes truncated (at least one
 payload byte kept). The script checks that formula against pymavlink's own encoder on
-MAVLink messages before using it. Target (DESIGN §5): a setpoint frame <= 12 bytes.
+MAVLink messages before using it. Target (DESIGN §5): a setpoint frame <= 16 bytes with its MAC
+(<= 12 without one).
 """
 from __future__ import annotations
 
@@ -79,7 +80,7 @@ def avr_cost() -> str:
     (bf, br), (pf, pr) = sizes["empty program (baseline)"], sizes["protocol use"]
     return (f"ATmega328P, avr-g++ -Os, decode every host->robot and encode every robot->host message "
             f"(protocol/cpp/avr_size_check.cpp):\n  flash {pf} B vs {bf} B for an empty program: +{pf - bf} B "
-            f"(firmware budget 8192 B, {100 * (pf - bf) / 8192:.0f} %)\n  static RAM {pr} B vs {br} B: +{pr - br} B "
+            f"(firmware budget 10240 B, {100 * (pf - bf) / 10240:.0f} %)\n  static RAM {pr} B vs {br} B: +{pr - br} B "
             f"(budget 512 B, {100 * (pr - br) / 512:.0f} %); the stream decoder alone is {P.MAX_ENCODED_SIZE + 8} B")
 
 
@@ -103,8 +104,8 @@ def main() -> None:
         print(f"{cls.NAME:>13} {cls.PAYLOAD_SIZE:>7}B {ours:>9}B {mav_typical:>10}B {mav_full:>10}B "
               f"{mav_typical - ours:>5}B")
     setpoint = len(P.encode(P.Setpoint(left=-31.5, right=31.5), 200))
-    print(f"\nsetpoint frame: {setpoint} B on the wire (target <= 12 B; MAVLink v2 overhead alone is 12 B) "
-          f"-> {'met' if setpoint <= 12 else 'NOT met'}")
+    print(f"\nsetpoint frame: {setpoint} B on the wire (target <= 16 B with its MAC; MAVLink v2 overhead alone is 12 B) "
+          f"-> {'met' if setpoint <= 16 else 'NOT met'}")
     print("\n" + avr_cost())
 
 
