@@ -8,6 +8,8 @@ from mitotiani import protocol as P
 from mitotiani_sim.bridge import SocketBridge
 from mitotiani_sim.world import World
 
+from .helpers import SetpointSigner
+
 
 def test_robot_over_socket_url_handshakes_and_drives(robot):
     with World([[0, 0, 0]], robot=robot, names=["tcp0"]) as world:
@@ -15,13 +17,14 @@ def test_robot_over_socket_url_handshakes_and_drives(robot):
         try:
             port = serial.serial_for_url(bridge.urls()[0], timeout=0.05)
             port.write(P.encode(P.Hello(P.FINGERPRINT)))
-            decoder, frames = P.StreamDecoder(), []
+            signing, frames, seq = SetpointSigner(), [], 0
             # Stream at ~30 Hz until the robot is at speed; the deadline only guards a hang
             # (a loaded machine slows the wall clock's share of the simulation, not its result).
             t_end, sim_start = time.monotonic() + 20.0, world.now()
             while time.monotonic() < t_end:
-                port.write(P.encode(P.Setpoint(6.0, 6.0)))
-                frames += decoder.feed(port.read(4096))
+                seq = (seq + 1) & 0xFF
+                port.write(signing.setpoint(6.0, 6.0, seq=seq))
+                frames += signing.read(port.read(4096))
                 with world.lock:
                     speeds, sim_t = world.wheel_speeds(), world.now()
                 if sim_t - sim_start > 1.5 and any(isinstance(f.msg, P.Telemetry) for f in frames):

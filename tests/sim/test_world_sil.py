@@ -8,7 +8,7 @@ from mitotiani import protocol as P
 from mitotiani_sim.link import LinkConfig
 from mitotiani_sim.world import World
 
-from .helpers import LockstepHost
+from .helpers import LockstepHost, SetpointSigner
 
 
 @pytest.fixture
@@ -90,8 +90,8 @@ def _drive_two(robot, seed, backend="sil", parallel=None):
         for k in range(60):
             for h, sp in zip(hosts, [(8.0, 6.0), (5.0, 9.0)]):
                 h.seq = (h.seq + 1) & 0xFF
-                h.port.write(P.encode(P.Setpoint(*sp), seq=h.seq))
-                h.port.read(4096)
+                h.port.write(h.signing.setpoint(*sp, seq=h.seq))
+                h.signing.read(h.port.read(4096))
             world.advance(1 / 30)
             path.append(world.poses())
         return np.array(path), [world.stats(i).ticks for i in range(2)]
@@ -174,10 +174,11 @@ def test_an_outage_on_one_robot_leaves_the_others_driving(robot):
         for p in ports:
             p.write(P.encode(P.Hello(P.FINGERPRINT)))
         speeds = []
+        signing = [SetpointSigner() for _ in ports]
         for k in range(90):                                    # 3 s of 30 Hz setpoints
-            for p in ports:
-                p.write(P.encode(P.Setpoint(8.0, 8.0), seq=k & 0xFF))
-                p.read(4096)
+            for p, s in zip(ports, signing):
+                p.write(s.setpoint(8.0, 8.0, seq=k & 0xFF))
+                s.read(p.read(4096))
             world.advance(1 / 30)
             speeds.append(world.wheel_speeds())
         late = np.array(speeds[75:])                           # t > 2.5 s: robot 0 stopped
