@@ -60,7 +60,8 @@ def telemetry_stream(n: int) -> bytes:
         tm = protocol.Telemetry(uptime_ms=1000 + 50 * i, enc_left=i, enc_right=-i, speed_left=1.0,
                                 speed_right=-1.0, duty_left=0.25, duty_right=-0.25, status=status,
                                 last_setpoint_seq=i % 256, rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=0,
-                                rx_unknown_id=0, rx_bad_version=0, loop_overruns=0, battery_mv=7400,
+                                rx_unknown_id=0, rx_bad_version=0, rx_bad_mac=0, rx_replayed=0,
+                                loop_overruns=0, battery_mv=7400,
                                 stack_free=300)
         frames.append(protocol.encode(tm, seq=(i + 1) % 256))
     return b"".join(frames)
@@ -73,7 +74,7 @@ def ready_link(port: MemoryPort, clock) -> RobotLink:
     link.poll()
     port.rx += protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
                                                  protocol_version=protocol.PROTOCOL_VERSION,
-                                                 fingerprint=protocol.FINGERPRINT, accepted=1))
+                                                 fingerprint=protocol.FINGERPRINT, accepted=1, session=1))
     link.poll()
     assert link.state == LinkState.READY
     return link
@@ -121,7 +122,7 @@ def bench_send(n_robots: int, steps: int = 2000) -> None:
         link.poll()
         port.rx += protocol.encode(protocol.Identity(robot_id=1, fw_major=1, fw_minor=0, fw_patch=0,
                                                      protocol_version=protocol.PROTOCOL_VERSION,
-                                                     fingerprint=protocol.FINGERPRINT, accepted=1))
+                                                     fingerprint=protocol.FINGERPRINT, accepted=1, session=1))
         link.poll()
     wheels = np.random.default_rng(0).uniform(-20, 20, (steps, n_robots, 2))
 

@@ -44,6 +44,7 @@ def telemetry_stream(n: int) -> tuple[bytes, int]:
             duty_left=max(-1.0, min(1.0, wl / 15)), duty_right=max(-1.0, min(1.0, wr / 15)),
             status=P.Status.HANDSHAKE_DONE | P.Status.MOTORS_ENABLED, last_setpoint_seq=(i // 2) & 0xFF,
             rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=i // 5000, rx_unknown_id=0, rx_bad_version=0,
+            rx_bad_mac=0, rx_replayed=0,
             loop_overruns=i // 20000, battery_mv=7800 - i // 100, stack_free=312), i & 0xFF))
     return b"".join(frames), len(frames)
 
