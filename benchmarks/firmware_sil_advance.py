@@ -18,6 +18,7 @@ import numpy as np
 
 import mitotiani.protocol as proto
 from mitotiani.firmware import build_sil
+from mitotiani.links.frame_auth import TEST_KEY, FrameSigner
 from mitotiani.robot import load_robot
 
 EDGE = np.dtype([("t_us", "<u4"), ("wheel", "u1"), ("ab", "u1"), ("pad", "u1", (2,))])
@@ -51,13 +52,17 @@ def run(lib, robots: int, seconds: float, step_us: int, all_edges: np.ndarray) -
     """Simulated seconds per wall second."""
     handles = [lib.mt_sil_create(i) for i in range(robots)]
     hello = proto.encode(proto.Hello(fingerprint=proto.FINGERPRINT))
-    setpoint = proto.encode(proto.Setpoint(left=10.0, right=10.0))
     rx = ctypes.create_string_buffer(4096)
     times = all_edges["t_us"]
     base = all_edges.ctypes.data
     try:
+        signers = []  # each robot's session, from its identity: setpoints signed as the links sign
         for h in handles:
             lib.mt_sil_uart_write(h, hello, len(hello))
+            lib.mt_sil_advance(h, 0, base, 0)
+            n = lib.mt_sil_uart_read(h, rx, len(rx))
+            ident = next(f.msg for f in proto.StreamDecoder().feed(rx.raw[:n]) if isinstance(f.msg, proto.Identity))
+            signers.append(FrameSigner(TEST_KEY, proto.FINGERPRINT, ident.robot_id, ident.session))
         t, i0, frame = 0, 0, 0
         start = time.perf_counter()
         end_us = int(seconds * 1e6)
@@ -66,7 +71,9 @@ def run(lib, robots: int, seconds: float, step_us: int, all_edges: np.ndarray) -
             i1 = int(np.searchsorted(times, t, side="right"))
             if t // 33_333 != frame:  # a setpoint per robot per camera frame
                 frame = t // 33_333
-                for h in handles:
+                for h, signer in zip(handles, signers):
+                    setpoint = proto.encode(signer.sign(proto.Setpoint(left=10.0, right=10.0), frame & 0xFF),
+                                            frame & 0xFF)
                     lib.mt_sil_uart_write(h, setpoint, len(setpoint))
             for h in handles:
                 lib.mt_sil_advance(h, t, base + i0 * EDGE.itemsize, i1 - i0)

@@ -47,12 +47,15 @@ def world_speed(backend: str, n: int, seconds: float, setpoint=(12.0, 9.0),
         for h in hosts:
             h.hello()
         world.advance(0.2)
+        for h in hosts:  # their identity: a session to sign the setpoints for
+            h.run(FRAME_S)
         frames = int(round(seconds / FRAME_S))
         t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(frames):
             for h in hosts:
                 h.seq = (h.seq + 1) & 0xFF
-                h.port.write(P.encode(P.Setpoint(*setpoint), seq=h.seq))
+                sp = P.Setpoint(*setpoint)
+                h.port.write(P.encode(h.signer.sign(sp, h.seq) if h.signer else sp, seq=h.seq))
             world.advance(FRAME_S)
             for h in hosts:
                 h.decoder.feed(h.port.read(65536))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 import time
 from pathlib import Path
 
@@ -27,6 +28,9 @@ from mitotiani import protocol as P
 from mitotiani.robot import load_robot
 from mitotiani_sim.plant import MotorModel, Plant
 from mitotiani_sim.world import World
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.sim.helpers import SetpointSigner  # noqa: E402  (the signing the links do)
 
 
 REPEATS = 3
@@ -50,15 +54,17 @@ def world_rtf(n: int, seconds: float, dt: float, compiled: bool = True) -> float
         ports = [serial.serial_for_url(world.port_url(i), timeout=0) for i in range(n)]
         for p in ports:
             p.write(P.encode(P.Hello(P.FINGERPRINT)))
-        setpoint = P.encode(P.Setpoint(9.0, 7.0))
+        signing = [SetpointSigner() for _ in ports]  # signed as the links sign them
         frame_every = max(1, int(round((1 / 30) / dt)))
+        seq = [0]
 
         def run(sim_s):
             for k in range(int(round(sim_s / dt))):
                 if k % frame_every == 0:
-                    for p in ports:
-                        p.write(setpoint)
-                        p.read(4096)
+                    seq[0] = (seq[0] + 1) & 0xFF
+                    for p, sg in zip(ports, signing):
+                        p.write(sg.setpoint(9.0, 7.0, seq=seq[0]))
+                        sg.read(p.read(4096))
                 world.advance(dt)
 
         run(1.0)                                   # handshake, spin-up
