@@ -9,6 +9,10 @@ Faults: a robot whose marker is not seen gets zero wheel speeds and counts as ha
 error in the consensus term (so its neighbours do not chase a stale position); a link that
 drops is reported, its robot stops on its own watchdog and the link reconnects by itself;
 Ctrl-C (KeyboardInterrupt) stops every robot, closes the log and is re-raised.
+
+Live page (mitotiani.live): an optional observer is given every frame's log table and every
+event, and hands back the operator's stop/resume requests once per frame; a robot it holds
+gets a stop frame at once and zero setpoints until it is resumed.
 """
 from __future__ import annotations
 
@@ -40,6 +44,17 @@ class FrameSource(Protocol):
 Observer = Callable[[float, Any], tuple[np.ndarray, np.ndarray]]
 # on_frame(t, observation, desired (n, 2), measured (n, 2)): e.g. the video recorder
 FrameHook = Callable[[float, Any, np.ndarray, np.ndarray], None]
+
+
+class LiveHook(Protocol):
+    """What the loop asks of a live page's observer (mitotiani.live.LiveObserver)."""
+    held: np.ndarray                               # (n,) bool: robots held at zero
+
+    def begin(self, cfg: ExperimentConfig) -> None: ...
+    def changes(self) -> list: ...                 # HoldChange: stop/resume since last frame
+    def frame(self, t: float, table: np.ndarray, links: LinkManager) -> None: ...
+    def event(self, record: dict) -> None: ...
+    def end(self, frames: int, t_end: float, interrupted: bool) -> None: ...
 
 
 @dataclass
@@ -125,7 +140,7 @@ class Experiment:
                  on_event: Callable[[dict], None] | None = None,
                  progress: Callable[[float], None] | None = None,
                  after_stop: Callable[[], None] | None = None, lockstep: bool = True,
-                 time_origin: float | None = None):
+                 time_origin: float | None = None, live: LiveHook | None = None):
         self.cfg = cfg
         self.source = source
         self.observe = observe
@@ -138,6 +153,7 @@ class Experiment:
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
         self.time_origin = time_origin    # source time of t = 0; None: the first frame
         self._t_start = time_origin
+        self.live = live                  # the operator's page: sees every frame, may hold robots
         self.controller = build_controller(cfg)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
@@ -150,6 +166,8 @@ class Experiment:
         t, t_start = 0.0, self.time_origin
         self._t_start = t_start
         period = 1.0 / cfg.camera.fps
+        if self.live is not None:
+            self.live.begin(cfg)
         try:
             while True:
                 item = self.source.read()
@@ -180,6 +198,8 @@ class Experiment:
                 self._link_event(result, t, change)
             self._event(result, t, "end", frames=result.frames,
                         interrupted=result.interrupted)
+            if self.live is not None:
+                self.live.end(result.frames, result.t_end, result.interrupted)
         return result
 
     def _step(self, t: float, stamp: float, now: float, observation: Any,
@@ -213,8 +233,11 @@ class Experiment:
         # unseen robots: e = 0, no pull on their neighbours
         u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
         w_l, w_r = self.mapper.wheels(safe_pose, u)
-        if not all_seen:
-            w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
+        stopped = ~seen
+        if self.live is not None:
+            stopped = stopped | self._operator(t, result)
+        if stopped.any():
+            w_l, w_r = np.where(stopped, 0.0, w_l), np.where(stopped, 0.0, w_r)
         self.predict.commanded(now, *self.mapper.unicycle(w_l, w_r))
         wheels = np.empty((len(seen), 2))
         wheels[:, 0], wheels[:, 1] = w_l, w_r
@@ -239,11 +262,24 @@ class Experiment:
         row[:, _C["ux"]:_C["uy"] + 1] = u
         row[:, _C["wl_cmd"]] = w_l
         row[:, _C["wr_cmd"]] = w_r
-        row[:, _C["stopped"]] = ~seen
+        row[:, _C["stopped"]] = stopped
         row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)] = _link_table(self.links)
         self.log.frame_table(row)
         if self.on_frame is not None:
             self.on_frame(t, observation, xi_d, meas)
+        if self.live is not None:
+            self.live.frame(t, row, self.links)
+
+    def _operator(self, t: float, result: RunResult) -> np.ndarray:
+        """Apply the page's stop/resume requests: a stop frame now, then zero setpoints."""
+        for change in self.live.changes():
+            if change.stop:
+                for i in change.robots:
+                    self.links.links[i].stop()
+            self._event(result, t, change.kind, robot=change.robot, detail=change.reason,
+                        requested_t=change.requested_t,
+                        robots=[self.names[i] for i in change.robots])
+        return self.live.held
 
     def _event(self, result: RunResult, t: float, kind: str, robot: str | None = None,
                **detail: Any) -> None:
@@ -251,6 +287,8 @@ class Experiment:
         result.events.append(record)
         if self.on_event is not None:
             self.on_event(record)
+        if self.live is not None:
+            self.live.event(record)
         self.log.event(t, kind, robot, **detail)
 
     def _link_event(self, result: RunResult, t: float, change) -> None:

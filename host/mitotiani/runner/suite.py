@@ -22,7 +22,7 @@ import numpy as np
 from mitotiani.report import write_report
 from mitotiani.report.video import AnnotatedVideo, topdown_video
 from mitotiani.runner.config import ExperimentConfig, config_to_dict
-from mitotiani.runner.experiment import Experiment, FrameSource, Observer, RunResult
+from mitotiani.runner.experiment import Experiment, FrameSource, LiveHook, Observer, RunResult
 from mitotiani.runner.log import RunLog, read_run, versions
 from mitotiani.runner.progress import Progress
 from mitotiani.runner.starts import random_starts
@@ -114,7 +114,7 @@ class _Teller:
 
 def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, *,
             video: Path | None = None, show_progress: bool = True,
-            label: str = "") -> RunResult:
+            label: str = "", live: LiveHook | None = None) -> RunResult:
     starts = random_starts(run)
     session = open_session(run, starts)
     hook = _VideoHook(video, run, session.project) if video and session.project else None
@@ -126,7 +126,7 @@ def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, 
                              on_frame=hook, progress=progress.update,
                              on_event=_Teller() if show_progress else None,
                              after_stop=session.after_stop, lockstep=session.lockstep,
-                             time_origin=session.time_origin)
+                             time_origin=session.time_origin, live=live)
             result = exp.run()
     finally:
         progress.close()
@@ -152,9 +152,9 @@ def _report_partial(out: Path, log_dir: Path, names: list[str]) -> None:
 
 def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Path, *,
               config_text: str | None = None, show_progress: bool = True,
-              video_run: str | None = None) -> SuiteResult:
+              video_run: str | None = None, live: LiveHook | None = None) -> SuiteResult:
     """Run every variant of `cfg`, then write the report; the video shows `video_run`
-    (default: the first run)."""
+    (default: the first run). `live` (the operator's page) watches every run, one at a time."""
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -173,7 +173,8 @@ def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Pa
             done.append(run.name)
             suite.results.append(run_one(run, open_session, log_dir, video=video,
                                          show_progress=show_progress,
-                                         label=f"[{k + 1}/{len(runs)}] {run.name}"))
+                                         label=f"[{k + 1}/{len(runs)}] {run.name}",
+                                         live=live))
     except KeyboardInterrupt:
         # Ctrl-C: the robots are stopped and the logs complete; report what did run.
         _report_partial(out, log_dir, done)
