@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mitotiani.cli.live_options import add_live_arguments, live_page
 from mitotiani.cli.main import CommandError
 from mitotiani.runner.config import ConfigError, load_config
 
@@ -18,6 +19,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", type=Path, default=Path("lab-results"),
                    help="results folder (default: lab-results)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_live_arguments(p, simulated=False)
     p.set_defaults(func=run)
 
 
@@ -29,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.real import open_real_session
     print(f"mitotiani run: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s with {cfg.n} robots "
           f"-> {args.out}; Ctrl-C stops every robot", file=sys.stderr)
-    return run_and_report(cfg, open_real_session, args.out, quiet=args.quiet)
+    with live_page(args, runs=len(cfg.runs())) as live:
+        return run_and_report(cfg, open_real_session, args.out, quiet=args.quiet, live=live)
 
 
 def run_and_report(cfg, open_session, out: Path, *, quiet: bool, **suite_options) -> int:
