@@ -102,6 +102,8 @@ def live_app(state: LiveState, hold: OperatorHold, token: str, *,
 
     async def push_forever(ws: WebSocket) -> None:
         run_header, frame_id, event_id = None, -1, 0
+        clock = asyncio.get_running_loop().time
+        period, due = 1.0 / push_hz, clock()
         while True:
             _, header = state.run_header()
             if header is not None and header is not run_header:
@@ -115,7 +117,10 @@ def live_app(state: LiveState, hold: OperatorHold, token: str, *,
             if text is not None and new_id != frame_id:
                 await ws.send_text(text)
             frame_id = new_id
-            await asyncio.sleep(1.0 / push_hz)
+            # A fixed rate: the time spent sending is not added to the period; a page
+            # that fell behind gets the latest frame next, not a burst of the missed ones.
+            due = max(due + period, clock())
+            await asyncio.sleep(due - clock())
 
     async def socket(ws: WebSocket) -> None:
         await ws.accept()
