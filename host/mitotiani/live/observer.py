@@ -1,7 +1,8 @@
 """What the run loop calls to feed the live page and to take the operator's requests.
 
-Per frame the loop posts its log table (it is built anyway: no copy) with the links'
-states and batteries, and takes the stop/resume changes; per event it posts the record.
+Per frame the loop posts a copy of its log table (n x 30 floats, about a microsecond; a
+copy, so that a log writer may reuse its buffer) with the links' states and batteries, and
+takes the stop/resume changes; per event it posts the record.
 With `pace` a lockstep simulation is slowed to `pace` times real time, so that a person
 can watch it (a real camera paces itself).
 """
@@ -54,7 +55,7 @@ class LiveObserver:
             tm = link.telemetry
             battery.append(int(tm.battery_mv) if tm is not None else 0)
             states.append(link.state.value)
-        self.state.post({"t": t, "table": table, "held": self.hold.held.copy(),
+        self.state.post({"t": t, "table": table.copy(), "held": self.hold.held.copy(),
                          "links": states, "battery_mv": battery})
         if self.pace:
             self._wait(t)

@@ -1,7 +1,7 @@
 """What the page is shown: the current run, its latest frame and its recent events.
 
 The run loop only drops its latest frame into a one-slot mailbox (a reference swap under a
-lock: no copy, no JSON); the server thread turns a frame into JSON when it pushes, once per
+lock, no JSON); the server thread turns a frame into JSON when it pushes, once per
 frame however many pages watch. A page that connects late gets the run, the recent events
 and the latest frame at once.
 """

@@ -7,6 +7,7 @@
 const SVG = "http://www.w3.org/2000/svg";
 const TRAIL_S = 3.0;               // trail length [s]
 const EVENTS_SHOWN = 50;
+const MAX_CHART_POINTS = 2000;
 const live = window.live = { connected: false, run: null, frame: null, errors: [], events: [] };
 const $ = (id) => document.getElementById(id);
 let socket = null, retryMs = 250, robots = [];
@@ -145,6 +146,8 @@ function drawFrame(f) {
   $("hold-note").textContent = anyHeld ? "robots held at zero: RESUME to release" : "";
   if (f.formation_err !== null) {
     live.errors.push([f.t, f.formation_err]);
+    // a long run: keep every other point, so that a redraw stays cheap
+    if (live.errors.length > MAX_CHART_POINTS) live.errors = live.errors.filter((_, k) => k % 2 === 0);
     drawErrors();
   }
 }
@@ -152,7 +155,7 @@ function drawFrame(f) {
 function drawErrors() {
   const run = live.run, e = live.errors;
   if (!run || !e.length) return;
-  const top = Math.max(0.01, ...e.map((p) => p[1]));
+  const top = e.reduce((m, p) => Math.max(m, p[1]), 0.01);
   $("error-line").setAttribute("points", e.map((p) =>
     (600 * p[0] / run.duration_s).toFixed(1) + "," + (180 - 170 * p[1] / top).toFixed(1)).join(" "));
   $("error-max").textContent = (1000 * top).toFixed(0) + " mm";
