@@ -64,5 +64,5 @@ def test_the_mailbox_holds_the_latest_logged_frame(tmp_path):
     assert msg["t"] == round(float(data.t[-1]), 4)
     np.testing.assert_allclose(msg["x"], data.col("x")[-1], atol=1e-5)
     np.testing.assert_allclose(msg["y"], data.col("y")[-1], atol=1e-5)
-    _, header = live.state.run_header()
+    header, _, _ = live.state.updates(0)
     assert header["robots"] == data.robots and header["ended"]["frames"] == len(data.t)

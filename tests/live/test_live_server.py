@@ -106,6 +106,7 @@ def test_stop_and_resume_requests_reach_the_hold_with_the_time_shown(live):
         ws.send_text(json.dumps({"type": "stop", "robot": None}))
         ws.send_text(json.dumps({"type": "stop", "robot": "r2"}))
         ws.send_text("not json")
+        ws.send_bytes(b"\x00stop")
         ws.send_text(json.dumps({"type": "launch", "robot": "r1"}))
         ws.send_text(json.dumps({"type": "resume", "robot": "r1"}))
         ws.receive_text()

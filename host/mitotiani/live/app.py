@@ -105,11 +105,10 @@ def live_app(state: LiveState, hold: OperatorHold, token: str, *,
         clock = asyncio.get_running_loop().time
         period, due = 1.0 / push_hz, clock()
         while True:
-            _, header = state.run_header()
+            header, event_id, events = state.updates(event_id)
             if header is not None and header is not run_header:
                 await ws.send_text(json.dumps(_clean(header)))
                 run_header = header
-            event_id, events = state.events_after(event_id)
             if events:
                 await ws.send_text(json.dumps({"type": "events", "events": _clean(events)},
                                               default=str))
@@ -127,9 +126,10 @@ def live_app(state: LiveState, hold: OperatorHold, token: str, *,
         pusher = asyncio.create_task(push(ws))
         try:
             while True:
-                control(await ws.receive_text())
-        except WebSocketDisconnect:
-            pass
+                message = await ws.receive()
+                if message["type"] == "websocket.disconnect":
+                    break
+                control(message.get("text") or "")     # a binary frame is no request
         finally:
             pusher.cancel()
 

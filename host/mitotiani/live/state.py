@@ -56,14 +56,12 @@ class LiveState:
             self._events.append((self._event_id, record))
 
     # ------------------------------------------------------------ the server thread
-    def run_header(self) -> tuple[int, dict[str, Any] | None]:
-        with self._lock:
-            return self._run_id, self._run
-
-    def events_after(self, event_id: int) -> tuple[int, list[dict]]:
+    def updates(self, event_id: int) -> tuple[dict[str, Any] | None, int, list[dict]]:
+        """(the run's header, the latest event id, the events after `event_id`), taken
+        together so that a new run's events never arrive before its header."""
         with self._lock:
             new = [record for i, record in self._events if i > event_id]
-            return self._event_id, new
+            return self._run, self._event_id, new
 
     def frame_json(self) -> tuple[int, str | None]:
         """(frame id, the latest frame as a JSON message), serialised once per frame."""
