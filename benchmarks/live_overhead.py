@@ -40,7 +40,7 @@ from mitotiani.simulator import load_simulator
 
 N_ROBOTS = 16
 DURATION_S = 6.0
-ROUNDS = 2
+ROUNDS = 3
 
 
 def config16():
