@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mitotiani.live import LiveObserver
+from mitotiani.live.observer import LiveObserver
 from mitotiani.live.server import LiveServer
 from mitotiani.runner.checks import check_config
 from mitotiani.runner.config import parse_config, read_toml

@@ -7,7 +7,7 @@ from typing import Callable
 
 import numpy as np
 
-from mitotiani.live import LiveObserver
+from mitotiani.live.observer import LiveObserver
 from mitotiani.runner.checks import check_config
 from mitotiani.runner.config import ExperimentConfig, parse_config, read_toml
 from mitotiani.runner.experiment import Experiment

@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 
 from livecases import check_held, config, operator_events, run_watched
-from mitotiani.live import LiveObserver, LiveState, OperatorHold
+from mitotiani.live.hold import OperatorHold
+from mitotiani.live.observer import LiveObserver
 from mitotiani.live.server import LiveServer
+from mitotiani.live.state import LiveState
 from mitotiani.runner.suite import run_suite
 from mitotiani_sim.session import open_sim_session
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from livecases import check_held, config, operator_events, run_watched
 from mitotiani.links.robot_link import RobotLink
-from mitotiani.live import LiveObserver
+from mitotiani.live.observer import LiveObserver
 
 
 def test_stop_all_holds_every_robot_at_zero_until_resumed(tmp_path, monkeypatch):

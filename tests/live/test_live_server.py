@@ -9,9 +9,10 @@ import pytest
 from starlette.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
-from mitotiani.live import LiveState, OperatorHold
 from mitotiani.live.app import live_app
+from mitotiani.live.hold import OperatorHold
 from mitotiani.live.snapshot import frame_message
+from mitotiani.live.state import LiveState
 from mitotiani.runner.log import COLUMNS
 
 TOKEN = "t0ken-for-tests"

@@ -30,7 +30,7 @@ def live_page(args: argparse.Namespace, *, runs: int) -> Iterator[object | None]
     if not args.live:
         yield None
         return
-    from mitotiani.live import LiveObserver
+    from mitotiani.live.observer import LiveObserver
     from mitotiani.live.server import LiveServer
     speed = getattr(args, "live_speed", None)
     if speed is not None and not speed > 0:

@@ -4,13 +4,9 @@
 routes in app.py, its assets in static/) fed by the run loop through a one-slot mailbox
 (state.py) and sending the operator's stop and resume requests back (hold.py). The
 observer the loop calls (observer.py) is the only piece the loop knows. docs/live.md.
-"""
-from mitotiani.live.hold import HoldChange, OperatorHold
-from mitotiani.live.observer import LiveObserver
-from mitotiani.live.state import LiveState
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "HoldChange", "LiveObserver", "LiveState",
-           "OperatorHold"]
+Nothing is imported here, so that building the command line stays cheap.
+"""
 
 # Where the page is served unless told otherwise: this machine only.
 DEFAULT_HOST = "127.0.0.1"
