@@ -11,7 +11,7 @@ from starlette.websockets import WebSocketDisconnect
 
 from mitotiani.live.app import live_app
 from mitotiani.live.hold import OperatorHold
-from mitotiani.live.snapshot import frame_message
+from mitotiani.live.snapshot import formation_error, frame_message
 from mitotiani.live.state import LiveState
 from mitotiani.runner.log import COLUMNS
 
@@ -34,8 +34,10 @@ def table(n: int, t: float) -> np.ndarray:
 
 
 def frame(n: int = 3, t: float = 1.5) -> dict:
-    return {"t": t, "table": table(n, t), "held": np.array([False, True] + [False] * (n - 2)),
-            "links": ["ready"] * n, "battery_mv": [7400] + [0] * (n - 1)}
+    rows = table(n, t)
+    return {"t": t, "table": rows, "held": np.array([False, True] + [False] * (n - 2)),
+            "links": ["ready"] * n, "battery_mv": [7400] + [0] * (n - 1),
+            "formation_err": formation_error(rows)}
 
 
 @pytest.fixture
@@ -143,3 +145,15 @@ def test_a_held_robot_stays_held_in_the_next_run():
     (change,) = hold.changes()
     assert change.stop and change.robots == (1,) and "previous run" in change.reason
     assert hold.held.tolist() == [False, True]
+
+
+def test_a_page_that_connects_late_gets_the_formation_error_so_far(live):
+    state, _, client = live
+    for k in range(10):                          # 30 frames/s: history at most every 50 ms
+        state.post(frame(t=k / 30))
+    with client.websocket_connect(f"/{TOKEN}/ws", headers={"Origin": ORIGIN}) as ws:
+        run = json.loads(ws.receive_text())
+    assert run["type"] == "run"
+    times = [t for t, _ in run["errors"]]
+    assert times == [round(k / 30, 4) for k in (0, 2, 4, 6, 8)]
+    assert all(e == pytest.approx(0.02) for _, e in run["errors"])

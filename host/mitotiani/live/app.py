@@ -107,7 +107,10 @@ def live_app(state: LiveState, hold: OperatorHold, token: str, *,
         while True:
             header, event_id, events = state.updates(event_id)
             if header is not None and header is not run_header:
-                await ws.send_text(json.dumps(_clean(header)))
+                message = header
+                if run_header is None or header["id"] != run_header["id"]:
+                    message = {**header, "errors": state.history()}   # the chart so far
+                await ws.send_text(json.dumps(_clean(message)))
                 run_header = header
             if events:
                 await ws.send_text(json.dumps({"type": "events", "events": _clean(events)},

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from mitotiani.live.hold import HoldChange, OperatorHold
+from mitotiani.live.snapshot import formation_error
 from mitotiani.live.state import LiveState
 
 
@@ -55,8 +56,10 @@ class LiveObserver:
             tm = link.telemetry
             battery.append(int(tm.battery_mv) if tm is not None else 0)
             states.append(link.state.value)
+        # the formation error of every frame, so that a page opened late gets its history
         self.state.post({"t": t, "table": table.copy(), "held": self.hold.held.copy(),
-                         "links": states, "battery_mv": battery})
+                         "links": states, "battery_mv": battery,
+                         "formation_err": formation_error(table)})
         if self.pace:
             self._wait(t)
 

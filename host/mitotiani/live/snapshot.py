@@ -20,6 +20,14 @@ _FIELDS = {"x": ("x", 5), "y": ("y", 5), "theta": ("theta", 5), "xd": ("xd", 5),
 _COUNTS = {"seen": "seen", "stopped": "stopped", "drops": "drops"}
 
 
+def formation_error(table: np.ndarray) -> float | None:
+    """The mean error over the robots seen (docs/experiments.md); None when none is."""
+    seen = table[:, _C["seen"]] > 0
+    if not seen.any():
+        return None
+    return float(table[seen, _C["err"]].mean())
+
+
 def _floats(column: np.ndarray, decimals: int) -> list[float | None]:
     return [round(v, decimals) if math.isfinite(v) else None for v in column.tolist()]
 
@@ -32,9 +40,8 @@ def frame_message(frame: dict[str, Any]) -> dict[str, Any]:
         msg[key] = _floats(table[:, _C[column]], decimals)
     for column, key in _COUNTS.items():
         msg[key] = [int(v) if math.isfinite(v) else None for v in table[:, _C[column]].tolist()]
-    errors = [e for e, s in zip(msg["err"], msg["seen"]) if s and e is not None]
-    # the formation error is the mean over the robots seen (docs/experiments.md)
-    msg["formation_err"] = round(sum(errors) / len(errors), 5) if errors else None
+    err = frame["formation_err"]
+    msg["formation_err"] = None if err is None or not math.isfinite(err) else round(err, 5)
     msg["held"] = [bool(h) for h in frame["held"]]
     msg["link"] = list(frame["links"])
     msg["battery_v"] = [mv / 1000.0 if mv and mv > 0 else None for mv in frame["battery_mv"]]

@@ -15,6 +15,10 @@ from typing import Any
 from mitotiani.live.snapshot import frame_message
 
 EVENTS_KEPT = 200
+# The formation error's history for a page that connects late: one point per push period
+# at most, and never more than HISTORY_KEPT (a long run keeps every other point).
+HISTORY_STEP_S = 0.05
+HISTORY_KEPT = 2000
 
 
 class LiveState:
@@ -27,6 +31,7 @@ class LiveState:
         self._run_id = 0
         self._events: deque[tuple[int, dict]] = deque(maxlen=EVENTS_KEPT)
         self._event_id = 0
+        self._history: list[tuple[float, float]] = []   # (t, formation error)
         self.latest_t = 0.0                           # run time of the latest frame
 
     # ------------------------------------------------------------ the run loop
@@ -36,6 +41,7 @@ class LiveState:
             self._run = {"type": "run", "id": self._run_id, **header}
             self._frame, self._json = None, None
             self._events.clear()
+            self._history = []
             self.latest_t = 0.0
 
     def end_run(self, summary: dict[str, Any]) -> None:
@@ -48,7 +54,12 @@ class LiveState:
         with self._lock:
             self._frame = frame
             self._frame_id += 1
-            self.latest_t = frame["t"]
+            self.latest_t = t = frame["t"]
+            err = frame.get("formation_err")
+            if err is not None and (not self._history or t - self._history[-1][0] >= HISTORY_STEP_S):
+                self._history.append((round(t, 4), round(err, 5)))
+                if len(self._history) > HISTORY_KEPT:
+                    self._history = self._history[::2]
 
     def event(self, record: dict[str, Any]) -> None:
         with self._lock:
@@ -62,6 +73,11 @@ class LiveState:
         with self._lock:
             new = [record for i, record in self._events if i > event_id]
             return self._run, self._event_id, new
+
+    def history(self) -> list[tuple[float, float]]:
+        """The formation error so far: (t, error) pairs."""
+        with self._lock:
+            return list(self._history)
 
     def frame_json(self) -> tuple[int, str | None]:
         """(frame id, the latest frame as a JSON message), serialised once per frame."""

@@ -62,7 +62,7 @@ function startRun(run) {
   $("run").textContent = `run ${run.name}${count}, ${run.robots.length} robots` +
     (run.ended ? ", ended" : "");
   if (sameRun) return;                      // only the end of the same run
-  live.frame = null; live.errors = []; live.events = [];
+  live.frame = null; live.errors = run.errors || []; live.events = [];
   $("events").textContent = "";
   const [w, h] = run.workspace_m, ws = $("workspace");
   ws.setAttribute("viewBox", `${-w / 2 - 0.05} ${-h / 2 - 0.05} ${w + 0.1} ${h + 0.1}`);
@@ -75,6 +75,7 @@ function startRun(run) {
   $("converge-line").setAttribute("x1", 600 * run.converge_s / run.duration_s);
   $("converge-line").setAttribute("x2", 600 * run.converge_s / run.duration_s);
   $("error-tmax").textContent = run.duration_s + " s";
+  drawErrors();
 }
 
 function makeRobot(name, i, n, tbody) {
@@ -144,7 +145,8 @@ function drawFrame(f) {
     r.button.textContent = r.held ? "resume" : "stop";
   });
   $("hold-note").textContent = anyHeld ? "robots held at zero: RESUME to release" : "";
-  if (f.formation_err !== null) {
+  const last = live.errors[live.errors.length - 1];
+  if (f.formation_err !== null && (!last || f.t > last[0])) {   // after the history sent
     live.errors.push([f.t, f.formation_err]);
     // a long run: keep every other point, so that a redraw stays cheap
     if (live.errors.length > MAX_CHART_POINTS) live.errors = live.errors.filter((_, k) => k % 2 === 0);
@@ -154,7 +156,8 @@ function drawFrame(f) {
 
 function drawErrors() {
   const run = live.run, e = live.errors;
-  if (!run || !e.length) return;
+  if (!run) return;
+  if (!e.length) { $("error-line").setAttribute("points", ""); $("error-max").textContent = ""; return; }
   const top = e.reduce((m, p) => Math.max(m, p[1]), 0.01);
   $("error-line").setAttribute("points", e.map((p) =>
     (600 * p[0] / run.duration_s).toFixed(1) + "," + (180 - 170 * p[1] / top).toFixed(1)).join(" "));
