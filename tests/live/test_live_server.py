@@ -157,3 +157,11 @@ def test_a_page_that_connects_late_gets_the_formation_error_so_far(live):
     times = [t for t, _ in run["errors"]]
     assert times == [round(k / 30, 4) for k in (0, 2, 4, 6, 8)]
     assert all(e == pytest.approx(0.02) for _, e in run["errors"])
+
+
+def test_a_busy_port_fails_at_once_naming_the_option():
+    from mitotiani.live.server import LiveServer
+    with LiveServer(LiveState(), OperatorHold(), port=0) as first:
+        assert first.url.startswith(f"http://127.0.0.1:{first.port}/{first.token}/")
+        with pytest.raises(OSError, match="--live-port"):
+            LiveServer(LiveState(), OperatorHold(), port=first.port)
