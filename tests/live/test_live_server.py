@@ -165,3 +165,27 @@ def test_a_busy_port_fails_at_once_naming_the_option():
         assert first.url.startswith(f"http://127.0.0.1:{first.port}/{first.token}/")
         with pytest.raises(OSError, match="--live-port"):
             LiveServer(LiveState(), OperatorHold(), port=first.port)
+
+
+def _upgrade_status(port: int, path: str, origin: str | None) -> bytes:
+    """The status line a real server answers a websocket upgrade with."""
+    import base64
+    import os
+    import socket
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as c:
+        key = base64.b64encode(os.urandom(16)).decode()
+        c.sendall((f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                   f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+                   "Sec-WebSocket-Version: 13\r\n" +
+                   (f"Origin: {origin}\r\n" if origin else "") + "\r\n").encode())
+        return c.recv(200).split(b"\r\n")[0]
+
+
+def test_the_real_server_answers_a_refused_websocket_with_403():
+    from mitotiani.live.server import LiveServer
+    with LiveServer(LiveState(), OperatorHold(), port=0) as s:
+        ours = f"http://127.0.0.1:{s.port}"
+        assert _upgrade_status(s.port, "/wrong/ws", ours) == b"HTTP/1.1 403 Forbidden"
+        assert _upgrade_status(s.port, f"/{s.token}/ws", "http://evil.example") == \
+            b"HTTP/1.1 403 Forbidden"
+        assert _upgrade_status(s.port, f"/{s.token}/ws", ours) == b"HTTP/1.1 101 Switching Protocols"
