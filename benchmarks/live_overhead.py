@@ -86,11 +86,16 @@ def one_run(cfg, out: Path, live: LiveObserver | None) -> tuple[list[float], flo
     return exp.step_s[10:], rate    # the first frames pay for warm-up
 
 
+def frame_rate(stamps: list[float]) -> float:
+    """Frames per second between the first and the last frame received [s stamps]."""
+    return (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 1 else 0.0
+
+
 class SocketPage:
-    """A websocket client in a thread, counting the frames it receives."""
+    """A websocket client in a thread, noting when each frame arrives."""
 
     def __init__(self, url: str):
-        self.url, self.frames, self.stop = url.replace("http://", "ws://") + "ws", 0, False
+        self.url, self.stamps, self.stop = url.replace("http://", "ws://") + "ws", [], False
         self.ready = threading.Event()
         self.thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
         self.thread.start()
@@ -105,10 +110,11 @@ class SocketPage:
                     msg = await asyncio.wait_for(ws.recv(), 0.2)
                 except asyncio.TimeoutError:
                     continue
-                self.frames += msg.startswith('{"type":"frame"')
+                if msg.startswith('{"type":"frame"'):
+                    self.stamps.append(time.perf_counter())
 
-    def frames_seen(self) -> int:
-        return self.frames
+    def frame_stamps(self) -> list[float]:
+        return list(self.stamps)
 
     def close(self):
         self.stop = True
@@ -116,22 +122,23 @@ class SocketPage:
 
 
 class BrowserPage:
-    """Headless chromium showing the page; frames counted by the page itself."""
+    """Headless chromium showing the page; the page notes when each frame arrives."""
 
     def __init__(self, url: str, chromium: str):
         from playwright.sync_api import sync_playwright
         self._p = sync_playwright().start()
         self.browser = self._p.chromium.launch(executable_path=chromium)
         self.page = self.browser.new_page(viewport={"width": 1280, "height": 820})
-        self.page.add_init_script("window.__frames = 0; const _ws = window.WebSocket;"
+        self.page.add_init_script("window.__frames = []; const _ws = window.WebSocket;"
                                   "window.WebSocket = function (u) { const w = new _ws(u);"
                                   "w.addEventListener('message', e => { if (e.data.startsWith("
-                                  "'{\"type\":\"frame\"')) window.__frames++; }); return w; };"
+                                  "'{\"type\":\"frame\"')) window.__frames.push("
+                                  "performance.now() / 1000); }); return w; };"
                                   "window.WebSocket.OPEN = _ws.OPEN;")
         self.page.goto(url)
         self.page.wait_for_function("() => window.live && live.connected")
 
-    def frames_seen(self) -> int:
+    def frame_stamps(self) -> list[float]:
         return self.page.evaluate("window.__frames")
 
     def close(self):
@@ -151,10 +158,9 @@ def main() -> None:
         with LiveServer(live.state, live.hold, port=0) as server:
             page = BrowserPage(server.url, chromium) if chromium else SocketPage(server.url)
             try:
-                start, seen0 = time.perf_counter(), page.frames_seen()
                 steps, loop_rate = one_run(cfg, out, live)
-                received.append(((page.frames_seen() - seen0) / (time.perf_counter() - start),
-                                 loop_rate))
+                time.sleep(0.2)                       # the last push reaches the page
+                received.append((frame_rate(page.frame_stamps()), loop_rate))
             finally:
                 page.close()
         return steps
