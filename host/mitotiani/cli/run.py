@@ -36,10 +36,11 @@ def run_and_report(cfg, open_session, out: Path, *, quiet: bool, **suite_options
     """Run the suite into `out`, print its table and list its outputs (shared by `run` and
     `sim`); configuration and link errors become CommandErrors."""
     from mitotiani.links.errors import LinkError
+    from mitotiani.runner.executor import RunFailed
     from mitotiani.runner.suite import run_suite
     try:
         suite = run_suite(cfg, open_session, out, show_progress=not quiet, **suite_options)
-    except (ConfigError, LinkError) as exc:
+    except (ConfigError, LinkError, RunFailed) as exc:
         raise CommandError(str(exc)) from exc
     print((out / "table.md").read_text())
     for name, path in sorted(suite.outputs.items()):

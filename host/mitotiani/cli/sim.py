@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mitotiani.cli._executor import add_executor_arguments, executor_from
 from mitotiani.cli.main import CommandError
 from mitotiani.cli.run import run_and_report
 from mitotiani.runner.config import ConfigError, parse_config, read_toml
@@ -23,6 +24,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, help="override experiment.seed")
     p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -64,7 +66,9 @@ def run(args: argparse.Namespace) -> int:
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet, config_text=config_text)
+    with executor_from(args, len(cfg.runs())) as executor:
+        return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet,
+                              config_text=config_text, executor=executor)
 
 
 def _bundled_text() -> str:

@@ -1,4 +1,5 @@
-"""Run every run of a config one after the other, then write the results folder:
+"""Run every run of a config (through an executor: in this process, on local processes or
+a Dask cluster, runner.executor), then write the results folder:
 
   results/
     config.toml, versions.json      the inputs, to repeat the job
@@ -21,9 +22,11 @@ import numpy as np
 from mitotiani.report import write_report
 from mitotiani.report.video import AnnotatedVideo, topdown_video
 from mitotiani.runner.config import ExperimentConfig, config_to_dict
+from mitotiani.runner.executor import Executor, InProcess
 from mitotiani.runner.experiment import Experiment, FrameSource, Observer, RunResult
 from mitotiani.runner.log import RunLog, read_run, versions
 from mitotiani.runner.progress import Progress
+from mitotiani.runner.runs_bar import RunsBar
 from mitotiani.runner.starts import random_starts
 
 VIDEO_SECONDS = 10.0
@@ -137,6 +140,23 @@ def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, 
     return result
 
 
+@dataclass(frozen=True)
+class RunTask:
+    """One run as an executor ships it: everything in it pickles (the session factory is
+    a module-level function of the simulator plugin)."""
+    run: ExperimentConfig
+    open_session: SessionFactory
+    log_dir: Path
+    video: Path | None = None
+    show_progress: bool = True
+    label: str = ""
+
+
+def perform_run(task: RunTask) -> RunResult:
+    return run_one(task.run, task.open_session, task.log_dir, video=task.video,
+                   show_progress=task.show_progress, label=task.label)
+
+
 def _report_partial(out: Path, log_dir: Path, names: list[str]) -> None:
     runs = []
     for name in names:
@@ -151,9 +171,10 @@ def _report_partial(out: Path, log_dir: Path, names: list[str]) -> None:
 
 def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Path, *,
               config_text: str | None = None, show_progress: bool = True,
-              video_run: str | None = None) -> SuiteResult:
-    """Run every variant of `cfg`, then write the report; the video shows `video_run`
-    (default: the first run)."""
+              video_run: str | None = None, executor: Executor | None = None) -> SuiteResult:
+    """Run every variant of `cfg` on `executor` (default: one after the other in this
+    process), then write the report; the video shows `video_run` (default: the first run).
+    The first run that fails stops the job with its exception."""
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -164,19 +185,32 @@ def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Pa
     (out / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
     runs = cfg.runs()
     video_run = video_run or runs[0].name
-    suite = SuiteResult(out)
-    done: list[str] = []
+    executor = executor or InProcess()
+    # Several runs in flight: one line per finished run instead of per-frame bars.
+    per_frame = show_progress and not executor.parallel
+    tasks = [RunTask(run, open_session, log_dir, out / "video.mp4" if run.name == video_run
+                     else None, per_frame, f"[{k + 1}/{len(runs)}] {run.name}")
+             for k, run in enumerate(runs)]
+    bar = RunsBar(len(tasks), enabled=show_progress and executor.parallel)
+    results: list[RunResult | None] = [None] * len(tasks)
     try:
-        for k, run in enumerate(runs):
-            video = out / "video.mp4" if run.name == video_run else None
-            done.append(run.name)
-            suite.results.append(run_one(run, open_session, log_dir, video=video,
-                                         show_progress=show_progress,
-                                         label=f"[{k + 1}/{len(runs)}] {run.name}"))
+        for outcome in executor.outcomes(perform_run, tasks):
+            if outcome.error is not None:
+                raise outcome.error
+            result = results[outcome.index] = outcome.value
+            bar.finished(f"{tasks[outcome.index].label}: {result.frames} frames, "
+                         f"{result.t_end:.1f} s")
     except KeyboardInterrupt:
         # Ctrl-C: the robots are stopped and the logs complete; report what did run.
-        _report_partial(out, log_dir, done)
+        # In this process the runs went in order, so the one under way is the first
+        # without a result; on several processes any run may have started.
+        under_way = len(runs) if executor.parallel else \
+            next((k for k, r in enumerate(results) if r is None), len(runs) - 1) + 1
+        _report_partial(out, log_dir, [run.name for run in runs[:under_way]])
         raise
+    finally:
+        bar.close()
+    suite = SuiteResult(out, results=list(results))
     suite.outputs = write_report(out, [read_run(log_dir, r.name) for r in runs])
     if (out / "video.mp4").is_file():
         suite.outputs["video"] = out / "video.mp4"
