@@ -12,7 +12,7 @@ import os
 import pickle
 import traceback
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
@@ -84,20 +84,18 @@ class _FutureExecutor(Executor):
     def _submit(self, fn, item):
         raise NotImplementedError
 
-    def _completed(self, pending):
-        done, _ = wait(pending, return_when=FIRST_COMPLETED)
-        return done
+    def _as_completed(self, futures):
+        return as_completed(futures)
 
     def outcomes(self, fn, items):
         pending = {self._submit(fn, item): k for k, item in enumerate(items)}
         try:
-            while pending:
-                for future in self._completed(list(pending)):
-                    k = pending.pop(future)
-                    try:
-                        yield Outcome(k, future.result())
-                    except Exception as exc:  # noqa: BLE001
-                        yield Outcome(k, error=exc)
+            for future in self._as_completed(list(pending)):
+                k = pending.pop(future)
+                try:
+                    yield Outcome(k, future.result())
+                except Exception as exc:  # noqa: BLE001
+                    yield Outcome(k, error=exc)
         finally:
             for future in pending:            # Ctrl-C, or the caller stopped early
                 future.cancel()
@@ -148,8 +146,8 @@ class DaskCluster(_FutureExecutor):
         # pure=False: two runs with equal arguments are still two runs (never deduplicated)
         return self._client.submit(_call_portably, fn, item, pure=False)
 
-    def _completed(self, pending):
-        return self._distributed.wait(pending, return_when="FIRST_COMPLETED").done
+    def _as_completed(self, futures):
+        return self._distributed.as_completed(futures, loop=self._client.loop)
 
     def close(self) -> None:
         self._client.close()

@@ -143,7 +143,7 @@ def _read_row(out: Path, key: str) -> dict | None:
 def _write_row(out: Path, key: str, row: dict) -> None:
     path = out / RUNS_DIR / key / ROW_FILE
     tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(row, sort_keys=True) + "\n")
+    tmp.write_text(json.dumps(row) + "\n")        # in column order: the table's order
     os.replace(tmp, path)           # a kill leaves no half-written row that looks finished
 
 
