@@ -30,6 +30,7 @@ def refusal(tmp_path, axes: str, extra: str = "") -> ConfigError:
     ('seeds = 0\n', "", "axes.seeds"),
     ('controller.topology = ["full", "hexagon"]\n', "", "axes.controller.topology"),
     ('variant = ["nope"]\n', "", "axes.variant"),
+    ('controller.alpha = [0.1]\n', '[executor]\njobs = 0\n', "executor.jobs"),
 ])
 def test_a_bad_sweep_file_is_refused_naming_the_key(tmp_path, axes, extra, key):
     assert refusal(tmp_path, axes, extra).key == key

@@ -126,6 +126,14 @@ def test_the_sweep_command_runs_resumes_and_plots(tmp_path, capsys):
     assert "controller.beta" in capsys.readouterr().err
 
 
+def test_the_sweep_command_runs_on_a_named_dask_scheduler(tmp_path, local_cluster, pooled):
+    spec_path = sweep_file(tmp_path, AXES + "seeds = 2\n")
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(spec_path), "--out", str(out), "--quiet",
+                 "--cluster", local_cluster.scheduler_address]) == 0
+    pd.testing.assert_frame_equal(read_table(out), read_table(pooled.out))
+
+
 def test_plots_one_line_per_topology_with_t_interval_bands(tmp_path, pooled):
     path = plot_metric(pooled.table, "controller.alpha", tmp_path / "p.png")
     assert path.stat().st_size > 0

@@ -114,6 +114,14 @@ def read_sweep(path: str | Path) -> SweepSpec:
     _check_axes(axes, mode, source)
     executor = _table(data, "executor", source)
     _known(executor, "executor", EXECUTOR_KEYS, source)
+    jobs = executor.get("jobs", 1)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ConfigError("executor.jobs", f"expected a number of processes >= 1, got "
+                                           f"{jobs!r}", source)
+    if not isinstance(executor.get("address", ""), str):
+        raise ConfigError("executor.address", f"expected a scheduler address such as "
+                                              f"tcp://host:8786, got "
+                                              f"{executor['address']!r}", source)
     return SweepSpec(source, text, base, base_source, base_dir, fixed,
                      {k: tuple(v) for k, v in axes.items()}, seeds, mode, executor)
 
