@@ -1,6 +1,7 @@
 """A bad sweep file is refused before anything runs, naming the key."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from mitotiani.cli.main import main
@@ -61,3 +62,20 @@ def test_a_cell_resolves_to_the_base_with_its_values(tmp_path):
     assert (run.controller.alpha, run.seed, run.name, run.controller.topology) == \
         (0.75, 7, "ring", "ring")
     assert run.simulation.pose_mode == "fast" and run.duration_s == 2.0
+
+
+def test_a_fleet_size_axis_makes_robots_like_the_first_on_a_circle_grown_to_fit(tmp_path):
+    spec = read_sweep(sweep_file(tmp_path, "fleet_size = [3, 16]\n"))
+    small, large = (spec.resolve(c) for c in spec.cells())
+    assert [r.name for r in small.robots] == ["r1", "r2", "r3"]
+    assert [r.marker_id for r in large.robots] == list(range(1, 17))
+    assert large.robots[5].description == small.robots[0].description
+    assert small.formation.radius_m == 0.3            # the base's circle has room for 3
+    footprint = 2 * large.robots[0].description.geometry.body_radius_m
+    chord = 2 * large.formation.radius_m * np.sin(np.pi / 16)
+    assert chord == pytest.approx(1.5 * footprint)
+
+
+def test_a_fleet_too_large_for_the_workspace_is_refused_naming_the_axis(tmp_path):
+    err = refusal(tmp_path, "fleet_size = [4, 40]\n")
+    assert err.key == "axes.fleet_size" and "outside" in str(err)

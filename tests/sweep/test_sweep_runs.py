@@ -113,6 +113,14 @@ def test_a_failing_run_is_recorded_and_the_others_finish(tmp_path):
     assert "did not answer hello" in failures[0]["detail"]
 
 
+def test_fleet_sizes_in_one_table(tmp_path):
+    spec = read_sweep(sweep_file(tmp_path, "fleet_size = [2, 3]\n"))
+    table = run_sweep(spec, open_sim_session, tmp_path / "out", executor=InProcess(),
+                      show_progress=False).table
+    assert list(table["robots"]) == list(table["fleet_size"]) == [2, 3]
+    assert np.isnan(table["agent_3_m"][0]) and np.isfinite(table["agent_3_m"][1])
+
+
 def test_the_sweep_command_runs_resumes_and_plots(tmp_path, capsys):
     spec_path = sweep_file(tmp_path, 'controller.alpha = [0.5, 1.0]\nseeds = 2\n')
     out = tmp_path / "out"

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,9 @@ SWEEP_KEYS = {"base", "mode", "set", "axes", "executor"}
 EXECUTOR_KEYS = {"address", "jobs"}
 SEEDS_AXIS = "seeds"
 VARIANT_AXIS = "variant"      # picks one of the base's [[variants]] by name
+FLEET_AXIS = "fleet_size"     # robots r1..rN like the base's first, the circle made to fit
+# Neighbours on the scaled circle at least this many footprints (2 body radii) apart.
+FLEET_SPACING = 1.5
 
 
 @dataclass(frozen=True)
@@ -73,13 +77,18 @@ class SweepSpec:
         for key, value in cell.values.items():
             if key == VARIANT_AXIS:
                 data["variants"] = [_variant(variants, value, self.source)]
-            else:
+            elif key != FLEET_AXIS:
                 _set(data, key, value, f"axes.{key}", self.source)
         data.setdefault("experiment", {})["seed"] = cell.seed
         try:
+            if FLEET_AXIS in cell.values:      # last: it grows the circle the others set
+                _fleet(data, cell.values[FLEET_AXIS], self.base_source, self.base_dir,
+                       self.source)
             cfg = parse_config(data, self.base_source, self.base_dir)
             check_config(cfg, simulated=True)
         except ConfigError as exc:
+            if exc.source == self.source:      # already names its key of the sweep file
+                raise
             raise ConfigError(_culprit(exc.key, self.fixed, cell.values),
                               f"{_describe(cell)} gives {exc.key}: {exc.reason}",
                               self.source) from exc
@@ -222,8 +231,33 @@ def _variant(variants: list, name: Any, source: str) -> dict:
                                               f"config (it has: {names or 'none'})", source)
 
 
+def _fleet(data: dict, n: Any, source: str, base_dir: Path, sweep_source: str) -> None:
+    """n robots like the base's first (names r1..rN, markers 1..N), on a paper circle
+    grown, if need be, so that neighbours stay FLEET_SPACING footprints apart."""
+    key = f"axes.{FLEET_AXIS}"
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ConfigError(key, f"a fleet size is a number of robots >= 1, got {n!r}",
+                          sweep_source)
+    formation = data.setdefault("formation", {})
+    if formation.get("kind", "paper_circle") != "paper_circle":
+        raise ConfigError(key, "needs formation.kind = \"paper_circle\" (offsets are "
+                               "given per robot)", sweep_source)
+    first = dict((data.get("robots") or [{}])[0])
+    template = {k: v for k, v in first.items() if k == "description"}
+    data["robots"] = [{**template, "name": f"r{i}", "marker_id": i, "port": f"sim://r{i}"}
+                      for i in range(1, n + 1)]
+    if n > 1:
+        probe = parse_config({**data, "variants": []}, source, base_dir)
+        footprint = 2 * probe.robots[0].description.geometry.body_radius_m
+        fit = FLEET_SPACING * footprint / (2 * math.sin(math.pi / n))
+        formation["radius_m"] = max(probe.formation.radius_m, fit)
+
+
 def _culprit(config_key: str, fixed: dict, values: dict) -> str:
     """The sweep key behind a config error: the axis or fixed key that set it, if any."""
+    if FLEET_AXIS in values and config_key.split("[")[0].split(".")[0] in ("robots",
+                                                                           "formation"):
+        return f"axes.{FLEET_AXIS}"
     for prefix, keys in (("axes", values), ("set", fixed)):
         for key in keys:
             if config_key == key or config_key.startswith(key + ".") or \
