@@ -12,9 +12,11 @@ class RunsBar:
     def __init__(self, total: int, what: str = "runs", *, enabled: bool = True,
                  skipped: int = 0):
         self.failures = 0
+        # Not a terminal (CI, a log file): redraw seldom, the per-run lines tell the story.
+        tty = getattr(sys.stderr, "isatty", lambda: False)()
         self._bar = tqdm(total=total, initial=skipped, desc=what, unit="run",
                          file=sys.stderr, disable=not enabled, dynamic_ncols=True,
-                         postfix={"failed": 0})
+                         mininterval=0.1 if tty else 10.0, postfix={"failed": 0})
 
     def finished(self, line: str, *, failed: bool = False) -> None:
         """A run has finished (or failed): print its line above the bar, count it."""
