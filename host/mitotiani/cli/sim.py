@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mitotiani.cli._executor import add_executor_arguments, executor_from
 from mitotiani.cli.live_options import add_live_arguments, live_page
 from mitotiani.cli.main import CommandError
 from mitotiani.cli.run import run_and_report
@@ -25,6 +26,7 @@ def register(subparsers) -> None:
     p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_live_arguments(p, simulated=True)
+    add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -66,9 +68,11 @@ def run(args: argparse.Namespace) -> int:
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    with live_page(args, runs=len(cfg.runs())) as live:
+    # The live page watches runs in this process, so it takes them one at a time.
+    with live_page(args, runs=len(cfg.runs())) as live, \
+            executor_from(args, len(cfg.runs()), jobs=1 if live is not None else None) as executor:
         return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet,
-                              config_text=config_text, live=live)
+                              config_text=config_text, live=live, executor=executor)
 
 
 def _bundled_text() -> str:
