@@ -41,7 +41,9 @@ def test_logs_are_byte_identical_in_process_on_a_pool_and_on_dask(tmp_path, loca
         logs[name] = log_bytes(tmp_path / name)
         assert (tmp_path / name / "table.csv").read_text() == \
             (tmp_path / "in_process" / "table.csv").read_text()
-    assert len(logs["in_process"]) == 9
+    # every run's log, meta and events, and the report's CSV/Parquet exports of its log
+    assert {name.split(".", 1)[0] for name in logs["in_process"]} == {"full", "ring", "kick"}
+    assert len(logs["in_process"]) == 3 * 5
     assert logs["pool"] == logs["in_process"]
     assert logs["dask"] == logs["in_process"]
 

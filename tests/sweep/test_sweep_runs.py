@@ -56,7 +56,7 @@ def test_a_dask_cluster_gives_the_same_table_as_the_local_pool(tmp_path, pooled,
     on_dask = sweep(tmp_path, 2, tmp_path / "out", DaskCluster(local_cluster))
     pd.testing.assert_frame_equal(read_table(on_dask.out), read_table(pooled.out))
     key = on_dask.table["key"][3]
-    for name in ("paper.csv", "paper.events.jsonl", "paper.meta.json"):
+    for name in ("paper.bin", "paper.events.jsonl", "paper.meta.json"):
         assert (on_dask.out / "runs" / key / name).read_bytes() == \
             (pooled.out / "runs" / key / name).read_bytes()
 
