@@ -13,6 +13,10 @@ from mitotiani.config.types import TABLE, Flag, NonNegative, Positive, Text, con
 # transfer, 40-70 ms in the field; an assumption, not a measurement (docs/experiments.md).
 DEFAULT_CAMERA_LATENCY_S = 0.05
 MAX_CAMERA_LATENCY_S = 1.0
+# Below 5 fps setpoints arrive less often than the firmware's 300 ms watchdog allows and
+# the run's log may hold no frame at all; above 240 fps (the fastest USB cameras) a
+# simulated run renders and controls that many frames per simulated second for nothing.
+MIN_FPS, MAX_FPS = 5.0, 240.0
 
 
 @dataclass(frozen=True, config=TABLE)
@@ -45,6 +49,14 @@ class CameraConfig:
         if path is None or base is None or Path(path).is_absolute():
             return path
         return str(Path(base) / path)
+
+    @field_validator("fps")
+    @classmethod
+    def _rate(cls, fps: float) -> float:
+        if not MIN_FPS <= fps <= MAX_FPS:
+            raise ValueError(f"must be between {MIN_FPS:g} and {MAX_FPS:g} frames per second, "
+                             f"got {fps:g}")
+        return fps
 
     @field_validator("latency_s")
     @classmethod

@@ -1,6 +1,8 @@
-"""Checks of a parsed config that need the rest of the system: the controller's stability,
-the formation's geometry against the robots and the workspace, the camera's dictionary and
-the ports. All run before anything moves; each error names the config key at fault."""
+"""Checks of a parsed config that need the rest of the system: the controller's stability
+(continuous and as sampled by the camera), the formation's geometry and speed against the
+robots and the workspace, the perturbations' points, the camera's dictionary and
+calibration, and the ports. All run before anything moves; each error names the config key
+at fault."""
 from __future__ import annotations
 
 import os
@@ -12,13 +14,18 @@ import numpy as np
 
 from mitotiani.config import ConfigError, ExperimentConfig
 from mitotiani.control.formation import check_spacing, sample_times
-from mitotiani.runner.build import build_controller, build_formation
+from mitotiani.control.sampled import check_sampled
+from mitotiani.runner.build import build_controller, build_formation, build_topology
 
 # Random starts are drawn with rejection sampling; beyond this share of the free area
 # covered by robot footprints (squares of side 2 r) sampling stalls, so refuse earlier.
 MAX_START_COVERAGE = 0.35
 SAMPLE_DT_S = 0.05
 _WORKSPACE_CHUNK = 20_000     # sample times per chunk of the workspace check
+# The reference may ask at most this share of a robot's top speed (max wheel speed x wheel
+# radius): the rest is headroom for the tracking and consensus terms to close errors and
+# for the turns a DDR makes to follow its control point (docs/experiments.md).
+SPEED_MARGIN = 0.8
 
 
 def body_radius(cfg: ExperimentConfig) -> float:
@@ -47,8 +54,21 @@ def check_workspace_fits(cfg: ExperimentConfig) -> None:
                           "[workspace]", cfg.source)
 
 
+def top_speed(robot) -> float:
+    """The robot's top straight-line speed [m/s]."""
+    d = robot.description
+    return d.limits.max_wheel_speed_rad_s * d.geometry.wheel_radius_m
+
+
+def floor_limit(cfg: ExperimentConfig) -> np.ndarray:
+    """Half-extents of the floor a robot's control point may be sent to."""
+    w, h = cfg.workspace_m
+    return np.array([w / 2, h / 2]) - body_radius(cfg)
+
+
 def check_formation(cfg: ExperimentConfig) -> None:
-    """Robots never on (or too near) the same point and never outside the workspace."""
+    """Robots never on (or too near) the same point, never outside the workspace and never
+    asked to move faster than they can."""
     formation = build_formation(cfg)
     side = 2 * body_radius(cfg)
     try:
@@ -57,11 +77,12 @@ def check_formation(cfg: ExperimentConfig) -> None:
         raise ConfigError("formation", f"{exc.reason} (2 x robot body radius = {side:g} m)",
                           cfg.source) from exc
     w, h = cfg.workspace_m
-    limit = np.array([w / 2, h / 2]) - side / 2
+    limit = floor_limit(cfg)
+    top = np.array([SPEED_MARGIN * top_speed(r) for r in cfg.robots])
     times = sample_times(cfg.duration_s, SAMPLE_DT_S)
     for start in range(0, len(times), _WORKSPACE_CHUNK):
         ts = times[start:start + _WORKSPACE_CHUNK]
-        xi_d, _ = formation.references(ts)                      # (T, n, 2)
+        xi_d, xi_dot = formation.references(ts)                 # (T, n, 2) each
         outside = np.any(np.abs(xi_d) > limit, axis=2)
         if outside.any():
             k, i = (int(v[0]) for v in np.nonzero(outside))
@@ -70,6 +91,54 @@ def check_formation(cfg: ExperimentConfig) -> None:
                               f"({x:.3f}, {y:.3f}) m at t = {t:.2f} s is "
                               f"outside the {w:g} x {h:g} m workspace; shrink the formation "
                               "or its path", cfg.source)
+        fast = np.linalg.norm(xi_dot, axis=2) > top
+        if fast.any():
+            k, i = (int(v[0]) for v in np.nonzero(fast))
+            r = cfg.robots[i]
+            raise ConfigError("formation", f"robot {r.name}'s reference moves at "
+                              f"{np.linalg.norm(xi_dot[k, i]):.3g} m/s at t = {ts[k]:.2f} s, "
+                              f"but the robot reaches {top_speed(r):.2f} m/s (max wheel speed x "
+                              f"wheel radius) and the reference may use at most "
+                              f"{SPEED_MARGIN:.0%} of it ({top[i]:.3g} m/s); slow the "
+                              "formation's rates or shrink it", cfg.source)
+
+
+def check_perturbations(cfg: ExperimentConfig) -> None:
+    """A perturbation's point lies on the floor: elsewhere the robot drives off it and the
+    consensus drags the others after it."""
+    lists = [("perturbations", cfg.perturbations)]
+    lists += [(f"variants[{k}].perturbations", v.perturbations) for k, v in enumerate(cfg.variants)
+              if v.perturbations is not cfg.perturbations]
+    limit, (w, h) = floor_limit(cfg), cfg.workspace_m
+    for key, perts in lists:
+        for i, p in enumerate(perts):
+            if np.any(np.abs(np.asarray(p.reference)) > limit):
+                x, y = p.reference
+                raise ConfigError(f"{key}[{i}].reference", f"({x:g}, {y:g}) m is outside the "
+                                  f"{w:g} x {h:g} m workspace (|x| <= {limit[0]:.3g}, |y| <= "
+                                  f"{limit[1]:.3g} m after the robot body radius)", cfg.source)
+
+
+def graph_key(cfg: ExperimentConfig, k: int) -> str:
+    """The key that set run k's graph: its variant's, else the controller's."""
+    ctrl = cfg.controller
+    section = "controller"
+    if cfg.variants and cfg.variants[k].given:
+        section, ctrl = f"variants[{k}]", cfg.variants[k]
+    name = "adjacency" if ctrl.adjacency is not None else \
+        "edges" if ctrl.edges is not None else "topology"
+    return f"{section}.{name}"
+
+
+def check_sampled_loop(cfg: ExperimentConfig) -> None:
+    """The loop at the camera's rate, with its latency and one frame of delay, is stable."""
+    for k, run in enumerate(cfg.runs()):
+        lap = build_topology(run).laplacian(sparse=False) if run.controller.consensus else None
+        try:
+            check_sampled(lap, run.controller.alpha, 1.0 / run.camera.fps, run.camera.latency_s,
+                          graph_key=graph_key(cfg, k))
+        except ConfigError as exc:
+            raise ConfigError(exc.key, exc.reason, cfg.source) from exc
 
 
 def check_markers(cfg: ExperimentConfig) -> None:
@@ -138,5 +207,7 @@ def check_config(cfg: ExperimentConfig, simulated: bool = True) -> None:
     check_camera(cfg, simulated)
     check_workspace_fits(cfg)
     check_formation(cfg)
+    check_perturbations(cfg)
     for run in cfg.runs():
         build_controller(run)
+    check_sampled_loop(cfg)
