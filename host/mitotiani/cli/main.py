@@ -15,6 +15,7 @@ import sys
 
 import mitotiani.cli as _cli_pkg
 from mitotiani import __version__
+from mitotiani.runner.signals import Stopped, stop_on_signals
 from mitotiani.simulator import SimulatorUnavailable
 
 
@@ -42,10 +43,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        with stop_on_signals():
+            return int(args.func(args) or 0)
     except (CommandError, SimulatorUnavailable) as exc:
         print(f"mitotiani {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except Stopped as exc:
+        print(f"mitotiani {args.command}: stopped by {exc}", file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt:
         print(f"mitotiani {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -168,9 +168,10 @@ class Experiment:
                 result.t_end = t
                 if self.progress:
                     self.progress(t)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:     # Ctrl-C, or runner.signals.Stopped (SIGTERM...)
             result.interrupted = True
-            self._event(result, t, "interrupted", detail="Ctrl-C: stopping every robot")
+            self._event(result, t, "interrupted",
+                        detail=f"{exc or 'Ctrl-C'}: stopping every robot")
             raise
         finally:
             self.links.stop_all()

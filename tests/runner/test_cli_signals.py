@@ -1,0 +1,44 @@
+"""SIGTERM and SIGHUP stop a job as Ctrl-C does: every robot stopped, the log closed whole,
+the report written for what ran, and the exit code 128 + the signal's number."""
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from mitotiani.runner.log import COLUMNS, read_run
+
+from test_suite_interrupt import KILLED
+
+FRAME_BYTES = 3 * len(COLUMNS) * 8
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_a_terminating_signal_stops_the_robots_and_closes_the_log(tmp_path, sig):
+    (tmp_path / "job.toml").write_text(KILLED)
+    out, err = tmp_path / "results", tmp_path / "stderr.txt"
+    child = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from mitotiani.cli.main import main; "
+         "sys.exit(main(sys.argv[1:]))", "sim", "--config", str(tmp_path / "job.toml"),
+         "--out", str(out), "--quiet"], stdout=subprocess.DEVNULL, stderr=err.open("w"))
+    log = out / "logs" / "killed.bin"
+    try:
+        while not (log.is_file() and log.stat().st_size > 60 * FRAME_BYTES):
+            assert child.poll() is None, err.read_text()
+            time.sleep(0.01)
+        child.send_signal(sig)
+        assert child.wait(timeout=120) == 128 + sig
+    finally:
+        child.kill()
+        child.wait()
+    run = read_run(out / "logs", "killed")
+    assert run.torn_bytes == 0
+    end = run.events[-1]
+    assert end["kind"] == "end" and end["interrupted"]
+    stop = [e for e in run.events if e["kind"] == "interrupted"]
+    assert stop and sig.name in stop[0]["detail"]
+    assert (out / "table.md").is_file()
+    assert f"stopped by {sig.name}" in err.read_text().splitlines()[-1]
