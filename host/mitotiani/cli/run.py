@@ -18,6 +18,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", type=Path, default=Path("lab-results"),
                    help="results folder (default: lab-results)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true", help="replace the results already in --out")
     p.set_defaults(func=run)
 
 
@@ -29,18 +30,24 @@ def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.real import open_real_session
     print(f"mitotiani run: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s with {cfg.n} robots "
           f"-> {args.out}; Ctrl-C stops every robot", file=sys.stderr)
-    return run_and_report(cfg, open_real_session, args.out, quiet=args.quiet)
+    return run_and_report(cfg, open_real_session, args.out, quiet=args.quiet,
+                          force=args.force)
 
 
-def run_and_report(cfg, open_session, out: Path, *, quiet: bool, **suite_options) -> int:
+def run_and_report(cfg, open_session, out: Path, *, quiet: bool, force: bool = False,
+                   **suite_options) -> int:
     """Run the suite into `out`, print its table and list its outputs (shared by `run` and
-    `sim`); configuration and link errors become CommandErrors."""
+    `sim`); configuration, link, results-folder and file errors become CommandErrors."""
     from mitotiani.links.errors import LinkError
+    from mitotiani.runner.outdir import OutDirError, describe, prepare_out
     from mitotiani.runner.suite import run_suite
     try:
+        prepare_out(out, cfg.source, force)
         suite = run_suite(cfg, open_session, out, show_progress=not quiet, **suite_options)
-    except (ConfigError, LinkError) as exc:
+    except (ConfigError, LinkError, OutDirError) as exc:
         raise CommandError(str(exc)) from exc
+    except OSError as exc:              # a full disk, a folder removed under the job...
+        raise CommandError(describe(exc, out)) from exc
     print((out / "table.md").read_text())
     for name, path in sorted(suite.outputs.items()):
         print(f"  {name:14s} {path}", file=sys.stderr)

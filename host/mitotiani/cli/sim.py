@@ -23,6 +23,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, help="override experiment.seed")
     p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true", help="replace the results already in --out")
     p.set_defaults(func=run)
 
 
@@ -64,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet, config_text=config_text)
+    return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet, config_text=config_text,
+                          force=args.force)
 
 
 def _bundled_text() -> str:
