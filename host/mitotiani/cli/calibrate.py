@@ -69,6 +69,8 @@ def register(subparsers) -> None:
 
 
 def _board(args) -> int:
+    if args.px_per_square < 2:        # the margin is half a square: at least one pixel
+        raise CommandError(f"--px-per-square must be >= 2 pixels, got {args.px_per_square}")
     try:
         image = _spec(args).image(args.px_per_square, margin_px=args.px_per_square // 2)
     except VisionError as exc:

@@ -7,6 +7,9 @@ import time
 from mitotiani.cli.main import CommandError
 
 
+MAX_LISTEN_S = 3600.0      # an hour of telemetry; beyond it the command looks hung
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "robots", help="list each robot: identity, fingerprint check, RTT, battery, status, error counters",
@@ -99,8 +102,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.scan:
         return _scan(args)
-    if args.listen < 0:
-        raise CommandError(f"--listen must be >= 0 seconds, got {args.listen}")
+    if not 0 <= args.listen <= MAX_LISTEN_S:      # also refuses nan
+        raise CommandError(f"--listen must be 0..{MAX_LISTEN_S:g} seconds, got {args.listen}")
     entries = _entries(args)
     world = _simulated_world(entries) if args.simulate else None
     if world is not None:  # lockstep: simulated time moves only when we advance it

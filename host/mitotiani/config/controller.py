@@ -7,7 +7,7 @@ from pydantic.dataclasses import dataclass
 
 from mitotiani.config.graph import GRAPH_KEYS, Graph
 from mitotiani.config.timed import Perturbation
-from mitotiani.config.types import TABLE, Flag, Number, Text
+from mitotiani.config.types import TABLE, FileName, Flag, Number
 
 
 @dataclass(frozen=True, config=TABLE, kw_only=True)
@@ -34,13 +34,6 @@ class ControllerConfig(Graph):
 class Variant(Graph):
     """One run of an experiment set; what it leaves out comes from [controller] and the
     top-level [[perturbations]] (filled in by ExperimentConfig)."""
-    name: Text
+    name: FileName
     consensus: Flag | None = None
     perturbations: tuple[Perturbation, ...] | None = None
-
-    @field_validator("name")
-    @classmethod
-    def _file_name(cls, name: str) -> str:
-        if "/" in name:
-            raise ValueError(f"{name!r} contains '/' (it names the run's folder)")
-        return name

@@ -26,7 +26,8 @@ from mitotiani.config.formation import FormationConfig
 from mitotiani.config.robots import RobotConfig, Robots
 from mitotiani.config.simulation import SimulationConfig
 from mitotiani.config.timed import Perturbation
-from mitotiani.config.types import TABLE, NonNegative, NonNegativeInteger, Positive, Text, context
+from mitotiani.config.types import (TABLE, FileName, NonNegative, NonNegativeInteger, Positive,
+                                    context)
 
 DEFAULT_CONVERGE_S = 5.0
 # The report reads a run's whole log into memory: 30 fps x 30 columns x 8 B per robot is
@@ -42,7 +43,7 @@ def _table():
 
 @dataclass(frozen=True, config=TABLE)
 class ExperimentSection:
-    name: Text = "experiment"
+    name: FileName = "experiment"
     duration_s: Positive = 60.0
     seed: NonNegativeInteger = 1
 

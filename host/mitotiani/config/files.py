@@ -23,7 +23,14 @@ def read_toml(path: str | Path | None) -> tuple[dict, str, Path]:
         p = Path(path)
         if not p.is_file():
             raise ConfigError("--config", f"file {p} does not exist")
-        text, source, base = p.read_text(), str(p), p.parent
+        source, base = str(p), p.parent
+        try:
+            text = p.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError("<file>", f"not UTF-8 text: byte 0x{exc.object[exc.start]:02x} at "
+                              f"position {exc.start} (save the file as UTF-8)", source) from None
+        except OSError as exc:
+            raise ConfigError("--config", f"cannot read {p}: {exc.strerror}") from None
     try:
         return tomllib.loads(text), source, base
     except tomllib.TOMLDecodeError as exc:

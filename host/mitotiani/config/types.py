@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import ConfigDict, Field, ValidationInfo
+from pydantic import AfterValidator, ConfigDict, Field, ValidationInfo
 
 # Every table refuses keys it does not know: a misspelt key is an error, not a default.
 TABLE = ConfigDict(extra="forbid")
@@ -16,6 +16,18 @@ Integer = Annotated[int, Field(strict=True)]
 NonNegativeInteger = Annotated[Integer, Field(ge=0)]
 Flag = Annotated[bool, Field(strict=True)]
 Text = Annotated[str, Field(strict=True, min_length=1)]
+
+
+def _file_name(name: str) -> str:
+    """A name that becomes a file's: no folder separator, no NUL (no file system takes it)."""
+    if "/" in name:
+        raise ValueError(f"{name!r} contains '/' (it names the run's files)")
+    if "\0" in name:
+        raise ValueError(f"{name!r} contains a NUL character (it names the run's files)")
+    return name
+
+
+FileName = Annotated[Text, AfterValidator(_file_name)]
 Point = tuple[Number, Number]
 Matrix = tuple[tuple[Number, ...], ...]
 

@@ -180,15 +180,61 @@ def check_ports(cfg: ExperimentConfig, simulated: bool) -> None:
                 raise ConfigError(key, f"port {url} does not exist", cfg.source)
 
 
+def check_calibration(cfg: ExperimentConfig):
+    """The calibration files read as such, and the frame size is the calibrated one (the
+    lens model is only valid at that size); returns the intrinsics (or None)."""
+    from mitotiani.vision import CameraPose, Intrinsics, VisionError
+    cam = cfg.camera
+    loaded = {}
+    for key, path, load in (("intrinsics", cam.intrinsics, Intrinsics.load),
+                            ("floor", cam.floor, CameraPose.load)):
+        if path is None:
+            continue
+        if not Path(path).is_file():
+            raise ConfigError(f"camera.{key}", f"file {path} does not exist", cfg.source)
+        try:
+            loaded[key] = load(path)
+        except VisionError as exc:
+            raise ConfigError(f"camera.{key}", str(exc), cfg.source) from exc
+    intr = loaded.get("intrinsics")
+    if intr is not None and (cam.width, cam.height) != (intr.width, intr.height):
+        raise ConfigError("camera.width", f"{cam.width}x{cam.height} is not the resolution "
+                          f"{cam.intrinsics} was calibrated at ({intr.width}x{intr.height}); set "
+                          "camera.width and camera.height to it or calibrate again", cfg.source)
+    return intr
+
+
+def check_recorded_source(cfg: ExperimentConfig, intrinsics) -> None:
+    """A video file or image folder gives a first frame, of the calibrated size."""
+    from mitotiani.vision import VisionError, open_source
+    cam = cfg.camera
+    if cam.source.isdigit() or cam.source.startswith("/dev/"):
+        return                          # a live camera is opened with the session
+    try:
+        source = open_source(cam.source, cam.fps)
+        try:
+            frame = source.read()
+        finally:
+            source.close()
+    except VisionError as exc:
+        raise ConfigError("camera.source", str(exc), cfg.source) from exc
+    if frame is None:
+        raise ConfigError("camera.source", f"{cam.source} holds no frame OpenCV can read",
+                          cfg.source)
+    h, w = frame.image.shape[:2]
+    if intrinsics is not None and (w, h) != (intrinsics.width, intrinsics.height):
+        raise ConfigError("camera.source", f"{cam.source} has {w}x{h} frames but "
+                          f"{cam.intrinsics} was calibrated at {intrinsics.width}x"
+                          f"{intrinsics.height}", cfg.source)
+
+
 def check_camera(cfg: ExperimentConfig, simulated: bool) -> None:
     cam = cfg.camera
-    for key, path in (("camera.intrinsics", cam.intrinsics), ("camera.floor", cam.floor)):
-        if path is not None and not Path(path).is_file():
-            raise ConfigError(key, f"file {path} does not exist", cfg.source)
     if simulated:
         if cam.source != "sim":
             raise ConfigError("camera.source", f"{cam.source!r}: a simulated run renders its own "
                               "frames; set camera.source = \"sim\"", cfg.source)
+        check_calibration(cfg)
         return
     if cam.source == "sim":
         raise ConfigError("camera.source", "\"sim\" is the simulated camera; give a device "
@@ -198,6 +244,7 @@ def check_camera(cfg: ExperimentConfig, simulated: bool) -> None:
     if cam.floor is None:
         raise ConfigError("camera.floor", "a real camera needs a floor calibration "
                           "(`mitotiani calibrate floor`)", cfg.source)
+    check_recorded_source(cfg, check_calibration(cfg))
 
 
 def check_config(cfg: ExperimentConfig, simulated: bool = True) -> None:
