@@ -39,12 +39,13 @@ def run_and_report(cfg, open_session, out: Path, *, quiet: bool, force: bool = F
     """Run the suite into `out`, print its table and list its outputs (shared by `run` and
     `sim`); configuration, link, results-folder and file errors become CommandErrors."""
     from mitotiani.links.errors import LinkError
+    from mitotiani.report import ReportError
     from mitotiani.runner.outdir import OutDirError, describe, prepare_out
     from mitotiani.runner.suite import run_suite
     try:
         prepare_out(out, cfg.source, force)
         suite = run_suite(cfg, open_session, out, show_progress=not quiet, **suite_options)
-    except (ConfigError, LinkError, OutDirError) as exc:
+    except (ConfigError, LinkError, OutDirError, ReportError) as exc:
         raise CommandError(str(exc)) from exc
     except OSError as exc:              # a full disk, a folder removed under the job...
         raise CommandError(describe(exc, out)) from exc

@@ -8,14 +8,23 @@ from mitotiani.report import export, figures, table
 from mitotiani.runner.log import RunData
 
 
+class ReportError(ValueError):
+    """Nothing to report on: no runs, or runs that logged no frame."""
+
+
 def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
     """Write table.md, table.csv and the figures of `runs` into `out_dir`, and each run's
     <run>.csv and <run>.parquet beside its log; returns the paths (the logs' folder as
-    "logs")."""
+    "logs"). A run that logged no frame (its source ended at once) is left out."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if not runs:
-        raise ValueError("no runs to report on")
+        raise ReportError("no runs to report on")
+    empty = [r.name for r in runs if not len(r.t)]
+    runs = [r for r in runs if len(r.t)]
+    if not runs:
+        raise ReportError(f"no frames were logged by run(s) {', '.join(empty)}: did the "
+                          "camera source end at once?")
     plain = [r for r in runs if not r.meta.get("perturbations")]
     perturbed = [r for r in runs if r.meta.get("perturbations")]
     rows = [table.error_row(r) for r in runs]

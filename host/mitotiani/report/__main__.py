@@ -1,7 +1,7 @@
 """Rebuild a results folder's report from its logs, e.g. after the host was killed before
 it could write one (a kill leaves logs/<run>.bin, .meta.json and .events.jsonl only):
 
-    python -m mitotiani.report results/
+    python -m mitotiani.report results/      (the same as `mitotiani report results/`)
 
 Writes table.md, table.csv, the figures and each run's CSV and Parquet, as `mitotiani sim`
 does at the end of a job; a final frame cut by the kill is left out and said so.
@@ -12,8 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from mitotiani.report import write_report
-from mitotiani.runner.log import read_run
+from mitotiani.report import ReportError
+from mitotiani.report.rebuild import rebuild
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -21,19 +21,12 @@ def main(argv: list[str] | None = None) -> int:
                                      description=__doc__.splitlines()[0])
     parser.add_argument("results", type=Path, help="results folder (with logs/ inside)")
     args = parser.parse_args(argv)
-    logs = args.results / "logs"
-    # in the order they ran: each run's meta is written as it starts
-    metas = sorted(logs.glob("*.meta.json"), key=lambda p: p.stat().st_mtime_ns)
-    runs = [read_run(logs, p.name.removesuffix(".meta.json")) for p in metas]
-    for run in runs:
-        if run.torn_bytes:
-            print(f"{run.name}: an incomplete final frame ({run.torn_bytes} bytes) left out",
-                  file=sys.stderr)
-    runs = [r for r in runs if len(r.t)]
-    if not runs:
-        print(f"no frames logged in {logs}", file=sys.stderr)
+    try:
+        outputs = rebuild(args.results)
+    except ReportError as exc:
+        print(exc, file=sys.stderr)
         return 1
-    for name, path in sorted(write_report(args.results, runs).items()):
+    for name, path in sorted(outputs.items()):
         print(f"  {name:14s} {path}")
     return 0
 
