@@ -155,3 +155,24 @@ def test_sim_validates_the_calibration_files_it_is_given(tmp_path, capsys, which
     text = TINY + '[camera]\nintrinsics = "camera.yaml"\nfloor = "floor.yaml"\n'
     assert sim(tmp_path, text) == 2
     assert f"camera.{which}" in error_line(capsys)
+
+
+def test_a_live_camera_delivering_another_size_is_refused_before_connecting(tmp_path):
+    """A camera may ignore the size asked of it: the size it reports is checked when it is
+    opened, before any robot connects (a video file stands in for the device here)."""
+    from mitotiani.runner.config import ConfigError
+    from mitotiani.runner.real import check_delivered_size
+    from mitotiani.vision import CameraSource
+    path = tmp_path / "cam.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30, (640, 480))
+    for _ in range(3):
+        writer.write(np.zeros((480, 640, 3), np.uint8))
+    writer.release()
+    calibration(tmp_path)
+    source = CameraSource(str(path))
+    try:
+        with pytest.raises(ConfigError) as info:
+            check_delivered_size(source, Intrinsics.load(tmp_path / "camera.yaml"), "lab.toml")
+    finally:
+        source.close()
+    assert info.value.key == "camera.width" and "640x480" in info.value.reason

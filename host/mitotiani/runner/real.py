@@ -26,6 +26,16 @@ def plane_mapping(cfg: ExperimentConfig) -> PlaneMapping:
     return PlaneMapping(loaded["intrinsics"], loaded["floor"])
 
 
+def check_delivered_size(source: CameraSource, intrinsics: Intrinsics, config: str) -> None:
+    """Refuse a live camera that delivers another size than the calibrated one (it may
+    ignore camera.width/height): found now, not on the first frame with robots connected."""
+    if source.size != (intrinsics.width, intrinsics.height):
+        w, h = source.size
+        raise ConfigError("camera.width", f"the camera delivers {w}x{h} frames, not the "
+                          f"{intrinsics.width}x{intrinsics.height} it was calibrated at; "
+                          "choose a size it supports and calibrate at that size", config)
+
+
 def make_localizer(cfg: ExperimentConfig, mapping) -> Localizer:
     geo = [r.description.geometry for r in cfg.robots]
     return Localizer(mapping, [r.marker_id for r in cfg.robots],
@@ -58,6 +68,12 @@ def open_real_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
                   else open_source(cam.source, cam.fps))
     except VisionError as exc:
         raise ConfigError("camera.source", str(exc), run.source) from exc
+    if isinstance(source, CameraSource):
+        try:
+            check_delivered_size(source, mapping.intrinsics, run.source)
+        except ConfigError:
+            source.close()
+            raise
     links = LinkManager(run.robots)
     try:
         links.connect_all(threaded=True)

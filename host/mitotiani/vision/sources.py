@@ -63,6 +63,12 @@ class CameraSource(FrameSource):
             if value:
                 self._cap.set(prop, value)
 
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) the camera says it delivers: not always the size asked for."""
+        return (int(self._cap.get(cv2.CAP_PROP_FRAME_WIDTH)),
+                int(self._cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+
     def read(self) -> Frame | None:
         if not self._cap.grab():
             return None
