@@ -142,3 +142,19 @@ def test_a_really_full_disk_is_one_line_naming_the_folder(tiny_disk, config, cap
     assert sim(config, tiny_disk / "out") == 2
     line = one_line_error(capsys)
     assert "No space left on device" in line and str(tiny_disk / "out") in line
+
+
+def test_run_with_its_config_inside_its_out_folder_is_refused_before_connecting(tmp_path, capsys):
+    from test_cli_user_errors import LAB, calibration
+    out = tmp_path / "X"
+    out.mkdir()
+    calibration(out)
+    frames = out / "frames"
+    frames.mkdir()
+    import cv2
+    import numpy as np
+    cv2.imwrite(str(frames / "0000.png"), np.zeros((720, 1280), np.uint8))
+    (out / "config.toml").write_text(LAB.format(source=frames, extra=""))
+    assert main(["run", "--config", str(out / "config.toml"), "--out", str(out)]) == 2
+    line = one_line_error(capsys)
+    assert "holds the config being run" in line
