@@ -42,3 +42,10 @@ def test_a_terminating_signal_stops_the_robots_and_closes_the_log(tmp_path, sig)
     assert stop and sig.name in stop[0]["detail"]
     assert (out / "table.md").is_file()
     assert f"stopped by {sig.name}" in err.read_text().splitlines()[-1]
+
+
+def test_ctrl_c_is_still_named_ctrl_c_in_the_log(tmp_path):
+    from simcases import config, events, run_recorded
+    rec = run_recorded(config(6.0), tmp_path, interrupt_at=1.0)
+    assert rec.interrupted
+    assert events(rec.data, "interrupted")[0]["detail"] == "Ctrl-C: stopping every robot"

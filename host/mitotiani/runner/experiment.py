@@ -171,7 +171,7 @@ class Experiment:
         except KeyboardInterrupt as exc:     # Ctrl-C, or runner.signals.Stopped (SIGTERM...)
             result.interrupted = True
             self._event(result, t, "interrupted",
-                        detail=f"{exc or 'Ctrl-C'}: stopping every robot")
+                        detail=f"{str(exc) or 'Ctrl-C'}: stopping every robot")
             raise
         finally:
             self.links.stop_all()
