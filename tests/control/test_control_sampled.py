@@ -57,3 +57,17 @@ def test_a_large_graph_is_checked_through_its_gershgorin_disc():
     with pytest.raises(ConfigError) as info:
         check_sampled(10 * lap, 0.25, 1 / 30, 0.05)
     assert info.value.key == "controller.topology"
+
+
+def test_a_graph_too_heavy_even_for_a_tiny_alpha_says_both_must_shrink():
+    lap = 200 * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    with pytest.raises(ConfigError) as info:
+        check_sampled(lap, 100.0, 1 / 30, 0.05)
+    assert info.value.key == "controller.alpha" and "weights must shrink" in info.value.reason
+
+
+def test_without_consensus_only_alpha_counts():
+    check_sampled(None, 13.0, 1 / 30, 0.05)
+    with pytest.raises(ConfigError) as info:
+        check_sampled(None, 14.0, 1 / 30, 0.05)
+    assert "13.3" in info.value.reason

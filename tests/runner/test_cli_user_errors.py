@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import mitotiani.firmware as fw
+from mitotiani.cli.flash import HC05_BAUDS
 from mitotiani.cli.main import main
 from mitotiani.vision import CameraPose, Intrinsics
 
@@ -176,3 +177,17 @@ def test_a_live_camera_delivering_another_size_is_refused_before_connecting(tmp_
     finally:
         source.close()
     assert info.value.key == "camera.width" and "640x480" in info.value.reason
+
+
+@settings(max_examples=30, deadline=None)
+@given(baud=st.integers(-10**7, 10**7).filter(lambda b: b not in HC05_BAUDS))
+def test_flash_never_builds_for_a_rate_the_radio_cannot_run(tmp_path_factory, baud):
+    built = []
+    original, fw.build_avr = fw.build_avr, lambda **kw: built.append(kw)
+    port = tmp_path_factory.mktemp("flash") / "ttyUSB0"
+    port.write_text("")
+    try:
+        assert main(["flash", "--port", str(port), "--baud", str(baud), "--dry-run"]) == 2
+    finally:
+        fw.build_avr = original
+    assert built == []
