@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import mitotiani.firmware as fw
-from mitotiani.cli.flash import HC05_BAUDS
 from mitotiani.cli.main import main
+from mitotiani.links.hc05_checks import HC05_BAUDS
 from mitotiani.vision import CameraPose, Intrinsics
 
 from test_cli_outdir import TINY

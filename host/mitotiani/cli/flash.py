@@ -7,11 +7,6 @@ from pathlib import Path
 from mitotiani.cli.main import CommandError
 
 
-# The data-mode rates an HC-05 takes (AT+UART=<baud>,0,0): an image built for another
-# rate could never talk to its radio.
-HC05_BAUDS = (4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600, 1382400)
-
-
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "flash", help="build the robot firmware and flash it with avrdude",
@@ -30,7 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from mitotiani.firmware import FirmwareBuildError, FlashError, build_avr, check_flash_prerequisites, flash
+    from mitotiani.links.hc05_checks import HC05_BAUDS
 
+    # An image built for a rate the HC-05 cannot run could never talk to its radio.
     if args.baud is not None and args.baud not in HC05_BAUDS:
         raise CommandError(f"--baud {args.baud} is not a rate the HC-05 runs; choose one of "
                            f"{', '.join(map(str, HC05_BAUDS))} (38400 is the robots' default)")
