@@ -25,7 +25,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from mitotiani.firmware import FirmwareBuildError, FlashError, build_avr, check_flash_prerequisites, flash
+    from mitotiani.links.hc05_checks import HC05_BAUDS
 
+    # An image built for a rate the HC-05 cannot run could never talk to its radio.
+    if args.baud is not None and args.baud not in HC05_BAUDS:
+        raise CommandError(f"--baud {args.baud} is not a rate the HC-05 runs; choose one of "
+                           f"{', '.join(map(str, HC05_BAUDS))} (38400 is the robots' default)")
     if not 0 <= args.robot_id <= 254:
         raise CommandError(f"--robot-id must be 0..254 (255 means an erased EEPROM), got {args.robot_id}")
     hex_file = args.hex

@@ -25,6 +25,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, help="override experiment.seed")
     p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true", help="replace the results already in --out")
     add_live_arguments(p, simulated=True)
     add_executor_arguments(p)
     p.set_defaults(func=run)
@@ -72,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
     with live_page(args, runs=len(cfg.runs())) as live, \
             executor_from(args, len(cfg.runs()), jobs=1 if live is not None else None) as executor:
         return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet,
-                              config_text=config_text, live=live, executor=executor)
+                              config_text=config_text, force=args.force, live=live,
+                              executor=executor)
 
 
 def _bundled_text() -> str:
