@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, make_dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -77,6 +77,34 @@ class Motor:
     load_inertia_kg_m2: float
 
 
+# How a toleranced value is drawn: "normal" with sigma = tolerance / 3 (the Cp = 1 process
+# convention: a tolerance band is +-3 sigma of production), clipped at the tolerance, or
+# "uniform" within the tolerance.
+DISTRIBUTIONS = ("normal", "uniform")
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """How far one build of this robot may be from the values above (half-widths; *_rel
+    are fractions of the nominal value). Zero everywhere is a robot built exactly as
+    described. Only the simulator reads them, to draw each simulated robot as built."""
+
+    distribution: str = "normal"
+    wheel_radius_m: float = 0.0        # each wheel
+    wheel_base_m: float = 0.0
+    back_emf_rel: float = 0.0          # each motor; k is also its torque constant
+    resistance_rel: float = 0.0        # each motor
+    friction_rel: float = 0.0          # each motor: Coulomb and viscous together
+    gear_efficiency_rel: float = 0.0   # each gearbox
+    marker_offset_m: float = 0.0       # marker centre from the axle centre, each axis
+    marker_rotation_rad: float = 0.0   # marker heading from the body heading
+    marker_height_m: float = 0.0
+
+    @property
+    def zero(self) -> bool:
+        return all(getattr(self, f.name) == 0.0 for f in fields(self) if f.name != "distribution")
+
+
 @dataclass(frozen=True)
 class RobotDescription:
     name: str
@@ -87,6 +115,7 @@ class RobotDescription:
     link: Link
     motor: Motor
     source: str = ""
+    tolerances: Tolerances = Tolerances()
 
 
 _SECTIONS = {"geometry": Geometry, "encoder": Encoder, "limits": Limits, "pid": Pid,
@@ -119,12 +148,39 @@ def _section(cls: type, table: Any, where: str) -> Any:
     return cls(**values)
 
 
+# The numeric keys of [tolerances], read as any other section.
+_ToleranceNumbers = make_dataclass(
+    "tolerances", [(f.name, float) for f in fields(Tolerances) if f.name != "distribution"], frozen=True)
+
+
+def _tolerances(table: Any, where: str) -> Tolerances:
+    """The optional [tolerances] table: without it the robot is built exactly; with it,
+    every key is given (as in the other sections) and no value is negative."""
+    if table is None:
+        return Tolerances()
+    if not isinstance(table, dict):
+        raise RobotDescriptionError(f"{where}: expected a table [tolerances]")
+    dist = table.get("distribution")
+    if dist not in DISTRIBUTIONS:
+        raise RobotDescriptionError(f"{where}.distribution: expected one of {list(DISTRIBUTIONS)}, got {dist!r}")
+    numbers = {k: v for k, v in table.items() if k != "distribution"}
+    tol = _section(_ToleranceNumbers, numbers, where)
+    for f in fields(tol):
+        value = getattr(tol, f.name)
+        if value < 0:
+            raise RobotDescriptionError(f"{where}.{f.name}: must be >= 0, got {value!r}")
+        if f.name.endswith("_rel") and not value < 1:
+            raise RobotDescriptionError(f"{where}.{f.name}: a fraction of the nominal value, must be < 1, got {value!r}")
+    return Tolerances(distribution=dist, **{f.name: getattr(tol, f.name) for f in fields(tol)})
+
+
 def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
     name = data.get("name")
     if not isinstance(name, str) or not name:
         raise RobotDescriptionError(f"{source}: 'name' must be a non-empty string")
     parts = {key: _section(cls, data.get(key), f"{source}:{key}") for key, cls in _SECTIONS.items()}
-    return RobotDescription(name=name, source=source, **parts)
+    return RobotDescription(name=name, source=source, tolerances=_tolerances(
+        data.get("tolerances"), f"{source}:tolerances"), **parts)
 
 
 def load_robot(path_or_name: str | Path = REFERENCE_ROBOT) -> RobotDescription:
