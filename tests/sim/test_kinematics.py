@@ -16,7 +16,7 @@ def integrate_arcs(pose, d_left, d_right, base):
     states = np.zeros((k + 1, 2 * n, 3))
     states[1:, 0::2, 2], states[1:, 1::2, 2] = np.cumsum(d_left, axis=0), np.cumsum(d_right, axis=0)
     path, pose = np.empty((k + 1, n, 3)), pose.copy()
-    kernel.bodies(states, pose, 1.0, np.ones((k, 2 * n)), 0.5 / base, k, path)
+    kernel.bodies(states, pose, np.ones(2 * n), np.ones((k, 2 * n)), np.full(n, 0.5 / base), k, path)
     path[-1] = pose                            # the final pose, heading wrapped
     return path
 turns = st.floats(-8.0, 8.0)

@@ -24,30 +24,33 @@ GRAY = (0, 1, 3, 2)
 @njit(cache=True, nogil=True)
 def motors(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps, states):
     """Advance every wheel's [current, shaft speed, shaft angle] (x (nw, 3), in place) by
-    k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times the
-    battery voltage, with stick-slip Coulomb friction; states (K+1, nw, 3) gets the path."""
+    k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times its
+    battery voltage, with stick-slip Coulomb friction; states (K+1, nw, 3) gets the path.
+    Every other argument is per wheel (each wheel has its own gearmotor as built): phi
+    (nw, 3, 3), gam (nw, 2, 3), the rest (nw,)."""
     for w in range(x.shape[0]):
         i, om, q = x[w, 0], x[w, 1], x[w, 2]
-        v = min(max(duty[w], -1.0), 1.0) * battery_v
-        drive = v * k_over_r
+        v = min(max(duty[w], -1.0), 1.0) * battery_v[w]
+        drive = v * k_over_r[w]
+        coulomb_w, r_w, decay_w, ph, ga = coulomb[w], r_ohm[w], decay1[w], phi[w], gam[w]
         states[0, w, 0], states[0, w, 1], states[0, w, 2] = i, om, q
         for j in range(k_steps):
             if om > 0.0:
                 d = 1.0
             elif om < 0.0:
                 d = -1.0
-            elif abs(drive) > coulomb:
+            elif abs(drive) > coulomb_w:
                 d = 1.0 if drive > 0.0 else -1.0
             else:
                 d = 0.0
             if d == 0.0:           # held by static friction: only the current moves
-                iss = v / r_ohm
-                i = iss + (i - iss) * decay1
+                iss = v / r_w
+                i = iss + (i - iss) * decay_w
             else:
-                tf = -coulomb * d
-                ni = i * phi[0, 0] + om * phi[1, 0] + q * phi[2, 0] + v * gam[0, 0] + tf * gam[1, 0]
-                no = i * phi[0, 1] + om * phi[1, 1] + q * phi[2, 1] + v * gam[0, 1] + tf * gam[1, 1]
-                nq = i * phi[0, 2] + om * phi[1, 2] + q * phi[2, 2] + v * gam[0, 2] + tf * gam[1, 2]
+                tf = -coulomb_w * d
+                ni = i * ph[0, 0] + om * ph[1, 0] + q * ph[2, 0] + v * ga[0, 0] + tf * ga[1, 0]
+                no = i * ph[0, 1] + om * ph[1, 1] + q * ph[2, 1] + v * ga[0, 1] + tf * ga[1, 1]
+                nq = i * ph[0, 2] + om * ph[1, 2] + q * ph[2, 2] + v * ga[0, 2] + tf * ga[1, 2]
                 if no * d < 0.0:   # met zero speed: stops there
                     no = 0.0
                 i, om, q = ni, no, nq
@@ -58,15 +61,17 @@ def motors(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_ste
 @njit(cache=True, nogil=True)
 def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
     """Move every robot (pose (n, 3), in place) along exact arcs, one per sub-step, from its
-    wheels' ground travel (shaft angle change x travel_scale x noise); path (K+1, n, 3)."""
+    wheels' ground travel (shaft angle change x travel_scale (nw,) x noise) and its wheel
+    base (half_base_inv (n,) = 0.5 / base); path (K+1, n, 3)."""
     for r in range(pose.shape[0]):
         px, py, th = pose[r, 0], pose[r, 1], pose[r, 2]
         path[0, r, 0], path[0, r, 1], path[0, r, 2] = px, py, th
+        scale_l, scale_r, hb = travel_scale[2 * r], travel_scale[2 * r + 1], half_base_inv[r]
         for j in range(k_steps):
-            dl = (states[j + 1, 2 * r, 2] - states[j, 2 * r, 2]) * travel_scale * noise[j, 2 * r]
-            dr = (states[j + 1, 2 * r + 1, 2] - states[j, 2 * r + 1, 2]) * travel_scale * noise[j, 2 * r + 1]
+            dl = (states[j + 1, 2 * r, 2] - states[j, 2 * r, 2]) * scale_l * noise[j, 2 * r]
+            dr = (states[j + 1, 2 * r + 1, 2] - states[j, 2 * r + 1, 2]) * scale_r * noise[j, 2 * r + 1]
             ds = 0.5 * (dl + dr)
-            half = (dr - dl) * half_base_inv
+            half = (dr - dl) * hb
             chord = ds if half == 0.0 else ds * math.sin(half) / half
             px += chord * math.cos(th + half)
             py += chord * math.sin(th + half)

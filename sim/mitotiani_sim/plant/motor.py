@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import expm
 
-from mitotiani.robot import RobotDescription
+from mitotiani.robot import Motor, RobotDescription
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,11 @@ class MotorModel:
 
     @classmethod
     def from_robot(cls, robot: RobotDescription) -> "MotorModel":
-        m, n = robot.motor, robot.encoder.gear_ratio
+        return cls.from_motor(robot.motor, robot.encoder.gear_ratio)
+
+    @classmethod
+    def from_motor(cls, m: Motor, n: float) -> "MotorModel":
+        """From a [motor] section (described or as built) and the gear ratio n."""
         return cls(battery_v=m.battery_v, resistance_ohm=m.resistance_ohm,
                    inductance_h=m.inductance_h, k=m.back_emf_v_s_rad,
                    inertia=m.rotor_inertia_kg_m2 + m.load_inertia_kg_m2 / (m.gear_efficiency * n * n),

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -14,6 +15,9 @@ from mitotiani.robot import RobotDescription
 from . import kernel
 from .encoder import EDGE_DTYPE, counts
 from .motor import MotorModel, zoh_step
+
+if TYPE_CHECKING:
+    from ..fleet import RobotBuild
 
 _DUTY_TYPES = (np.float32, np.float64)
 
@@ -41,7 +45,10 @@ class Slip:
 class Plant:
     def __init__(self, robot: RobotDescription, initial_poses: np.ndarray,
                  slip: Slip = Slip(), substep_s: float = 1e-3,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None,
+                 builds: Sequence[RobotBuild] | None = None):
+        """robot: the description (gear ratio, encoder). builds: each robot as built (its
+        wheels, motors, wheel base; mitotiani_sim.fleet); None: all built as described."""
         poses = np.array(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or not np.isfinite(poses).all():
             raise ValueError(f"initial poses must be a finite (n, 3) array of x, y, theta; got shape {poses.shape}")
@@ -50,6 +57,9 @@ class Plant:
         self.robot = robot
         self.model = MotorModel.from_robot(robot)
         self.n = len(poses)
+        if builds is not None and len(builds) != self.n:
+            raise ValueError(f"need one robot build per robot ({self.n}), got {len(builds)}")
+        self.builds = None if builds is None else tuple(builds)
         self.pose = poses
         self.x = np.zeros((2 * self.n, 3))    # per wheel: current, shaft speed, shaft angle
         self.slip = slip
@@ -135,11 +145,26 @@ class Plant:
         self._path = (path, states)    # overwritten by the next step of this length: only
         return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
 
+    def _wheels(self) -> tuple[list[MotorModel], list[float], list[float]]:
+        """Per wheel its motor model and radius, per robot its wheel base: as built, or
+        (no builds) self.model and the description's geometry for all."""
+        if self.builds is None:
+            g = self.robot.geometry
+            return [self.model] * (2 * self.n), [g.wheel_radius_m] * (2 * self.n), [g.wheel_base_m] * self.n
+        gear = self.model.gear_ratio
+        wheels = [w for b in self.builds for w in b.wheels]
+        return ([MotorModel.from_motor(w.motor, gear) for w in wheels], [w.radius_m for w in wheels],
+                [b.wheel_base_m for b in self.builds])
+
     def _period_constants(self, dt_us: int, k: int) -> tuple:
-        m = self.model
-        phi, gam, decay1 = zoh_step(m, int(dt_us), int(k))
-        return (phi, gam, decay1, m.resistance_ohm, m.coulomb, m.k / m.resistance_ohm,
-                self.robot.geometry.wheel_radius_m / self.robot.encoder.gear_ratio * self.slip.scale,
-                0.5 / self.robot.geometry.wheel_base_m,
-                self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k, m.battery_v,
+        models, radii, bases = self._wheels()
+        steps = [zoh_step(m, int(dt_us), int(k)) for m in models]
+        phi, gam = np.stack([s[0] for s in steps]), np.stack([s[1] for s in steps])
+        per_wheel = lambda f: np.array([f(m) for m in models])  # noqa: E731
+        return (phi, gam, np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),
+                per_wheel(lambda m: m.coulomb), per_wheel(lambda m: m.k / m.resistance_ohm),
+                np.array([r / self.robot.encoder.gear_ratio * self.slip.scale for r in radii]),
+                np.array([0.5 / b for b in bases]),
+                self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k,
+                per_wheel(lambda m: m.battery_v),
                 np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)), np.empty((k + 1, 2 * self.n, 3)))
