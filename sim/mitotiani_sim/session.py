@@ -24,6 +24,7 @@ from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 from mitotiani_sim.camera import CameraModel, Occluder, Renderer
+from mitotiani_sim.fleet import draw_fleet, marker_offsets, marker_poses
 from mitotiani_sim.link import LinkConfig
 from mitotiani_sim.world import World
 
@@ -50,8 +51,12 @@ class _SimSource:
     frame exposed one latency earlier. Fast mode returns (capture time, poses, delivery
     time); rendered mode a Frame with both times."""
 
-    def __init__(self, run: ExperimentConfig, world: World, renderer: Renderer | None):
+    def __init__(self, run: ExperimentConfig, world: World, renderer: Renderer | None,
+                 markers: np.ndarray | None = None):
+        """markers: (n, 3) body-frame offset of each robot's marker (fleet.marker_offsets),
+        None when every marker sits on its axle centre."""
         self.run, self.world, self.renderer = run, world, renderer
+        self.markers = markers
         self.period = 1.0 / run.camera.fps
         # On the world's whole-µs clock, so that captures and deliveries never drift apart.
         self._period_us = int(round(self.period * 1e6))
@@ -89,8 +94,12 @@ class _SimSource:
         while self._next_capture_us <= deliver_us:
             self._advance_to(self._next_capture_us)
             t = self.world.now()
-            self._exposed.append((t, self.world.poses().copy(), self.hidden(t)))
+            self._exposed.append((t, self._seen(self.world.poses()), self.hidden(t)))
             self._next_capture_us += self._period_us
+
+    def _seen(self, poses: np.ndarray) -> np.ndarray:
+        """What the camera sees of the true poses: the markers, where they are glued."""
+        return poses.copy() if self.markers is None else marker_poses(poses, self.markers)
 
     def read(self):
         deliver_us = self.world.t_us + self._period_us
@@ -127,11 +136,14 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
         links_cfg = _link_configs(run)
     except ValueError as exc:
         raise ConfigError("simulation.link", str(exc), run.source) from exc
+    # The robots as built go to the world's plant and camera only: the host and the
+    # firmware keep the description, as a lab knows its robots from their drawings.
+    builds = draw_fleet(robot, run.n, run.seed) if run.simulation.fleet == "toleranced" else None
     try:
         world = World(starts, robot=robot, names=[r.name for r in run.robots],
                       backend=run.simulation.backend,
                       robot_ids=[r.marker_id % 256 for r in run.robots],
-                      link=links_cfg, seed=run.seed)
+                      link=links_cfg, seed=run.seed, builds=builds)
     except ValueError as exc:
         raise ConfigError("simulation.backend", str(exc), run.source) from exc
     links = None
@@ -150,7 +162,8 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
             project = projector(mapping)
         else:
             observe = _fast_observe
-        source = _SimSource(run, world, renderer)
+        source = _SimSource(run, world, renderer,
+                            markers=None if builds is None else marker_offsets(builds))
         step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731
         links = LinkManager(run.robots, clock=world.now)
         links.connect_all(step=step)
@@ -176,4 +189,5 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
                    sim=world,
                    mode={"mode": "simulation", "backend": run.simulation.backend,
                          "pose_mode": run.simulation.pose_mode,
-                         "connect_time_s": world.now()})
+                         "connect_time_s": world.now(), "fleet": run.simulation.fleet,
+                         **({} if builds is None else {"builds": [b.to_dict() for b in builds]})})

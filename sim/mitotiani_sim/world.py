@@ -28,6 +28,7 @@ import numpy as np
 from mitotiani.robot import RobotDescription, load_robot
 
 from . import backends
+from .fleet import RobotBuild
 from .link import Link, LinkConfig
 from .link.endpoint import HostEnd, register, unregister
 from .plant import EDGE_DTYPE, Plant, Slip
@@ -91,7 +92,8 @@ class World:
                  robot_ids: Sequence[int] | None = None,
                  link: LinkConfig | Sequence[LinkConfig] | None = None,
                  slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
-                 realtime: bool = False, rate: float = 1.0, parallel: bool | None = None):
+                 realtime: bool = False, rate: float = 1.0, parallel: bool | None = None,
+                 builds: Sequence[RobotBuild] | None = None):
         """initial_poses: (n, 3) x, y, theta. robot: description (or its name/path) shared by
         all robots. names: robot names for sim://<name> (default robot0..). backend: "sil"
         or "pil" (its factory gets robot_id, robot=this description unless backend_options
@@ -101,7 +103,9 @@ class World:
         25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw.
         parallel: advance the robots' firmware from a thread pool (one thread per core);
         None (default) turns it on for two or more robots of a backend that releases the
-        GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it."""
+        GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it.
+        builds: each robot as built (mitotiani_sim.fleet), for the plant only: the firmware
+        keeps the description (default: every robot built exactly as described)."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
@@ -124,7 +128,7 @@ class World:
         self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
         seeds = np.random.SeedSequence(seed).spawn(n + 1)
         self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
-                           rng=np.random.default_rng(seeds[0]))
+                           rng=np.random.default_rng(seeds[0]), builds=builds)
         self.links = [Link(cfg, s) for cfg, s in zip(links, seeds[1:])]
         self.lock = threading.RLock()
         self.realtime, self.rate = realtime, rate

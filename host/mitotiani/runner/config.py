@@ -21,6 +21,9 @@ TOPOLOGIES = ("full", "ring", "tree", "path", "star")
 FORMATIONS = ("paper_circle", "offsets")
 BACKENDS = ("sil", "pil")
 POSE_MODES = ("fast", "rendered")
+# "toleranced": each simulated robot is drawn as built from its description's tolerances
+# (docs/robot.md), as unequal as a lab's home-made robots; "nominal": all built exactly.
+FLEETS = ("toleranced", "nominal")
 FAULT_KINDS = ("occlude", "link_drop")
 DEFAULT_CONVERGE_S = 5.0
 # A USB camera at 30 fps: about half the exposure, a frame in the driver's buffer and the
@@ -109,6 +112,7 @@ class SimulationConfig:
     pose_noise_m: float
     link: dict[str, float]
     faults: tuple[Fault, ...]
+    fleet: str = FLEETS[0]
 
 
 @dataclass(frozen=True)
@@ -429,7 +433,7 @@ def _perturbations(r: _Reader, items: Any, key: str, robots, duration) -> tuple[
 
 def _simulation(r: _Reader, data: dict, robots, duration) -> SimulationConfig:
     t = r.table(data, "simulation")
-    r.known(t, "simulation", {"backend", "pose_mode", "pose_noise_m", "link", "faults"})
+    r.known(t, "simulation", {"backend", "pose_mode", "pose_noise_m", "link", "faults", "fleet"})
     link = r.table(t, "simulation.link")
     r.known(link, "simulation.link", set(LINK_KEYS))
     for k in link:
@@ -456,7 +460,8 @@ def _simulation(r: _Reader, data: dict, robots, duration) -> SimulationConfig:
         backend=r.string(t, "simulation.backend", "sil", BACKENDS),
         pose_mode=r.string(t, "simulation.pose_mode", "fast", POSE_MODES),
         pose_noise_m=r.number(t, "simulation.pose_noise_m", 0.001, nonneg=True),
-        link={k: float(v) for k, v in link.items()}, faults=tuple(faults))
+        link={k: float(v) for k, v in link.items()}, faults=tuple(faults),
+        fleet=r.string(t, "simulation.fleet", FLEETS[0], FLEETS))
 
 
 def _variants(r: _Reader, data: dict, ctrl: ControllerConfig, robots, duration,
