@@ -63,3 +63,44 @@ def test_load_by_path_round_trips(tmp_path):
     robot = load_robot(path)
     assert robot.geometry.wheel_radius_m == 0.03
     assert robot.source == str(path)
+
+
+def test_tolerances_are_read_and_optional():
+    robot = load_robot()
+    assert robot.tolerances.distribution == "normal"
+    assert robot.tolerances.back_emf_rel == pytest.approx(0.10)
+    data = reference_dict()
+    del data["tolerances"]
+    exact = parse_robot(data)
+    assert exact.tolerances.zero          # no table: the robot is built exactly as described
+    assert exact.geometry == robot.geometry and exact.motor == robot.motor
+
+
+@pytest.mark.parametrize("key,value,fragment", [
+    ("distribution", "gaussian", "expected one of"),
+    ("wheel_radius_m", -0.0001, "must be >= 0"),
+    ("back_emf_rel", 1.5, "a fraction of the nominal value, must be < 1"),
+    ("marker_offset_m", "3 mm", "expected a number"),
+])
+def test_bad_tolerances_are_named(key, value, fragment):
+    data = reference_dict()
+    data["tolerances"][key] = value
+    with pytest.raises(RobotDescriptionError, match=rf"tolerances\.{key}: {fragment}"):
+        parse_robot(data, "robot.toml")
+
+
+def test_tolerances_need_every_key_and_know_theirs():
+    data = reference_dict()
+    del data["tolerances"]["wheel_base_m"]
+    with pytest.raises(RobotDescriptionError, match=r"tolerances\.wheel_base_m: missing"):
+        parse_robot(data)
+    data = reference_dict()
+    data["tolerances"]["tyre_colour"] = 1.0
+    with pytest.raises(RobotDescriptionError, match="unknown key"):
+        parse_robot(data)
+
+
+def test_zero_tolerances_are_accepted():
+    data = reference_dict()
+    data["tolerances"] = {k: 0.0 for k in data["tolerances"] if k != "distribution"} | {"distribution": "uniform"}
+    assert parse_robot(data).tolerances.zero

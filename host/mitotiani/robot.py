@@ -128,7 +128,7 @@ _POSITIVE = {"wheel_radius_m", "wheel_base_m", "height_m", "marker_size_m", "bod
              "rotor_inertia_kg_m2", "gear_efficiency"}
 
 
-def _section(cls: type, table: Any, where: str) -> Any:
+def _section(cls: type, table: Any, where: str, positive: set[str] = _POSITIVE) -> Any:
     if not isinstance(table, dict):
         raise RobotDescriptionError(f"{where}: missing table [{cls.__name__.lower()}]")
     values = {}
@@ -139,7 +139,7 @@ def _section(cls: type, table: Any, where: str) -> Any:
         value = table[f.name]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise RobotDescriptionError(f"{key}: expected a number, got {value!r}")
-        if f.name in _POSITIVE and not value > 0:
+        if f.name in positive and not value > 0:
             raise RobotDescriptionError(f"{key}: must be > 0, got {value!r}")
         values[f.name] = int(value) if f.type in ("int", int) else float(value)
     unknown = set(table) - {f.name for f in fields(cls)}
@@ -164,7 +164,7 @@ def _tolerances(table: Any, where: str) -> Tolerances:
     if dist not in DISTRIBUTIONS:
         raise RobotDescriptionError(f"{where}.distribution: expected one of {list(DISTRIBUTIONS)}, got {dist!r}")
     numbers = {k: v for k, v in table.items() if k != "distribution"}
-    tol = _section(_ToleranceNumbers, numbers, where)
+    tol = _section(_ToleranceNumbers, numbers, where, positive=set())   # zero: built exactly
     for f in fields(tol):
         value = getattr(tol, f.name)
         if value < 0:
