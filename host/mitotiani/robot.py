@@ -99,6 +99,7 @@ class Tolerances:
     marker_offset_m: float = 0.0       # marker centre from the axle centre, each axis
     marker_rotation_rad: float = 0.0   # marker heading from the body heading
     marker_height_m: float = 0.0
+    battery_v: float = 0.0             # each robot's own pack, at its own charge
 
     @property
     def zero(self) -> bool:

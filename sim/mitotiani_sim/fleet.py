@@ -65,7 +65,7 @@ class RobotBuild:
         return {"wheel_radius_m": [w.radius_m for w in self.wheels],
                 "wheel_base_m": self.wheel_base_m, **per_wheel,
                 "marker_offset_m": [m.dx_m, m.dy_m], "marker_rotation_rad": m.rotation_rad,
-                "marker_height_offset_m": m.dz_m}
+                "marker_height_offset_m": m.dz_m, "battery_v": self.left.motor.battery_v}
 
 
 def _unit_draws(rng: np.random.Generator, distribution: str, size: int) -> np.ndarray:
@@ -79,8 +79,9 @@ def draw_build(robot: RobotDescription, seed: int, index: int) -> RobotBuild:
     """Robot `index` of a fleet of this description, as built, for the run `seed`."""
     tol = robot.tolerances
     rng = np.random.default_rng(np.random.SeedSequence([seed, FLEET_STREAM, index]))
-    # A fixed order of draws: 5 per wheel (left, right), then the body's 5.
-    u = iter(_unit_draws(rng, tol.distribution, 15).tolist())
+    # A fixed order of draws: 5 per wheel (left, right), then the body's 5, then the
+    # battery (new draws go last, so that older ones keep their values).
+    u = iter(_unit_draws(rng, tol.distribution, 16).tolist())
     m = robot.motor
 
     def wheel() -> WheelBuild:
@@ -99,6 +100,8 @@ def draw_build(robot: RobotDescription, seed: int, index: int) -> RobotBuild:
     marker = MarkerPlacement(dx_m=tol.marker_offset_m * next(u), dy_m=tol.marker_offset_m * next(u),
                              rotation_rad=tol.marker_rotation_rad * next(u),
                              dz_m=tol.marker_height_m * next(u))
+    battery = m.battery_v + tol.battery_v * next(u)     # one pack drives both motors
+    left, right = (replace(w, motor=replace(w.motor, battery_v=battery)) for w in (left, right))
     return RobotBuild(left, right, base, marker)
 
 

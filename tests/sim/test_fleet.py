@@ -53,11 +53,13 @@ def test_draws_stay_within_their_tolerances(described, distribution):
     within([b.marker.dy_m for b in builds], 0.0, tol.marker_offset_m)
     within([b.marker.rotation_rad for b in builds], 0.0, tol.marker_rotation_rad)
     within([b.marker.dz_m for b in builds], 0.0, tol.marker_height_m)
+    within([b.left.motor.battery_v for b in builds], m.battery_v, tol.battery_v)
+    assert all(b.left.motor.battery_v == b.right.motor.battery_v for b in builds)   # one pack
     # What the firmware is told stays as described: only the toleranced values move.
     assert {dataclasses.replace(w.motor, back_emf_v_s_rad=0, resistance_ohm=0, coulomb_n_m=0,
-                                viscous_n_m_s_rad=0, gear_efficiency=0) for w in wheels} == {
+                                viscous_n_m_s_rad=0, gear_efficiency=0, battery_v=0) for w in wheels} == {
         dataclasses.replace(m, back_emf_v_s_rad=0, resistance_ohm=0, coulomb_n_m=0,
-                            viscous_n_m_s_rad=0, gear_efficiency=0)}
+                            viscous_n_m_s_rad=0, gear_efficiency=0, battery_v=0)}
 
 
 def test_zero_tolerances_build_the_description(described):
