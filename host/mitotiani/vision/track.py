@@ -3,14 +3,40 @@ angle unwrapping, outlier gating, coasting for a few frames, then lost."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
+
+from .frame_checks import check_timestamp
+
+# Rate standard deviation of a (re)started track: nothing is known but that robots are
+# slow (m/s, m/s, rad/s). A track has a velocity estimate once measurements have at least
+# halved it.
+RESTART_RATE_SIGMA = np.array([0.5, 0.5, 4.0])
+KNOWN_RATE_FRACTION = 0.5
+
+
+class TrackState(IntEnum):
+    """What a robot's pose is worth, best first; MEASURED and COASTING are valid."""
+    MEASURED = 0        # a detection was accepted this frame
+    COASTING = 1        # predicted from its last measurement with a velocity estimate
+    NO_VELOCITY = 2     # missed, and its track has no velocity yet (measured at one
+                        # instant since it (re)started): where it went is unknown, so
+                        # its pose is not valid (it is still searched for)
+    LOST = 3            # missed more than max_coast_frames
+    NEVER_SEEN = 4
 
 
 @dataclass(frozen=True)
 class TrackerSettings:
-    accel_sigma: float = 2.0          # m/s^2: white-noise acceleration of a robot
-    alpha_sigma: float = 20.0         # rad/s^2: same for the heading
+    # Acceleration standard deviation per frame (piecewise-constant white acceleration),
+    # half the reference robot's maximum (Bar-Shalom et al. advise 0.5 to 1 times it; the
+    # low end smooths most): wheels 120 rad/s^2 x 21.5 mm = 2.6 m/s^2, and
+    # 2 x 2.6 / 0.095 m = 54 rad/s^2 for the heading.
+    accel_sigma: float = 1.3          # m/s^2
+    alpha_sigma: float = 27.0         # rad/s^2
+    # Frame-to-frame measurement noise assumed for a real camera (rendered frames repeat
+    # to ~0.05 mm): with the process noise above it sets how much the filter smooths.
     meas_sigma_m: float = 0.001
     meas_sigma_rad: float = 0.005
     gate_m: float = 0.08              # innovation radius beyond which a detection is refused
@@ -41,16 +67,29 @@ class Tracker:
         self.p11 = np.zeros((n, 3))
         self.time = np.full(n, np.nan)
         self.missed = np.full(n, settings.max_coast_frames + 1)
+        self.rate_known = np.zeros(n, bool)   # the last measurement left a velocity estimate
+        self.last_t = -np.inf
         self.q = np.array([settings.accel_sigma, settings.accel_sigma, settings.alpha_sigma]) ** 2
         self.r = np.array([settings.meas_sigma_m, settings.meas_sigma_m, settings.meas_sigma_rad]) ** 2
 
     @property
     def tracked(self) -> np.ndarray:
-        """Robots with a current estimate (measured recently enough)."""
+        """Robots with a track (measured recently enough): searched for and gated."""
         return self.missed <= self.settings.max_coast_frames
 
+    def state(self) -> np.ndarray:
+        """(n,) TrackState values (uint8) after the last update."""
+        out = np.where(self.rate_known, TrackState.COASTING, TrackState.NO_VELOCITY)
+        out = np.where(self.missed == 0, TrackState.MEASURED, out)
+        out = np.where(self.tracked, out, TrackState.LOST)
+        return np.where(np.isnan(self.time), TrackState.NEVER_SEEN, out).astype(np.uint8)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Robots whose pose can be used: measured now, or coasting on a velocity."""
+        return self.state() <= TrackState.COASTING
+
     def elapsed(self, t: float) -> np.ndarray:
-        # A repeated or out-of-order timestamp updates without predicting backwards.
         return np.maximum(np.where(np.isnan(self.time), 0.0, t - self.time), 0.0)
 
     def predict(self, t: float) -> np.ndarray:
@@ -64,22 +103,25 @@ class Tracker:
         """Predicted position standard deviation (n,), for sizing search regions."""
         dt = self.elapsed(t)
         p00 = self.p00[:, :2] + 2 * dt[:, None] * self.p01[:, :2] + dt[:, None] ** 2 * self.p11[:, :2] \
-            + self.q[:2] * dt[:, None] ** 3 / 3
+            + self.q[:2] * dt[:, None] ** 4 / 4
         return np.sqrt(p00.sum(axis=1))
 
     def update(self, t: float, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Advance to time t with measurements (n, 3), NaN rows where a robot was not
-        seen. Returns (accepted, rejected) masks (n,)."""
+        seen. Returns (accepted, rejected) masks (n,). A non-finite t, or one before the
+        previous update's, raises VisionError and changes nothing."""
+        t = check_timestamp(t, self.last_t)
         s = self.settings
         z = np.asarray(measured, np.float64).reshape(self.n, 3)
         has = ~np.isnan(z).any(axis=1)
         fresh = ~self.tracked  # lost or never seen: any detection restarts the track
         dt = self.elapsed(t)[:, None]
-        # Predict: F = [[1, dt], [0, 1]], Q from white-noise acceleration.
+        # Predict: F = [[1, dt], [0, 1]]; Q = G G^T sigma^2 with G = [dt^2 / 2, dt], a
+        # constant acceleration of standard deviation sigma over the interval.
         v = self.value + self.rate * dt
-        p00 = self.p00 + 2 * dt * self.p01 + dt ** 2 * self.p11 + self.q * dt ** 3 / 3
-        p01 = self.p01 + dt * self.p11 + self.q * dt ** 2 / 2
-        p11 = self.p11 + self.q * dt
+        p00 = self.p00 + 2 * dt * self.p01 + dt ** 2 * self.p11 + self.q * dt ** 4 / 4
+        p01 = self.p01 + dt * self.p11 + self.q * dt ** 3 / 2
+        p11 = self.p11 + self.q * dt ** 2
         # Innovation, heading unwrapped around the prediction.
         innov = z - v
         innov[:, 2] = wrap(innov[:, 2])
@@ -109,12 +151,17 @@ class Tracker:
             rate = np.where(r, 0.0, rate)
             p00 = np.where(r, self.r, p00)
             p01 = np.where(r, 0.0, p01)
-            p11 = np.where(r, np.array([0.5, 0.5, 4.0]) ** 2, p11)
+            p11 = np.where(r, RESTART_RATE_SIGMA ** 2, p11)
         live = ~np.isnan(self.time) | restart
         self.value = np.where(live[:, None], v, self.value)
         self.rate, self.p00, self.p01, self.p11 = rate, p00, p01, p11
         self.time = np.where(live, t, self.time)
         self.missed = np.where(accept, 0, np.minimum(self.missed + 1, s.max_coast_frames + 1))
+        # p11 is the posterior where a measurement was accepted: judged there, kept while
+        # coasting (the predicted p11 grows with every missed frame).
+        known = (p11 <= (KNOWN_RATE_FRACTION * RESTART_RATE_SIGMA) ** 2).all(axis=1)
+        self.rate_known = np.where(accept, known, self.rate_known & self.tracked)
+        self.last_t = t
         # A lost robot's last velocity means nothing any more: keep its last position.
         self.rate[~self.tracked] = 0.0
         return accept, rejected
