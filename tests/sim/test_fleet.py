@@ -146,3 +146,12 @@ def test_a_nominal_fleet_is_built_as_described():
         assert session.mode["fleet"] == "nominal" and "builds" not in session.mode
     finally:
         session.close()
+
+
+def test_the_fleet_key_defaults_to_toleranced_and_names_a_bad_value():
+    data, _, _ = read_toml(None)
+    assert parse_config(copy.deepcopy(data), "paper.toml").simulation.fleet == "toleranced"
+    data = copy.deepcopy(data)
+    data["simulation"]["fleet"] = "identical"
+    with pytest.raises(ValueError, match=r"simulation\.fleet"):
+        parse_config(data, "paper.toml")
