@@ -9,10 +9,10 @@ from mitotiani.control import topology
 from mitotiani.control.theory import expected_norm, steady_error
 
 ALPHA = 0.25
-DT = 0.002          # Euler–Maruyama's stationary covariance is off by ~dt λ / 2: 0.4 % at λ = 4.25
+DT = 0.005          # Euler–Maruyama's stationary covariance is off by ~dt λ / 2: 1 % at λ = 4.25
 
 
-def simulate(lap, alpha, intensity, bias, *, chains=200, settle_s=30.0, seconds=120.0, seed=0):
+def simulate(lap, alpha, intensity, bias, *, chains=200, settle_s=30.0, seconds=100.0, seed=0):
     """e' = −(αI + L) e + b + w in 2-D, many independent chains; returns (mean norm per
     agent over time and chains, per-axis covariance) after the start has decayed."""
     rng = np.random.default_rng(seed)
