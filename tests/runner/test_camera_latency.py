@@ -27,7 +27,9 @@ def config(duration_s=8.0, pose_mode="fast", **camera):
     d.pop("variants")
     d["experiment"].update(duration_s=duration_s, seed=4, name="test")
     d["camera"].update(camera)
-    d["simulation"].update(pose_noise_m=0.0, pose_mode=pose_mode)
+    # Robots built as described: the camera then sees the bodies' poses themselves (a
+    # toleranced fleet's markers sit a few mm off their axles).
+    d["simulation"].update(pose_noise_m=0.0, pose_mode=pose_mode, fleet="nominal")
     cfg = parse_config(d, "test.toml")
     check_config(cfg, simulated=True)
     return cfg
