@@ -6,7 +6,9 @@ frame (the host's real localizer finds the markers in it) or, in fast pose mode,
 poses with Gaussian noise. Both show the world as it was `camera.latency_s` earlier and
 carry that capture time, as a real camera's frame reaches the host after its exposure.
 Faults of the config are applied here: an occluded marker is covered in the frame (or its
-pose withheld), a link drop is an outage of that robot's radio.
+pose withheld), a link drop is an outage of that robot's radio. With `simulation.fleet =
+"toleranced"` each robot is drawn as built (mitotiani_sim.fleet): its build drives the
+world's plant, and the camera sees its marker where it was glued.
 
 The host reaches it through the simulator's entry point (`mitotiani_sim.plugin`), never by
 importing it.
