@@ -65,14 +65,16 @@ def test_a_cell_resolves_to_the_base_with_its_values(tmp_path):
 
 
 def test_a_fleet_size_axis_makes_robots_like_the_first_on_a_circle_grown_to_fit(tmp_path):
-    spec = read_sweep(sweep_file(tmp_path, "fleet_size = [3, 16]\n"))
+    # 12, not more: the base's fully connected graph of 16 robots (degree 15) is refused
+    # by the sampled-data stability check at 30 Hz with the camera latency
+    spec = read_sweep(sweep_file(tmp_path, "fleet_size = [3, 12]\n"))
     small, large = (spec.resolve(c) for c in spec.cells())
     assert [r.name for r in small.robots] == ["r1", "r2", "r3"]
-    assert [r.marker_id for r in large.robots] == list(range(1, 17))
+    assert [r.marker_id for r in large.robots] == list(range(1, 13))
     assert large.robots[5].description == small.robots[0].description
     assert small.formation.radius_m == 0.3            # the base's circle has room for 3
     footprint = 2 * large.robots[0].description.geometry.body_radius_m
-    chord = 2 * large.formation.radius_m * np.sin(np.pi / 16)
+    chord = 2 * large.formation.radius_m * np.sin(np.pi / 12)
     assert chord == pytest.approx(1.5 * footprint)
 
 
