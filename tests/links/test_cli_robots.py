@@ -10,7 +10,7 @@ from mitotiani.cli.main import main
 def test_lists_each_robot_with_identity_rtt_and_status(peers, capsys, tmp_path):
     a, b = peers(robot_id=21, telemetry_hz=40), peers(robot_id=22)
     lab = tmp_path / "lab.toml"
-    lab.write_text(f'[[robots]]\nname = "alpha"\nport = "{a.url}"\nmarker_id = 1\n')
+    lab.write_text(f'[[robots]]\nname = "alpha"\nport = "{a.url}"\nmarker_id = 21\n')
     code = main(["robots", "--config", str(lab), "--port", b.url, "--listen", "0.5"])
     out = capsys.readouterr().out
     assert code == 0, out

@@ -18,7 +18,8 @@ DESC = load_robot()
 
 
 def fleet_of(peer_list, clock) -> LinkManager:
-    entries = [RobotEntry(f"r{i}", p.url, i, DESC) for i, p in enumerate(peer_list)]
+    # no marker ids: the scripted robots' ids are not bound to names here
+    entries = [RobotEntry(f"r{i}", p.url, None, DESC) for i, p in enumerate(peer_list)]
     return LinkManager(entries, clock=clock, settings=FAST)
 
 

@@ -11,7 +11,7 @@ from mitotiani.robot import load_robot
 
 
 def test_peer_closes_then_returns_and_the_other_robot_never_stops(peers):
-    a, b = peers(telemetry_hz=50), peers(telemetry_hz=50)
+    a, b = peers(telemetry_hz=50, robot_id=1), peers(telemetry_hz=50, robot_id=2)
     desc = load_robot()
     fleet = LinkManager([RobotEntry("a", a.url, 1, desc), RobotEntry("b", b.url, 2, desc)], settings=THREADED)
     fleet.connect_all(threaded=True)

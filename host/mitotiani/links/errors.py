@@ -27,6 +27,19 @@ class HandshakeRefused(LinkError):
     """The robot answered hello but refused the session (identity.accepted = 0)."""
 
 
+class RobotIdMismatch(LinkError):
+    """The robot on a port is not the one the config binds to it (its id differs)."""
+
+    def __init__(self, message: str, expected_id: int, robot_id: int):
+        super().__init__(message)
+        self.expected_id = expected_id
+        self.robot_id = robot_id
+
+
+class PortShared(LinkError):
+    """Two robots of one fleet were given the same port."""
+
+
 class ConfigRejected(LinkError):
     """The robot refused a config message; ``field`` is the schema name of the culprit."""
 

@@ -10,7 +10,8 @@ import numpy as np
 
 from mitotiani import protocol
 from mitotiani.links.config_message import config_from_robot
-from mitotiani.links.errors import FingerprintMismatch, LinkError, LinkNotReady
+from mitotiani.links.errors import (FingerprintMismatch, LinkError, LinkNotReady, PortShared,
+                                    RobotIdMismatch)
 from mitotiani.links.link_status import LinkStatus
 from mitotiani.links.robot_link import Clock, RobotLink
 from mitotiani.links.settings import LinkSettings
@@ -28,7 +29,14 @@ class RobotLike(Protocol):
     """A fleet entry: links.fleet_config.RobotEntry or runner.config.RobotConfig."""
     name: str
     port: str
+    marker_id: int | None          # also the robot id flashed in its firmware
     description: RobotDescription
+
+
+def _robot_id(robot: RobotLike) -> int | None:
+    """The firmware id the config binds to a robot: its marker id (one byte on the wire)."""
+    marker = getattr(robot, "marker_id", None)
+    return marker if marker is not None and 0 <= marker <= 255 else None
 
 
 class FleetError(LinkError):
@@ -59,7 +67,8 @@ class LinkManager:
         if opener is not None:  # (url, baud, timeout) -> port; default links.ports.open_port
             extra["opener"] = opener
         self.links = [RobotLink(r.port, r.name, clock=clock, events=self.events, on_state=on_state,
-                                settings=settings or LinkSettings.for_robot(r.description), **extra)
+                                settings=settings or LinkSettings.for_robot(r.description),
+                                robot_id=_robot_id(r), **extra)
                       for r in robots]
         self._threaded = False
 
@@ -94,8 +103,10 @@ class LinkManager:
                     timeout_s: float | None = None) -> None:
         """Open and handshake every robot; raise FleetError listing each robot that failed."""
         self._threaded = threaded
+        self._refuse_shared_ports()
         for link in self.links:
-            link.open(threaded=threaded)
+            if link.state != LinkState.FAILED:
+                link.open(threaded=threaded)
         if timeout_s is None:
             timeout_s = max(l.settings.connect_budget_s for l in self.links)
         self._wait_all(lambda l: l.state in (LinkState.READY, LinkState.FAILED), timeout_s, step)
@@ -104,8 +115,36 @@ class LinkManager:
             if link.state != LinkState.READY:
                 failures[link.name] = link.last_error or LinkError(
                     f"robot {link.name} at {link.url}: still {link.state} after {timeout_s:.1f} s")
+        self._name_the_owners(failures)
         if failures:
             raise FleetError("connect", failures)
+
+    def _refuse_shared_ports(self) -> None:
+        """Two robots on one port would both talk to one robot: refuse them before opening."""
+        by_port: dict[str, list[RobotLink]] = {}
+        for link in self.links:
+            by_port.setdefault(link.url, []).append(link)
+        for url, links in by_port.items():
+            if len(links) > 1:
+                names = ", ".join(l.name for l in links)
+                for link in links:
+                    link.refuse(PortShared(f"robots {names} are given one port {url}: each robot "
+                                           f"needs its own port; fix port = in the config"))
+
+    def _name_the_owners(self, failures: dict[str, Exception]) -> None:
+        """A robot answering with another robot's id: say whose it is, and when two robots
+        took each other's ports, that they are swapped."""
+        owner = {l.robot_id: l.name for l in self.links if l.robot_id is not None}
+        for link in self.links:
+            err = failures.get(link.name)
+            if not isinstance(err, RobotIdMismatch) or err.robot_id not in owner:
+                continue
+            other = owner[err.robot_id]
+            text = f"{err}; robot id {err.robot_id} is {other}'s"
+            back = failures.get(other)
+            if isinstance(back, RobotIdMismatch) and back.robot_id == link.robot_id:
+                text += f": the ports of {link.name} and {other} are swapped"
+            link.last_error = failures[link.name] = RobotIdMismatch(text, err.expected_id, err.robot_id)
 
     def configure_all(self, configs: Iterable | None = None, step: Callable[[], object] | None = None,
                       timeout_s: float | None = None) -> None:

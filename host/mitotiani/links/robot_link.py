@@ -24,7 +24,7 @@ from mitotiani import protocol
 from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
-                                    LinkNotReady, PortOpenError)
+                                    LinkNotReady, PortOpenError, RobotIdMismatch)
 from mitotiani.links.ports import close_port, open_port, read_available
 from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
@@ -56,7 +56,7 @@ class RobotLink:
                  settings: LinkSettings | None = None,
                  events: "queue.SimpleQueue[StateChange] | None" = None,
                  on_state: Callable[[StateChange], None] | None = None,
-                 fingerprint: int = protocol.FINGERPRINT,
+                 fingerprint: int = protocol.FINGERPRINT, robot_id: int | None = None,
                  opener: Callable[[str, int, float | None], serial.SerialBase] = open_port):
         self.url = url
         self.name = name or url
@@ -65,6 +65,7 @@ class RobotLink:
         self.events = events if events is not None else queue.SimpleQueue()
         self.on_state = on_state
         self.fingerprint = fingerprint
+        self.robot_id = robot_id  # the id the config binds to this name; None: not checked
         self.opener = opener  # (url, baud, read timeout) -> open port; raises PortOpenError
 
         self.state = LinkState.CLOSED
@@ -133,6 +134,11 @@ class RobotLink:
         if self._thread is not None:
             raise RuntimeError(f"link {self.name}: poll() is for lockstep mode; this link has a reader thread")
         return self._step(blocking=False)
+
+    def refuse(self, error: LinkError) -> None:
+        """Fail the link before (or instead of) connecting, e.g. a port another robot has."""
+        with self._lock:
+            self._fail(str(error), error, retry=False)
 
     def close(self) -> None:
         """Stop the robot if we can, stop the reader thread, close the port."""
@@ -474,6 +480,15 @@ class RobotLink:
         if not ident.accepted:
             err = HandshakeRefused(f"robot {self.name} at {self.url} refused the session "
                                    f"(identity.accepted = 0) although the fingerprints match")
+            self._fail(str(err), err, retry=False)
+            return
+        if self.robot_id is not None and int(ident.robot_id) != self.robot_id:
+            # Another robot answers on this port (swapped ports, a rebound rfcomm): never drive it.
+            err = RobotIdMismatch(
+                f"robot {self.name} at {self.url} answered as robot id {ident.robot_id}, but the "
+                f"config binds {self.name} to id {self.robot_id} (its marker_id): fix the port of "
+                f"{self.name} in the config, or flash this robot with its id "
+                f"(mitotiani flash --robot-id {self.robot_id})", self.robot_id, int(ident.robot_id))
             self._fail(str(err), err, retry=False)
             return
         self.identity = ident
