@@ -38,6 +38,7 @@ class Script:
     robot_id: int = 3
     accepted: int = 1
     answer_hello: bool = True
+    answer_config: bool = True
     echo_lag: int = 0                    # echo the seq of the setpoint received this many setpoints ago
     telemetry_per_setpoint: bool = True
     telemetry_hz: float = 0.0            # socket peer only: also send telemetry periodically (wall time)
@@ -116,6 +117,8 @@ class ScriptedRobot:
             return self.frame(protocol.Pong(token=msg.token, uptime_ms=self._uptime_ms))
         elif isinstance(msg, protocol.Config):
             self.configs.append(msg)
+            if not s.answer_config:
+                return b""
             names = [f.name for f in dataclasses.fields(protocol.Config)]
             if s.config_reject_field is not None:
                 result = protocol.ConfigResult[s.config_reject_result.upper()]

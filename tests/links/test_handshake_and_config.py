@@ -7,11 +7,25 @@ import struct
 
 import pytest
 
+from fake_robot_peer import MemoryRobotPort, Script, ScriptedRobot
 from link_support import FAST, THREADED, breathe, poll_until, wait_until
 from mitotiani import protocol
-from mitotiani.links import (ConfigRejected, FingerprintMismatch, HandshakeRefused, HandshakeTimeout,
+from mitotiani.links import (ConfigRejected, ConfigTimeout, FingerprintMismatch, HandshakeRefused, HandshakeTimeout,
                              LinkState, PortOpenError, RobotLink)
 from mitotiani.links.config_message import config_from_robot
+from mitotiani.robot import load_robot
+
+# Config retries against the in-memory robot: its answers are there at once, so the count
+# of tries is exact; no telemetry flows without setpoints, so silence is out of the way.
+CONFIG_RETRY = dataclasses.replace(FAST, config_timeout_s=0.05, config_tries=5, silence_timeout_s=1e6)
+
+
+def memory_link(name: str, clock, **script):
+    robot = ScriptedRobot(Script(**script))
+    port = MemoryRobotPort(robot)
+    link = RobotLink("mem://robot", name, clock=clock, settings=CONFIG_RETRY, opener=port.opener)
+    link.connect(step=lambda: clock.advance(0.01))
+    return link, robot
 
 
 def test_handshake_reaches_ready_with_the_robots_identity(peers, clock):
@@ -156,4 +170,24 @@ def test_an_unknown_config_verdict_is_a_rejection_naming_the_field(clock):
     link.poll()
     outcome = link.config_outcome
     assert not outcome.accepted and outcome.field == "ki" and "unknown verdict" in outcome.result
+    link.close()
+
+
+def test_unanswered_config_is_retried_then_refused_naming_the_robot_and_the_tries(clock):
+    link, robot = memory_link("deaf", clock, answer_config=False)
+    with pytest.raises(ConfigTimeout) as info:
+        link.configure(config_from_robot(load_robot()), step=lambda: clock.advance(0.01))
+    text = str(info.value)
+    assert "deaf" in text and "mem://robot" in text and f"{CONFIG_RETRY.config_tries} tries" in text
+    assert len(robot.configs) == CONFIG_RETRY.config_tries
+    link.close()
+
+
+def test_a_lost_config_reply_is_retried_until_one_arrives(clock):
+    link, robot = memory_link("late", clock, answer_config=False)
+    link.request_config(config_from_robot(load_robot()))
+    assert len(robot.configs) == 1
+    robot.script.answer_config = True      # the first reply was lost; the next try gets one
+    assert link.wait_for(lambda: link.config_outcome is not None, 1e9, lambda: clock.advance(0.01))
+    assert link.config_outcome.accepted and len(robot.configs) == 2
     link.close()

@@ -46,3 +46,36 @@ def test_two_robots_on_one_port_refuse_the_run_naming_both():
     cfg = config_with(6.0, ports=["sim://r1", "sim://r1", "sim://r3", "sim://r4"])
     with pytest.raises(LinkError, match=r"robots r1, r2 are given one port sim://r1"):
         open_sim_session(cfg, random_starts(cfg))
+
+
+def test_a_run_whose_links_drop_one_byte_in_a_hundred_from_the_start_completes(tmp_path):
+    from simcases import run_recorded
+    cfg = config_with(7.0, link={"drop_prob": 0.01})
+    rec = run_recorded(cfg, tmp_path)
+    data = rec.data
+    assert data.t[-1] > 6.9
+    # configured despite the loss: every robot answered, and tracks
+    assert np.all(data.col("telemetry_rx")[-1] > 50)
+    assert np.nanmean(data.err[data.t > 6.0]) < 0.5 * np.nanmean(data.err[data.t < 1.0])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_hello_gets_through_when_five_bytes_in_a_hundred_are_lost(seed):
+    # (the config's retries are shown under 1 % loss above and against a scripted robot in
+    # tests/links; at 5 % loss telemetry mostly fails its CRC and the link drops anyway)
+    from mitotiani.links import LinkManager, LinkState
+    from mitotiani.robot import load_robot
+    from mitotiani_sim.link import LinkConfig
+    from mitotiani_sim.world import World
+    names = ["r1", "r2", "r3", "r4"]
+    lossy = LinkConfig(drop_prob=0.05, corrupt_prob=0.01)
+    with World([[0.3 * i, 0.0, 0.0] for i in range(4)], names=names, robot_ids=[1, 2, 3, 4],
+               link=lossy, seed=seed) as world:
+        from mitotiani.links import RobotEntry
+        fleet = LinkManager([RobotEntry(n, f"sim://{n}", i + 1, load_robot()) for i, n in enumerate(names)],
+                            clock=world.now)
+        step = lambda: world.advance(0.01)  # noqa: E731
+        fleet.connect_all(step=step)
+        assert all(link.state == LinkState.READY for link in fleet.links)
+        assert max(link._hello_tries for link in fleet.links) > 1   # the loss really bit
+        fleet.close()

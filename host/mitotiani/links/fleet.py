@@ -158,13 +158,16 @@ class LinkManager:
                 link.request_config(cfg)
             except LinkNotReady as exc:
                 failures[link.name] = exc
-        timeout_s = timeout_s if timeout_s is not None else max(l.settings.config_timeout_s for l in self.links)
-        self._wait_all(lambda l: l.name in failures or l.config_outcome is not None, timeout_s, step)
+        timeout_s = timeout_s if timeout_s is not None else max(l.settings.config_budget_s for l in self.links)
+        self._wait_all(lambda l: l.name in failures or l.config_outcome is not None or l.config_given_up,
+                       timeout_s, step)
         for link, cfg in zip(self.links, configs):
             outcome = link.config_outcome
             if link.name in failures:
                 continue
-            if outcome is None:
+            if outcome is None and link.config_given_up:
+                failures[link.name] = link.last_error
+            elif outcome is None:
                 failures[link.name] = LinkError(f"no config_reply within {timeout_s:.1f} s")
             elif not outcome.accepted:
                 failures[link.name] = LinkError(

@@ -98,6 +98,9 @@ class RobotLink:
         self._write_error: Exception | None = None
         self._config: "protocol.Config | None" = None
         self._config_reply: "protocol.ConfigReply | None" = None
+        self._config_tries = 0
+        self._config_deadline_s = 0.0
+        self._config_given_up = False
 
         self._lock = threading.RLock()        # state, port swap and writes
         self._changed = threading.Condition(self._lock)
@@ -231,10 +234,14 @@ class RobotLink:
         with self._lock:
             if self.state != LinkState.READY:
                 raise LinkNotReady(f"robot {self.name} at {self.url}: cannot send config while {self.state}")
-            frame = protocol.encode(config, seq=self._next_seq())  # validates before we keep it
+            protocol.encode(config, seq=0)  # validates before we keep it
             self._config = config
-            self._config_reply = None
-            self._write(frame)
+            self._start_config(self.clock())
+
+    @property
+    def config_given_up(self) -> bool:
+        """Every config try went unanswered (last_error says so); a reconnect tries again."""
+        return self._config_given_up
 
     @property
     def config_outcome(self) -> ConfigOutcome | None:
@@ -252,9 +259,12 @@ class RobotLink:
                   timeout_s: float | None = None) -> None:
         """Send a config and wait for config_reply; raise ConfigRejected naming the field."""
         self.request_config(config)
-        timeout_s = timeout_s if timeout_s is not None else self.settings.config_timeout_s
-        if not self.wait_for(lambda: self._config_reply is not None, timeout_s, step):
+        timeout_s = timeout_s if timeout_s is not None else self.settings.config_budget_s
+        if not self.wait_for(lambda: self._config_reply is not None or self._config_given_up,
+                             timeout_s, step):
             raise ConfigTimeout(f"robot {self.name} at {self.url}: no config_reply within {timeout_s:.1f} s")
+        if self._config_reply is None:
+            raise self.last_error
         outcome = self.config_outcome
         if not outcome.accepted:
             value = getattr(config, outcome.field, "?")
@@ -359,8 +369,33 @@ class RobotLink:
 
     def _send_hello(self, now: float) -> None:
         self._hello_tries += 1
-        self._hello_deadline_s = now + self.settings.handshake_timeout_s
+        self._hello_deadline_s = now + self.settings.retry_wait_s(self.settings.handshake_timeout_s,
+                                                                  self._hello_tries)
         self._write(protocol.encode(protocol.Hello(fingerprint=self.fingerprint), seq=self._next_seq()))
+
+    def _start_config(self, now: float) -> None:
+        self._config_reply = None
+        self._config_tries = 0
+        self._config_given_up = False
+        self._send_config(now)
+
+    def _send_config(self, now: float) -> None:
+        self._config_tries += 1
+        self._config_deadline_s = now + self.settings.retry_wait_s(self.settings.config_timeout_s,
+                                                                   self._config_tries)
+        self._write(protocol.encode(self._config, seq=self._next_seq()))
+
+    def _config_unanswered(self, now: float) -> None:
+        """The config or its reply was lost: send it again, or give up naming the robot."""
+        s = self.settings
+        if self._config_tries < s.config_tries:
+            self._send_config(now)
+            return
+        self._config_given_up = True
+        self.last_error = ConfigTimeout(
+            f"robot {self.name} at {self.url} did not answer config: {s.config_tries} tries over "
+            f"{s.retry_budget_s(s.config_timeout_s, s.config_tries):.1f} s; the link answers "
+            f"hello, so check its radio for loss (mitotiani robots --port {self.url})")
 
     def _run(self) -> None:
         while not self._stop_thread.is_set():
@@ -424,8 +459,9 @@ class RobotLink:
                 self._send_hello(now)
             else:
                 err = HandshakeTimeout(
-                    f"robot {self.name} at {self.url} did not answer hello within "
-                    f"{s.handshake_timeout_s:.2f} s ({s.handshake_tries} tries): is it powered, "
+                    f"robot {self.name} at {self.url} did not answer hello: {s.handshake_tries} "
+                    f"tries over {s.retry_budget_s(s.handshake_timeout_s, s.handshake_tries):.1f} s: "
+                    f"is it powered, "
                     f"is the baud rate {s.baud}, is the Mitotiani firmware flashed (mitotiani flash)?")
                 self._fail(str(err), err, retry=self._ever_ready)
         elif self.state == LinkState.READY:
@@ -435,6 +471,9 @@ class RobotLink:
             elif now >= self._next_ping_s:
                 self._next_ping_s = now + s.ping_interval_s
                 self.ping()
+            if self._config_reply is None and self._config is not None and not self._config_given_up \
+                    and now >= self._config_deadline_s and self.state == LinkState.READY:
+                self._config_unanswered(now)
 
     def _handle(self, seq: int, msg: object, now: float) -> None:
         if isinstance(msg, _HOST_TO_ROBOT):
@@ -502,8 +541,7 @@ class RobotLink:
         self._set_state(LinkState.READY, f"robot id {ident.robot_id}, firmware "
                                          f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}")
         if self._config is not None:  # the robot may have reset: give it its config again
-            self._config_reply = None
-            self._write(protocol.encode(self._config, seq=self._next_seq()))
+            self._start_config(now)
 
     def _on_telemetry(self, tm: "protocol.Telemetry", now: float) -> None:
         prev = self.telemetry

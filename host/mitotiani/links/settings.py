@@ -10,11 +10,18 @@ from mitotiani.robot import RobotDescription, load_robot
 class LinkSettings:
     baud: int = 38400
     open_timeout_s: float = 10.0       # opening /dev/rfcommN makes the radio connection: seconds
-    handshake_timeout_s: float = 0.5   # per hello; Bluetooth SPP adds 25-40 ms each way
-    handshake_tries: int = 4
+    # Hello and config are retried until answered: on a lossy radio (5 % of bytes lost) one
+    # hello in six gets its identity back. The first wait covers an SPP round trip (25-40 ms
+    # each way) with room to spare; each further wait is retry_backoff times longer, up to
+    # retry_wait_max_s, so a slow link is not flooded.
+    handshake_timeout_s: float = 0.3   # wait for identity after the first hello
+    handshake_tries: int = 30
+    config_timeout_s: float = 0.3      # wait for config_reply after the first config
+    config_tries: int = 30
+    retry_backoff: float = 1.5
+    retry_wait_max_s: float = 0.6
     silence_timeout_s: float = 1.0     # no valid frame for this long while ready: lost
     ping_interval_s: float = 0.4       # pings keep RTT measured and the link alive
-    config_timeout_s: float = 1.0
     backoff_initial_s: float = 0.25
     backoff_max_s: float = 5.0
     read_block_s: float = 0.05         # threaded mode only: longest blocking read
@@ -30,13 +37,30 @@ class LinkSettings:
         if self.silence_timeout_s <= self.ping_interval_s:
             raise ValueError(f"LinkSettings.silence_timeout_s ({self.silence_timeout_s}) must exceed "
                              f"ping_interval_s ({self.ping_interval_s}): pings keep a quiet link alive")
-        if self.handshake_tries < 1 or self.rtt_window < 1 or self.baud <= 0:
-            raise ValueError("LinkSettings: handshake_tries, rtt_window and baud must be >= 1")
+        if min(self.handshake_tries, self.config_tries, self.rtt_window, self.baud) < 1:
+            raise ValueError("LinkSettings: handshake_tries, config_tries, rtt_window and baud must be >= 1")
+        if not self.retry_backoff >= 1.0 or not self.retry_wait_max_s > 0:
+            raise ValueError(f"LinkSettings: retry_backoff must be >= 1 and retry_wait_max_s > 0, got "
+                             f"{self.retry_backoff!r}, {self.retry_wait_max_s!r}")
+
+    def retry_wait_s(self, first_s: float, tries: int) -> float:
+        """How long to wait for the answer to the tries-th attempt (1-based)."""
+        return min(first_s * self.retry_backoff ** (tries - 1), max(first_s, self.retry_wait_max_s))
+
+    def retry_budget_s(self, first_s: float, tries: int) -> float:
+        """How long `tries` attempts take when none is answered."""
+        return sum(self.retry_wait_s(first_s, k) for k in range(1, tries + 1))
 
     @property
     def connect_budget_s(self) -> float:
         """How long connecting may take: the port open plus every hello try."""
-        return self.open_timeout_s + self.handshake_timeout_s * (self.handshake_tries + 1)
+        return (self.open_timeout_s + self.handshake_timeout_s
+                + self.retry_budget_s(self.handshake_timeout_s, self.handshake_tries))
+
+    @property
+    def config_budget_s(self) -> float:
+        """How long configuring may take: every config try, and one more wait."""
+        return self.config_timeout_s + self.retry_budget_s(self.config_timeout_s, self.config_tries)
 
     @staticmethod
     def for_robot(robot: RobotDescription | None = None) -> "LinkSettings":
