@@ -79,3 +79,32 @@ def test_hello_gets_through_when_five_bytes_in_a_hundred_are_lost(seed):
         assert all(link.state == LinkState.READY for link in fleet.links)
         assert max(link._hello_tries for link in fleet.links) > 1   # the loss really bit
         fleet.close()
+
+
+@pytest.mark.parametrize("drop_s", [4.0, 12.0])
+def test_a_lost_link_leaves_the_consensus_and_rejoins_without_a_step(tmp_path, drop_s):
+    """Like a lost marker: while r2's link is down its error is out of its neighbours' term;
+    back, it is let in only once its error is near theirs, and then gradually."""
+    from simcases import config, events, run_recorded
+    t0 = 22.0                      # converged by then (test_experiment_sim: 22 s)
+    t1 = t0 + drop_s
+    rec = run_recorded(config(t1 + 8.0, faults=[{"kind": "link_drop", "agent": "r2", "t0": t0, "t1": t1}]),
+                       tmp_path)
+    data, t = rec.data, rec.data.t
+    others = np.delete(data.err, 1, axis=1)
+    before = np.nanmax(others[(t > t0 - 2.0) & (t < t0)])
+    assert before < 0.015
+    # the others keep their formation error once r2's loss is noticed, and after it is back
+    lost = [e["t"] for e in events(data, "link_lost", "r2")]
+    ready = [e["t"] for e in events(data, "link_ready", "r2") if e["t"] > t0]
+    assert lost and ready
+    # (what r2 pulled before its loss was noticed decays at the rate alpha + degree)
+    assert np.nanmax(others[(t >= lost[0] + 1.0) & (t < t1)]) < 0.015
+    assert np.nanmax(others[t >= t1]) < 0.02
+    # no step in the others' commands when r2 comes back
+    du = np.abs(np.diff(np.delete(np.stack([data.col("ux"), data.col("uy")], -1), 1, axis=1), axis=0)).max(axis=(1, 2))
+    steady = du[(t[1:] > t0 - 3.0) & (t[1:] < t0)].max()
+    around = du[(t[1:] > ready[0] - 0.2) & (t[1:] < t1 + 6.0)].max()
+    assert around < 3 * steady + 0.01, (around, steady)
+    # and r2 itself converges back to the formation
+    assert data.err[-1, 1] < 0.3 * np.nanmax(data.err[(t > t1) & (t < t1 + 1.0), 1])

@@ -21,12 +21,22 @@ from mitotiani.control.topology import Topology
 
 
 def consensus_control(xi: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray, alpha: float,
-                      laplacian: np.ndarray | sp.sparray | None = None) -> np.ndarray:
-    """u = ξ̇_D − α e − L e for (n, d) arrays; ``laplacian=None`` means u_ic = 0."""
+                      laplacian: np.ndarray | sp.sparray | None = None,
+                      shown: np.ndarray | None = None) -> np.ndarray:
+    """u = ξ̇_D − α e − L e for (n, d) arrays; ``laplacian=None`` means u_ic = 0.
+
+    ``shown`` (n,) in [0, 1]: how much of each robot's error its neighbours see, so that
+    u_ic,i = −Σ_j a_ij (e_i − shown_j e_j); 0 takes a robot out of its neighbours' term
+    (it still sees theirs), None (the paper) shows every error whole.
+    """
     e = xi - xi_d
     u = xi_d_dot - alpha * e
     if laplacian is not None:
         u -= laplacian @ e
+        if shown is not None:
+            # the part hidden from the neighbours: −L e − A (1 − shown) e, with A = diag(L) − L
+            hidden = (1.0 - np.asarray(shown, float))[:, None] * e
+            u -= laplacian.diagonal()[:, None] * hidden - laplacian @ hidden
     return u
 
 

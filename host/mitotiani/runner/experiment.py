@@ -5,8 +5,9 @@ consensus, DDR mapping with saturation) â†’ wheel setpoints through the links â†
 lockstep simulation the frame source advances the world by one frame per `read()`; with
 real robots `read()` waits for the camera. The loop never learns which one it drives.
 
-Faults: a robot whose marker is not seen gets zero wheel speeds and counts as having no
-error in the consensus term (so its neighbours do not chase a stale position); a link that
+Faults: a robot whose marker is not seen, or whose link is lost, gets zero wheel speeds and
+shows its neighbours no error in the consensus term (so they do not chase a robot that
+cannot follow); back, it is let in again gradually (control/membership.py). A link that
 drops is reported, its robot stops on its own watchdog and the link reconnects by itself;
 Ctrl-C (KeyboardInterrupt) stops every robot, closes the log and is re-raised.
 """
@@ -18,6 +19,7 @@ from typing import Any, Callable, Protocol
 import numpy as np
 
 from mitotiani.control.consensus import consensus_control
+from mitotiani.control.membership import Membership
 from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
                                    unicycle_from_wheels,
                                    wheels_from_unicycle)
@@ -142,6 +144,7 @@ class Experiment:
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
+        self.membership = Membership(cfg.n)
 
     def run(self) -> RunResult:
         cfg, n = self.cfg, self.cfg.n
@@ -210,11 +213,18 @@ class Experiment:
         else:
             safe_pose = np.where(seen[:, None], pose, 0.0)
             xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
-        # unseen robots: e = 0, no pull on their neighbours
-        u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
+        # Robots in the loop: seen, and their link ready (a lost link is a lost robot).
+        active = seen & self.links.ready_mask()
+        all_active = bool(active.all())
+        shown = None
+        if not (all_active and self.membership.all_in):
+            err_now = xi - xi_d       # unseen robots: e = 0
+            shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
+        u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian,
+                              shown)
         w_l, w_r = self.mapper.wheels(safe_pose, u)
-        if not all_seen:
-            w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
+        if not all_active:
+            w_l, w_r = np.where(active, w_l, 0.0), np.where(active, w_r, 0.0)
         self.predict.commanded(now, *self.mapper.unicycle(w_l, w_r))
         wheels = np.empty((len(seen), 2))
         wheels[:, 0], wheels[:, 1] = w_l, w_r
@@ -239,7 +249,7 @@ class Experiment:
         row[:, _C["ux"]:_C["uy"] + 1] = u
         row[:, _C["wl_cmd"]] = w_l
         row[:, _C["wr_cmd"]] = w_r
-        row[:, _C["stopped"]] = ~seen
+        row[:, _C["stopped"]] = ~active
         row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)] = _link_table(self.links)
         self.log.frame_table(row)
         if self.on_frame is not None:
