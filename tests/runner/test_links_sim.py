@@ -76,7 +76,10 @@ def test_hello_gets_through_when_five_bytes_in_a_hundred_are_lost(seed):
                             clock=world.now)
         step = lambda: world.advance(0.01)  # noqa: E731
         fleet.connect_all(step=step)
-        assert all(link.state == LinkState.READY for link in fleet.links)
+        # each robot answered hello with its identity (it may have dropped again since: at
+        # this loss few frames pass their check, and the link reconnects by itself)
+        assert all(link.has_connected and link.state != LinkState.FAILED for link in fleet.links)
+        assert [link.identity.robot_id for link in fleet.links] == [1, 2, 3, 4]
         assert max(link._hello_tries for link in fleet.links) > 1   # the loss really bit
         fleet.close()
 
@@ -101,6 +104,8 @@ def test_a_lost_link_leaves_the_consensus_and_rejoins_without_a_step(tmp_path, d
     # (what r2 pulled before its loss was noticed decays at the rate alpha + degree)
     assert np.nanmax(others[(t >= lost[0] + 1.0) & (t < t1)]) < 0.015
     assert np.nanmax(others[t >= t1]) < 0.02
+    # noticed within three telemetry periods, r2 barely pulls them at all
+    assert np.nanmax(others[(t >= t0) & (t < t1)]) < 0.015
     # no step in the others' commands when r2 comes back
     du = np.abs(np.diff(np.delete(np.stack([data.col("ux"), data.col("uy")], -1), 1, axis=1), axis=0)).max(axis=(1, 2))
     steady = du[(t[1:] > t0 - 3.0) & (t[1:] < t0)].max()
@@ -108,3 +113,24 @@ def test_a_lost_link_leaves_the_consensus_and_rejoins_without_a_step(tmp_path, d
     assert around < 3 * steady + 0.01, (around, steady)
     # and r2 itself converges back to the formation
     assert data.err[-1, 1] < 0.3 * np.nanmax(data.err[(t > t1) & (t < t1 + 1.0), 1])
+
+
+@pytest.mark.parametrize("t0", [6.0, 6.37, 6.71])   # drops at three phases of the telemetry
+def test_a_dropped_link_is_noticed_within_three_telemetry_periods(tmp_path, t0):
+    from mitotiani.robot import load_robot
+    from simcases import config, events, run_recorded
+    period = 1.0 / load_robot().link.telemetry_hz
+    rec = run_recorded(config(8.0, faults=[{"kind": "link_drop", "agent": "r2", "t0": t0, "t1": t0 + 1.0}]),
+                       tmp_path)
+    data = rec.data
+    lost = [e["t"] for e in events(data, "link_lost", "r2")]
+    assert lost, "the drop was not noticed"
+    # within three telemetry periods of the last telemetry heard (before: 1 s of silence) ...
+    heard = data.t[1:][np.diff(data.col("telemetry_rx")[:, 1]) > 0]
+    last_heard = heard[heard <= lost[0]].max()
+    assert lost[0] - last_heard <= 3 * period, lost[0] - last_heard
+    # ... which is at most one radio latency (40 ms) after the drop: what was on its way
+    # when the radio went down still arrives, and reads come once a camera frame
+    assert t0 < lost[0] <= t0 + 3 * period + 0.040 + 1 / 30, lost[0] - t0
+    # no drop but the real one: the usual jitter of telemetry is not a loss
+    assert len(lost) == 1 and rec.data.col("drops")[-1].tolist() == [0, 1, 0, 0]

@@ -109,10 +109,12 @@ class LinkManager:
                 link.open(threaded=threaded)
         if timeout_s is None:
             timeout_s = max(l.settings.connect_budget_s for l in self.links)
-        self._wait_all(lambda l: l.state in (LinkState.READY, LinkState.FAILED), timeout_s, step)
+        # A link that was ready and dropped again (a lossy radio) has connected: it
+        # reconnects by itself, and the run loop stops its robot meanwhile.
+        self._wait_all(lambda l: l.state == LinkState.FAILED or l.has_connected, timeout_s, step)
         failures = {}
         for link in self.links:
-            if link.state != LinkState.READY:
+            if link.state == LinkState.FAILED or not link.has_connected:
                 failures[link.name] = link.last_error or LinkError(
                     f"robot {link.name} at {link.url}: still {link.state} after {timeout_s:.1f} s")
         self._name_the_owners(failures)

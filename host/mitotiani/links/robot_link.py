@@ -89,6 +89,8 @@ class RobotLink:
         self._last_echo: int | None = None
         self._last_rx_seq: int | None = None
         self._last_rx_s = 0.0
+        self._last_byte_s = 0.0
+        self._streaming = False               # telemetry seen since ready: the quiet check is armed
         self._hello_deadline_s = 0.0
         self._hello_tries = 0
         self._ever_ready = False
@@ -112,6 +114,11 @@ class RobotLink:
     def port(self) -> "serial.SerialBase | None":
         """The open byte stream (None while disconnected); for diagnostics and tests."""
         return self._port
+
+    @property
+    def has_connected(self) -> bool:
+        """Ready at least once since open(): later drops are the reconnection's business."""
+        return self._ever_ready
 
     @property
     def threaded(self) -> bool:
@@ -326,6 +333,24 @@ class RobotLink:
             self._set_state(LinkState.LOST, reason, error)
         self._changed.notify_all()
 
+    def _went_silent(self, now: float, err: LinkError) -> None:
+        """A ready robot went quiet: lost for the run loop at once. The port may be fine (a
+        radio fade, not a vanished device), so it is kept: stop the robot, and at the next
+        poll say hello again on it; only when the hellos go unanswered is the port closed
+        and reopened with backoff."""
+        self.last_error = err
+        self.counters.drops += 1
+        self._dropped = True
+        self._next_attempt_s = now
+        self._set_state(LinkState.LOST, str(err), err)
+        self.stop()
+
+    def _hello_on_open_port(self) -> None:
+        """Under the lock, reconnecting with the port kept through a silence."""
+        self._hello_tries = 0
+        self._set_state(LinkState.HANDSHAKING, "hello sent on the open port")
+        self._send_hello(self.clock())
+
     def _open_due(self, now: float) -> bool:
         """Under the lock: is a connection attempt due? Marks a lost link as reconnecting."""
         if self.state not in (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING):
@@ -333,7 +358,8 @@ class RobotLink:
         if now < self._next_attempt_s:
             return False
         if self.state == LinkState.LOST:
-            self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}")
+            self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}" if self._port is None
+                            else "handshaking again on the open port")
         return True
 
     def _try_open(self) -> None:
@@ -410,6 +436,9 @@ class RobotLink:
     def _step(self, blocking: bool) -> int:
         with self._lock:
             open_now = self._open_due(self.clock())
+            if open_now and self._port is not None:   # kept through a silence
+                self._hello_on_open_port()
+                open_now = False
         if open_now:
             self._try_open()
         with self._lock:
@@ -431,7 +460,10 @@ class RobotLink:
         with self._lock:
             if self._port is not port:
                 return 0
-            frames = self._decoder.feed(data) if data else []
+            frames = []
+            if data:
+                self._last_byte_s = now
+                frames = self._decoder.feed(data)
             for frame in frames:
                 self._handle(frame.seq, frame.msg, now)
             self._update_rejected()
@@ -465,9 +497,15 @@ class RobotLink:
                     f"is the baud rate {s.baud}, is the Mitotiani firmware flashed (mitotiani flash)?")
                 self._fail(str(err), err, retry=self._ever_ready)
         elif self.state == LinkState.READY:
-            if now - self._last_rx_s > s.silence_timeout_s:
-                err = LinkError(f"robot {self.name} at {self.url}: no frame for {now - self._last_rx_s:.2f} s")
-                self._fail(str(err), err, retry=True)
+            quiet = s.quiet_timeout_s
+            if self._streaming and quiet is not None and now - self._last_byte_s > quiet:
+                self._went_silent(now, LinkError(
+                    f"robot {self.name} at {self.url}: no byte for {now - self._last_byte_s:.2f} s "
+                    f"while telemetry was flowing: radio link down; the robot's watchdog stops it"))
+            elif now - self._last_rx_s > s.silence_timeout_s:
+                self._went_silent(now, LinkError(
+                    f"robot {self.name} at {self.url}: no frame for {now - self._last_rx_s:.2f} s "
+                    f"(bytes that fail their check do not count)"))
             elif now >= self._next_ping_s:
                 self._next_ping_s = now + s.ping_interval_s
                 self.ping()
@@ -531,6 +569,7 @@ class RobotLink:
             self._fail(str(err), err, retry=False)
             return
         self.identity = ident
+        self._streaming = False
         if self._dropped:
             self.counters.reconnects += 1
             self._dropped = False
@@ -547,6 +586,7 @@ class RobotLink:
         prev = self.telemetry
         self.telemetry = tm
         self.telemetry_time_s = now
+        self._streaming = True
         self.counters.telemetry_received += 1
         echo = int(tm.last_setpoint_seq)
         if echo != self._last_echo:

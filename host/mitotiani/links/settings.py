@@ -21,6 +21,10 @@ class LinkSettings:
     retry_backoff: float = 1.5
     retry_wait_max_s: float = 0.6
     silence_timeout_s: float = 1.0     # no valid frame for this long while ready: lost
+    # No byte at all for this long while telemetry flows: the radio is down, lost at once.
+    # Bytes that fail their CRC still count as the radio being up (a lossy link is not a
+    # lost one). None: only silence_timeout_s watches the link.
+    quiet_timeout_s: float | None = None
     ping_interval_s: float = 0.4       # pings keep RTT measured and the link alive
     backoff_initial_s: float = 0.25
     backoff_max_s: float = 5.0
@@ -34,6 +38,8 @@ class LinkSettings:
                      "read_block_s", "rtt_max_age_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"LinkSettings.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.quiet_timeout_s is not None and not self.quiet_timeout_s > 0:
+            raise ValueError(f"LinkSettings.quiet_timeout_s must be > 0 or None, got {self.quiet_timeout_s!r}")
         if self.silence_timeout_s <= self.ping_interval_s:
             raise ValueError(f"LinkSettings.silence_timeout_s ({self.silence_timeout_s}) must exceed "
                              f"ping_interval_s ({self.ping_interval_s}): pings keep a quiet link alive")
@@ -64,7 +70,11 @@ class LinkSettings:
 
     @staticmethod
     def for_robot(robot: RobotDescription | None = None) -> "LinkSettings":
-        """Baud from the robot description; silence timeout covers five telemetry periods."""
+        """Baud from the robot description; silence timeout covers five telemetry periods,
+        the quiet timeout two and a half: telemetry jitter (±15 ms of radio latency) never
+        trips it, and with the check made at each poll (30 Hz in lockstep) a drop is
+        noticed within three periods of the last byte heard."""
         robot = robot or load_robot()
         return LinkSettings(baud=robot.link.baud,
-                            silence_timeout_s=max(1.0, 5.0 / robot.link.telemetry_hz))
+                            silence_timeout_s=max(1.0, 5.0 / robot.link.telemetry_hz),
+                            quiet_timeout_s=2.5 / robot.link.telemetry_hz)
