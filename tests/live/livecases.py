@@ -58,8 +58,10 @@ def check_held(data: RunData, stop: dict, resume: dict | None) -> None:
     measured wheel speeds reach zero; after the resume they move again."""
     robots = [data.robots.index(name) for name in stop["robots"]]
     assert stop["t"] - stop["requested_t"] <= STOP_WITHIN_S
-    t_end = resume["t"] if resume else np.inf
-    held = (data.t >= stop["t"]) & (data.t < t_end)
+    # events carry their time rounded to the µs (runner/log.py): compare within half of it
+    half_us = 0.5e-6
+    t_end = resume["t"] - half_us if resume else np.inf
+    held = (data.t >= stop["t"] - half_us) & (data.t < t_end)
     assert held.sum() >= 10, "hold too short to see the wheels stop"
     for column in ("wl_cmd", "wr_cmd"):
         assert (data.col(column)[held][:, robots] == 0).all(), column
