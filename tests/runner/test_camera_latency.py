@@ -97,12 +97,11 @@ def test_prediction_follows_the_arc_of_a_constant_command(v, w, theta, lead):
     pred.commanded(0.0, np.array([v]), np.array([w]))
     stamp = 0.01
     out = pred(stamp, np.array([[0.3, -0.2, theta]]), np.array([True]), stamp + lead)
-    # exact unicycle arc
-    if abs(w) > 1e-9:
-        x = 0.3 + v / w * (np.sin(theta + w * lead) - np.sin(theta))
-        y = -0.2 - v / w * (np.cos(theta + w * lead) - np.cos(theta))
-    else:
-        x, y = 0.3 + v * lead * np.cos(theta), -0.2 + v * lead * np.sin(theta)
+    # exact unicycle arc, as chord length times the mid-arc heading: v/w (sin(θ+wτ) − sin θ)
+    # cancels catastrophically for tiny w (w = 6e-8 put the oracle itself 1e-9 off)
+    half = w * lead / 2
+    chord = v * lead * np.sinc(half / np.pi)
+    x, y = 0.3 + chord * np.cos(theta + half), -0.2 + chord * np.sin(theta + half)
     # midpoint rule over one segment: error ~ v (w lead)^2 lead / 24
     assert np.hypot(out[0, 0] - x, out[0, 1] - y) <= 1e-9 + abs(v) * (w * lead) ** 2 * lead / 20
     assert np.angle(np.exp(1j * (out[0, 2] - theta - w * lead))) == pytest.approx(0, abs=1e-9)
