@@ -2,16 +2,18 @@
 before it could write one (a kill leaves logs/<run>.bin, .meta.json and .events.jsonl)."""
 from __future__ import annotations
 
-import sys
+import logging
 from pathlib import Path
 
 from mitotiani.report import ReportError, write_report
 from mitotiani.runner.log import read_run
 
+log = logging.getLogger(__name__)
+
 
 def rebuild(results: Path) -> dict[str, Path]:
     """Write the table, figures and exports of every run logged in `results`/logs; a
-    final frame cut by a kill is left out and said so on stderr."""
+    final frame cut by a kill is left out and said so (logging)."""
     logs = Path(results) / "logs"
     if not logs.is_dir():
         raise ReportError(f"{logs} is not a folder: give a results folder (with logs/ inside)")
@@ -28,6 +30,6 @@ def rebuild(results: Path) -> dict[str, Path]:
         raise ReportError(f"no run logs (*.meta.json) in {logs}")
     for run in runs:
         if run.torn_bytes:
-            print(f"{run.name}: an incomplete final frame ({run.torn_bytes} bytes) left out",
-                  file=sys.stderr)
+            log.warning("%s: an incomplete final frame (%d bytes) left out", run.name,
+                        run.torn_bytes)
     return write_report(results, runs)

@@ -12,8 +12,8 @@ a Dask cluster, runner.executor), then write the results folder:
 from __future__ import annotations
 
 import json
+import logging
 import shutil
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -30,6 +30,8 @@ from mitotiani.runner.progress import Progress
 from mitotiani.runner.runs_bar import RunsBar
 from mitotiani.runner.starts import random_starts
 
+# The operator hears of notable events through logging; the events file has them all.
+_events = logging.getLogger("mitotiani.events")
 VIDEO_SECONDS = 10.0
 # Events worth telling the operator while the run goes on (the log has every event).
 NOTABLE = {"marker_lost", "marker_found", "link_lost", "link_reconnecting", "link_failed",
@@ -111,8 +113,8 @@ class _Teller:
         if kind in NOTABLE or back:
             self.lost.discard(robot if back else None)
             who = f" {robot}" if robot else ""
-            print(f"\n  t = {event['t']:.2f} s{who}: {kind} {event.get('detail') or ''}",
-                  file=sys.stderr)
+            _events.warning("\n  t = %.2f s%s: %s %s", event["t"], who, kind,
+                            event.get("detail") or "")
 
 
 def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, *,
