@@ -19,10 +19,15 @@ from mitotiani_sim.session import open_sim_session
 PAPER, _, _ = read_toml(None)
 
 
+# The first runs' protocol: one gain (α) and the moving formation from t = 0.
+ONE_GAIN_STAGES = {"converge_mode": "track", "converge_alpha": 0.25}
+
+
 def config(duration_s: float, *, pose_mode: str = "fast", faults=(), topology="full",
-           seed: int = 3, **experiment) -> ExperimentConfig:
+           seed: int = 3, stages: dict | None = None, **experiment) -> ExperimentConfig:
     d = copy.deepcopy(PAPER)
     d.pop("variants")
+    d["stages"].update(stages or {})
     d["experiment"].update(duration_s=duration_s, seed=seed, name="test", **experiment)
     d["controller"]["topology"] = topology
     d["simulation"]["pose_mode"] = pose_mode

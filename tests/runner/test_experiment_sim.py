@@ -9,7 +9,7 @@ from mitotiani.report.table import formation_error
 from mitotiani.robot import load_robot
 from mitotiani.runner.log import STAGE_TRACK
 
-from simcases import config, events, first_time, run_recorded
+from simcases import ONE_GAIN_STAGES, config, events, first_time, run_recorded
 
 ALPHA = 0.25
 # Residual tracking error once converged: radio latency (25-40 ms) and one frame of delay
@@ -20,7 +20,8 @@ REACHED_BY_S = 22.0
 
 @pytest.fixture(scope="module")
 def converged(tmp_path_factory):
-    return run_recorded(config(26.0), tmp_path_factory.mktemp("conv"))
+    # The decay at α from t = 5 s below needs the one-gain protocol in stage 1 too.
+    return run_recorded(config(26.0, stages=ONE_GAIN_STAGES), tmp_path_factory.mktemp("conv"))
 
 
 def test_formation_reaches_and_keeps_the_error_bound(converged):

@@ -25,10 +25,10 @@ from mitotiani.config.errors import NOT_A_KEY, Below, ConfigError
 from mitotiani.config.formation import FormationConfig
 from mitotiani.config.robots import RobotConfig, Robots
 from mitotiani.config.simulation import SimulationConfig
+from mitotiani.config.stages import DEFAULT_CONVERGE_S, Stages
 from mitotiani.config.timed import Perturbation
 from mitotiani.config.types import TABLE, NonNegative, NonNegativeInteger, Positive, Text, context
 
-DEFAULT_CONVERGE_S = 5.0
 # The report reads a run's whole log into memory: 30 fps x 30 columns x 8 B per robot is
 # ~26 MB per robot-hour. The checks before a run (the whole path sampled every 50 ms) take
 # ~0.2 s per hour since they are vectorised; lab runs last minutes.
@@ -61,11 +61,6 @@ class Workspace:
     width_m: Positive = 4.13
     height_m: Positive = 2.32
     start_margin_m: NonNegative = 0.15      # random starts keep this far from the edge
-
-
-@dataclass(frozen=True, config=TABLE)
-class Stages:
-    converge_s: NonNegative = DEFAULT_CONVERGE_S  # 1: converge from random starts; 2: track
 
 
 @dataclass(frozen=True, config=TABLE, kw_only=True)

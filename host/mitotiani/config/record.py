@@ -1,5 +1,5 @@
 """The JSON record of a resolved config that is written beside every run's log; the report
-reads its flat keys (converge_s, workspace_m)."""
+reads its flat keys (converge_s, workspace_m) and the stage settings (stages)."""
 from __future__ import annotations
 
 import dataclasses
@@ -13,7 +13,8 @@ def config_to_dict(cfg: ExperimentConfig) -> dict[str, Any]:
                 if f.name not in ("experiment", "stages", "workspace", "robots", "source")}
     return {
         "name": cfg.name, "duration_s": cfg.duration_s, "seed": cfg.seed,
-        "converge_s": cfg.converge_s, "workspace_m": cfg.workspace_m,
+        "converge_s": cfg.converge_s, "stages": _plain(cfg.stages),
+        "workspace_m": cfg.workspace_m,
         "start_margin_m": cfg.start_margin_m,
         "robots": [{"name": r.name, "port": r.port, "marker_id": r.marker_id,
                     "description": r.description.name,

@@ -7,6 +7,7 @@ from mitotiani.config import ConfigError, ExperimentConfig
 from mitotiani.control import signals
 from mitotiani.control.consensus import ConsensusController, Perturbation
 from mitotiani.control.formation import Formation, paper_circle
+from mitotiani.control.stages import StagedReference
 from mitotiani.control.topology import Topology, from_config
 
 # The paper's "spanning tree" is not drawn; a path 1-2-3-4 is assumed (docs/experiments.md).
@@ -60,3 +61,11 @@ def build_controller(cfg: ExperimentConfig) -> ConsensusController:
                                    consensus=cfg.controller.consensus, perturbations=perts)
     except ConfigError as exc:
         raise _rekey(exc, "controller", cfg.source) from exc
+
+
+def build_stages(cfg: ExperimentConfig, controller: ConsensusController) -> StagedReference:
+    s = cfg.stages
+    try:
+        return StagedReference(controller, s.converge_s, s.converge_mode, s.converge_alpha)
+    except ConfigError as exc:
+        raise _rekey(exc, "stages", cfg.source) from exc

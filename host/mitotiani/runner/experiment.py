@@ -23,7 +23,7 @@ from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_p
                                    wheels_from_unicycle)
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
-from mitotiani.runner.build import build_controller
+from mitotiani.runner.build import build_controller, build_stages
 from mitotiani.runner.config import ExperimentConfig
 from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
@@ -139,6 +139,7 @@ class Experiment:
         self.time_origin = time_origin    # source time of t = 0; None: the first frame
         self._t_start = time_origin
         self.controller = build_controller(cfg)
+        self.stages = build_stages(cfg, self.controller)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
@@ -201,7 +202,7 @@ class Experiment:
                             detail="resuming" if seen[i] else "commanded to stop")
             seen_before[:] = seen
 
-        xi_d, xi_d_dot = self.controller.reference(t)
+        xi_d, xi_d_dot, alpha = self.stages.at(t)      # the stage's reference and gain
         # Every robot seen (the usual frame): the masks below would change nothing.
         all_seen = bool(seen.all())
         if all_seen:
@@ -211,7 +212,7 @@ class Experiment:
             safe_pose = np.where(seen[:, None], pose, 0.0)
             xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
         # unseen robots: e = 0, no pull on their neighbours
-        u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
+        u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian)
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         if not all_seen:
             w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
