@@ -36,3 +36,23 @@ def write_synthetic_run(out: Path, name: str, offsets_m: np.ndarray, *, duration
             log.frame({"t": t, "stage": STAGE_TRACK if tracking else STAGE_CONVERGE,
                        "xd": xd, "yd": yd, "x": x_logged, "y": y_logged, "seen": seen,
                        "ex": x_logged - xd, "ey": y_logged - yd, "err": np.abs(x_logged - xd)})
+
+
+def write_error_run(out: Path, name: str, t: np.ndarray, ex: np.ndarray, *,
+                    converge_s: float, perturbation: dict | None = None) -> None:
+    """A log whose error vectors are (ex (T, n), 0): the reference fixed at the origin, so
+    every metric of it can be worked out by hand."""
+    n = ex.shape[1]
+    meta = {"robots": [f"r{i + 1}" for i in range(n)],
+            "config": {"converge_s": converge_s, "workspace_m": [4.13, 2.32],
+                       "controller": {"topology": "full", "consensus": True}},
+            "perturbations": [perturbation] if perturbation else []}
+    zero = np.zeros(n)
+    with RunLog(out, name) as log:
+        log.write_meta(meta)
+        for k, tk in enumerate(t):
+            e = ex[k]
+            log.frame({"t": tk, "stage": STAGE_TRACK if tk >= converge_s else STAGE_CONVERGE,
+                       "xd": zero, "yd": zero, "x": e, "y": zero,
+                       "seen": np.isfinite(e).astype(float), "ex": e, "ey": zero,
+                       "err": np.abs(e)})
