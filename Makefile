@@ -4,7 +4,7 @@
 setup:
 	bash scripts/setup.sh
 sim: setup
-	.venv/bin/mitotiani sim --out results
+	.venv/bin/mitotiani sim --out results --force
 test: setup
 	.venv/bin/python -m pytest
 bench: setup
