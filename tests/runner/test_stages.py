@@ -15,6 +15,7 @@ from mitotiani.control.stages import StagedReference
 from mitotiani.control.topology import from_config
 from mitotiani.report.metrics import run_metrics
 from mitotiani.report.table import formation_error
+from mitotiani.runner.checks import check_config
 
 from simcases import PAPER, config, run_recorded
 
@@ -101,3 +102,15 @@ def test_held_stage_logs_a_still_reference_that_tracking_starts_from(tmp_path):
     first = np.flatnonzero(~held)[0]
     # the formation moves < 0.4 m/s: one frame after the switch it is within 15 mm
     assert np.abs(xd[first] - xd[0]).max() < 0.015
+
+
+def test_a_stage_gain_the_sampled_loop_cannot_hold_is_refused_by_key():
+    # 30 Hz, 50 ms latency + one frame: 3 frames of delay hold k + λ_max(L) < 13.4 1/s;
+    # the full graph of 4 has λ_max = 4.
+    d = copy.deepcopy(PAPER)
+    d["stages"]["converge_alpha"] = 12.0
+    with pytest.raises(ConfigError) as info:
+        check_config(parse_config(d, "stages.toml"))
+    assert info.value.key == "stages.converge_alpha"
+    d["stages"]["converge_alpha"] = 9.0
+    check_config(parse_config(d, "stages.toml"))

@@ -131,14 +131,22 @@ def graph_key(cfg: ExperimentConfig, k: int) -> str:
 
 
 def check_sampled_loop(cfg: ExperimentConfig) -> None:
-    """The loop at the camera's rate, with its latency and one frame of delay, is stable."""
+    """The loop at the camera's rate, with its latency and one frame of delay, is stable,
+    in both stages (stage 1 runs with its own gain, stages.converge_alpha)."""
     for k, run in enumerate(cfg.runs()):
         lap = build_topology(run).laplacian(sparse=False) if run.controller.consensus else None
+        period, latency = 1.0 / run.camera.fps, run.camera.latency_s
         try:
-            check_sampled(lap, run.controller.alpha, 1.0 / run.camera.fps, run.camera.latency_s,
-                          graph_key=graph_key(cfg, k))
+            check_sampled(lap, run.controller.alpha, period, latency, graph_key=graph_key(cfg, k))
         except ConfigError as exc:
             raise ConfigError(exc.key, exc.reason, cfg.source) from exc
+        gain = run.stages.converge_alpha
+        try:
+            check_sampled(lap, gain, period, latency)
+        except ConfigError as exc:
+            # α passed with this graph: the stage's gain is the value to change.
+            raise ConfigError("stages.converge_alpha", f"stage 1 runs with the gain {gain:g}: "
+                              f"{exc.reason}; lower the stage's gain", cfg.source) from exc
 
 
 def check_markers(cfg: ExperimentConfig) -> None:
