@@ -66,8 +66,10 @@ def test_a_cell_resolves_to_the_base_with_its_values(tmp_path):
 
 def test_a_fleet_size_axis_makes_robots_like_the_first_on_a_circle_grown_to_fit(tmp_path):
     # 12, not more: the base's fully connected graph of 16 robots (degree 15) is refused
-    # by the sampled-data stability check at 30 Hz with the camera latency
-    spec = read_sweep(sweep_file(tmp_path, "fleet_size = [3, 12]\n"))
+    # by the sampled-data stability check at 30 Hz with the camera latency; stage 1's own
+    # gain (2 1/s) on degree 11 is past that bound too, so this sweep keeps one gain (α)
+    spec = read_sweep(sweep_file(tmp_path, "fleet_size = [3, 12]\n"
+                                           "stages.converge_alpha = [0.25]\n"))
     small, large = (spec.resolve(c) for c in spec.cells())
     assert [r.name for r in small.robots] == ["r1", "r2", "r3"]
     assert [r.marker_id for r in large.robots] == list(range(1, 13))
