@@ -29,7 +29,7 @@ from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_p
                                    wheels_from_unicycle)
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
-from mitotiani.runner.build import build_controller
+from mitotiani.runner.build import build_controller, build_stages
 from mitotiani.runner.config import ExperimentConfig
 from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
@@ -157,6 +157,7 @@ class Experiment:
         self._t_start = time_origin
         self.live = live                  # the operator's page: sees every frame, may hold robots
         self.controller = build_controller(cfg)
+        self.stages = build_stages(cfg, self.controller)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
@@ -225,7 +226,7 @@ class Experiment:
                             detail="resuming" if seen[i] else "commanded to stop")
             seen_before[:] = seen
 
-        xi_d, xi_d_dot = self.controller.reference(t)
+        xi_d, xi_d_dot, alpha = self.stages.at(t)      # the stage's reference and gain
         # Every robot seen (the usual frame): the masks below would change nothing.
         all_seen = bool(seen.all())
         if all_seen:
@@ -241,8 +242,7 @@ class Experiment:
         if not (all_active and self.membership.all_in):
             err_now = xi - xi_d       # unseen robots: e = 0
             shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
-        u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian,
-                              shown)
+        u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian, shown)
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         stopped = ~active                      # out of the loop, or held by the operator
         if self.live is not None:
