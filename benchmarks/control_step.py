@@ -47,7 +47,7 @@ def naive_step(neighbours: list[list[int]], geom: DdrGeometry, t: float, pose: l
                         cy_dot + PAPER_RADIUS_M * PAPER_ROTATION_RATE_RAD_S * math.cos(ang)))
         err.append((x + ell * math.cos(th) - rx, y + ell * math.sin(th) - ry))
     left, right = [], []
-    for i, (x, y, th) in enumerate(pose):
+    for i, (_, _, th) in enumerate(pose):
         ux = ref_dot[i][0] - ALPHA * err[i][0]
         uy = ref_dot[i][1] - ALPHA * err[i][1]
         for j in neighbours[i]:

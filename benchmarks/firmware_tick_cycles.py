@@ -177,8 +177,8 @@ def main() -> int:
         print(f"{label:38s} {r.ticks:6d} {r.tick_mean:9.0f} {r.tick_max:8d} {ratio:7.2f} "
               f"{r.tick_max / TICK_BUDGET_CYCLES:10.0%} {r.tick_mean * rate / F_CPU:9.2%}"
               + (f"   duty {r.duty[0]:+.2f} {r.duty[1]:+.2f}" if r.duty else ""))
-    print(f"\n3. TOTAL CPU load of the robot image: ticks + all interrupts, each cycle once "
-          f"(setpoints at 50 Hz, telemetry at its default rate)")
+    print("\n3. TOTAL CPU load of the robot image: ticks + all interrupts, each cycle once "
+          "(setpoints at 50 Hz, telemetry at its default rate)")
     print(f"{'case':38s} {'edges/s':>8s} {'ticks':>7s} {'encoders':>9s} {'UART':>7s} {'other':>7s} "
           f"{'TOTAL':>7s} {'x base':>7s}")
     for label, w, r in rows:

@@ -108,7 +108,7 @@ class SocketPage:
             while not self.stop:
                 try:
                     msg = await asyncio.wait_for(ws.recv(), 0.2)
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     continue
                 if msg.startswith('{"type":"frame"'):
                     self.stamps.append(time.perf_counter())

@@ -70,7 +70,7 @@ def run_ours(decoder, stream: bytes, chunk: int) -> tuple[int, float]:
     t0 = time.thread_time()
     for k in range(0, len(stream), chunk):
         for frame in dec.feed(stream[k:k + chunk]):
-            frame.msg.MSG_ID  # touch it, as a consumer would
+            _ = frame.msg.MSG_ID  # touch it, as a consumer would
             n += 1
     return n, time.thread_time() - t0
 

@@ -48,7 +48,7 @@ def new_log_writer(path: Path, n: int):
 def per_frame_seconds(open_writer, table: np.ndarray, frames: int) -> float:
     """Median over BATCHES of the mean time per frame; a fresh file per batch."""
     times = []
-    for k in range(BATCHES + 1):                    # the first batch warms up
+    for _ in range(BATCHES + 1):                    # the first batch warms up
         with tempfile.TemporaryDirectory() as tmp:
             write, close = open_writer(Path(tmp) / "bench.log", len(table))
             start = time.perf_counter()

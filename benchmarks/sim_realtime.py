@@ -100,7 +100,7 @@ def main() -> None:
     cases = [("paper, rendered + detector", paper("rendered", s), 10.0),
              ("paper, fast poses", paper("fast", s), 100.0),
              ("100 robots, fast poses", hundred(max(s / 2, 6.0)), 1.0)]
-    print(f"real-time factor = simulated seconds / wall seconds (baseline: wall clock = 1x)")
+    print("real-time factor = simulated seconds / wall seconds (baseline: wall clock = 1x)")
     print(f"{'case':30s} {'sim s':>6s} {'wall s':>7s} {'RTF':>8s} {'target':>7s} "
           f"{'world alone RTF':>16s} {'host share':>10s} {'connect s':>9s} "
           f"{'CPU RTF':>8s} {'world CPU RTF':>13s}")

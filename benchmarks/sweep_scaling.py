@@ -39,7 +39,7 @@ seeds = {seeds}
 
 
 def load() -> str:
-    return "load average %.2f %.2f %.2f" % os.getloadavg()
+    return "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
 
 
 def sweep_wall(spec, executor, out: Path) -> float:

@@ -90,7 +90,7 @@ def run(n: int, frames: int, rounds: int, robot, camera, mapping) -> None:
     raw_pos, raw_head = errors(np.array(raw), truth)
     f_pos, f_head = errors(np.array(filt)[10:], truth[10:])
     base_est = []
-    for img, p in zip(images, truth):
+    for img in images:
         corners, ids, _ = default.detectMarkers(img)
         est = np.full((n, 3), np.nan)
         if ids is not None and len(ids):

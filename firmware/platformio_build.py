@@ -13,7 +13,7 @@ with open(os.path.join(env.subst("$PROJECT_DIR"), "firmware", "build.toml"), "rb
 
 env.Replace(
     BOARD_MCU=avr["mcu"], BOARD_F_CPU=avr["f_cpu"],  # the platform adds -mmcu and F_CPU from these
-    SRC_FILTER=["-<*>"] + ["+<%s>" % pattern for pattern in avr["sources"]])
+    SRC_FILTER=["-<*>"] + [f"+<{pattern}>" for pattern in avr["sources"]])
 env.Append(CXXFLAGS=avr["optimize"] + avr["cxxflags"], LINKFLAGS=avr["optimize"] + avr["ldflags"])
 if "BOARD" in env:  # a real board: what else reads its MCU and clock follows build.toml too
     env.BoardConfig().update("build.mcu", avr["mcu"])

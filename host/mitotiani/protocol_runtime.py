@@ -16,7 +16,8 @@ import dataclasses
 import enum
 import operator
 import struct
-from typing import Callable, ClassVar, NamedTuple
+from typing import ClassVar, NamedTuple
+from collections.abc import Callable
 
 from cobs import cobs as _cobs
 

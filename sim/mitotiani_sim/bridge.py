@@ -125,7 +125,7 @@ class SocketBridge:
                 world.advance(target - world.now())
             self._forward()
 
-    def start(self) -> "SocketBridge":
+    def start(self) -> SocketBridge:
         self._thread = threading.Thread(target=self.serve, name="mitotiani-sim-bridge", daemon=True)
         self._thread.start()
         return self

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -47,7 +47,7 @@ class RobotBuild:
     marker: MarkerPlacement
 
     @classmethod
-    def nominal(cls, robot: RobotDescription) -> "RobotBuild":
+    def nominal(cls, robot: RobotDescription) -> RobotBuild:
         """A robot built exactly as described."""
         wheel = WheelBuild(robot.geometry.wheel_radius_m, robot.motor)
         return cls(wheel, wheel, robot.geometry.wheel_base_m, MarkerPlacement())

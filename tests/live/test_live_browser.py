@@ -73,9 +73,9 @@ class Background(threading.Thread):
 
 
 def wait_t(page, t: float, run: str | None = None) -> None:
-    cond = "() => live.frame && live.frame.t >= %r" % t
+    cond = f"() => live.frame && live.frame.t >= {t!r}"
     if run is not None:
-        cond += " && live.run && live.run.name === %r" % run
+        cond += f" && live.run && live.run.name === {run!r}"
     page.wait_for_function(cond, timeout=WAIT_MS)
 
 

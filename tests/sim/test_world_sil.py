@@ -87,7 +87,7 @@ def _drive_two(robot, seed, backend="sil", parallel=None):
         for h in hosts:
             h.hello()
         path = []
-        for k in range(60):
+        for _ in range(60):
             for h, sp in zip(hosts, [(8.0, 6.0), (5.0, 9.0)]):
                 h.seq = (h.seq + 1) & 0xFF
                 h.port.write(P.encode(P.Setpoint(*sp), seq=h.seq))

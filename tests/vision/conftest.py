@@ -1,7 +1,6 @@
 """Rendered-world fixtures: the simulator's camera is the ground truth of every test."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from mitotiani.robot import load_robot

@@ -135,7 +135,7 @@ def test_points_file_round_trip(tmp_path_factory, rows):
     path.write_text(text)
     got = load_floor_points(path)
     assert [m.marker_id for m in got.markers] == [r[0] for r in rows]
-    for m, (i, x, y, t, s) in zip(got.markers, rows):
+    for m, (_, x, y, t, s) in zip(got.markers, rows):
         c = m.corners()
         np.testing.assert_allclose(c.mean(axis=0), [x, y, 0.0], atol=1e-9)
         np.testing.assert_allclose(np.linalg.norm(c[1] - c[0]), s)

@@ -9,7 +9,8 @@ the paper's ablation); perturbations override one agent's reference over an inte
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp

@@ -12,7 +12,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Callable, Iterable
+from collections.abc import Callable, Iterable
 
 
 def cache_dir(name: str, repo: Path, *, env_is_dir: bool = False) -> Path:

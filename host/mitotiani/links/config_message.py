@@ -7,7 +7,7 @@ from mitotiani import protocol
 from mitotiani.robot import RobotDescription, load_robot
 
 
-def config_from_robot(robot: RobotDescription | None = None) -> "protocol.Config":
+def config_from_robot(robot: RobotDescription | None = None) -> protocol.Config:
     robot = robot or load_robot()
     return protocol.Config(
         kp=robot.pid.kp, ki=robot.pid.ki, kd=robot.pid.kd, kff=robot.pid.kff,

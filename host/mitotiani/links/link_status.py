@@ -37,7 +37,7 @@ class LinkStatus:
     last_error: str | None
 
     @staticmethod
-    def of(link) -> "LinkStatus":
+    def of(link) -> LinkStatus:
         ident, tm = link.identity, link.telemetry
         fp = link.robot_fingerprint
         battery = None

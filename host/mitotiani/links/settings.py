@@ -69,7 +69,7 @@ class LinkSettings:
         return self.config_timeout_s + self.retry_budget_s(self.config_timeout_s, self.config_tries)
 
     @staticmethod
-    def for_robot(robot: RobotDescription | None = None) -> "LinkSettings":
+    def for_robot(robot: RobotDescription | None = None) -> LinkSettings:
         """Baud from the robot description; silence timeout covers five telemetry periods,
         the quiet timeout two and a half: telemetry jitter (±15 ms of radio latency) never
         trips it, and with the check made at each poll (30 Hz in lockstep) a drop is

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 
-class LinkState(str, Enum):
+class LinkState(str, Enum):  # noqa: UP042 - StrEnum would change str(state) in messages
     CLOSED = "closed"              # not opened yet, or closed by the user
     CONNECTING = "connecting"      # first attempt to open the port
     HANDSHAKING = "handshaking"    # port open, hello sent, waiting for identity

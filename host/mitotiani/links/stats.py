@@ -17,7 +17,7 @@ class RttSummary:
     last_s: float
 
     @staticmethod
-    def of(samples: deque) -> "RttSummary":
+    def of(samples: deque) -> RttSummary:
         if not samples:
             nan = float("nan")
             return RttSummary(0, nan, nan, nan)

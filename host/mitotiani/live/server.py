@@ -68,7 +68,7 @@ class LiveServer:
     def url(self) -> str:
         return f"http://{_url_host(self.host)}:{self.port}/{self.token}/"
 
-    def start(self, timeout_s: float = 10.0) -> "LiveServer":
+    def start(self, timeout_s: float = 10.0) -> LiveServer:
         self._thread.start()
         deadline = time.monotonic() + timeout_s
         while not self._server.started:
@@ -83,7 +83,7 @@ class LiveServer:
             self._thread.join(timeout=5.0)
         self._sock.close()
 
-    def __enter__(self) -> "LiveServer":
+    def __enter__(self) -> LiveServer:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:

@@ -7,7 +7,7 @@ over a plain top view of the workspace, from the log alone.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from collections.abc import Sequence
 
 import cv2
 import numpy as np

@@ -140,7 +140,7 @@ class Intrinsics:
         fs.release()
 
     @classmethod
-    def load(cls, path: str | Path) -> "Intrinsics":
+    def load(cls, path: str | Path) -> Intrinsics:
         redo = " (write it with `mitotiani calibrate camera`)"
         fs = _open_storage(path, "camera intrinsics")
         try:
@@ -181,7 +181,7 @@ class CameraPose:
         fs.release()
 
     @classmethod
-    def load(cls, path: str | Path) -> "CameraPose":
+    def load(cls, path: str | Path) -> CameraPose:
         redo = " (write it with `mitotiani calibrate floor`)"
         fs = _open_storage(path, "floor calibration")
         try:

@@ -4,7 +4,7 @@ lost), marker poses on the marker plane, then the per-robot filters."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 import cv2
 import numpy as np
@@ -31,7 +31,7 @@ class FrameSource:
     def close(self) -> None:
         pass
 
-    def __enter__(self) -> "FrameSource":
+    def __enter__(self) -> FrameSource:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -142,7 +142,7 @@ class CallbackSource(FrameSource):
         self._produce, self._on_close = produce, on_close
 
     @classmethod
-    def from_iterable(cls, frames: Iterable[Frame | tuple[float, np.ndarray]]) -> "CallbackSource":
+    def from_iterable(cls, frames: Iterable[Frame | tuple[float, np.ndarray]]) -> CallbackSource:
         it = iter(frames)
         return cls(lambda: next(it, None))
 

@@ -1,7 +1,8 @@
 """What the world needs from a robot's firmware, whichever way it runs."""
 from __future__ import annotations
 
-from typing import Callable, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
+from collections.abc import Callable
 
 import numpy as np
 

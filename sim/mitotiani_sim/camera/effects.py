@@ -4,7 +4,7 @@ renderer can degrade only the regions that change from frame to frame."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 import cv2
 import numpy as np

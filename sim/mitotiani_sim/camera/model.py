@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
+from collections.abc import Mapping
 
 import cv2
 import numpy as np
@@ -56,7 +57,7 @@ class CameraModel:
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
-    def from_config(cls, config: Mapping[str, Any] | None = None) -> "CameraModel":
+    def from_config(cls, config: Mapping[str, Any] | None = None) -> CameraModel:
         """Build from a mapping (e.g. a TOML table); missing keys take DEFAULTS."""
         cfg = dict(DEFAULTS)
         given = dict(config or {})

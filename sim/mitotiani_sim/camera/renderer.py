@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import cv2
 import numpy as np
@@ -43,7 +43,7 @@ class Occluder:
 
     @classmethod
     def world_rect(cls, x0: float, y0: float, x1: float, y1: float, z: float = 0.5,
-                   grey: float = 90.0) -> "Occluder":
+                   grey: float = 90.0) -> Occluder:
         corners = np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]], float)
         return cls(world_polygon=corners, grey=grey)
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import threading
 import weakref
-from typing import Callable
+from collections.abc import Callable
 
 from .model import Link
 
@@ -55,7 +55,7 @@ class HostEnd:
             self._rx.clear()
 
 
-_ends: "weakref.WeakValueDictionary[str, HostEnd]" = weakref.WeakValueDictionary()
+_ends: weakref.WeakValueDictionary[str, HostEnd] = weakref.WeakValueDictionary()
 _registry_lock = threading.Lock()
 
 

@@ -78,7 +78,7 @@ class PtyRelay:
                     pass
         sel.close()
 
-    def start(self) -> "PtyRelay":
+    def start(self) -> PtyRelay:
         self._thread = threading.Thread(target=self._pump, name=f"pty-relay {self.path}", daemon=True)
         self._thread.start()
         return self
@@ -95,7 +95,7 @@ class PtyRelay:
                 pass
         self._sock.close()
 
-    def __enter__(self) -> "PtyRelay":
+    def __enter__(self) -> PtyRelay:
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -12,7 +12,7 @@ import re
 import shutil
 import subprocess
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 
@@ -43,7 +43,7 @@ def _find(funcs: dict[str, int], method: str) -> tuple[str, int] | None:
     return hits[0] if hits else None
 
 
-@lru_cache(maxsize=None)
+@cache
 def tick_probe(elf: str) -> TickProbe | None:
     """The tick probe for this image, or None when its symbols are not there."""
     funcs = _functions(Path(elf))

@@ -38,11 +38,11 @@ class MotorModel:
     gear_ratio: float
 
     @classmethod
-    def from_robot(cls, robot: RobotDescription) -> "MotorModel":
+    def from_robot(cls, robot: RobotDescription) -> MotorModel:
         return cls.from_motor(robot.motor, robot.encoder.gear_ratio)
 
     @classmethod
-    def from_motor(cls, m: Motor, n: float) -> "MotorModel":
+    def from_motor(cls, m: Motor, n: float) -> MotorModel:
         """From a [motor] section (described or as built) and the gear ratio n."""
         return cls(battery_v=m.battery_v, resistance_ohm=m.resistance_ohm,
                    inductance_h=m.inductance_h, k=m.back_emf_v_s_rad,
