@@ -2,6 +2,7 @@
 the report written for what ran, and the exit code 128 + the signal's number."""
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -49,3 +50,28 @@ def test_ctrl_c_is_still_named_ctrl_c_in_the_log(tmp_path):
     rec = run_recorded(config(6.0), tmp_path, interrupt_at=1.0)
     assert rec.interrupted
     assert events(rec.data, "interrupted")[0]["detail"] == "Ctrl-C: stopping every robot"
+
+
+def test_a_signal_during_a_frame_waits_for_the_frame_to_end():
+    """Raised from the handler, a SIGTERM could land inside compiled code (the simulator's
+    numba plant turned it into a SystemError); in a run loop it is raised between frames."""
+    from mitotiani.runner import signals
+
+    finished = []
+    with signals.stop_on_signals(), signals.deferred():
+        os.kill(os.getpid(), signal.SIGTERM)     # as if in the middle of a frame
+        finished.append("rest of the frame")     # the frame is not cut short
+        with pytest.raises(signals.Stopped) as info:
+            signals.raise_pending()
+    assert finished == ["rest of the frame"]
+    assert info.value.exit_code == 128 + signal.SIGTERM
+    signals.raise_pending()                      # taken once: nothing pending any more
+
+
+def test_a_second_signal_while_one_is_pending_stops_at_once():
+    from mitotiani.runner import signals
+
+    with signals.stop_on_signals(), signals.deferred():
+        os.kill(os.getpid(), signal.SIGTERM)
+        with pytest.raises(signals.Stopped):
+            os.kill(os.getpid(), signal.SIGTERM)  # the loop is stuck: do not wait for it

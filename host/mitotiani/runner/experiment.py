@@ -18,7 +18,8 @@ gets a stop frame at once and zero setpoints until it is resumed.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
+from collections.abc import Callable
 
 import numpy as np
 
@@ -31,6 +32,7 @@ from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller, build_stages
 from mitotiani.runner.config import ExperimentConfig
+from mitotiani.runner import signals
 from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
 
@@ -173,23 +175,25 @@ class Experiment:
         if self.live is not None:
             self.live.begin(cfg)
         try:
-            while True:
-                item = self.source.read()
-                if item is None:
-                    self._event(result, t, "source_ended")
-                    break
-                stamp, observation, now = _unpack(item)
-                # Run time is control time: when the frame reached the host.
-                t_start = now if t_start is None else t_start
-                self._t_start = t_start
-                t = float(now - t_start)
-                if t > cfg.duration_s + 0.5 * period:
-                    break
-                self._step(t, stamp, now, observation, seen_before, result)
-                result.frames += 1
-                result.t_end = t
-                if self.progress:
-                    self.progress(t)
+            with signals.deferred():      # a SIGTERM waits for the next frame
+                while True:
+                    signals.raise_pending()
+                    item = self.source.read()
+                    if item is None:
+                        self._event(result, t, "source_ended")
+                        break
+                    stamp, observation, now = _unpack(item)
+                    # Run time is control time: when the frame reached the host.
+                    t_start = now if t_start is None else t_start
+                    self._t_start = t_start
+                    t = float(now - t_start)
+                    if t > cfg.duration_s + 0.5 * period:
+                        break
+                    self._step(t, stamp, now, observation, seen_before, result)
+                    result.frames += 1
+                    result.t_end = t
+                    if self.progress:
+                        self.progress(t)
         except KeyboardInterrupt as exc:     # Ctrl-C, or runner.signals.Stopped (SIGTERM...)
             result.interrupted = True
             self._event(result, t, "interrupted",

@@ -1,7 +1,12 @@
 """SIGTERM and SIGHUP (a `kill`, a closed terminal, a service manager stopping the job)
 stop a job the way Ctrl-C does: they raise `Stopped`, a KeyboardInterrupt, in the main
 thread, so the run loop stops every robot, closes the log and the report covers what ran.
-Without this the host dies at once and only the firmware's watchdog stops the robots."""
+Without this the host dies at once and only the firmware's watchdog stops the robots.
+
+Inside a run loop (`deferred()`) the signal is only noted and the loop raises it at its
+next frame (`raise_pending()`): raised from the handler it could land inside compiled code
+(the simulator's numba plant turned it into a SystemError), or between two halves of a
+frame. A second signal while one is pending raises at once, so a stuck loop still stops."""
 from __future__ import annotations
 
 import signal
@@ -35,9 +40,13 @@ def stop_on_signals() -> Iterator[None]:
 
     def handler(signum, frame):
         nonlocal raised
-        if not raised:
-            raised = True
-            raise Stopped(signum)
+        if raised and _pending is None:
+            return                             # the stop is under way: let it complete
+        raised = True
+        if _deferring and _pending is None:
+            _note(Stopped(signum))
+            return
+        raise Stopped(signum)
 
     previous = {s: signal.signal(s, handler) for s in STOPPING}
     try:
@@ -45,3 +54,33 @@ def stop_on_signals() -> Iterator[None]:
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+_deferring = False
+_pending: Stopped | None = None
+
+
+def _note(exc: Stopped) -> None:
+    global _pending
+    _pending = exc
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """A run loop that calls raise_pending() every frame: signals wait for it."""
+    global _deferring, _pending
+    outer, _deferring = _deferring, True
+    try:
+        yield
+    finally:
+        _deferring = outer
+        if not outer:
+            _pending = None
+
+
+def raise_pending() -> None:
+    """Raise the stop a signal asked for since the last frame, if any."""
+    global _pending
+    if _pending is not None:
+        exc, _pending = _pending, None
+        raise exc
