@@ -24,6 +24,7 @@ from mitotiani.config.controller import ControllerConfig, Variant
 from mitotiani.config.errors import NOT_A_KEY, Below, ConfigError
 from mitotiani.config.formation import FormationConfig
 from mitotiani.config.robots import RobotConfig, Robots
+from mitotiani.config.safety import SafetyConfig
 from mitotiani.config.simulation import SimulationConfig
 from mitotiani.config.timed import Perturbation
 from mitotiani.config.types import TABLE, NonNegative, NonNegativeInteger, Positive, Text, context
@@ -79,6 +80,7 @@ class ExperimentConfig:
     formation: FormationConfig = _table()
     perturbations: tuple[Perturbation, ...] = ()
     simulation: SimulationConfig = _table()
+    safety: SafetyConfig = _table()
     variants: tuple[Variant, ...] = ()
     # The file read (set by parse_config from the validation context); not a key of it.
     source: str = dataclasses.field(default="", metadata={NOT_A_KEY: True})

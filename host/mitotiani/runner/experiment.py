@@ -21,6 +21,7 @@ from mitotiani.control.consensus import consensus_control
 from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
                                    unicycle_from_wheels,
                                    wheels_from_unicycle)
+from mitotiani.control.safety import SafetyFilter
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller
@@ -142,6 +143,7 @@ class Experiment:
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
+        self.safety = SafetyFilter.from_config(cfg) if cfg.safety.enabled else None
 
     def run(self) -> RunResult:
         cfg, n = self.cfg, self.cfg.n
@@ -212,6 +214,11 @@ class Experiment:
             xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
         # unseen robots: e = 0, no pull on their neighbours
         u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
+        if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
+            filtered = self.safety(safe_pose, xi, u, seen)
+            if filtered.changed.any() or not filtered.solved:
+                self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
+            u = filtered.u
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         if not all_seen:
             w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)

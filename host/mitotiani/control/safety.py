@@ -1,0 +1,201 @@
+"""Safety filter: the formation command u changed as little as possible so that no two
+robots collide and none leaves the workspace (docs/control.md, "Safety filter").
+
+Control barrier functions on the control points P (a single integrator, Ṗ = u, exactly,
+through eq. 11). Each body is a disc of radius r about the axle centre and P lies ℓ ahead
+of it, so the disc of radius ρ = r + |ℓ| about P contains the body whatever the heading:
+
+    pair   h_ij = ‖P_i − P_j‖² − D_ij²,  D_ij = ρ_i + ρ_j + margin
+           ḣ_ij ≥ −γ h_ij   ⇔   −2 (P_i − P_j)ᵀ (u_i − u_j) ≤ γ h_ij
+    walls  h = X_i ∓ x_i (and y),        X_i = W/2 − ρ_i − margin
+           ±u_ix ≤ γ (X_i ∓ x_i)
+
+The wheel limits are linear in u too (eq. 11–12 in the body frame: |v ± (L/2ℓ) ℓω| ≤ R ω_max),
+so the exact limit is a diamond, not a box: two two-sided rows per robot.
+
+One QP, min ‖u − u_nom‖², for all robots at once (OSQP, sparse): the pair rows couple the
+robots, so per-robot closed forms would either be conservative (each robot takes half) or
+not respect the wheel limits jointly. But only where it is needed: a command whose executed
+velocity (after the mapping's wheel saturation) already satisfies every barrier is returned
+unchanged, bit for bit, and the QP covers only the connected groups of neighbours (pairs
+within the sensing radius, from a cKDTree) that contain a violated barrier.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+# The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
+# diamond so that the mapping's saturation does not scale the safe command back out of it.
+_WHEEL_SHRINK = 1.0 - 1e-6
+_SETTINGS = dict(verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=True, max_iter=20000)
+_SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+@dataclass(frozen=True)
+class FilterResult:
+    u: np.ndarray              # (n, 2) the command to map to the wheels
+    changed: np.ndarray        # (n,) bool: the filter changed this robot's command
+    solved: bool = True        # False: the QP failed, its robots were stopped
+
+    def detail(self, u_nom: np.ndarray, names: list[str]) -> dict:
+        """What a "safety_filter" log event says about this frame."""
+        du = np.hypot(*(self.u - u_nom).T)
+        return {"robots": [names[i] for i in np.flatnonzero(self.changed)],
+                "max_du": round(float(du.max()), 6), "solved": self.solved}
+
+
+class SafetyFilter:
+    """Pair and boundary barriers plus wheel limits on the control points of n robots."""
+
+    def __init__(self, body_radius: np.ndarray, ell: np.ndarray, wheel_radius: np.ndarray,
+                 wheel_base: np.ndarray, max_wheel_speed: np.ndarray, *,
+                 workspace: tuple[float, float] | None, margin: float, gamma: float,
+                 sensing_radius: float = 0.0):
+        as_n = lambda a: np.broadcast_to(np.asarray(a, float), np.shape(ell)).copy()  # noqa: E731
+        self.ell = np.asarray(ell, float)
+        self.rho = as_n(body_radius) + np.abs(self.ell)    # disc about P holding the body
+        self.speed = as_n(wheel_radius) * as_n(max_wheel_speed)     # R ω_max
+        self.kappa = as_n(wheel_base) / (2.0 * self.ell)             # L / 2ℓ
+        self.margin, self.gamma = float(margin), float(gamma)
+        self.half = None if workspace is None else \
+            0.5 * np.asarray(workspace, float)[None, :] - (self.rho + self.margin)[:, None]
+        # The fastest a point can move inside the wheel diamond: at one of its vertices.
+        self.u_max = float(np.max(self.speed * np.maximum(1.0, 1.0 / np.abs(self.kappa))))
+        d = 2.0 * self.rho.max() + self.margin
+        # Beyond this, −2dᵀ(u_i − u_j) ≤ 4‖d‖u_max ≤ γh holds for any commands within the
+        # limits: such a pair can never constrain, so leaving it out changes nothing.
+        exact = (2.0 * self.u_max + np.hypot(2.0 * self.u_max, self.gamma * d)) / self.gamma
+        self.sensing_radius = float(sensing_radius) or float(exact)
+
+    @classmethod
+    def from_config(cls, cfg) -> "SafetyFilter":
+        """For an ExperimentConfig whose [safety] table is enabled."""
+        from mitotiani.control.ddr import DdrGeometry
+        geoms = [DdrGeometry.from_robot(r.description) for r in cfg.robots]
+        s = cfg.safety
+        return cls(np.array([r.description.geometry.body_radius_m for r in cfg.robots]),
+                   np.array([g.control_point_m for g in geoms]),
+                   np.array([g.wheel_radius_m for g in geoms]),
+                   np.array([g.wheel_base_m for g in geoms]),
+                   np.array([g.max_wheel_speed_rad_s for g in geoms]),
+                   workspace=cfg.workspace_m if s.boundary else None, margin=s.margin_m,
+                   gamma=s.gamma_per_s, sensing_radius=s.sensing_radius_m)
+
+    # ------------------------------------------------------------------ the barriers
+    def pairs(self, point: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        """(m, 2) index pairs i < j of active robots within the sensing radius."""
+        idx = np.arange(len(point)) if active is None else np.flatnonzero(active)
+        if len(idx) < 2:
+            return np.zeros((0, 2), int)
+        found = cKDTree(point[idx]).query_pairs(self.sensing_radius, output_type="ndarray")
+        return idx[found]
+
+    def pair_terms(self, point: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """d = P_i − P_j (m, 2) and h_ij (m,)."""
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = point[i] - point[j]
+        dist = self.rho[i] + self.rho[j] + self.margin
+        return d, np.einsum("ij,ij->i", d, d) - dist * dist
+
+    def wall_bounds(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (n, 2) on u from the walls (±inf without a workspace)."""
+        if self.half is None:
+            inf = np.full(point.shape, np.inf)
+            return -inf, inf
+        return -self.gamma * (self.half + point), self.gamma * (self.half - point)
+
+    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """The point velocity the DDR mapping will really give u: its wheel saturation scales
+        each robot's whole command by k ≤ 1 (mitotiani.control.ddr.saturate_wheels).
+        pose and u are those of `robots` (default: all)."""
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        v = c * u[:, 0] + s * u[:, 1]
+        lat = -s * u[:, 0] + c * u[:, 1]
+        peak = np.abs(v) + np.abs(self.kappa[robots] * lat)     # R × the faster wheel
+        speed = self.speed[robots]
+        return u * (speed / np.maximum(peak, speed))[:, None]
+
+    # ------------------------------------------------------------------ the filter
+    def __call__(self, pose: np.ndarray, point: np.ndarray, u_nom: np.ndarray,
+                 active: np.ndarray | None = None) -> FilterResult:
+        """pose (n, 3) axle centres, point (n, 2) control points, u_nom (n, 2); active (n,)
+        robots to consider (unseen ones are neither filtered nor avoided)."""
+        n = len(u_nom)
+        act = np.ones(n, bool) if active is None else np.asarray(active, bool)
+        pairs = self.pairs(point, act)
+        d, h = self.pair_terms(point, pairs)
+        lo, hi = self.wall_bounds(point)
+        u_exec = self.executed(pose, u_nom)
+        rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
+        pair_bad = -2.0 * np.einsum("ij,ij->i", d, rel) > self.gamma * h
+        wall_bad = act & ((u_exec < lo) | (u_exec > hi)).any(axis=1)
+        if not pair_bad.any() and not wall_bad.any():
+            return FilterResult(u_nom, np.zeros(n, bool))
+        # The groups of robots linked by candidate pairs that hold a violated barrier.
+        graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (n, n))
+        _, label = connected_components(graph, directed=False)
+        bad = np.zeros(label.max() + 1, bool)
+        bad[label[pairs[pair_bad, 0]]] = True
+        bad[label[wall_bad]] = True
+        robots = np.flatnonzero(bad[label] & act)
+        keep = bad[label[pairs[:, 0]]]
+        u, ok = self.solve(pose, u_nom, robots, pairs[keep], d[keep], h[keep], lo, hi)
+        changed = np.zeros(n, bool)
+        changed[robots] = (u[robots] != u_nom[robots]).any(axis=1)
+        return FilterResult(u, changed, ok)
+
+    def solve(self, pose, u_nom, robots, pairs, d, h, lo, hi) -> tuple[np.ndarray, bool]:
+        """The QP over `robots` (pairs among them only): min ‖u − u_nom‖² subject to the
+        pair rows, the wall bounds and the wheel diamond. Robots of a QP that fails stop."""
+        k = len(robots)
+        local = np.full(len(u_nom), -1)
+        local[robots] = np.arange(k)
+        a = 2 * local[pairs[:, 0]], 2 * local[pairs[:, 1]]
+        m = len(pairs)
+        # Rows: m pair rows, then 2k wall rows (identity), then 2k wheel rows.
+        r_pair = np.repeat(np.arange(m), 4)
+        c_pair = np.column_stack([a[0], a[0] + 1, a[1], a[1] + 1]).ravel()
+        v_pair = np.column_stack([-2 * d, 2 * d]).ravel()
+        th = pose[robots, 2]
+        c, s, kap = np.cos(th), np.sin(th), self.kappa[robots]
+        # v ± κ·lat with v = c u_x + s u_y, lat = −s u_x + c u_y: the two wheels, times R.
+        wheel = np.column_stack([c - kap * s, s + kap * c, c + kap * s, s - kap * c]).ravel()
+        r_wheel = m + 2 * k + np.repeat(np.arange(2 * k), 2)
+        c_wheel = np.repeat(2 * np.arange(k)[:, None] + np.arange(2)[None, :], 2, axis=0).ravel()
+        rows = np.concatenate([r_pair, m + np.arange(2 * k), r_wheel])
+        cols = np.concatenate([c_pair, np.arange(2 * k), c_wheel])
+        vals = np.concatenate([v_pair, np.ones(2 * k), wheel])
+        A = sp.csc_matrix((vals, (rows, cols)), shape=(m + 4 * k, 2 * k))
+        lim = np.repeat(self.speed[robots] * _WHEEL_SHRINK, 2)
+        lower = np.concatenate([np.full(m, -np.inf), lo[robots].ravel(), -lim])
+        upper = np.concatenate([self.gamma * h, hi[robots].ravel(), lim])
+        x0 = self.executed(pose[robots], u_nom[robots], robots).ravel()
+        x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
+        if not ok:
+            # Bodies already too close (h < 0), or a point outside its walls, may ask for
+            # more than the wheels give: ask only that nothing gets worse; u = 0 is then
+            # always feasible.
+            x, ok = _qp(u_nom[robots].ravel(), A, np.minimum(lower, 0.0),
+                        np.maximum(upper, 0.0), x0)
+        out = u_nom.copy()
+        out[robots] = x.reshape(k, 2) if ok else 0.0
+        return out, ok
+
+
+def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray,
+        x0: np.ndarray) -> tuple[np.ndarray, bool]:
+    """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper, warm-started at x0 (the executed
+    nominal command: mostly feasible, and the solution where no row binds). The set of
+    rows changes from frame to frame with the neighbours, so each frame sets OSQP up anew:
+    its matrix update needs a fixed sparsity pattern."""
+    solver = osqp.OSQP()
+    solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper, **_SETTINGS)
+    solver.warm_start(x=x0)
+    res = solver.solve(raise_error=False)
+    return res.x, res.info.status_val in _SOLVED

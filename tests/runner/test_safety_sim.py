@@ -1,0 +1,70 @@
+"""The safety filter in the run loop, against the simulated world's true poses."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mitotiani.robot import load_robot
+
+from safetycases import centre_distances, offsets_config, run_from
+
+ROBOT = load_robot()
+BODY = ROBOT.geometry.body_radius_m
+HEAD_ON = [(-0.5, 0.0, 0.0), (0.5, 0.0, np.pi)]      # each robot's goal is the other's start
+SWAP = [(0.5, 0.0), (-0.5, 0.0)]
+
+
+@pytest.fixture(scope="module")
+def head_on(tmp_path_factory):
+    out = tmp_path_factory.mktemp("head_on")
+    on = run_from(offsets_config(SWAP, 8.0, safety={"enabled": True}), HEAD_ON, out / "on")
+    off = run_from(offsets_config(SWAP, 8.0), HEAD_ON, out / "off")
+    return on, off
+
+
+def test_head_on_robots_never_overlap_and_both_stop(head_on):
+    on, off = head_on
+    assert centre_distances(off.poses).min() < 2 * BODY      # without it they drive through
+    assert centre_distances(on.poses).min() >= 2 * BODY
+    # Deadlock, symmetric: both stop short of each other and wait.
+    late = on.t >= on.t[-1] - 2.0
+    assert np.abs(on.wheels[late]).max() < 1.0
+    assert any(e["kind"] == "safety_filter" for e in on.data.events)
+
+
+def test_robots_driven_at_a_wall_stay_inside(tmp_path):
+    width, height = 2.0, 1.2
+    # Goals beyond the right wall and the top wall (past the checks a config gets, as a
+    # perturbation could put them): the filter keeps each body a margin inside.
+    offs, starts = [(1.3, 0.0), (0.0, 0.9)], [(0.6, 0.0, 0.0), (-0.1, 0.3, np.pi / 2)]
+    runs = {on: run_from(offsets_config(offs, 5.0, safety={"enabled": on}, check=False,
+                                        width_m=width, height_m=height), starts, tmp_path / str(on))
+            for on in (True, False)}
+
+    def outside(rec):
+        x, y = rec.poses[..., 0], rec.poses[..., 1]
+        return (np.abs(x) + BODY > width / 2) | (np.abs(y) + BODY > height / 2)
+
+    assert outside(runs[False]).any()
+    rec = runs[True]
+    assert not outside(rec).any()
+    assert np.abs(rec.wheels[rec.t >= rec.t[-1] - 1.0]).max() < 1.0     # stopped at the walls
+    assert any(e["kind"] == "safety_filter" for e in rec.data.events)
+
+
+def test_off_is_the_run_without_the_table_bit_for_bit(tmp_path):
+    absent = run_from(offsets_config(SWAP, 3.0), HEAD_ON, tmp_path / "a")
+    off = run_from(offsets_config(SWAP, 3.0, safety={"enabled": False, "margin_m": 0.2}),
+                   HEAD_ON, tmp_path / "b")
+    assert absent.data.path.read_bytes() == off.data.path.read_bytes()
+    assert not any(e["kind"] == "safety_filter" for e in off.data.events)
+
+
+def test_on_changes_nothing_while_no_barrier_binds(tmp_path):
+    # Far apart, each driven gently along its own lane: the filter never acts, so the
+    # run is the run without it, record for record.
+    offs, starts = [(0.6, 0.5), (0.6, -0.5)], [(0.0, 0.5, 0.0), (0.0, -0.5, 0.0)]
+    off = run_from(offsets_config(offs, 3.0), starts, tmp_path / "off")
+    on = run_from(offsets_config(offs, 3.0, safety={"enabled": True}), starts, tmp_path / "on")
+    assert not any(e["kind"] == "safety_filter" for e in on.data.events)
+    assert off.data.path.read_bytes() == on.data.path.read_bytes()
