@@ -68,3 +68,20 @@ def test_on_changes_nothing_while_no_barrier_binds(tmp_path):
     on = run_from(offsets_config(offs, 3.0, safety={"enabled": True}), starts, tmp_path / "on")
     assert not any(e["kind"] == "safety_filter" for e in on.data.events)
     assert off.data.path.read_bytes() == on.data.path.read_bytes()
+
+
+def test_the_report_counts_collisions_and_filter_frames(head_on, tmp_path):
+    from mitotiani.report import write_report
+    from mitotiani.report.safety import safety_row
+    on, off = head_on
+    bad, good = safety_row(off.data), safety_row(on.data)
+    assert bad.collisions >= 1 and bad.collision_frames > 0 and bad.min_clearance_m < 0
+    assert bad.filtered_frames == 0
+    assert good.collisions == 0 and good.collision_frames == 0 and good.min_clearance_m > 0
+    assert good.filtered_frames == sum(e["kind"] == "safety_filter" for e in on.data.events) > 0
+    assert good.boundary_frames == bad.boundary_frames == 0
+    # The true poses agree with what the report found in the measured ones.
+    assert (centre_distances(on.poses).min() - 2 * BODY) == pytest.approx(good.min_clearance_m,
+                                                                           abs=0.005)
+    md = write_report(tmp_path, [on.data, off.data])["table_md"].read_text()
+    assert "## Safety" in md and "| collisions |" in md

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mitotiani.report import export, figures, table
+from mitotiani.report import export, figures, safety, table
 from mitotiani.runner.log import RunData
 
 
@@ -22,7 +22,8 @@ def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
     perts = [p for p in (table.perturbation_row(r) for r in perturbed) if p is not None]
     converge_s = float(runs[0].meta.get("config", {}).get("converge_s", 0.0))
     paths = {"table_md": out / "table.md", "table_csv": out / "table.csv"}
-    paths["table_md"].write_text(table.markdown(rows, perts, converge_s))
+    paths["table_md"].write_text(table.markdown(rows, perts, converge_s) + "\n"
+                                 + safety.markdown([safety.safety_row(r) for r in runs]))
     paths["table_csv"].write_text(table.csv_text(rows))
     shown = plain or runs
     paths["trajectories"] = figures.trajectories(shown, out / "trajectories.png")
