@@ -25,6 +25,7 @@ from mitotiani.runner.suite import Session
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 from mitotiani_sim.camera import CameraModel, Occluder, Renderer
 from mitotiani_sim.link import LinkConfig
+from mitotiani_sim.contacts import Contacts
 from mitotiani_sim.world import World
 
 # After the last setpoint (Ctrl-C or the end), let the stops reach the robots.
@@ -117,6 +118,26 @@ def _fast_observe(stamp, poses):
     return poses, np.isfinite(poses).all(axis=1)
 
 
+def _contacts(run: ExperimentConfig, robot) -> Contacts | None:
+    """The contact model [simulation] asks for: robot bodies, walls, both or none."""
+    sim = run.simulation
+    if not (sim.contacts or sim.walls):
+        return None
+    return Contacts(robot.geometry.body_radius_m, run.workspace_m if sim.walls else None,
+                    robots=sim.contacts)
+
+
+def _named(world: World):
+    """The world's contact events, the other robot by name (the host logs names)."""
+    def drain() -> list[dict]:
+        out = world.contacts.drain()
+        for e in out:
+            if "other" in e:
+                e["other"] = world.names[e["other"]]
+        return out
+    return drain
+
+
 def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
     descs = {r.description for r in run.robots}
     if len(descs) > 1:
@@ -131,7 +152,7 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
         world = World(starts, robot=robot, names=[r.name for r in run.robots],
                       backend=run.simulation.backend,
                       robot_ids=[r.marker_id % 256 for r in run.robots],
-                      link=links_cfg, seed=run.seed)
+                      link=links_cfg, seed=run.seed, contacts=_contacts(run, robot))
     except ValueError as exc:
         raise ConfigError("simulation.backend", str(exc), run.source) from exc
     links = None
@@ -173,7 +194,7 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
     # convergence stage, and fault times in the config are exact on the world's clock.
     return Session(source=source, observe=observe, links=links, lockstep=True, time_origin=0.0,
                    project=project, after_stop=after_stop, close=close,
-                   sim=world,
+                   sim=world, events=None if world.contacts is None else _named(world),
                    mode={"mode": "simulation", "backend": run.simulation.backend,
                          "pose_mode": run.simulation.pose_mode,
                          "connect_time_s": world.now()})

@@ -28,6 +28,7 @@ import numpy as np
 from mitotiani.robot import RobotDescription, load_robot
 
 from . import backends
+from .contacts import Contacts
 from .link import Link, LinkConfig
 from .link.endpoint import HostEnd, register, unregister
 from .plant import EDGE_DTYPE, Plant, Slip
@@ -91,7 +92,8 @@ class World:
                  robot_ids: Sequence[int] | None = None,
                  link: LinkConfig | Sequence[LinkConfig] | None = None,
                  slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
-                 realtime: bool = False, rate: float = 1.0, parallel: bool | None = None):
+                 realtime: bool = False, rate: float = 1.0, parallel: bool | None = None,
+                 contacts: Contacts | None = None):
         """initial_poses: (n, 3) x, y, theta. robot: description (or its name/path) shared by
         all robots. names: robot names for sim://<name> (default robot0..). backend: "sil"
         or "pil" (its factory gets robot_id, robot=this description unless backend_options
@@ -101,7 +103,8 @@ class World:
         25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw.
         parallel: advance the robots' firmware from a thread pool (one thread per core);
         None (default) turns it on for two or more robots of a backend that releases the
-        GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it."""
+        GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it.
+        contacts: keeps the bodies from overlapping (contacts.py); None: they pass through."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
@@ -121,6 +124,7 @@ class World:
             raise ValueError(f"real-time rate must be > 0, got {rate}")
 
         self.closed = False
+        self.contacts = contacts
         self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
         seeds = np.random.SeedSequence(seed).spawn(n + 1)
         self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
@@ -242,6 +246,8 @@ class World:
     def _step_plant(self) -> None:
         t0 = self._t_us
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
+        if self.contacts is not None:       # bodies cannot overlap: correct the period's path
+            self.contacts.resolve(self.plant.path, self.plant.pose, t0 * 1e-6)
         if self._reset_at is not None and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
         self._edges = edges            # kept alive while the firmware reads it by address

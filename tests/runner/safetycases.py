@@ -56,7 +56,8 @@ def run_from(cfg: ExperimentConfig, starts: np.ndarray, out: Path) -> Recorded:
             result = Experiment(cfg, session.source, session.observe, session.links, log,
                                 on_frame=hook, after_stop=session.after_stop,
                                 lockstep=session.lockstep,
-                                time_origin=session.time_origin).run()
+                                time_origin=session.time_origin,
+                                world_events=session.events).run()
         final = world.wheel_speeds().copy()
     finally:
         session.close()

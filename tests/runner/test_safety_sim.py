@@ -85,3 +85,28 @@ def test_the_report_counts_collisions_and_filter_frames(head_on, tmp_path):
                                                                            abs=0.005)
     md = write_report(tmp_path, [on.data, off.data])["table_md"].read_text()
     assert "## Safety" in md and "| collisions |" in md
+
+
+def test_with_contacts_head_on_robots_push_but_never_overlap(tmp_path):
+    from mitotiani.report.safety import safety_row
+    cfg = offsets_config(SWAP, 6.0, simulation={"contacts": True})
+    rec = run_from(cfg, HEAD_ON, tmp_path)
+    assert centre_distances(rec.poses).min() >= 2 * BODY - 1e-9
+    contacts = [e for e in rec.data.events if e["kind"] == "contact"]
+    assert contacts and {e["robot"] for e in contacts} <= {"r1", "r2"}
+    assert contacts[0]["other"] in ("r1", "r2") and 0 < contacts[0]["t"] < 6.0
+    row = safety_row(rec.data)
+    assert row.contacts == len(contacts)
+    # The logged poses are the controller's, predicted across the camera latency with the
+    # commands sent: a robot held by the other is believed to have driven on into it.
+    assert row.collisions >= 1
+
+
+def test_walls_hold_a_robot_driven_through_them(tmp_path):
+    cfg = offsets_config([(1.3, 0.0), (0.0, 0.9)], 4.0, simulation={"walls": True},
+                         check=False, width_m=2.0, height_m=1.2)
+    rec = run_from(cfg, [(0.6, 0.0, 0.0), (-0.1, 0.3, np.pi / 2)], tmp_path)
+    x, y = rec.poses[..., 0], rec.poses[..., 1]
+    assert (np.abs(x) + BODY <= 1.0 + 1e-9).all() and (np.abs(y) + BODY <= 0.6 + 1e-9).all()
+    walls = {e.get("wall") for e in rec.data.events if e["kind"] == "contact"}
+    assert {"x+", "y+"} <= walls

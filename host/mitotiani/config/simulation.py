@@ -9,7 +9,7 @@ from pydantic.dataclasses import dataclass
 
 from mitotiani.config.errors import Below
 from mitotiani.config.timed import Fault
-from mitotiani.config.types import TABLE, NonNegative
+from mitotiani.config.types import TABLE, Flag, NonNegative
 
 BACKENDS = ("sil", "pil")
 POSE_MODES = ("fast", "rendered")
@@ -27,6 +27,10 @@ class SimulationConfig:
     # Only the keys given, passed on as LinkConfig(**link).
     link: dict[Literal[LINK_KEYS], NonNegative] = Field(default_factory=dict)
     faults: tuple[Fault, ...] = ()
+    # Bodies are discs that cannot overlap (sim contacts.py); off, they pass through.
+    contacts: Flag = False
+    # The workspace edge is a wall the bodies cannot cross (with or without `contacts`).
+    walls: Flag = False
 
     @field_validator("link")
     @classmethod

@@ -4,7 +4,10 @@ violations, saturated wheels, frames the safety filter acted, contacts the simul
 Bodies are discs of the robot description's body_radius_m about the axle centre, found
 from the logged control point and heading (centre = P − ℓ (cos θ, sin θ)). The logged poses
 are measured (camera, or noisy true poses in fast mode): a pair whose measured discs overlap
-by less than COLLISION_TOL_M counts as touching, not as a collision.
+by less than COLLISION_TOL_M counts as touching, not as a collision. They are the poses
+the controller used, predicted across the camera latency from the commands sent: a robot
+held back by a contact is believed to have driven on by speed × latency, so a simulated
+run with contacts counts overlaps that its contact events (the truth there) did not have.
 """
 from __future__ import annotations
 

@@ -126,7 +126,8 @@ class Experiment:
                  on_event: Callable[[dict], None] | None = None,
                  progress: Callable[[float], None] | None = None,
                  after_stop: Callable[[], None] | None = None, lockstep: bool = True,
-                 time_origin: float | None = None):
+                 time_origin: float | None = None,
+                 world_events: Callable[[], list[dict]] | None = None):
         self.cfg = cfg
         self.source = source
         self.observe = observe
@@ -138,6 +139,7 @@ class Experiment:
         self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
         self.time_origin = time_origin    # source time of t = 0; None: the first frame
+        self.world_events = world_events  # a simulated world's events (contacts), source time
         self._t_start = time_origin
         self.controller = build_controller(cfg)
         self.mapper = _Wheels(cfg)
@@ -194,6 +196,10 @@ class Experiment:
             self.links.poll()
         for change in self.links.drain_events():
             self._link_event(result, t, change)
+        if self.world_events is not None:
+            for e in self.world_events():
+                self._event(result, float(e.pop("t") - self._t_start), e.pop("kind"),
+                            **{"robot": self.names[e.pop("robot")], **e})
         changed = seen != seen_before
         if changed.any():
             for i in np.flatnonzero(changed):

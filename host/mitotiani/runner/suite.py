@@ -47,6 +47,7 @@ class Session:
     close: Callable[[], None] = lambda: None
     sim: Any = None                              # simulation: the world (true state), for tests
     time_origin: float | None = None             # source time of t = 0 (None: first frame)
+    events: Callable[[], list[dict]] | None = None   # the world's own events (contacts), drained per frame
 
 
 # open_session(run config, start poses) -> Session, connected and ready to run
@@ -126,7 +127,7 @@ def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, 
                              on_frame=hook, progress=progress.update,
                              on_event=_Teller() if show_progress else None,
                              after_stop=session.after_stop, lockstep=session.lockstep,
-                             time_origin=session.time_origin)
+                             time_origin=session.time_origin, world_events=session.events)
             result = exp.run()
     finally:
         progress.close()

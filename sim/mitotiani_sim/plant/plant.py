@@ -102,6 +102,11 @@ class Plant:
         pose[:, 2] = wrap(p0[:, 2] + f * wrap(d[:, 2]))
         return pose
 
+    @property
+    def path(self) -> np.ndarray | None:
+        """The last step's sub-step poses (K+1, n, 3), for a contact model to correct."""
+        return None if self._path is None else self._path[0]
+
     def rezero_encoders(self, robot: int) -> None:
         """Make robot's encoders read A = B = 0 at their present angle, as the SIL firmware
         assumes after a reset (mitotiani_sil.h); their edges stay where they are."""
