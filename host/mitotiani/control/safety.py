@@ -33,7 +33,7 @@ from scipy.spatial import cKDTree
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
 # diamond so that the mapping's saturation does not scale the safe command back out of it.
 _WHEEL_SHRINK = 1.0 - 1e-6
-_SETTINGS = dict(verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=True, max_iter=20000)
+_SETTINGS = dict(verbose=False, eps_abs=1e-5, eps_rel=1e-5, polishing=True, max_iter=20000)
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
 
@@ -158,7 +158,11 @@ class SafetyFilter:
         local[robots] = np.arange(k)
         a = 2 * local[pairs[:, 0]], 2 * local[pairs[:, 1]]
         m = len(pairs)
-        # Rows: m pair rows, then 2k wall rows (identity), then 2k wheel rows.
+        # Rows: m pair rows, the wall rows of the coordinates a wall can bound (those that
+        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows.
+        lo, hi = lo[robots].ravel(), hi[robots].ravel()
+        wall = np.flatnonzero((lo > -self.u_max) | (hi < self.u_max))
+        w = len(wall)
         r_pair = np.repeat(np.arange(m), 4)
         c_pair = np.column_stack([a[0], a[0] + 1, a[1], a[1] + 1]).ravel()
         v_pair = np.column_stack([-2 * d, 2 * d]).ravel()
@@ -166,15 +170,15 @@ class SafetyFilter:
         c, s, kap = np.cos(th), np.sin(th), self.kappa[robots]
         # v ± κ·lat with v = c u_x + s u_y, lat = −s u_x + c u_y: the two wheels, times R.
         wheel = np.column_stack([c - kap * s, s + kap * c, c + kap * s, s - kap * c]).ravel()
-        r_wheel = m + 2 * k + np.repeat(np.arange(2 * k), 2)
+        r_wheel = m + w + np.repeat(np.arange(2 * k), 2)
         c_wheel = np.repeat(2 * np.arange(k)[:, None] + np.arange(2)[None, :], 2, axis=0).ravel()
-        rows = np.concatenate([r_pair, m + np.arange(2 * k), r_wheel])
-        cols = np.concatenate([c_pair, np.arange(2 * k), c_wheel])
-        vals = np.concatenate([v_pair, np.ones(2 * k), wheel])
-        A = sp.csc_matrix((vals, (rows, cols)), shape=(m + 4 * k, 2 * k))
+        rows = np.concatenate([r_pair, m + np.arange(w), r_wheel])
+        cols = np.concatenate([c_pair, wall, c_wheel])
+        vals = np.concatenate([v_pair, np.ones(w), wheel])
+        A = sp.csc_matrix((vals, (rows, cols)), shape=(m + w + 2 * k, 2 * k))
         lim = np.repeat(self.speed[robots] * _WHEEL_SHRINK, 2)
-        lower = np.concatenate([np.full(m, -np.inf), lo[robots].ravel(), -lim])
-        upper = np.concatenate([self.gamma * h, hi[robots].ravel(), lim])
+        lower = np.concatenate([np.full(m, -np.inf), lo[wall], -lim])
+        upper = np.concatenate([self.gamma * h, hi[wall], lim])
         x0 = self.executed(pose[robots], u_nom[robots], robots).ravel()
         x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
         if not ok:
