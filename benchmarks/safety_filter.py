@@ -5,7 +5,8 @@ headings, every command pulling towards the centre at up to 0.3 m/s, so that mos
 neighbour pairs and many robots are constrained.
 Baseline: the dense per-step QP: every robot and every pair in one problem, same solver
 (OSQP, same settings), same inputs, measured in this run; the two answers are compared.
-Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 (medians).
+Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 (medians). With the default γ and with
+γ = 4 (a smaller sensing radius: fewer pair rows).
 
     .venv/bin/python benchmarks/safety_filter.py
 """
@@ -18,6 +19,7 @@ import time
 import numpy as np
 
 from mitotiani.control.ddr import DdrGeometry
+from mitotiani.config.safety import SafetyConfig
 from mitotiani.control.safety import SafetyFilter
 
 G = DdrGeometry.from_robot()
@@ -35,10 +37,10 @@ def crowd(n: int, seed: int = 0):
     return pose, point, u
 
 
-def make(n: int, side_m: float) -> SafetyFilter:
+def make(n: int, side_m: float, gamma: float) -> SafetyFilter:
     return SafetyFilter(0.06, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
-                        G.max_wheel_speed_rad_s, workspace=(side_m, side_m), margin=0.03,
-                        gamma=4.0)
+                        G.max_wheel_speed_rad_s, workspace=(side_m, side_m),
+                        margin=SafetyConfig().margin_m, gamma=gamma)
 
 
 def dense(f: SafetyFilter, pose, point, u):
@@ -61,14 +63,16 @@ def timed(fn, reps: int) -> float:
 
 def main() -> None:
     print(f"load: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} cores")
-    for n, reps, dense_reps in ((100, 50, 10), (1000, 15, 2)):
+    for gamma, n, reps, dense_reps in ((SafetyConfig().gamma_per_s, 100, 50, 10),
+                                        (SafetyConfig().gamma_per_s, 1000, 10, 1),
+                                        (4.0, 100, 50, 10), (4.0, 1000, 10, 1)):
         pose, point, u = crowd(n)
-        f = make(n, 0.32 * np.sqrt(n) + 1.0)
+        f = make(n, 0.32 * np.sqrt(n) + 1.0, gamma)
         res = f(pose, point, u)
         ref = dense(f, pose, point, u)
         ours = timed(lambda: f(pose, point, u), reps)
         base = timed(lambda: dense(f, pose, point, u), dense_reps)
-        print(f"n = {n:5d}: filter {ours * 1e3:7.2f} ms ({int(res.changed.sum())} robots "
+        print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter {ours * 1e3:7.2f} ms ({int(res.changed.sum())} robots "
               f"changed, {len(f.pairs(point))} candidate pairs); dense QP "
               f"{base * 1e3:8.1f} ms ({n * (n - 1) // 2} pairs): {base / ours:6.1f}x; "
               f"max |u - u_dense| {np.abs(res.u - ref).max():.1e} m/s; target "

@@ -34,6 +34,8 @@ from scipy.spatial import cKDTree
 # diamond so that the mapping's saturation does not scale the safe command back out of it.
 _WHEEL_SHRINK = 1.0 - 1e-6
 _SETTINGS = dict(verbose=False, eps_abs=1e-5, eps_rel=1e-5, polishing=True, max_iter=20000)
+_ROUNDS = 8               # of adding violated pair rows; one or two are the rule
+_ROW_TOL = 1e-9
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
 
@@ -145,7 +147,21 @@ class SafetyFilter:
         bad[label[wall_bad]] = True
         robots = np.flatnonzero(bad[label] & act)
         keep = bad[label[pairs[:, 0]]]
-        u, ok = self.solve(pose, u_nom, robots, pairs[keep], d[keep], h[keep], lo, hi)
+        pairs, d, h = pairs[keep], d[keep], h[keep]
+        # Most candidate pairs never bind: start from those that bind or nearly do at the
+        # executed nominal command, add any the answer violates and solve again. Rows that
+        # hold at the optimum do not move it, so the answer is the one with every row.
+        row = -2.0 * np.einsum("ij,ij->i", d, rel[keep])
+        use = row > 0.5 * self.gamma * h
+        for _ in range(_ROUNDS):
+            u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], h[use], lo, hi)
+            if not ok:
+                break
+            row = -2.0 * np.einsum("ij,ij->i", d, u[pairs[:, 0]] - u[pairs[:, 1]])
+            missed = ~use & (row > self.gamma * h + _ROW_TOL)
+            if not missed.any():
+                break
+            use |= missed
         changed = np.zeros(n, bool)
         changed[robots] = (u[robots] != u_nom[robots]).any(axis=1)
         return FilterResult(u, changed, ok)
