@@ -21,7 +21,6 @@ from mitotiani.control.consensus import consensus_control
 from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
                                    unicycle_from_wheels,
                                    wheels_from_unicycle)
-from mitotiani.control.safety import SafetyFilter
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller
@@ -145,7 +144,10 @@ class Experiment:
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
-        self.safety = SafetyFilter.from_config(cfg) if cfg.safety.enabled else None
+        self.safety = None
+        if cfg.safety.enabled:          # imported only then: a run without it needs no QP solver
+            from mitotiani.control.safety import SafetyFilter
+            self.safety = SafetyFilter.from_config(cfg)
 
     def run(self) -> RunResult:
         cfg, n = self.cfg, self.cfg.n
