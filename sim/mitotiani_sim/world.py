@@ -29,6 +29,7 @@ from mitotiani.robot import RobotDescription, load_robot
 
 from . import backends
 from .contacts import Contacts
+from .fleet import RobotBuild
 from .link import Link, LinkConfig
 from .link.endpoint import HostEnd, register, unregister
 from .plant import EDGE_DTYPE, Plant, Slip
@@ -93,6 +94,7 @@ class World:
                  link: LinkConfig | Sequence[LinkConfig] | None = None,
                  slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
                  realtime: bool = False, rate: float = 1.0, parallel: bool | None = None,
+                 builds: Sequence[RobotBuild] | None = None,
                  contacts: Contacts | None = None):
         """initial_poses: (n, 3) x, y, theta. robot: description (or its name/path) shared by
         all robots. names: robot names for sim://<name> (default robot0..). backend: "sil"
@@ -104,6 +106,8 @@ class World:
         parallel: advance the robots' firmware from a thread pool (one thread per core);
         None (default) turns it on for two or more robots of a backend that releases the
         GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it.
+        builds: each robot as built (mitotiani_sim.fleet), for the plant only: the firmware
+        keeps the description (default: every robot built exactly as described).
         contacts: keeps the bodies from overlapping (contacts.py); None: they pass through."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
@@ -128,7 +132,7 @@ class World:
         self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
         seeds = np.random.SeedSequence(seed).spawn(n + 1)
         self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
-                           rng=np.random.default_rng(seeds[0]))
+                           rng=np.random.default_rng(seeds[0]), builds=builds)
         self.links = [Link(cfg, s) for cfg, s in zip(links, seeds[1:])]
         self.lock = threading.RLock()
         self.realtime, self.rate = realtime, rate

@@ -101,3 +101,13 @@ def test_every_barrier_is_non_decreasing_to_first_order(n: int, seed: int):
     assert (u >= lo - TOL).all() and (u <= hi + TOL).all()
     # Robots in no group with a violated barrier keep their command bit for bit.
     assert np.array_equal(res.u[~res.changed], u_nom[~res.changed])
+
+
+def test_a_robot_that_stands_still_is_avoided_not_steered():
+    f = make(2)
+    pose = np.array([[-0.2, 0.0, 0.0], [0.2, 0.0, np.pi]])
+    u = np.array([[0.3, 0.0], [0.0, 0.0]])
+    res = f(pose, points(pose), u, fixed=np.array([False, True]))
+    assert np.array_equal(res.changed, [True, False]) and np.allclose(res.u[1], 0.0, atol=1e-9)
+    d, h = f.pair_terms(points(pose), np.array([[0, 1]]))
+    assert -2 * d[0] @ res.u[0] <= f.gamma * h[0] + TOL

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from mitotiani.cli._executor import add_executor_arguments, executor_from
+from mitotiani.cli.live_options import add_live_arguments, live_page
 from mitotiani.cli.main import CommandError
 from mitotiani.cli.run import run_and_report
 from mitotiani.runner.config import ConfigError, parse_config, read_toml
@@ -23,6 +25,9 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, help="override experiment.seed")
     p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true", help="replace the results already in --out")
+    add_live_arguments(p, simulated=True)
+    add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -64,7 +69,12 @@ def run(args: argparse.Namespace) -> int:
     mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
     print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
           f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
-    return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet, config_text=config_text)
+    # The live page watches runs in this process, so it takes them one at a time.
+    with live_page(args, runs=len(cfg.runs())) as live, \
+            executor_from(args, len(cfg.runs()), jobs=1 if live is not None else None) as executor:
+        return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet,
+                              config_text=config_text, force=args.force, live=live,
+                              executor=executor)
 
 
 def _bundled_text() -> str:

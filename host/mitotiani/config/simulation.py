@@ -13,6 +13,9 @@ from mitotiani.config.types import TABLE, Flag, NonNegative
 
 BACKENDS = ("sil", "pil")
 POSE_MODES = ("fast", "rendered")
+# "toleranced": each simulated robot is drawn as built from its description's tolerances
+# (docs/robot.md), as unequal as a lab's home-made robots; "nominal": all built exactly.
+FLEETS = ("toleranced", "nominal")
 # Simulated Bluetooth link (the simulator's LinkConfig); the baud comes from the robot.
 LINK_KEYS = ("latency_min_s", "latency_max_s", "drop_prob", "corrupt_prob")
 # LinkConfig's defaults, for the check of a latency range given by one end only.
@@ -27,6 +30,7 @@ class SimulationConfig:
     # Only the keys given, passed on as LinkConfig(**link).
     link: dict[Literal[LINK_KEYS], NonNegative] = Field(default_factory=dict)
     faults: tuple[Fault, ...] = ()
+    fleet: Literal[FLEETS] = "toleranced"
     # Bodies are discs that cannot overlap (sim contacts.py); off, they pass through.
     contacts: Flag = False
     # The workspace edge is a wall the bodies cannot cross (with or without `contacts`).

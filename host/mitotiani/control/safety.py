@@ -74,6 +74,7 @@ class SafetyFilter:
         # limits: such a pair can never constrain, so leaving it out changes nothing.
         exact = (2.0 * self.u_max + np.hypot(2.0 * self.u_max, self.gamma * d)) / self.gamma
         self.sensing_radius = float(sensing_radius) or float(exact)
+        self._fixed = np.zeros(len(self.ell), bool)     # of the frame being filtered
 
     @classmethod
     def from_config(cls, cfg) -> "SafetyFilter":
@@ -125,15 +126,19 @@ class SafetyFilter:
 
     # ------------------------------------------------------------------ the filter
     def __call__(self, pose: np.ndarray, point: np.ndarray, u_nom: np.ndarray,
-                 active: np.ndarray | None = None) -> FilterResult:
+                 active: np.ndarray | None = None,
+                 fixed: np.ndarray | None = None) -> FilterResult:
         """pose (n, 3) axle centres, point (n, 2) control points, u_nom (n, 2); active (n,)
-        robots to consider (unseen ones are neither filtered nor avoided)."""
+        robots to consider (unseen ones are neither filtered nor avoided); fixed (n,) active
+        robots that will stand still whatever they are told: avoided, their u pinned at 0."""
         n = len(u_nom)
         act = np.ones(n, bool) if active is None else np.asarray(active, bool)
+        self._fixed = np.zeros(n, bool) if fixed is None else np.asarray(fixed, bool) & act
         pairs = self.pairs(point, act)
         d, h = self.pair_terms(point, pairs)
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
+        u_exec[self._fixed] = 0.0
         rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
         pair_bad = -2.0 * np.einsum("ij,ij->i", d, rel) > self.gamma * h
         wall_bad = act & ((u_exec < lo) | (u_exec > hi)).any(axis=1)
@@ -164,6 +169,7 @@ class SafetyFilter:
             use |= missed
         changed = np.zeros(n, bool)
         changed[robots] = (u[robots] != u_nom[robots]).any(axis=1)
+        changed &= ~self._fixed
         return FilterResult(u, changed, ok)
 
     def solve(self, pose, u_nom, robots, pairs, d, h, lo, hi) -> tuple[np.ndarray, bool]:
@@ -192,10 +198,13 @@ class SafetyFilter:
         cols = np.concatenate([c_pair, wall, c_wheel])
         vals = np.concatenate([v_pair, np.ones(w), wheel])
         A = sp.csc_matrix((vals, (rows, cols)), shape=(m + w + 2 * k, 2 * k))
-        lim = np.repeat(self.speed[robots] * _WHEEL_SHRINK, 2)
+        # A robot that stands still has no room at all: its wheel rows pin u to 0.
+        lim = np.repeat(np.where(self._fixed[robots], 0.0, self.speed[robots] * _WHEEL_SHRINK), 2)
         lower = np.concatenate([np.full(m, -np.inf), lo[wall], -lim])
         upper = np.concatenate([self.gamma * h, hi[wall], lim])
-        x0 = self.executed(pose[robots], u_nom[robots], robots).ravel()
+        x0 = self.executed(pose[robots], u_nom[robots], robots)
+        x0[self._fixed[robots]] = 0.0
+        x0 = x0.ravel()
         x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
         if not ok:
             # Bodies already too close (h < 0), or a point outside its walls, may ask for

@@ -24,7 +24,7 @@ from mitotiani import protocol
 from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
-                                    LinkNotReady, PortOpenError)
+                                    LinkNotReady, PortOpenError, RobotIdMismatch)
 from mitotiani.links.ports import close_port, open_port, read_available
 from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
@@ -60,7 +60,7 @@ class RobotLink:
                  settings: LinkSettings | None = None,
                  events: "queue.SimpleQueue[StateChange] | None" = None,
                  on_state: Callable[[StateChange], None] | None = None,
-                 fingerprint: int = protocol.FINGERPRINT,
+                 fingerprint: int = protocol.FINGERPRINT, robot_id: int | None = None,
                  opener: Callable[[str, int, float | None], serial.SerialBase] = open_port):
         self.url = url
         self.name = name or url
@@ -69,6 +69,7 @@ class RobotLink:
         self.events = events if events is not None else queue.SimpleQueue()
         self.on_state = on_state
         self.fingerprint = fingerprint
+        self.robot_id = robot_id  # the id the config binds to this name; None: not checked
         self.opener = opener  # (url, baud, read timeout) -> open port; raises PortOpenError
 
         self.state = LinkState.CLOSED
@@ -92,6 +93,8 @@ class RobotLink:
         self._last_echo: int | None = None
         self._last_rx_seq: int | None = None
         self._last_rx_s = 0.0
+        self._last_byte_s = 0.0
+        self._streaming = False               # telemetry seen since ready: the quiet check is armed
         self._hello_deadline_s = 0.0
         self._hello_tries = 0
         self._ever_ready = False
@@ -101,6 +104,9 @@ class RobotLink:
         self._write_error: Exception | None = None
         self._config: "protocol.Config | None" = None
         self._config_reply: "protocol.ConfigReply | None" = None
+        self._config_tries = 0
+        self._config_deadline_s = 0.0
+        self._config_given_up = False
 
         self._lock = threading.RLock()        # state, port swap and writes
         self._changed = threading.Condition(self._lock)
@@ -112,6 +118,11 @@ class RobotLink:
     def port(self) -> "serial.SerialBase | None":
         """The open byte stream (None while disconnected); for diagnostics and tests."""
         return self._port
+
+    @property
+    def has_connected(self) -> bool:
+        """Ready at least once since open(): later drops are the reconnection's business."""
+        return self._ever_ready
 
     @property
     def threaded(self) -> bool:
@@ -137,6 +148,11 @@ class RobotLink:
         if self._thread is not None:
             raise RuntimeError(f"link {self.name}: poll() is for lockstep mode; this link has a reader thread")
         return self._step(blocking=False)
+
+    def refuse(self, error: LinkError) -> None:
+        """Fail the link before (or instead of) connecting, e.g. a port another robot has."""
+        with self._lock:
+            self._fail(str(error), error, retry=False)
 
     def close(self) -> None:
         """Stop the robot if we can, stop the reader thread, close the port."""
@@ -229,10 +245,14 @@ class RobotLink:
         with self._lock:
             if self.state != LinkState.READY:
                 raise LinkNotReady(f"robot {self.name} at {self.url}: cannot send config while {self.state}")
-            frame = protocol.encode(config, seq=self._next_seq())  # validates before we keep it
+            protocol.encode(config, seq=0)  # validates before we keep it
             self._config = config
-            self._config_reply = None
-            self._write(frame)
+            self._start_config(self.clock())
+
+    @property
+    def config_given_up(self) -> bool:
+        """Every config try went unanswered (last_error says so); a reconnect tries again."""
+        return self._config_given_up
 
     @property
     def config_outcome(self) -> ConfigOutcome | None:
@@ -250,9 +270,12 @@ class RobotLink:
                   timeout_s: float | None = None) -> None:
         """Send a config and wait for config_reply; raise ConfigRejected naming the field."""
         self.request_config(config)
-        timeout_s = timeout_s if timeout_s is not None else self.settings.config_timeout_s
-        if not self.wait_for(lambda: self._config_reply is not None, timeout_s, step):
+        timeout_s = timeout_s if timeout_s is not None else self.settings.config_budget_s
+        if not self.wait_for(lambda: self._config_reply is not None or self._config_given_up,
+                             timeout_s, step):
             raise ConfigTimeout(f"robot {self.name} at {self.url}: no config_reply within {timeout_s:.1f} s")
+        if self._config_reply is None:
+            raise self.last_error
         outcome = self.config_outcome
         if not outcome.accepted:
             value = getattr(config, outcome.field, "?")
@@ -314,6 +337,24 @@ class RobotLink:
             self._set_state(LinkState.LOST, reason, error)
         self._changed.notify_all()
 
+    def _went_silent(self, now: float, err: LinkError) -> None:
+        """A ready robot went quiet: lost for the run loop at once. The port may be fine (a
+        radio fade, not a vanished device), so it is kept: stop the robot, and at the next
+        poll say hello again on it; only when the hellos go unanswered is the port closed
+        and reopened with backoff."""
+        self.last_error = err
+        self.counters.drops += 1
+        self._dropped = True
+        self._next_attempt_s = now
+        self._set_state(LinkState.LOST, str(err), err)
+        self.stop()
+
+    def _hello_on_open_port(self) -> None:
+        """Under the lock, reconnecting with the port kept through a silence."""
+        self._hello_tries = 0
+        self._set_state(LinkState.HANDSHAKING, "hello sent on the open port")
+        self._send_hello(self.clock())
+
     def _open_due(self, now: float) -> bool:
         """Under the lock: is a connection attempt due? Marks a lost link as reconnecting."""
         if self.state not in _OPENING:
@@ -321,7 +362,8 @@ class RobotLink:
         if now < self._next_attempt_s:
             return False
         if self.state == LinkState.LOST:
-            self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}")
+            self._set_state(LinkState.RECONNECTING, f"retrying to open {self.url}" if self._port is None
+                            else "handshaking again on the open port")
         return True
 
     def _try_open(self) -> None:
@@ -357,8 +399,33 @@ class RobotLink:
 
     def _send_hello(self, now: float) -> None:
         self._hello_tries += 1
-        self._hello_deadline_s = now + self.settings.handshake_timeout_s
+        self._hello_deadline_s = now + self.settings.retry_wait_s(self.settings.handshake_timeout_s,
+                                                                  self._hello_tries)
         self._write(protocol.encode(protocol.Hello(fingerprint=self.fingerprint), seq=self._next_seq()))
+
+    def _start_config(self, now: float) -> None:
+        self._config_reply = None
+        self._config_tries = 0
+        self._config_given_up = False
+        self._send_config(now)
+
+    def _send_config(self, now: float) -> None:
+        self._config_tries += 1
+        self._config_deadline_s = now + self.settings.retry_wait_s(self.settings.config_timeout_s,
+                                                                   self._config_tries)
+        self._write(protocol.encode(self._config, seq=self._next_seq()))
+
+    def _config_unanswered(self, now: float) -> None:
+        """The config or its reply was lost: send it again, or give up naming the robot."""
+        s = self.settings
+        if self._config_tries < s.config_tries:
+            self._send_config(now)
+            return
+        self._config_given_up = True
+        self.last_error = ConfigTimeout(
+            f"robot {self.name} at {self.url} did not answer config: {s.config_tries} tries over "
+            f"{s.retry_budget_s(s.config_timeout_s, s.config_tries):.1f} s; the link answers "
+            f"hello, so check its radio for loss (mitotiani robots --port {self.url})")
 
     def _run(self) -> None:
         while not self._stop_thread.is_set():
@@ -373,6 +440,9 @@ class RobotLink:
     def _step(self, blocking: bool) -> int:
         with self._lock:
             open_now = self._open_due(self.clock())
+            if open_now and self._port is not None:   # kept through a silence
+                self._hello_on_open_port()
+                open_now = False
         if open_now:
             self._try_open()
         with self._lock:
@@ -394,7 +464,10 @@ class RobotLink:
         with self._lock:
             if self._port is not port:
                 return 0
-            frames = self._decoder.feed(data) if data else []
+            frames = []
+            if data:
+                self._last_byte_s = now
+                frames = self._decoder.feed(data)
             for frame in frames:
                 self._handle(frame.seq, frame.msg, now)
             self._update_rejected()
@@ -422,17 +495,27 @@ class RobotLink:
                 self._send_hello(now)
             else:
                 err = HandshakeTimeout(
-                    f"robot {self.name} at {self.url} did not answer hello within "
-                    f"{s.handshake_timeout_s:.2f} s ({s.handshake_tries} tries): is it powered, "
+                    f"robot {self.name} at {self.url} did not answer hello: {s.handshake_tries} "
+                    f"tries over {s.retry_budget_s(s.handshake_timeout_s, s.handshake_tries):.1f} s: "
+                    f"is it powered, "
                     f"is the baud rate {s.baud}, is the Mitotiani firmware flashed (mitotiani flash)?")
                 self._fail(str(err), err, retry=self._ever_ready)
         elif self.state == _READY:
-            if now - self._last_rx_s > s.silence_timeout_s:
-                err = LinkError(f"robot {self.name} at {self.url}: no frame for {now - self._last_rx_s:.2f} s")
-                self._fail(str(err), err, retry=True)
+            quiet = s.quiet_timeout_s
+            if self._streaming and quiet is not None and now - self._last_byte_s > quiet:
+                self._went_silent(now, LinkError(
+                    f"robot {self.name} at {self.url}: no byte for {now - self._last_byte_s:.2f} s "
+                    f"while telemetry was flowing: radio link down; the robot's watchdog stops it"))
+            elif now - self._last_rx_s > s.silence_timeout_s:
+                self._went_silent(now, LinkError(
+                    f"robot {self.name} at {self.url}: no frame for {now - self._last_rx_s:.2f} s "
+                    f"(bytes that fail their check do not count)"))
             elif now >= self._next_ping_s:
                 self._next_ping_s = now + s.ping_interval_s
                 self.ping()
+            if self._config_reply is None and self._config is not None and not self._config_given_up \
+                    and now >= self._config_deadline_s and self.state == LinkState.READY:
+                self._config_unanswered(now)
 
     def _handle(self, seq: int, msg: object, now: float) -> None:
         if isinstance(msg, _HOST_TO_ROBOT):
@@ -480,7 +563,17 @@ class RobotLink:
                                    f"(identity.accepted = 0) although the fingerprints match")
             self._fail(str(err), err, retry=False)
             return
+        if self.robot_id is not None and int(ident.robot_id) != self.robot_id:
+            # Another robot answers on this port (swapped ports, a rebound rfcomm): never drive it.
+            err = RobotIdMismatch(
+                f"robot {self.name} at {self.url} answered as robot id {ident.robot_id}, but the "
+                f"config binds {self.name} to id {self.robot_id} (its marker_id): fix the port of "
+                f"{self.name} in the config, or flash this robot with its id "
+                f"(mitotiani flash --robot-id {self.robot_id})", self.robot_id, int(ident.robot_id))
+            self._fail(str(err), err, retry=False)
+            return
         self.identity = ident
+        self._streaming = False
         if self._dropped:
             self.counters.reconnects += 1
             self._dropped = False
@@ -491,13 +584,13 @@ class RobotLink:
         self._set_state(LinkState.READY, f"robot id {ident.robot_id}, firmware "
                                          f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}")
         if self._config is not None:  # the robot may have reset: give it its config again
-            self._config_reply = None
-            self._write(protocol.encode(self._config, seq=self._next_seq()))
+            self._start_config(now)
 
     def _on_telemetry(self, tm: "protocol.Telemetry", now: float) -> None:
         prev = self.telemetry
         self.telemetry = tm
         self.telemetry_time_s = now
+        self._streaming = True
         self.counters.telemetry_received += 1
         echo = int(tm.last_setpoint_seq)
         if echo != self._last_echo:
