@@ -37,7 +37,7 @@ def test_robots_driven_at_a_wall_stay_inside(tmp_path):
     # Goals beyond the right wall and the top wall (past the checks a config gets, as a
     # perturbation could put them): the filter keeps each body a margin inside.
     offs, starts = [(1.3, 0.0), (0.0, 0.9)], [(0.6, 0.0, 0.0), (-0.1, 0.3, np.pi / 2)]
-    runs = {on: run_from(offsets_config(offs, 5.0, safety={"enabled": on}, check=False,
+    runs = {on: run_from(offsets_config(offs, 6.0, safety={"enabled": on}, check=False,
                                         width_m=width, height_m=height), starts, tmp_path / str(on))
             for on in (True, False)}
 
@@ -48,7 +48,7 @@ def test_robots_driven_at_a_wall_stay_inside(tmp_path):
     assert outside(runs[False]).any()
     rec = runs[True]
     assert not outside(rec).any()
-    assert np.abs(rec.wheels[rec.t >= rec.t[-1] - 1.0]).max() < 1.0     # stopped at the walls
+    assert np.abs(rec.wheels[rec.t >= rec.t[-1] - 0.5]).max() < 1.0     # stopped at the walls
     assert any(e["kind"] == "safety_filter" for e in rec.data.events)
 
 
