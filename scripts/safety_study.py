@@ -37,8 +37,11 @@ def config(seed: int, duration_s: float, safety: bool, **table):
     d["experiment"].update(name=f"s{seed}_{'on' if safety else 'off'}", seed=seed,
                            duration_s=duration_s)
     d["stages"]["converge_s"] = min(5.0, duration_s / 2)
-    # 16 on one circle need r >= 0.64 m to keep the filter's pair distance (0.25 m).
-    d["formation"].update(radius_m=0.7, center_amplitude_m=0.3)
+    # 16 on one circle need r >= 0.64 m to keep the filter's pair distance (0.27 m); turning
+    # slower than the paper's 0.6 rad/s keeps the reference within 80 % of the top speed.
+    d["formation"].update(radius_m=0.7, center_amplitude_m=0.3, rotation_rate_rad_s=0.4)
+    # The full graph of 16 (degree 15) is unstable with 3 frames of delay (runner.checks).
+    d["controller"]["topology"] = "ring"
     base = d["robots"][0]
     d["robots"] = [{**base, "name": f"r{i + 1}", "port": f"sim://r{i + 1}", "marker_id": i + 1}
                    for i in range(N)]
