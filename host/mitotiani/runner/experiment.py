@@ -144,7 +144,8 @@ class Experiment:
                  on_event: Callable[[dict], None] | None = None,
                  progress: Callable[[float], None] | None = None,
                  after_stop: Callable[[], None] | None = None, lockstep: bool = True,
-                 time_origin: float | None = None, live: LiveHook | None = None):
+                 time_origin: float | None = None, live: LiveHook | None = None,
+                 world_events: Callable[[], list[dict]] | None = None):
         self.cfg = cfg
         self.source = source
         self.observe = observe
@@ -156,6 +157,7 @@ class Experiment:
         self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
         self.time_origin = time_origin    # source time of t = 0; None: the first frame
+        self.world_events = world_events  # a simulated world's events (contacts), source time
         self._t_start = time_origin
         self.live = live                  # the operator's page: sees every frame, may hold robots
         self.controller = build_controller(cfg)
@@ -164,6 +166,10 @@ class Experiment:
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
         self.membership = Membership(cfg.n)
+        self.safety = None
+        if cfg.safety.enabled:          # imported only then: a run without it needs no QP solver
+            from mitotiani.control.safety import SafetyFilter
+            self.safety = SafetyFilter.from_config(cfg)
 
     def run(self) -> RunResult:
         cfg, n = self.cfg, self.cfg.n
@@ -221,6 +227,10 @@ class Experiment:
             self.links.poll()
         for change in self.links.drain_events():
             self._link_event(result, t, change)
+        if self.world_events is not None:
+            for e in self.world_events():
+                self._event(result, float(e.pop("t") - self._t_start), e.pop("kind"),
+                            **{"robot": self.names[e.pop("robot")], **e})
         changed = seen != seen_before
         if changed.any():
             for i in np.flatnonzero(changed):
@@ -247,6 +257,12 @@ class Experiment:
             err_now = xi - xi_d       # unseen robots: e = 0
             shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
         u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian, shown)
+        if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
+            # Seen robots out of the loop stop: avoided as still obstacles, not steered.
+            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & ~active)
+            if filtered.changed.any() or not filtered.solved:
+                self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
+            u = filtered.u
         w_l, w_r = self.mapper.wheels(safe_pose, u)
         stopped = ~active                      # out of the loop, or held by the operator
         if self.live is not None:
