@@ -62,7 +62,7 @@ def test_same_seed_gives_the_same_log_twice(tmp_path):
     assert log_a == (tmp_path / "b" / "test.bin").read_bytes()
     assert (tmp_path / "a" / "test.events.jsonl").read_bytes() == \
         (tmp_path / "b" / "test.events.jsonl").read_bytes()
-    c = run_recorded(config(6.0, seed=12), tmp_path / "c")
+    run_recorded(config(6.0, seed=12), tmp_path / "c")
     assert (tmp_path / "c" / "test.bin").read_bytes() != log_a
     assert len(a.data.t) == len(b.data.t) > 100
 

@@ -5,7 +5,6 @@ import csv
 import math
 
 import numpy as np
-import pytest
 
 from mitotiani.report import metrics, table, write_report
 from mitotiani.runner.log import read_run

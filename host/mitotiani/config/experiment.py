@@ -169,13 +169,13 @@ class ExperimentConfig:
     def n(self) -> int:
         return len(self.robots)
 
-    def runs(self) -> list["ExperimentConfig"]:
+    def runs(self) -> list[ExperimentConfig]:
         """One config per variant (or this config alone), with the overrides applied."""
         if not self.variants:
             return [self]
         return [self.with_variant(v) for v in self.variants]
 
-    def with_variant(self, v: Variant) -> "ExperimentConfig":
+    def with_variant(self, v: Variant) -> ExperimentConfig:
         ctrl = dataclasses.replace(self.controller, topology=v.topology, adjacency=v.adjacency,
                                    edges=v.edges, directed=v.directed, consensus=v.consensus)
         return dataclasses.replace(self, experiment=dataclasses.replace(self.experiment, name=v.name),

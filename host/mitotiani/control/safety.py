@@ -77,7 +77,7 @@ class SafetyFilter:
         self._fixed = np.zeros(len(self.ell), bool)     # of the frame being filtered
 
     @classmethod
-    def from_config(cls, cfg) -> "SafetyFilter":
+    def from_config(cls, cfg) -> SafetyFilter:
         """For an ExperimentConfig whose [safety] table is enabled."""
         from mitotiani.control.ddr import DdrGeometry
         geoms = [DdrGeometry.from_robot(r.description) for r in cfg.robots]
