@@ -24,11 +24,13 @@ from mitotiani.config.controller import ControllerConfig, Variant
 from mitotiani.config.errors import NOT_A_KEY, Below, ConfigError
 from mitotiani.config.formation import FormationConfig
 from mitotiani.config.robots import RobotConfig, Robots
+from mitotiani.config.safety import SafetyConfig
 from mitotiani.config.simulation import SimulationConfig
+from mitotiani.config.stages import DEFAULT_CONVERGE_S, Stages
 from mitotiani.config.timed import Perturbation
-from mitotiani.config.types import TABLE, NonNegative, NonNegativeInteger, Positive, Text, context
+from mitotiani.config.types import (TABLE, FileName, NonNegative, NonNegativeInteger, Positive,
+                                    context)
 
-DEFAULT_CONVERGE_S = 5.0
 # The report reads a run's whole log into memory: 30 fps x 30 columns x 8 B per robot is
 # ~26 MB per robot-hour. The checks before a run (the whole path sampled every 50 ms) take
 # ~0.2 s per hour since they are vectorised; lab runs last minutes.
@@ -42,7 +44,7 @@ def _table():
 
 @dataclass(frozen=True, config=TABLE)
 class ExperimentSection:
-    name: Text = "experiment"
+    name: FileName = "experiment"
     duration_s: Positive = 60.0
     seed: NonNegativeInteger = 1
 
@@ -63,11 +65,6 @@ class Workspace:
     start_margin_m: NonNegative = 0.15      # random starts keep this far from the edge
 
 
-@dataclass(frozen=True, config=TABLE)
-class Stages:
-    converge_s: NonNegative = DEFAULT_CONVERGE_S  # 1: converge from random starts; 2: track
-
-
 @dataclass(frozen=True, config=TABLE, kw_only=True)
 class ExperimentConfig:
     experiment: ExperimentSection = _table()
@@ -79,6 +76,7 @@ class ExperimentConfig:
     formation: FormationConfig = _table()
     perturbations: tuple[Perturbation, ...] = ()
     simulation: SimulationConfig = _table()
+    safety: SafetyConfig = _table()
     variants: tuple[Variant, ...] = ()
     # The file read (set by parse_config from the validation context); not a key of it.
     source: str = dataclasses.field(default="", metadata={NOT_A_KEY: True})
@@ -171,13 +169,13 @@ class ExperimentConfig:
     def n(self) -> int:
         return len(self.robots)
 
-    def runs(self) -> list["ExperimentConfig"]:
+    def runs(self) -> list[ExperimentConfig]:
         """One config per variant (or this config alone), with the overrides applied."""
         if not self.variants:
             return [self]
         return [self.with_variant(v) for v in self.variants]
 
-    def with_variant(self, v: Variant) -> "ExperimentConfig":
+    def with_variant(self, v: Variant) -> ExperimentConfig:
         ctrl = dataclasses.replace(self.controller, topology=v.topology, adjacency=v.adjacency,
                                    edges=v.edges, directed=v.directed, consensus=v.consensus)
         return dataclasses.replace(self, experiment=dataclasses.replace(self.experiment, name=v.name),

@@ -5,26 +5,34 @@ consensus, DDR mapping with saturation) â†’ wheel setpoints through the links â†
 lockstep simulation the frame source advances the world by one frame per `read()`; with
 real robots `read()` waits for the camera. The loop never learns which one it drives.
 
-Faults: a robot whose marker is not seen gets zero wheel speeds and counts as having no
-error in the consensus term (so its neighbours do not chase a stale position); a link that
+Faults: a robot whose marker is not seen, or whose link is lost, gets zero wheel speeds and
+shows its neighbours no error in the consensus term (so they do not chase a robot that
+cannot follow); back, it is let in again gradually (control/membership.py). A link that
 drops is reported, its robot stops on its own watchdog and the link reconnects by itself;
 Ctrl-C (KeyboardInterrupt) stops every robot, closes the log and is re-raised.
+
+Live page (mitotiani.live): an optional observer is given every frame's log table and every
+event, and hands back the operator's stop/resume requests once per frame; a robot it holds
+gets a stop frame at once and zero setpoints until it is resumed.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
+from collections.abc import Callable
 
 import numpy as np
 
 from mitotiani.control.consensus import consensus_control
+from mitotiani.control.membership import Membership
 from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
                                    unicycle_from_wheels,
                                    wheels_from_unicycle)
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
-from mitotiani.runner.build import build_controller
+from mitotiani.runner.build import build_controller, build_stages
 from mitotiani.runner.config import ExperimentConfig
+from mitotiani.runner import signals
 from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
 
@@ -40,6 +48,17 @@ class FrameSource(Protocol):
 Observer = Callable[[float, Any], tuple[np.ndarray, np.ndarray]]
 # on_frame(t, observation, desired (n, 2), measured (n, 2)): e.g. the video recorder
 FrameHook = Callable[[float, Any, np.ndarray, np.ndarray], None]
+
+
+class LiveHook(Protocol):
+    """What the loop asks of a live page's observer (mitotiani.live.LiveObserver)."""
+    held: np.ndarray                               # (n,) bool: robots held at zero
+
+    def begin(self, cfg: ExperimentConfig) -> None: ...
+    def changes(self) -> list: ...                 # HoldChange: stop/resume since last frame
+    def frame(self, t: float, table: np.ndarray, links: LinkManager) -> None: ...
+    def event(self, record: dict) -> None: ...
+    def end(self, frames: int, t_end: float, interrupted: bool) -> None: ...
 
 
 @dataclass
@@ -125,7 +144,8 @@ class Experiment:
                  on_event: Callable[[dict], None] | None = None,
                  progress: Callable[[float], None] | None = None,
                  after_stop: Callable[[], None] | None = None, lockstep: bool = True,
-                 time_origin: float | None = None):
+                 time_origin: float | None = None, live: LiveHook | None = None,
+                 world_events: Callable[[], list[dict]] | None = None):
         self.cfg = cfg
         self.source = source
         self.observe = observe
@@ -137,11 +157,19 @@ class Experiment:
         self.after_stop = after_stop      # e.g. let the simulated world deliver the stop
         self.lockstep = lockstep          # poll the links each frame (no reader threads)
         self.time_origin = time_origin    # source time of t = 0; None: the first frame
+        self.world_events = world_events  # a simulated world's events (contacts), source time
         self._t_start = time_origin
+        self.live = live                  # the operator's page: sees every frame, may hold robots
         self.controller = build_controller(cfg)
+        self.stages = build_stages(cfg, self.controller)
         self.mapper = _Wheels(cfg)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
+        self.membership = Membership(cfg.n)
+        self.safety = None
+        if cfg.safety.enabled:          # imported only then: a run without it needs no QP solver
+            from mitotiani.control.safety import SafetyFilter
+            self.safety = SafetyFilter.from_config(cfg)
 
     def run(self) -> RunResult:
         cfg, n = self.cfg, self.cfg.n
@@ -150,27 +178,32 @@ class Experiment:
         t, t_start = 0.0, self.time_origin
         self._t_start = t_start
         period = 1.0 / cfg.camera.fps
+        if self.live is not None:
+            self.live.begin(cfg)
         try:
-            while True:
-                item = self.source.read()
-                if item is None:
-                    self._event(result, t, "source_ended")
-                    break
-                stamp, observation, now = _unpack(item)
-                # Run time is control time: when the frame reached the host.
-                t_start = now if t_start is None else t_start
-                self._t_start = t_start
-                t = float(now - t_start)
-                if t > cfg.duration_s + 0.5 * period:
-                    break
-                self._step(t, stamp, now, observation, seen_before, result)
-                result.frames += 1
-                result.t_end = t
-                if self.progress:
-                    self.progress(t)
-        except KeyboardInterrupt:
+            with signals.deferred():      # a SIGTERM waits for the next frame
+                while True:
+                    signals.raise_pending()
+                    item = self.source.read()
+                    if item is None:
+                        self._event(result, t, "source_ended")
+                        break
+                    stamp, observation, now = _unpack(item)
+                    # Run time is control time: when the frame reached the host.
+                    t_start = now if t_start is None else t_start
+                    self._t_start = t_start
+                    t = float(now - t_start)
+                    if t > cfg.duration_s + 0.5 * period:
+                        break
+                    self._step(t, stamp, now, observation, seen_before, result)
+                    result.frames += 1
+                    result.t_end = t
+                    if self.progress:
+                        self.progress(t)
+        except KeyboardInterrupt as exc:     # Ctrl-C, or runner.signals.Stopped (SIGTERM...)
             result.interrupted = True
-            self._event(result, t, "interrupted", detail="Ctrl-C: stopping every robot")
+            self._event(result, t, "interrupted",
+                        detail=f"{str(exc) or 'Ctrl-C'}: stopping every robot")
             raise
         finally:
             self.links.stop_all()
@@ -180,6 +213,8 @@ class Experiment:
                 self._link_event(result, t, change)
             self._event(result, t, "end", frames=result.frames,
                         interrupted=result.interrupted)
+            if self.live is not None:
+                self.live.end(result.frames, result.t_end, result.interrupted)
         return result
 
     def _step(self, t: float, stamp: float, now: float, observation: Any,
@@ -192,6 +227,10 @@ class Experiment:
             self.links.poll()
         for change in self.links.drain_events():
             self._link_event(result, t, change)
+        if self.world_events is not None:
+            for e in self.world_events():
+                self._event(result, float(e.pop("t") - self._t_start), e.pop("kind"),
+                            **{"robot": self.names[e.pop("robot")], **e})
         changed = seen != seen_before
         if changed.any():
             for i in np.flatnonzero(changed):
@@ -201,7 +240,7 @@ class Experiment:
                             detail="resuming" if seen[i] else "commanded to stop")
             seen_before[:] = seen
 
-        xi_d, xi_d_dot = self.controller.reference(t)
+        xi_d, xi_d_dot, alpha = self.stages.at(t)      # the stage's reference and gain
         # Every robot seen (the usual frame): the masks below would change nothing.
         all_seen = bool(seen.all())
         if all_seen:
@@ -210,11 +249,26 @@ class Experiment:
         else:
             safe_pose = np.where(seen[:, None], pose, 0.0)
             xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
-        # unseen robots: e = 0, no pull on their neighbours
-        u = consensus_control(xi, xi_d, xi_d_dot, self.controller.alpha, self.controller.laplacian)
+        # Robots in the loop: seen, and their link ready (a lost link is a lost robot).
+        active = seen & self.links.ready_mask()
+        all_active = bool(active.all())
+        shown = None
+        if not (all_active and self.membership.all_in):
+            err_now = xi - xi_d       # unseen robots: e = 0
+            shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
+        u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian, shown)
+        if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
+            # Seen robots out of the loop stop: avoided as still obstacles, not steered.
+            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & ~active)
+            if filtered.changed.any() or not filtered.solved:
+                self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
+            u = filtered.u
         w_l, w_r = self.mapper.wheels(safe_pose, u)
-        if not all_seen:
-            w_l, w_r = np.where(seen, w_l, 0.0), np.where(seen, w_r, 0.0)
+        stopped = ~active                      # out of the loop, or held by the operator
+        if self.live is not None:
+            stopped = stopped | self._operator(t, result)
+        if stopped.any():
+            w_l, w_r = np.where(stopped, 0.0, w_l), np.where(stopped, 0.0, w_r)
         self.predict.commanded(now, *self.mapper.unicycle(w_l, w_r))
         wheels = np.empty((len(seen), 2))
         wheels[:, 0], wheels[:, 1] = w_l, w_r
@@ -239,11 +293,24 @@ class Experiment:
         row[:, _C["ux"]:_C["uy"] + 1] = u
         row[:, _C["wl_cmd"]] = w_l
         row[:, _C["wr_cmd"]] = w_r
-        row[:, _C["stopped"]] = ~seen
+        row[:, _C["stopped"]] = stopped
         row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)] = _link_table(self.links)
         self.log.frame_table(row)
         if self.on_frame is not None:
             self.on_frame(t, observation, xi_d, meas)
+        if self.live is not None:
+            self.live.frame(t, row, self.links)
+
+    def _operator(self, t: float, result: RunResult) -> np.ndarray:
+        """Apply the page's stop/resume requests: a stop frame now, then zero setpoints."""
+        for change in self.live.changes():
+            if change.stop:
+                for i in change.robots:
+                    self.links.links[i].stop()
+            self._event(result, t, change.kind, robot=change.robot, detail=change.reason,
+                        requested_t=change.requested_t,
+                        robots=[self.names[i] for i in change.robots])
+        return self.live.held
 
     def _event(self, result: RunResult, t: float, kind: str, robot: str | None = None,
                **detail: Any) -> None:
@@ -251,6 +318,8 @@ class Experiment:
         result.events.append(record)
         if self.on_event is not None:
             self.on_event(record)
+        if self.live is not None:
+            self.live.event(record)
         self.log.event(t, kind, robot, **detail)
 
     def _link_event(self, result: RunResult, t: float, change) -> None:
