@@ -56,7 +56,9 @@ def test_a_run_whose_links_drop_one_byte_in_a_hundred_from_the_start_completes(t
     assert data.t[-1] > 6.9
     # configured despite the loss: every robot answered, and tracks
     assert np.all(data.col("telemetry_rx")[-1] > 50)
-    assert np.nanmean(data.err[data.t > 6.0]) < 0.5 * np.nanmean(data.err[data.t < 1.0])
+    # (the first recorded second: with this seed's byte losses one robot needs four configs,
+    # so recording starts at ~1.9 s since frames carry a MAC)
+    assert np.nanmean(data.err[data.t > 6.0]) < 0.5 * np.nanmean(data.err[data.t < data.t[0] + 1.0])
 
 
 @pytest.mark.parametrize("seed", [1, 2])

@@ -38,6 +38,7 @@ class FrameSigner:
 
     def __init__(self, key: bytes, fingerprint: int, robot_id: int, session: int):
         self._skey = session_key(key, fingerprint, robot_id, session)
+        self.session = session
         self.counter = 0
 
     def sign(self, msg, seq: int):

@@ -563,7 +563,15 @@ class RobotLink:
 
     def _on_identity(self, ident: "protocol.Identity", now: float) -> None:
         if self.state != LinkState.HANDSHAKING:
-            return  # the answer to a retried hello
+            # The answer to a retried hello: the robot started a new session for it, and the
+            # last identity names the session it checks MACs in now. Sign for that one and
+            # give it the config again (the one sent meanwhile failed its MAC).
+            if (self.state == _READY and ident.accepted and self._signer is not None
+                    and int(ident.session) != self._signer.session):
+                self._signer = FrameSigner(self._key, self.fingerprint, int(ident.robot_id), int(ident.session))
+                if self._config is not None:
+                    self._start_config(now)
+            return
         self.robot_fingerprint = int(ident.fingerprint)
         if self.robot_fingerprint != self.fingerprint or ident.protocol_version != protocol.PROTOCOL_VERSION:
             err = FingerprintMismatch(
