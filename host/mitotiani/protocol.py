@@ -15,7 +15,7 @@ from __future__ import annotations
 import collections
 import enum
 import struct
-from typing import ClassVar, Union
+from typing import ClassVar
 
 from . import protocol_runtime as _rt
 from .protocol_runtime import (CRC_SIZE, HEADER_SIZE, EncodeError, FieldSpec, Frame, FrameError, Reject,
@@ -336,7 +336,7 @@ class Pong(_rt.MessageBase, collections.namedtuple("Pong", ("token",
     """milliseconds since reset: [0, 4294967295] ms"""
 
 
-Message = Union[Hello, Identity, Setpoint, Stop, Config, ConfigReply, Telemetry, Ping, Pong]
+Message = Hello | Identity | Setpoint | Stop | Config | ConfigReply | Telemetry | Ping | Pong
 MESSAGES = (Hello, Identity, Setpoint, Stop, Config, ConfigReply, Telemetry, Ping, Pong,)
 MESSAGE_BY_ID = {m.MSG_ID: m for m in MESSAGES}
 MESSAGE_BY_NAME = {m.NAME: m for m in MESSAGES}

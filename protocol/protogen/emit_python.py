@@ -27,7 +27,7 @@ from __future__ import annotations
 import collections
 import enum
 import struct
-from typing import ClassVar, Union
+from typing import ClassVar
 
 from . import protocol_runtime as _rt
 from .protocol_runtime import (CRC_SIZE, HEADER_SIZE, EncodeError, FieldSpec, Frame, FrameError, Reject,
@@ -192,7 +192,8 @@ def emit_python(schema: Schema) -> str:
     for m in schema.messages:
         lines += _emit_message_class(m, schema)
     names = ", ".join(m.class_name for m in schema.messages)
-    lines += ["", "", f"Message = Union[{names}]",
+    union = " | ".join(m.class_name for m in schema.messages)
+    lines += ["", "", f"Message = {union}",
               f"MESSAGES = ({names},)",
               "MESSAGE_BY_ID = {m.MSG_ID: m for m in MESSAGES}",
               "MESSAGE_BY_NAME = {m.NAME: m for m in MESSAGES}"]

@@ -22,7 +22,7 @@ from mitotiani import protocol
 from mitotiani.links.errors import PortOpenError
 
 
-def telemetry(uptime_ms: int, last_seq: int, status: int, **over) -> "protocol.Telemetry":
+def telemetry(uptime_ms: int, last_seq: int, status: int, **over) -> protocol.Telemetry:
     values = dict(uptime_ms=uptime_ms, enc_left=0, enc_right=0, speed_left=0.0, speed_right=0.0,
                   duty_left=0.0, duty_right=0.0, status=status, last_setpoint_seq=last_seq,
                   rx_bad_cobs=0, rx_bad_length=0, rx_bad_crc=0, rx_unknown_id=0, rx_bad_version=0,
@@ -137,7 +137,7 @@ class MemoryRobotPort:
         self.is_open = True
         self.vanished = False          # reads and writes fail, as on a device that went away
 
-    def opener(self, url: str, baud: int, timeout) -> "MemoryRobotPort":
+    def opener(self, url: str, baud: int, timeout) -> MemoryRobotPort:
         """For RobotLink(opener=...): refuses while the device is gone."""
         if self.vanished:
             raise PortOpenError(f"no such port {url}: gone")
@@ -195,7 +195,7 @@ class FakeRobotPeer:
         return f"socket://127.0.0.1:{self.port}"
 
     # -------------------------------------------------------------- lifecycle
-    def start(self) -> "FakeRobotPeer":
+    def start(self) -> FakeRobotPeer:
         self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self._listener.bind(("127.0.0.1", self.port))
@@ -243,7 +243,7 @@ class FakeRobotPeer:
             if self._conn is None:
                 try:
                     conn, _ = self._listener.accept()
-                except (socket.timeout, OSError):
+                except (TimeoutError, OSError):
                     continue
                 conn.settimeout(0.005)
                 with self._lock:
@@ -257,7 +257,7 @@ class FakeRobotPeer:
                         self._conn.close()
                         self._conn = None
                     continue
-            except socket.timeout:
+            except TimeoutError:
                 data = b""
             except OSError:
                 with self._lock:

@@ -127,8 +127,7 @@ def test_undetected_error_rate_is_what_crc16_allows():
         if bytes(w) in sent:
             continue
         trials += 1
-        for f in P.StreamDecoder().feed(bytes(w)):
-            invented += 1
+        invented += len(P.StreamDecoder().feed(bytes(w)))
     assert trials > 90_000
     assert invented <= 12
 

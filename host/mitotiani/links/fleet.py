@@ -4,7 +4,8 @@ from __future__ import annotations
 import queue
 from concurrent.futures import ThreadPoolExecutor
 import time
-from typing import Callable, Iterable, Protocol, Sequence
+from typing import Protocol
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class LinkManager:
             raise ValueError(f"robot names must be unique, got {names}")
         self.robots = list(robots)
         self.clock = clock
-        self.events: "queue.SimpleQueue[StateChange]" = queue.SimpleQueue()
+        self.events: queue.SimpleQueue[StateChange] = queue.SimpleQueue()
         extra = {} if fingerprint is None else {"fingerprint": fingerprint}
         if opener is not None:  # (url, baud, timeout) -> port; default links.ports.open_port
             extra["opener"] = opener

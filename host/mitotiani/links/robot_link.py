@@ -16,7 +16,7 @@ import dataclasses
 import queue
 import threading
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import serial
 
@@ -59,7 +59,7 @@ class ConfigOutcome:
 class RobotLink:
     def __init__(self, url: str, name: str | None = None, *, clock: Clock = time.monotonic,
                  settings: LinkSettings | None = None,
-                 events: "queue.SimpleQueue[StateChange] | None" = None,
+                 events: queue.SimpleQueue[StateChange] | None = None,
                  on_state: Callable[[StateChange], None] | None = None,
                  fingerprint: int = protocol.FINGERPRINT, robot_id: int | None = None,
                  opener: Callable[[str, int, float | None], serial.SerialBase] = open_port,
@@ -79,9 +79,9 @@ class RobotLink:
 
         self.state = LinkState.CLOSED
         self.last_error: Exception | None = None
-        self.identity: "protocol.Identity | None" = None
+        self.identity: protocol.Identity | None = None
         self.robot_fingerprint: int | None = None
-        self.telemetry: "protocol.Telemetry | None" = None
+        self.telemetry: protocol.Telemetry | None = None
         self.telemetry_time_s: float | None = None
         self.counters = LinkCounters()
         self.rtt = RttStats(self.settings.rtt_window)
@@ -107,8 +107,8 @@ class RobotLink:
         self._backoff_s = self.settings.backoff_initial_s
         self._next_attempt_s = 0.0
         self._write_error: Exception | None = None
-        self._config: "protocol.Config | None" = None
-        self._config_reply: "protocol.ConfigReply | None" = None
+        self._config: protocol.Config | None = None
+        self._config_reply: protocol.ConfigReply | None = None
         self._config_tries = 0
         self._config_deadline_s = 0.0
         self._config_given_up = False
@@ -120,7 +120,7 @@ class RobotLink:
 
     # ------------------------------------------------------------------ driving
     @property
-    def port(self) -> "serial.SerialBase | None":
+    def port(self) -> serial.SerialBase | None:
         """The open byte stream (None while disconnected); for diagnostics and tests."""
         return self._port
 
@@ -196,7 +196,7 @@ class RobotLink:
                 time.sleep(0.001)  # real-time, no thread: nothing else moves the clock
 
     def connect(self, step: Callable[[], object] | None = None, threaded: bool = False,
-                timeout_s: float | None = None) -> "protocol.Identity":
+                timeout_s: float | None = None) -> protocol.Identity:
         """Open and handshake; raises the reason when the link does not become ready."""
         self.open(threaded=threaded)
         timeout_s = timeout_s if timeout_s is not None else self.settings.connect_budget_s
@@ -244,7 +244,7 @@ class RobotLink:
                 self.counters.pings_sent += 1
             return token
 
-    def request_config(self, config: "protocol.Config") -> None:
+    def request_config(self, config: protocol.Config) -> None:
         """Send a config (also re-sent after every reconnect); the reply arrives via poll."""
         with self._lock:
             if self.state != LinkState.READY:
@@ -270,7 +270,7 @@ class RobotLink:
         accepted = name == "accepted"
         return ConfigOutcome(accepted, name, None if accepted else config_field_name(int(reply.field_index)))
 
-    def configure(self, config: "protocol.Config", step: Callable[[], object] | None = None,
+    def configure(self, config: protocol.Config, step: Callable[[], object] | None = None,
                   timeout_s: float | None = None) -> None:
         """Send a config and wait for config_reply; raise ConfigRejected naming the field."""
         self.request_config(config)
@@ -561,7 +561,7 @@ class RobotLink:
                     f"robot {self.name} rejected config field '{outcome.field}' ({outcome.result})",
                     outcome.field, outcome.result)
 
-    def _on_identity(self, ident: "protocol.Identity", now: float) -> None:
+    def _on_identity(self, ident: protocol.Identity, now: float) -> None:
         if self.state != LinkState.HANDSHAKING:
             # The answer to a retried hello: the robot started a new session for it, and the
             # last identity names the session it checks MACs in now. Sign for that one and
@@ -618,7 +618,7 @@ class RobotLink:
                         f"{self.key_source} is not this robot's key (write it with mitotiani flash, "
                         f"or give the robot's own key)", self.name, self.key_source)
 
-    def _on_telemetry(self, tm: "protocol.Telemetry", now: float) -> None:
+    def _on_telemetry(self, tm: protocol.Telemetry, now: float) -> None:
         prev = self.telemetry
         self.telemetry = tm
         self.telemetry_time_s = now
