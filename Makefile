@@ -6,6 +6,7 @@ setup:
 sim: setup
 	.venv/bin/mitotiani sim --out results --force
 test: setup
+	.venv/bin/ruff check .
 	.venv/bin/python -m pytest
 bench: setup
 	.venv/bin/python benchmarks/run_all.py
