@@ -9,12 +9,13 @@ from __future__ import annotations
 import time
 import urllib.parse
 
-from serial.serialutil import PortNotOpenError, SerialBase, SerialException, to_bytes
+from serial.serialutil import PortNotOpenError, SerialException, to_bytes
 
 from mitotiani_sim.link.endpoint import lookup
+from mitotiani_sim.urlhandler.virtual_port import VirtualPort
 
 
-class Serial(SerialBase):
+class Serial(VirtualPort):
     def __init__(self, *args, **kwargs):
         self._end = None
         super().__init__(*args, **kwargs)
@@ -81,32 +82,3 @@ class Serial(SerialBase):
     def reset_output_buffer(self):
         if not self.is_open:
             raise PortNotOpenError()
-
-    @property
-    def out_waiting(self) -> int:
-        return 0
-
-    def _update_break_state(self):
-        pass
-
-    def _update_rts_state(self):
-        pass
-
-    def _update_dtr_state(self):
-        pass
-
-    @property
-    def cts(self):
-        return True
-
-    @property
-    def dsr(self):
-        return True
-
-    @property
-    def ri(self):
-        return False
-
-    @property
-    def cd(self):
-        return True
