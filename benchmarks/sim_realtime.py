@@ -50,6 +50,9 @@ def hundred(seconds: float) -> dict:
     d["camera"]["dictionary"] = "DICT_4X4_250"
     d["controller"]["topology"] = "ring"
     d["formation"]["radius_m"] = 2.5          # 100 robots 0.157 m apart on the circle
+    # turning at the paper's 0.6 rad/s a 2.5 m circle asks 1.6 m/s of 0.54 m/s robots
+    # (refused before motion); 0.1 rad/s keeps the reference at 0.39 m/s
+    d["formation"]["rotation_rate_rad_s"] = 0.1
     d["robots"] = [{"name": f"r{i + 1}", "marker_id": i + 1} for i in range(n)]
     return d
 
