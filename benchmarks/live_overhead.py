@@ -50,6 +50,8 @@ def config16():
     d["stages"]["converge_s"] = DURATION_S / 2
     d["simulation"]["pose_mode"] = "fast"
     d["formation"].update(radius_m=0.45, center_amplitude_m=0.5)  # 16 robots: a wider circle
+    # fully connected, 16 robots (degree 15) fail the 30 Hz sampled-loop stability check
+    d["controller"]["topology"] = "ring"
     d["robots"] = [{"name": f"r{i}", "port": f"sim://r{i}", "marker_id": i,
                     "description": "mitotiani_v1"} for i in range(1, N_ROBOTS + 1)]
     cfg = parse_config(d, "live16.toml")
