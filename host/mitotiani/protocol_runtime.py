@@ -181,23 +181,8 @@ def f32(x: float) -> float:
     return _F32.unpack(_F32.pack(x))[0]
 
 
-def fixed(value, inv, scale, lo, hi, where, unit) -> int:
-    """Physical value -> wire integer by the rule of protocol/README.md, the C++ encoder's:
-    value rounded to float32, times 1/scale (`inv`, else divided by scale) in float32, then
-    rounded half away from zero. (A float32 product is exact in a double, and so is
-    x + 0.5 below, so the rounding is exact.)"""
-    try:
-        ok = lo <= value <= hi
-    except TypeError:
-        raise _type_error(where, value, "a number") from None
-    if not ok:
-        raise _range_error(where, value, lo, hi, unit)
-    x = f32(f32(value) * inv) if inv else f32(f32(value) / f32(scale))
-    return int(x + 0.5) if x >= 0 else -int(0.5 - x)
-
-
 def real(value, lo, hi, where, unit) -> float:
-    """An f32 field's value, range-checked."""
+    """An f32 field's value, range-checked (the check every scaled field makes too)."""
     try:
         ok = lo <= value <= hi
     except TypeError:
@@ -205,6 +190,16 @@ def real(value, lo, hi, where, unit) -> float:
     if not ok:
         raise _range_error(where, value, lo, hi, unit)
     return float(value)
+
+
+def fixed(value, inv, scale, lo, hi, where, unit) -> int:
+    """Physical value -> wire integer by the rule of protocol/README.md, the C++ encoder's:
+    value rounded to float32, times 1/scale (`inv`, else divided by scale) in float32, then
+    rounded half away from zero. (A float32 product is exact in a double, and so is
+    x + 0.5 below, so the rounding is exact.)"""
+    value = real(value, lo, hi, where, unit)
+    x = f32(f32(value) * inv) if inv else f32(f32(value) / f32(scale))
+    return int(x + 0.5) if x >= 0 else -int(0.5 - x)
 
 
 def integer(value, lo, hi, where, unit) -> int:
