@@ -62,8 +62,10 @@ def test_scan_with_no_ports_says_so(listed_ports, capsys):
     assert "no serial ports found" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("extra", [["--config", "lab.toml"], ["--simulate"], ["--scan-timeout", "0"]])
-def test_scan_refuses_fleet_options_and_a_zero_timeout(extra, capsys):
+@pytest.mark.parametrize("extra", [["--config", "lab.toml"], ["--simulate"], ["--scan-timeout", "0"],
+                                   ["--scan-timeout", "inf"], ["--scan-timeout", "nan"],
+                                   ["--scan-timeout", "61"]])
+def test_scan_refuses_fleet_options_and_a_timeout_out_of_range(extra, capsys):
     assert main(["robots", "--scan", *extra]) == 2
     assert "--scan" in capsys.readouterr().err
 

@@ -81,13 +81,18 @@ def _simulated_world(entries):
         raise CommandError(f"cannot start the simulated world: {exc}") from exc
 
 
+MAX_SCAN_TIMEOUT_S = 60.0
+
+
 def _scan(args) -> int:
     from mitotiani.links.port_scan import PortToScan, format_scan, scan, serial_ports
     from mitotiani.links.settings import LinkSettings
     if args.config or args.simulate or args.configure:
         raise CommandError("--scan lists the serial ports; it takes --port and --scan-timeout only")
-    if not args.scan_timeout > 0:
-        raise CommandError(f"--scan-timeout must be > 0 seconds, got {args.scan_timeout}")
+    # A port that never answers holds the scan for the whole wait: keep it bounded.
+    if not 0 < args.scan_timeout <= MAX_SCAN_TIMEOUT_S:
+        raise CommandError(f"--scan-timeout must be > 0 and <= {MAX_SCAN_TIMEOUT_S:g} seconds, "
+                           f"got {args.scan_timeout}")
     ports = serial_ports()
     listed = {p.device for p in ports}
     ports += [PortToScan(url) for url in args.port if url not in listed]
