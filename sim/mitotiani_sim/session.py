@@ -20,11 +20,13 @@ from collections import deque
 import cv2
 import numpy as np
 
+from mitotiani.config.markers import config_placements
 from mitotiani.links.fleet import LinkManager
 from mitotiani.runner.config import ConfigError, ExperimentConfig
 from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
+from mitotiani.vision.marker_placement import axle_poses
 from mitotiani_sim.camera import CameraModel, Occluder, Renderer
 from mitotiani_sim.fleet import draw_fleet, marker_offsets, marker_poses
 from mitotiani_sim.link import LinkConfig
@@ -125,8 +127,14 @@ class _SimSource:
         return Occluder.world_rect(x - half, y - half, x + half, y + half, z=0.5)
 
 
-def _fast_observe(stamp, poses):
-    return poses, np.isfinite(poses).all(axis=1)
+def _fast_observer(placements: np.ndarray | None):
+    """Fast mode's observer: the noisy marker poses, turned into the axle centres' with
+    the host's marker calibration (camera.markers) as the localizer does."""
+    def observe(stamp, poses):
+        if placements is not None:
+            poses = axle_poses(poses, placements)
+        return poses, np.isfinite(poses).all(axis=1)
+    return observe
 
 
 def _contacts(run: ExperimentConfig, robot) -> Contacts | None:
@@ -185,7 +193,7 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
             observe = localizer_observer(make_localizer(run, mapping))
             project = projector(mapping)
         else:
-            observe = _fast_observe
+            observe = _fast_observer(config_placements(run))
         source = _SimSource(run, world, renderer,
                             markers=None if builds is None else marker_offsets(builds))
         step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731

@@ -28,6 +28,7 @@ class CameraConfig:
     dictionary: Text = "DICT_4X4_50"    # cv2.aruco predefined dictionary name
     intrinsics: Text | None = None      # OpenCV FileStorage YAML from `mitotiani calibrate camera`
     floor: Text | None = None           # floor calibration from `mitotiani calibrate floor`
+    markers: Text | None = None         # marker placements from `mitotiani calibrate markers`
     # Exposure to host delivery (docs/experiments.md): simulated, and stamped on live frames.
     latency_s: NonNegative = DEFAULT_CAMERA_LATENCY_S
     predict: Flag = True        # predict poses across the latency to the control time
@@ -42,7 +43,7 @@ class CameraConfig:
                              f"file, got {value!r}")
         return value
 
-    @field_validator("intrinsics", "floor")
+    @field_validator("intrinsics", "floor", "markers")
     @classmethod
     def _beside_the_config(cls, path: str | None, info: ValidationInfo) -> str | None:
         base = context(info).get("base")

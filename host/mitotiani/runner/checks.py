@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from mitotiani.config import ConfigError, ExperimentConfig
+from mitotiani.config.markers import config_placements
 from mitotiani.control.formation import check_spacing, sample_times
 from mitotiani.control.sampled import check_sampled
 from mitotiani.runner.build import build_controller, build_formation, build_topology
@@ -189,8 +190,9 @@ def check_ports(cfg: ExperimentConfig, simulated: bool) -> None:
 
 
 def check_calibration(cfg: ExperimentConfig):
-    """The calibration files read as such, and the frame size is the calibrated one (the
-    lens model is only valid at that size); returns the intrinsics (or None)."""
+    """The calibration files read as such (the markers' against the robots), and the frame
+    size is the calibrated one (the lens model is only valid at that size); returns the
+    intrinsics (or None)."""
     from mitotiani.vision import CameraPose, Intrinsics, VisionError
     cam = cfg.camera
     loaded = {}
@@ -204,6 +206,7 @@ def check_calibration(cfg: ExperimentConfig):
             loaded[key] = load(path)
         except VisionError as exc:
             raise ConfigError(f"camera.{key}", str(exc), cfg.source) from exc
+    config_placements(cfg)
     intr = loaded.get("intrinsics")
     if intr is not None and (cam.width, cam.height) != (intr.width, intr.height):
         raise ConfigError("camera.width", f"{cam.width}x{cam.height} is not the resolution "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mitotiani.config.markers import config_placements
 from mitotiani.links.fleet import LinkManager
 from mitotiani.runner.config import ConfigError, ExperimentConfig
 from mitotiani.runner.suite import Session
@@ -41,7 +42,7 @@ def make_localizer(cfg: ExperimentConfig, mapping) -> Localizer:
     return Localizer(mapping, [r.marker_id for r in cfg.robots],
                      marker_height_m=float(np.mean([g.height_m for g in geo])),
                      marker_size_m=float(np.mean([g.marker_size_m for g in geo])),
-                     dictionary=cfg.camera.dictionary)
+                     dictionary=cfg.camera.dictionary, placements=config_placements(cfg))
 
 
 def localizer_observer(localizer: Localizer):

@@ -12,6 +12,7 @@ from .detect import MarkerDetector, marker_poses
 from .errors import VisionError
 from .frame_checks import check_image, check_timestamp
 from .geometry import PlaneMapping
+from .marker_placement import axle_poses
 from .refine import MarkerRefiner
 from .sources import Frame
 from .track import Tracker, TrackerSettings, TrackState
@@ -33,12 +34,14 @@ class LocalizerSettings:
 
 @dataclass
 class LocalizerResult:
-    poses: np.ndarray                 # (n, 3) filtered x, y, theta (NaN: never seen)
+    poses: np.ndarray                 # (n, 3) filtered x, y, theta of the axle centres
+                                      # (NaN: never seen)
     valid: np.ndarray                 # (n,) measured now, or coasting on a velocity
     lost: np.ndarray                  # (n,) = ~valid: stop these robots
     state: np.ndarray                 # (n,) TrackState: why a pose is valid or not
     measured: np.ndarray              # (n,) a detection was accepted this frame
-    raw: np.ndarray                   # (n, 3) this frame's marker poses (NaN: none)
+    raw: np.ndarray                   # (n, 3) this frame's marker poses, as measured:
+                                      # no placement applied (NaN: none)
     full_frame: bool                  # this frame used the full-frame pass
     stats: dict
 
@@ -58,15 +61,34 @@ def check_marker_ids(marker_ids: Sequence[int], detector: MarkerDetector) -> np.
     return ids.astype(int)
 
 
+def check_placements(placements, n: int) -> np.ndarray | None:
+    if placements is None:
+        return None
+    p = np.asarray(placements, float)
+    if p.shape != (n, 3):
+        raise VisionError(f"marker placements: need (dx, dy, rotation) for each of the {n} robots, "
+                          f"got shape {p.shape}")
+    bad = np.flatnonzero(~np.isfinite(p).all(axis=1))
+    if len(bad):
+        raise VisionError(f"marker placements[{bad[0]}] = {p[bad[0]].tolist()}: not finite")
+    return p
+
+
 class Localizer:
+    """placements: (n, 3) dx, dy, rotation of each robot's marker on its body (from
+    `mitotiani calibrate markers`); the filters track the markers and the poses given out
+    are the axle centres'. None: every marker sits on its axle centre."""
+
     def __init__(self, mapping: PlaneMapping, marker_ids: Sequence[int], *,
                  marker_height_m: float, marker_size_m: float, dictionary: str = "DICT_4X4_50",
-                 settings: LocalizerSettings = LocalizerSettings()):
+                 settings: LocalizerSettings = LocalizerSettings(),
+                 placements: np.ndarray | None = None):
         self.mapping, self.settings = mapping, settings
         self.detector = MarkerDetector(dictionary)
         self.marker_ids = check_marker_ids(marker_ids, self.detector)
         self.height_m, self.size_m = float(marker_height_m), float(marker_size_m)
         self.n = len(self.marker_ids)
+        self.placements = check_placements(placements, self.n)
         self._robot_of = np.full(self.detector.dictionary.bytesList.shape[0], -1)
         self._robot_of[self.marker_ids] = np.arange(self.n)
         self.tracker = Tracker(self.n, settings.tracker)
@@ -153,5 +175,8 @@ class Localizer:
         tot["full_frame_passes"] += int(full)
         for key in ("detections", "refined", "unknown_ids", "rejected"):
             tot[key] += stats[key]
-        return LocalizerResult(poses=self.tracker.poses(), valid=valid, lost=~valid, state=state,
+        poses = self.tracker.poses()
+        if self.placements is not None:
+            poses = axle_poses(poses, self.placements)
+        return LocalizerResult(poses=poses, valid=valid, lost=~valid, state=state,
                                measured=accepted, raw=raw, full_frame=full, stats=stats)
