@@ -1,10 +1,16 @@
-"""Calibrate the overhead camera: lens intrinsics from a ChArUco board, pose over the floor.
+"""Calibrate the overhead camera: lens intrinsics from a ChArUco board, pose over the floor,
+and where each robot's marker sits on its body.
 
 `mitotiani calibrate board` writes a printable board, `camera` calibrates the intrinsics
-from views of it, `floor` the camera's pose from markers/points at known positions."""
+from views of it, `floor` the camera's pose from markers/points at known positions,
+`markers` drives each robot of a config (spin in place, short line) and writes the
+markers' placements (docs/vision.md)."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
+import sys
 from pathlib import Path
 
 import cv2
@@ -67,6 +73,15 @@ def register(subparsers) -> None:
     floor.add_argument("--out", required=True, type=Path, help="floor.yaml (OpenCV FileStorage)")
     floor.set_defaults(func=_floor)
 
+    markers = sub.add_parser("markers", help="each robot's marker placement, from a spin and a line",
+                             description="Drive each robot of the config in turn (spin in place, "
+                             "then a short straight line) and write where its marker sits on it.")
+    markers.add_argument("--config", required=True, type=Path,
+                         help="experiment TOML: real robots and camera, or camera.source = \"sim\"")
+    markers.add_argument("--out", type=Path, help="markers.toml to write (default: the config's "
+                         "camera.markers, else markers.toml beside the config)")
+    markers.set_defaults(func=_markers)
+
 
 def _board(args) -> int:
     if args.px_per_square < 2:        # the margin is half a square: at least one pixel
@@ -120,4 +135,92 @@ def _floor(args) -> int:
     if pose.rms_px > RMS_WARN_PX:
         print(f"warning: RMS above {RMS_WARN_PX} px: check the positions in {args.points}")
     print(f"wrote {args.out}")
+    return 0
+
+
+def _markers_config(path: Path):
+    """The config to drive, without any marker placement (the drive measures the markers
+    themselves), whether it is simulated, and the file it names (None: it names none)."""
+    from mitotiani.runner.checks import check_config
+    from mitotiani.runner.config import ConfigError, parse_config, read_toml
+    try:
+        data, source, base = read_toml(path)
+        cfg = parse_config(data, source, base)
+        named = Path(cfg.camera.markers) if cfg.camera.markers else None
+        base = Path(base)
+        cfg = dataclasses.replace(cfg, camera=dataclasses.replace(cfg.camera, markers=None))
+        simulated = cfg.camera.source == "sim"
+        check_config(cfg, simulated=simulated)
+    except ConfigError as exc:
+        raise CommandError(str(exc)) from exc
+    return cfg, simulated, named, base
+
+
+def _markers_row(drive, robot, drawn: dict | None) -> str:
+    if drive.error is not None:
+        return f"{drive.name:>8s}  failed: {drive.error}"
+    e = drive.estimate
+    row = (f"{drive.name:>8s} {robot.marker_id:6d} {e.dx_m * 1e3:8.2f} {e.dy_m * 1e3:8.2f} "
+           f"{math.degrees(e.rotation_rad):8.2f} {e.spin_rad / (2 * math.pi):6.2f} "
+           f"{e.spin_rms_m * 1e3:6.2f} {e.line_m * 1e3:6.0f}")
+    if drawn is not None:                    # simulation: the placement the fleet drew
+        (dx, dy), rot = drawn["marker_offset_m"], drawn["marker_rotation_rad"]
+        row += (f"   drawn {dx * 1e3:6.2f} {dy * 1e3:6.2f} {math.degrees(rot):6.2f}: off "
+                f"{math.hypot(e.dx_m - dx, e.dy_m - dy) * 1e3:.2f} mm "
+                f"{abs(math.degrees(math.remainder(e.rotation_rad - rot, 2 * math.pi))):.2f} deg")
+    return row
+
+
+def _markers(args) -> int:
+    from mitotiani.config import ConfigError
+    from mitotiani.config.markers import markers_text
+    from mitotiani.links.errors import LinkError
+    from mitotiani.runner.marker_drive import MarkerDrive, MarkerDriveError
+    from mitotiani.runner.starts import random_starts
+    cfg, simulated, named, base = _markers_config(args.config)
+    out = args.out or named or base / "markers.toml"
+    if simulated:
+        from mitotiani.simulator import load_simulator
+        open_session = load_simulator().open_session
+    else:
+        from mitotiani.runner.real import open_real_session as open_session
+    print(f"mitotiani calibrate markers: {cfg.n} robot(s) in turn spin in place, then drive a "
+          "short line; the others stand still. Ctrl-C stops every robot.", file=sys.stderr)
+    try:
+        session = open_session(cfg, random_starts(cfg))
+    except (ConfigError, LinkError) as exc:
+        raise CommandError(str(exc)) from exc
+    builds = session.mode.get("builds")
+    print(f"{'robot':>8s} {'marker':>6s} {'dx mm':>8s} {'dy mm':>8s} {'rot deg':>8s} {'turns':>6s} "
+          f"{'rms mm':>6s} {'line':>6s}")
+
+    def row(drive) -> None:
+        k = len(done)
+        done.append(drive)
+        robot = cfg.robots[k]
+        e = drive.estimate
+        if e is not None and math.hypot(e.dx_m, e.dy_m) > robot.description.geometry.body_radius_m:
+            drive.error = (f"the marker came out {math.hypot(e.dx_m, e.dy_m) * 1e3:.0f} mm from the axle, "
+                           "off the robot: check that the marker id is this robot's and repeat")
+        print(_markers_row(drive, robot, builds[k] if builds else None), flush=True)
+
+    done: list = []
+    try:
+        MarkerDrive(cfg, session, on_robot=row).run()
+    except (MarkerDriveError, LinkError) as exc:
+        raise CommandError(f"{exc} (every robot was stopped)") from exc
+    finally:
+        session.close()
+    failed = [d.name for d in done if d.error is not None]
+    if failed:
+        raise CommandError(f"no placement for {', '.join(failed)} (see above); nothing written")
+    text = markers_text([(r.name, r.marker_id, *d.estimate.placement) for r, d in zip(cfg.robots, done)])
+    try:
+        out.write_text(text)
+    except OSError as exc:
+        raise CommandError(f"cannot write {out}: {exc.strerror}") from exc
+    print(f"wrote {out}")
+    if named is None or named.resolve() != out.resolve():
+        print(f"the localizer reads it once the config names it: markers = \"{out}\" under "
+              f"[camera] in {args.config}", file=sys.stderr)
     return 0
