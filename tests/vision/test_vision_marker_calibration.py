@@ -170,3 +170,41 @@ def test_free_run_stops_at_the_walls_and_at_other_robots():
     # Already touching: only directions away from it are free.
     run = free_run(np.array([0.0, 0.0]), angles, half, r, np.array([[0.15, 0.0]]))
     assert run[0] == 0 and run[2] == pytest.approx(1.9)
+
+
+def test_a_robot_out_of_view_is_named_before_anything_moves(tmp_path):
+    text = CONFIG.replace("{markers}", "").replace('pose_mode = "rendered"', 'pose_mode = "fast"')
+    text += '\n[[simulation.faults]]\nkind = "occlude"\nagent = "r2"\nt0 = 0.0\nt1 = 50.0\n'
+    (tmp_path / "lab.toml").write_text(text)
+    cfg = _load(tmp_path / "lab.toml")
+    starts = np.array([[-0.5, 0.2, 0.3], [0.6, -0.3, 2.0]])
+    session = open_sim_session(cfg, starts)
+    try:
+        with pytest.raises(MarkerDriveError, match="does not see the marker of r2: put every robot"):
+            MarkerDrive(cfg, session).run()
+        np.testing.assert_allclose(session.sim.poses(), starts, atol=1e-6)
+    finally:
+        session.close()
+
+
+def _cli(tmp_path: Path, caplog, text: str) -> tuple[int, str]:
+    (tmp_path / "lab.toml").write_text(text)
+    code = main(["calibrate", "markers", "--config", str(tmp_path / "lab.toml")])
+    return code, caplog.records[-1].getMessage() if caplog.records else ""
+
+
+def test_the_command_refuses_a_recording(tmp_path, caplog):
+    text = CONFIG.replace("{markers}", "").replace('source = "sim"', 'source = "run.mp4"')
+    code, error = _cli(tmp_path, caplog, text)
+    assert code == 2 and "camera.source: 'run.mp4' is a recording" in error
+
+
+def test_the_command_needs_no_marker_file_and_writes_none_when_it_fails(tmp_path, caplog):
+    """The config names a markers.toml that does not exist yet (the first calibration);
+    r1 is out of view, so the drive stops before anything moves and writes nothing."""
+    text = CONFIG.replace("{markers}", 'markers = "markers.toml"').replace(
+        'pose_mode = "rendered"', 'pose_mode = "fast"')
+    text += '\n[[simulation.faults]]\nkind = "occlude"\nagent = "r1"\nt0 = 0.0\nt1 = 50.0\n'
+    code, error = _cli(tmp_path, caplog, text)
+    assert code == 2 and "does not see the marker of r1" in error and "every robot was stopped" in error
+    assert not (tmp_path / "markers.toml").exists()

@@ -150,6 +150,10 @@ def _markers_config(path: Path):
         base = Path(base)
         cfg = dataclasses.replace(cfg, camera=dataclasses.replace(cfg.camera, markers=None))
         simulated = cfg.camera.source == "sim"
+        if not (simulated or cfg.camera.source.isdigit() or cfg.camera.source.startswith("/dev/")):
+            raise ConfigError("camera.source", f"{cfg.camera.source!r} is a recording: the drive "
+                              "watches the robots as they move, give the live camera (a device "
+                              "index \"0\" or path /dev/video0)", cfg.source)
         check_config(cfg, simulated=simulated)
     except ConfigError as exc:
         raise CommandError(str(exc)) from exc

@@ -190,8 +190,21 @@ class MarkerDrive:
         self._pause()
 
     def _pause(self) -> None:
+        """Every robot still for pause_s (from the first frame in it)."""
+        self._frame(np.zeros((self.cfg.n, 2)))
         start = self.now
         while self.now - start < self.s.pause_s:
+            self._frame(np.zeros((self.cfg.n, 2)))
+
+    def _look(self) -> None:
+        """Still, until every robot has been seen (the room checks need them all)."""
+        self._pause()
+        start = self.now
+        while not np.isfinite(self.last).all():
+            if self.now - start > self.s.lost_s:
+                names = [r.name for r, p in zip(self.cfg.robots, self.last) if not np.isfinite(p).all()]
+                raise MarkerDriveError(f"the camera does not see the marker of {', '.join(names)}: "
+                                       "put every robot of the config in view, marker up")
             self._frame(np.zeros((self.cfg.n, 2)))
 
     def _drive_one(self, i: int) -> RobotDrive:
@@ -241,7 +254,7 @@ class MarkerDrive:
         links = self.session.links
         try:
             with signals.deferred():
-                self._pause()                   # a first look at where every robot stands
+                self._look()                    # where every robot stands, before any moves
                 for i in range(self.cfg.n):
                     out.append(self._drive_one(i))
                     if self.on_robot is not None:
