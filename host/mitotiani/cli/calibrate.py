@@ -211,7 +211,7 @@ def _markers(args) -> int:
     done: list = []
     try:
         MarkerDrive(cfg, session, on_robot=row).run()
-    except (MarkerDriveError, LinkError) as exc:
+    except (MarkerDriveError, LinkError, VisionError) as exc:
         raise CommandError(f"{exc} (every robot was stopped)") from exc
     finally:
         session.close()

@@ -57,6 +57,11 @@ class RobotDrive:
     error: str | None = None                    # why it could not be estimated
 
 
+def _poses(rows: list) -> np.ndarray:
+    """(frames, 3) marker poses of recorded (time, x, y, theta) rows."""
+    return np.array(rows, float).reshape(-1, 4)[:, 1:]
+
+
 def free_run(pos: np.ndarray, angles: np.ndarray, half: tuple[float, float], radius: float,
              others: np.ndarray) -> np.ndarray:
     """How far (m) a disc of `radius` at `pos` can travel along each direction in `angles`
@@ -242,8 +247,7 @@ class MarkerDrive:
                    "drive straight")
         self._pause()
         try:
-            out.estimate = estimate_placement(np.array(out.spin)[:, 1:].reshape(-1, 3),
-                                              np.array(out.line)[:, 1:].reshape(-1, 3),
+            out.estimate = estimate_placement(_poses(out.spin), _poses(out.line),
                                               wheel_base_m=g.wheel_base_m)
         except VisionError as exc:
             out.error = str(exc)
