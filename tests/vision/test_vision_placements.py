@@ -117,3 +117,43 @@ def test_a_missing_marker_file_is_refused_before_a_run(tmp_path):
     (tmp_path / "markers.toml").unlink()
     with pytest.raises(ConfigError, match="camera.markers: file .* does not exist .*calibrate markers"):
         check_config(cfg)
+
+
+values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10 ** 20, 10 ** 20),
+                   st.booleans(), st.text(max_size=5), st.lists(st.integers(), max_size=2))
+
+
+@settings(max_examples=80, deadline=None)
+@given(entries=st.lists(st.dictionaries(st.sampled_from(["name", "marker_id", "dx_m", "dy_m",
+                                                         "rotation_deg", "extra"]), values),
+                        max_size=3))
+def test_any_marker_file_reads_as_placements_or_one_config_error(tmp_path_factory, entries):
+    import tomllib
+    tmp = tmp_path_factory.mktemp("f")
+    cfg = parse_config({"robots": [{"name": "r1", "marker_id": 1}]}, "lab.toml", tmp)
+    path = tmp / "markers.toml"
+    text = "".join("[[robots]]\n" + "".join(f"{k} = {_toml(v)}\n" for k, v in e.items()) for e in entries)
+    try:
+        tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        return                  # not TOML: read_toml's own error, tested elsewhere
+    path.write_text(text)
+    try:
+        got = load_markers(path, cfg.robots)
+    except ConfigError as exc:
+        assert exc.source == str(path) and exc.key
+        return
+    assert got.shape == (1, 3) and np.isfinite(got).all()
+    assert math.hypot(*got[0, :2]) <= cfg.robots[0].description.geometry.body_radius_m
+
+
+def _toml(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+    if isinstance(v, str):
+        return '"' + "".join(f"\\u{ord(c):04x}" for c in v) + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(map(str, v)) + "]"
+    return str(v)
