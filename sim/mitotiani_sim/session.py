@@ -166,6 +166,8 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
         world = World(starts, robot=robot, names=[r.name for r in run.robots],
                       backend=run.simulation.backend,
                       robot_ids=[r.marker_id % 256 for r in run.robots],
+                      # each firmware gets its key as a flashed robot has it in its EEPROM
+                      robot_keys=[None if r.key is None else r.key.load() for r in run.robots],
                       link=links_cfg, seed=run.seed, builds=builds,
                       contacts=_contacts(run, robot))
     except ValueError as exc:

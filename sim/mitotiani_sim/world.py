@@ -91,6 +91,7 @@ class World:
                  names: Sequence[str] | None = None,
                  backend: str = "sil", backend_options: dict | None = None,
                  robot_ids: Sequence[int] | None = None,
+                 robot_keys: Sequence[bytes | None] | None = None,
                  link: LinkConfig | Sequence[LinkConfig] | None = None,
                  slip: Slip = Slip(), seed: int = 0, substep_s: float = 1e-3,
                  realtime: bool = False, rate: float = 1.0, parallel: bool | None = None,
@@ -101,7 +102,8 @@ class World:
         or "pil" (its factory gets robot_id, robot=this description unless backend_options
         name one, and backend_options; PIL builds its image for the description's baud
         unless backend_options give `baud` or `elf`). robot_ids: firmware ids (default
-        0..n-1). link: one LinkConfig for all or one per robot (default: the robot's baud,
+        0..n-1). robot_keys: each firmware's MAC key (None, or no list: the test key).
+        link: one LinkConfig for all or one per robot (default: the robot's baud,
         25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw.
         parallel: advance the robots' firmware from a thread pool (one thread per core);
         None (default) turns it on for two or more robots of a backend that releases the
@@ -121,6 +123,9 @@ class World:
         ids = list(robot_ids) if robot_ids is not None else list(range(n))
         if len(ids) != n:
             raise ValueError(f"need {n} robot ids, got {len(ids)}")
+        keys = list(robot_keys) if robot_keys is not None else [None] * n
+        if len(keys) != n:
+            raise ValueError(f"need {n} robot keys (None for the test key), got {len(keys)}")
         links = list(link) if isinstance(link, (list, tuple)) else [link or LinkConfig(baud=self.robot.link.baud)] * n
         if len(links) != n:
             raise ValueError(f"need one link config per robot ({n}), got {len(links)}")
@@ -140,8 +145,10 @@ class World:
         self.backend_name = backend
         self.backends = []
         try:
-            for r in ids:
-                self.backends.append(backends.create(backend, robot_id=int(r), **{"robot": self.robot, **opts}))
+            for r, key in zip(ids, keys):
+                keyed = {} if key is None else {"key": key}
+                self.backends.append(backends.create(backend, robot_id=int(r), **{"robot": self.robot, **opts},
+                                                     **keyed))
         except Exception:
             for fw in self.backends:
                 fw.close()

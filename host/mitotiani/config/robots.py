@@ -1,5 +1,5 @@
 """``[[robots]]``: which robots take part, the port to reach each, the ArUco marker it
-carries and its robot description. The one model of these tables: the experiment config
+carries, its robot description and its MAC key. The one model of these tables: the experiment config
 and the links' fleet config (mitotiani.links.fleet_config) both read them through it."""
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from pydantic.dataclasses import dataclass
 
 from mitotiani.config.errors import Below
 from mitotiani.config.types import TABLE, NonNegativeInteger, Text, context
+from mitotiani.keys import KeystoreError, RobotKey, resolve_key
 from mitotiani.robot import REFERENCE_ROBOT, RobotDescription, RobotDescriptionError, load_robot
 
 
@@ -32,6 +33,17 @@ def _description(value: object, info: ValidationInfo) -> object:
         raise ValueError(f"cannot read robot description {value}: {exc.strerror}") from exc
 
 
+def _key(value: object, info: ValidationInfo) -> object:
+    """A key name of the keystore or a .key file (relative to the config file) -> where the
+    key is, once it is found readable: a missing key stops the config, not the run."""
+    if value is None or isinstance(value, RobotKey):
+        return value
+    try:
+        return resolve_key(value, context(info).get("base"))
+    except KeystoreError as exc:
+        raise ValueError(f"robot {info.data.get('name', '?')}: {exc}") from None
+
+
 @dataclass(frozen=True, config=TABLE)
 class RobotConfig:
     name: Text
@@ -39,6 +51,8 @@ class RobotConfig:
     marker_id: NonNegativeInteger | None = None       # required by an experiment, not by links
     description: Annotated[InstanceOf[RobotDescription], BeforeValidator(_description)] = \
         Field(REFERENCE_ROBOT, validate_default=True)
+    # The robot's MAC key (docs/keys.md); None: the public test key of an unkeyed robot.
+    key: Annotated[InstanceOf[RobotKey] | None, BeforeValidator(_key)] = None
 
     @field_validator("port", mode="before")
     @classmethod

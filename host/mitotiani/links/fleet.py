@@ -1,6 +1,7 @@
 """Many robot links driven together: connect all, configure all, one call per control step."""
 from __future__ import annotations
 
+import logging
 import queue
 from concurrent.futures import ThreadPoolExecutor
 import time
@@ -19,6 +20,7 @@ from mitotiani.links.settings import LinkSettings
 from mitotiani.links.state import LinkState, StateChange
 from mitotiani.robot import RobotDescription
 
+log = logging.getLogger(__name__)
 
 # Valid setpoint range per column (left, right), from the schema: checked for the whole
 # fleet before anything is sent, so a bad row never leaves half the robots commanded.
@@ -39,6 +41,23 @@ def _robot_id(robot: RobotLike) -> int | None:
     """The firmware id the config binds to a robot: its marker id (one byte on the wire)."""
     marker = getattr(robot, "marker_id", None)
     return marker if marker is not None and 0 <= marker <= 255 else None
+
+
+def _key_args(robot: RobotLike) -> dict:
+    """RobotLink's key= and key_source= for a robot with a key (config [[robots]] key);
+    none (the public test key) for one without."""
+    where = getattr(robot, "key", None)
+    return {} if where is None else {"key": where.load(), "key_source": str(where)}
+
+
+def _warn_test_keys(robots: Sequence[RobotLike]) -> None:
+    """Once per fleet: real robots on the public test key can be driven by anyone in radio range."""
+    bare = [r.name for r in robots if getattr(r, "key", None) is None and not r.port.startswith("sim://")]
+    if bare:
+        log.warning("robot(s) %s have no key: their links use the public test key, so anyone "
+                    "paired with their radio can drive them; make keys with `mitotiani keys new "
+                    "NAME`, flash them (mitotiani flash --key) and set key = in [[robots]] "
+                    "(docs/keys.md)", ", ".join(bare))
 
 
 class FleetError(LinkError):
@@ -70,8 +89,9 @@ class LinkManager:
             extra["opener"] = opener
         self.links = [RobotLink(r.port, r.name, clock=clock, events=self.events, on_state=on_state,
                                 settings=settings or LinkSettings.for_robot(r.description),
-                                robot_id=_robot_id(r), **extra)
+                                robot_id=_robot_id(r), **extra, **_key_args(r))
                       for r in robots]
+        _warn_test_keys(self.robots)
         self._threaded = False
 
     def __len__(self) -> int:
@@ -173,6 +193,8 @@ class LinkManager:
                 failures[link.name] = link.last_error
             elif outcome is None:
                 failures[link.name] = LinkError(f"no config_reply within {timeout_s:.1f} s")
+            elif outcome.result == "bad_mac":   # the link's WrongKey: robot, id, key file
+                failures[link.name] = link.last_error
             elif not outcome.accepted:
                 failures[link.name] = LinkError(
                     f"rejected config field '{outcome.field}' = {getattr(cfg, outcome.field, '?')!r} ({outcome.result})")

@@ -49,6 +49,14 @@ def load_library(path: Path, prefix: str, signatures: dict, abi_version: int) ->
     return lib
 
 
+def key_bytes(key: bytes) -> bytes:
+    """A robot's MAC key as the create_with_key calls take it: exactly 16 bytes (they read 16)."""
+    if not isinstance(key, (bytes, bytearray)) or len(key) != 16:
+        size = len(key) if isinstance(key, (bytes, bytearray)) else type(key).__name__
+        raise ValueError(f"a robot key is 16 bytes, got {size}")
+    return bytes(key)
+
+
 class CtypesBackend:
     """One firmware instance behind the C ABI with symbol prefix `prefix` ("mt_sil_").
     Subclasses load `self._lib`, then call `_bind(handle)`."""

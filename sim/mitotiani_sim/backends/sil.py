@@ -7,10 +7,11 @@ import os
 from pathlib import Path
 
 from . import register
-from .ctypes_backend import COMMON_SIGNATURES, AbiMismatch, CtypesBackend, load_library
+from .ctypes_backend import COMMON_SIGNATURES, AbiMismatch, CtypesBackend, key_bytes, load_library
 
 ABI_VERSION = 1
-SIGNATURES = {**COMMON_SIGNATURES, "create": (ctypes.c_void_p, [ctypes.c_uint8])}
+SIGNATURES = {**COMMON_SIGNATURES, "create": (ctypes.c_void_p, [ctypes.c_uint8]),
+              "create_with_key": (ctypes.c_void_p, [ctypes.c_uint8, ctypes.c_char_p])}
 
 
 def _load(path: str | os.PathLike) -> ctypes.CDLL:
@@ -36,15 +37,18 @@ class SilBackend(CtypesBackend):
 
     prefix = "mt_sil_"
 
-    def __init__(self, robot_id: int = 0, library: str | os.PathLike | None = None, robot=None):
+    def __init__(self, robot_id: int = 0, library: str | os.PathLike | None = None, robot=None,
+                 key: bytes | None = None):
         # `robot` (the world's robot description) is accepted for every backend; the SIL
-        # core has nothing to build from it.
+        # core has nothing to build from it. `key`: the robot's 16-byte MAC key (None: the
+        # test key), as the AVR image reads it from its EEPROM.
         if not 0 <= int(robot_id) <= 255:
             raise ValueError(f"robot id must be 0..255, got {robot_id!r}")
         self.library = Path(library) if library is not None else default_library()
         self._lib = _load(self.library)
         self.robot_id = int(robot_id)
-        handle = self._lib.mt_sil_create(self.robot_id)
+        handle = self._lib.mt_sil_create(self.robot_id) if key is None else \
+            self._lib.mt_sil_create_with_key(self.robot_id, key_bytes(key))
         if not handle:
             raise RuntimeError(f"mt_sil_create({robot_id}) failed in {self.library}")
         self._bind(handle)
