@@ -43,6 +43,10 @@ _encode = protocol.encode
 # (poll, send, telemetry) compare against these instead.
 _READY, _HANDSHAKING = LinkState.READY, LinkState.HANDSHAKING
 _OPENING = (LinkState.CONNECTING, LinkState.LOST, LinkState.RECONNECTING)
+# Refusals the robot counts (telemetry rx_bad_mac) with none of our setpoints echoed since,
+# before the link takes its replay counter as lost and says hello again: the robot's own
+# kFailuresBeforeBackoff (frame_auth.h), after which it checks only between pauses.
+REHELLO_BAD_MACS = 4
 
 
 def _hex(fp: int) -> str:
@@ -76,6 +80,9 @@ class RobotLink:
         self._key = bytes(key)  # the robot's MAC key; never logged
         self.key_source = key_source  # where it came from, for error messages
         self._signer: FrameSigner | None = None  # per session, from identity.session
+        self._bad_macs = -1                   # telemetry rx_bad_mac last seen (-1: none this session)
+        self._bad_macs_base = 0               # ... when our MACs last got through
+        self._echoed_base = 0                 # counters.setpoints_echoed then
 
         self.state = LinkState.CLOSED
         self.last_error: Exception | None = None
@@ -568,7 +575,7 @@ class RobotLink:
             # give it the config again (the one sent meanwhile failed its MAC).
             if (self.state == _READY and ident.accepted and self._signer is not None
                     and int(ident.session) != self._signer.session):
-                self._signer = FrameSigner(self._key, self.fingerprint, int(ident.robot_id), int(ident.session))
+                self._new_session(ident)
                 if self._config is not None:
                     self._start_config(now)
             return
@@ -598,7 +605,7 @@ class RobotLink:
             self._fail(str(err), err, retry=False)
             return
         self.identity = ident
-        self._signer = FrameSigner(self._key, self.fingerprint, int(ident.robot_id), int(ident.session))
+        self._new_session(ident)
         self._streaming = False
         if self._dropped:
             self.counters.reconnects += 1
@@ -611,6 +618,34 @@ class RobotLink:
                                          f"{ident.fw_major}.{ident.fw_minor}.{ident.fw_patch}")
         if self._config is not None:  # the robot may have reset: give it its config again
             self._start_config(now)
+
+    def _new_session(self, ident: protocol.Identity) -> None:
+        self._signer = FrameSigner(self._key, self.fingerprint, int(ident.robot_id), int(ident.session))
+        self._bad_macs = -1
+
+    def _bad_macs_changed(self, bad: int, now: float) -> None:
+        """rx_bad_mac moved. Refusals while our setpoints still get through are someone
+        else's; refusals with none echoed since mean the robot no longer takes our MACs:
+        after more than 256 lost frames its replay counter is off by 256 (a new hello
+        starts a new session), or, if it never took one, the key is not its key."""
+        previous, self._bad_macs = self._bad_macs, bad
+        echoed = self.counters.setpoints_echoed
+        if previous < 0 or bad < previous or echoed != self._echoed_base:
+            self._bad_macs_base = max(previous, 0) if 0 <= previous <= bad else bad
+            self._echoed_base = echoed
+            return
+        if self.state != _READY or bad - self._bad_macs_base < REHELLO_BAD_MACS:
+            return
+        outcome = self.config_outcome
+        if echoed == 0 and not (outcome is not None and outcome.accepted):
+            err = self._wrong_key()
+            self._fail(str(err), err, retry=False)
+            return
+        self._hello_tries = 0
+        self._set_state(LinkState.HANDSHAKING, f"the robot refused {bad - self._bad_macs_base} MACs "
+                        f"(rx_bad_mac {bad}) with no setpoint taken since: replay counter lost, "
+                        f"new session")
+        self._send_hello(now)
 
     def _wrong_key(self) -> WrongKey:
         robot = f"id {self.identity.robot_id}" if self.identity is not None else "id unknown"
@@ -631,6 +666,8 @@ class RobotLink:
             if rtt is not None:
                 self.counters.setpoints_echoed += 1
                 self.rtt.echo.append(rtt)
+        if tm.rx_bad_mac != self._bad_macs:
+            self._bad_macs_changed(int(tm.rx_bad_mac), now)
         reset = prev is not None and int(tm.uptime_ms) < int(prev.uptime_ms)
         lost_handshake = not int(tm.status) & _HANDSHAKE_DONE
         if self.state == _READY and (reset or lost_handshake):
