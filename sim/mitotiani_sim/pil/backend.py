@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from mitotiani.robot import RobotDescription, load_robot
-from mitotiani_sim.backends.ctypes_backend import COMMON_SIGNATURES, AbiMismatch, CtypesBackend, load_library
+from mitotiani_sim.backends.ctypes_backend import (COMMON_SIGNATURES, AbiMismatch, CtypesBackend, key_bytes,
+                                                   load_library)
 
 from .build import BatteryDivider, build_harness, read_battery_divider
 from .symbols import TickProbe, tick_probe
@@ -78,6 +79,8 @@ class EmulatorStopped(RuntimeError):
 SIGNATURES = {
     **COMMON_SIGNATURES,
     "create": (ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_uint8]),
+    "create_with_key": (ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_uint8, ctypes.c_char_p]),
+    "load_eeprom_hex": (ctypes.c_int, [ctypes.c_void_p, ctypes.c_char_p]),
     "set_tick_probe": (None, [ctypes.c_void_p, ctypes.c_uint32, ctypes.c_uint32, ctypes.c_int]),
     "tick_stats_get": (None, [ctypes.c_void_p, ctypes.POINTER(_TickStats)]),
     "isr_stats_get": (ctypes.c_uint64, [ctypes.c_void_p, ctypes.POINTER(_IsrStats), ctypes.c_uint32]),
@@ -112,11 +115,14 @@ class PilBackend(CtypesBackend):
 
     def __init__(self, robot_id: int = 0, elf: str | os.PathLike | None = None,
                  baud: int | None = None, harness: str | os.PathLike | None = None,
-                 robot: RobotDescription | None = None):
+                 robot: RobotDescription | None = None, key: bytes | None = None,
+                 eeprom: str | os.PathLike | None = None):
         """With no `elf` the project's image is built for `baud`, else for the baud of the
         robot description `robot` (the world passes its own), else the firmware's default.
         The battery starts at the description's nominal `motor.battery_v` (the reference
-        robot's without one)."""
+        robot's without one). `key`: the MAC key in EEPROM bytes 16..31 (None: the image's,
+        the test key). `eeprom`: an Intel HEX of EEPROM bytes written over that before the
+        MCU starts, as `mitotiani flash` writes them (its robot id byte, if any, wins)."""
         if not 0 <= int(robot_id) <= 254:
             # EEPROM byte 0 holds the id and 0xFF means "erased" to the firmware.
             raise ValueError(f"robot id must be 0..254 for the AVR image (EEPROM 0xFF means erased), got {robot_id!r}")
@@ -128,11 +134,14 @@ class PilBackend(CtypesBackend):
                                     "mitotiani.firmware.build.build_avr()")
         self._lib = _load(Path(harness) if harness is not None else build_harness())
         self.robot_id = int(robot_id)
-        handle = self._lib.mt_pil_create(str(self.elf).encode(), self.robot_id)
+        handle = self._lib.mt_pil_create(str(self.elf).encode(), self.robot_id) if key is None else \
+            self._lib.mt_pil_create_with_key(str(self.elf).encode(), self.robot_id, key_bytes(key))
         if not handle:
             raise RuntimeError(f"simavr could not load {self.elf} as an ATmega328P image "
                                "(is it an AVR ELF built with -mmcu=atmega328p?)")
         self._bind(handle)
+        if eeprom is not None and self._lib.mt_pil_load_eeprom_hex(handle, str(eeprom).encode()) < 0:
+            raise ValueError(f"simavr could not read {eeprom} as an Intel HEX of EEPROM bytes (0..1023)")
         self.probe: TickProbe | None = tick_probe(str(self.elf))
         self._set_probe()
         # The divider the harness was built with: board.h, the firmware's own source.

@@ -41,6 +41,7 @@
 #include <avr_uart.h>
 #include <sim_avr.h>
 #include <sim_elf.h>
+#include <sim_hex.h>
 #include <sim_io.h>
 #include <sim_irq.h>
 
@@ -339,6 +340,30 @@ MT_PIL_API mt_pil* mt_pil_create_with_key(const char* elf_path, uint8_t robot_id
     avr_ioctl(p->avr, AVR_IOCTL_EEPROM_SET, &ee);
   }
   return p;
+}
+
+/* An Intel HEX of EEPROM bytes (what `mitotiani flash` hands to avrdude -U eeprom), read by
+ * simavr's own parser and written where it says, before the MCU starts. Its robot id byte,
+ * if it has one, is kept over resets as avrdude's would be. Bytes written, or -1. */
+MT_PIL_API int mt_pil_load_eeprom_hex(mt_pil* p, const char* path) {
+  if (!p || !path) return -1;
+  ihex_chunk_p chunks = NULL;
+  const int n = read_ihex_chunks(path, &chunks);
+  if (n < 0) return -1;
+  int written = 0;
+  for (int i = 0; i < n && written >= 0; ++i) {
+    if (chunks[i].baseaddr + chunks[i].size > 1024u) {
+      written = -1; /* past the ATmega328P's 1 KiB of EEPROM */
+      break;
+    }
+    avr_eeprom_desc_t ee = {.ee = chunks[i].data, .offset = (uint16_t)chunks[i].baseaddr,
+                            .size = (uint16_t)chunks[i].size};
+    avr_ioctl(p->avr, AVR_IOCTL_EEPROM_SET, &ee);
+    if (chunks[i].baseaddr == 0 && chunks[i].size > 0) p->robot_id = chunks[i].data[0];
+    written += (int)chunks[i].size;
+  }
+  free_ihex_chunks(chunks);
+  return written;
 }
 
 MT_PIL_API void mt_pil_destroy(mt_pil* p) {
