@@ -163,7 +163,7 @@ class RobotKey:
 def resolve_key(value: str, base: Path | None = None, keystore: Path | None = None) -> RobotKey:
     """A key name (no '/' and no .key: a file of the keystore) or a key file (relative to
     `base`, the config's folder), checked readable now so that nothing moves without it."""
-    if not isinstance(value, str) or not value:
+    if not isinstance(value, str) or not value or "\0" in value:
         raise KeystoreError(f"must be a key name of the keystore or a .key file, got {value!r}")
     if "/" in value or os.sep in value or value.endswith(SUFFIX):
         path = Path(value).expanduser()

@@ -7,6 +7,8 @@ import logging
 import re
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from mitotiani.config import ConfigError
 from mitotiani.keys import RobotKey, load_key, new_key
@@ -96,3 +98,14 @@ def test_sil_robots_with_their_keys_run_and_a_host_with_another_key_is_refused(s
 def test_a_robot_key_holds_no_key_bytes(store):
     where = RobotKey("r1", store / "r1.key")
     assert load_key(where.path).hex() not in repr(where) + str(where)
+
+
+@given(value=st.one_of(st.text(max_size=40), st.integers(), st.booleans(), st.lists(st.text(max_size=3))))
+@settings(max_examples=150, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_any_key_value_resolves_to_a_readable_key_or_one_error_naming_the_key(store, tmp_path, value):
+    try:
+        robots = parse_robots({"robots": [{"name": "zed", "key": value}]}, "lab.toml", tmp_path)
+    except ConfigError as exc:
+        assert "robots[0].key" in str(exc)
+        return
+    assert len(robots[0].key.load()) == 16
