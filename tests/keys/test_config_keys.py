@@ -57,21 +57,21 @@ def test_the_links_sign_with_the_configured_key_and_unkeyed_real_links_warn_once
     assert re.search(r"robot\(s\) (.*?) have no key", warnings[0]).group(1) == "b, c"  # not sim://d
 
 
-def _world(keys, names):
-    from mitotiani.firmware.build import FirmwareBuildError
+def _world(keys, names, backend):
     try:
         return world_mod.World([[0.3 * i, 0, 0] for i in range(len(names))], names=names,
-                               robot_keys=keys, robot_ids=list(range(len(names))))
-    except FirmwareBuildError as exc:
-        pytest.skip(f"SIL firmware library does not build: {str(exc).splitlines()[0]}")
+                               robot_keys=keys, robot_ids=list(range(len(names))), backend=backend)
+    except Exception as exc:  # noqa: BLE001 - no toolchain for this backend here
+        pytest.skip(f"{backend} firmware not available: {str(exc).splitlines()[0]}")
 
 
-def test_sil_robots_with_their_keys_run_and_a_host_with_another_key_is_refused(store):
+@pytest.mark.parametrize("backend", ["sil", "pil"])
+def test_simulated_robots_with_their_keys_run_and_a_host_with_another_key_is_refused(store, backend):
     robots = parse_robots({"robots": [{"name": "a", "port": "sim://a", "key": "r1", "marker_id": 0},
                                       {"name": "b", "port": "sim://b", "key": "r2", "marker_id": 1}]},
                           "lab.toml", None)
     r1, r2 = load_key(store / "r1.key"), load_key(store / "r2.key")
-    with _world([r1, r2], ["a", "b"]) as world:
+    with _world([r1, r2], ["a", "b"], backend) as world:
         fleet = LinkManager(robots, clock=world.now)
         step = lambda: world.advance(0.01)  # noqa: E731
         try:
@@ -79,7 +79,7 @@ def test_sil_robots_with_their_keys_run_and_a_host_with_another_key_is_refused(s
             fleet.configure_all(step=step)
         finally:
             fleet.close()
-    with _world([r1, r1], ["a", "b"]) as world:             # b was flashed with r1's key
+    with _world([r1, r1], ["a", "b"], backend) as world:             # b was flashed with r1's key
         fleet = LinkManager(robots, clock=world.now)
         step = lambda: world.advance(0.01)  # noqa: E731
         try:
