@@ -631,7 +631,7 @@ class RobotLink:
         previous, self._bad_macs = self._bad_macs, bad
         echoed = self.counters.setpoints_echoed
         if previous < 0 or bad < previous or echoed != self._echoed_base:
-            self._bad_macs_base = max(previous, 0) if 0 <= previous <= bad else bad
+            self._bad_macs_base = previous if 0 <= previous <= bad else bad
             self._echoed_base = echoed
             return
         if self.state != _READY or bad - self._bad_macs_base < REHELLO_BAD_MACS:
