@@ -75,6 +75,16 @@ class Motor:
     coulomb_n_m: float
     gear_efficiency: float
     load_inertia_kg_m2: float
+    battery_internal_ohm: float     # the pack's: cells, protection board, switch, wires
+
+
+@dataclass(frozen=True)
+class Tyre:
+    """Tyre on the floor. The weight each wheel carries is the mass share the plant
+    already moves with it (motor.load_inertia_kg_m2 = m R^2)."""
+
+    floor_friction: float           # mu: the most traction a wheel has is mu x its load
+    rolling_resistance: float       # C_rr: resisting force = C_rr x the wheel's load
 
 
 # How a toleranced value is drawn: "normal" with sigma = tolerance / 3 (the Cp = 1 process
@@ -100,6 +110,8 @@ class Tolerances:
     marker_rotation_rad: float = 0.0   # marker heading from the body heading
     marker_height_m: float = 0.0
     battery_v: float = 0.0             # each robot's own pack, at its own charge
+    battery_internal_rel: float = 0.0  # and its internal resistance (age, charge, temperature)
+    rolling_resistance_rel: float = 0.0   # each wheel: tyre, hub
 
     @property
     def zero(self) -> bool:
@@ -115,18 +127,19 @@ class RobotDescription:
     pid: Pid
     link: Link
     motor: Motor
+    tyre: Tyre
     source: str = ""
     tolerances: Tolerances = Tolerances()
 
 
 _SECTIONS = {"geometry": Geometry, "encoder": Encoder, "limits": Limits, "pid": Pid,
-             "link": Link, "motor": Motor}
+             "link": Link, "motor": Motor, "tyre": Tyre}
 # Values that must be strictly positive for the robot to make physical sense.
 _POSITIVE = {"wheel_radius_m", "wheel_base_m", "height_m", "marker_size_m", "body_radius_m",
              "counts_per_motor_rev", "gear_ratio", "max_wheel_speed_rad_s",
              "max_wheel_accel_rad_s2", "rate_hz", "output_limit", "baud", "watchdog_ms",
              "telemetry_hz", "battery_v", "resistance_ohm", "back_emf_v_s_rad",
-             "rotor_inertia_kg_m2", "gear_efficiency"}
+             "rotor_inertia_kg_m2", "gear_efficiency", "floor_friction"}
 
 
 def _section(cls: type, table: Any, where: str, positive: set[str] = _POSITIVE) -> Any:

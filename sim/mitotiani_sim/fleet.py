@@ -1,5 +1,5 @@
-"""A fleet of robots as built: each simulated robot's true wheels, motors, wheel base and
-marker placement, drawn from its description's manufacturing tolerances.
+"""A fleet of robots as built: each simulated robot's true wheels, motors, wheel base,
+battery pack and marker placement, drawn from its description's manufacturing tolerances.
 
 Home-made robots of one design differ (docs/robot.md gives each tolerance and its source);
 the host and the firmware know only the description, as in a lab. Only the simulator's
@@ -26,6 +26,7 @@ class WheelBuild:
 
     radius_m: float
     motor: Motor
+    rolling_resistance: float = 0.0     # C_rr of its tyre on the floor
 
 
 @dataclass(frozen=True)
@@ -45,12 +46,14 @@ class RobotBuild:
     right: WheelBuild
     wheel_base_m: float
     marker: MarkerPlacement
+    battery_internal_ohm: float = 0.0   # its pack's: the terminal voltage sags by I x this
 
     @classmethod
     def nominal(cls, robot: RobotDescription) -> RobotBuild:
         """A robot built exactly as described."""
-        wheel = WheelBuild(robot.geometry.wheel_radius_m, robot.motor)
-        return cls(wheel, wheel, robot.geometry.wheel_base_m, MarkerPlacement())
+        wheel = WheelBuild(robot.geometry.wheel_radius_m, robot.motor, robot.tyre.rolling_resistance)
+        return cls(wheel, wheel, robot.geometry.wheel_base_m, MarkerPlacement(),
+                   robot.motor.battery_internal_ohm)
 
     @property
     def wheels(self) -> tuple[WheelBuild, WheelBuild]:
@@ -65,7 +68,9 @@ class RobotBuild:
         return {"wheel_radius_m": [w.radius_m for w in self.wheels],
                 "wheel_base_m": self.wheel_base_m, **per_wheel,
                 "marker_offset_m": [m.dx_m, m.dy_m], "marker_rotation_rad": m.rotation_rad,
-                "marker_height_offset_m": m.dz_m, "battery_v": self.left.motor.battery_v}
+                "marker_height_offset_m": m.dz_m, "battery_v": self.left.motor.battery_v,
+                "battery_internal_ohm": self.battery_internal_ohm,
+                "rolling_resistance": [w.rolling_resistance for w in self.wheels]}
 
 
 def _unit_draws(rng: np.random.Generator, distribution: str, size: int) -> np.ndarray:
@@ -80,8 +85,9 @@ def draw_build(robot: RobotDescription, seed: int, index: int) -> RobotBuild:
     tol = robot.tolerances
     rng = np.random.default_rng(np.random.SeedSequence([seed, FLEET_STREAM, index]))
     # A fixed order of draws: 5 per wheel (left, right), then the body's 5, then the
-    # battery (new draws go last, so that older ones keep their values).
-    u = iter(_unit_draws(rng, tol.distribution, 16).tolist())
+    # battery, its internal resistance, each tyre's rolling resistance (new draws go
+    # last, so that older ones keep their values).
+    u = iter(_unit_draws(rng, tol.distribution, 19).tolist())
     m = robot.motor
 
     def wheel() -> WheelBuild:
@@ -101,8 +107,12 @@ def draw_build(robot: RobotDescription, seed: int, index: int) -> RobotBuild:
                              rotation_rad=tol.marker_rotation_rad * next(u),
                              dz_m=tol.marker_height_m * next(u))
     battery = m.battery_v + tol.battery_v * next(u)     # one pack drives both motors
-    left, right = (replace(w, motor=replace(w.motor, battery_v=battery)) for w in (left, right))
-    return RobotBuild(left, right, base, marker)
+    r_int = m.battery_internal_ohm * (1.0 + tol.battery_internal_rel * next(u))
+    c_rr = robot.tyre.rolling_resistance
+    left, right = (replace(w, motor=replace(w.motor, battery_v=battery),
+                           rolling_resistance=c_rr * (1.0 + tol.rolling_resistance_rel * next(u)))
+                   for w in (left, right))
+    return RobotBuild(left, right, base, marker, r_int)
 
 
 def draw_fleet(robot: RobotDescription, n: int, seed: int) -> list[RobotBuild]:

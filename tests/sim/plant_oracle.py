@@ -64,25 +64,31 @@ class DriveTrain:
     def shaft_angle(self) -> np.ndarray:
         return self.x[:, 2]
 
-    def step(self, duty: np.ndarray, dt_us: int, k_steps: int) -> np.ndarray:
-        """Advance by dt_us with duties held constant, in k_steps equal sub-steps.
+    def step(self, duty: np.ndarray, dt_us: int, k_steps: int, load: np.ndarray | None = None,
+             internal_ohm: np.ndarray | None = None) -> np.ndarray:
+        """Advance by dt_us with duties held constant, in k_steps equal sub-steps; load:
+        external shaft torque per wheel; internal_ohm: each robot's pack resistance (its
+        two wheels are neighbours), whose sag makes the voltage change every sub-step.
 
         Returns the states at the end of every sub-step, shape (k_steps, n_wheels, 3);
         the state is left at the last one."""
         m = self.model
+        load = np.zeros(len(self.x)) if load is None else load
         stack, phi1, gam1, decay = zoh_matrices(m, int(dt_us), int(k_steps))
+        clipped = np.clip(duty, -1.0, 1.0)
+        if internal_ohm is not None and np.any(internal_ohm):
+            xs = _stick_slip(m, self.x, _sagging(m, clipped, np.repeat(internal_ohm, 2)),
+                             load, phi1, gam1, decay[0], k_steps)
+            self.x = xs[-1].copy()
+            return xs
         # z = [i, w, q, V, tf] per wheel, so that one matmul gives every sub-step state.
         z = self._z
         z[:, :3] = self.x
         volts = z[:, 3]
-        np.multiply(duty, m.battery_v, out=volts)
-        np.minimum(np.maximum(volts, -m.battery_v, out=volts), m.battery_v, out=volts)  # at most the battery
-        direction = np.sign(z[:, 1])
-        if not direction.all():
-            # At rest: friction opposes the (quasi-static) stall torque if it beats static friction.
-            breakaway = (direction == 0) & (np.abs(volts) * (m.k / m.resistance_ohm) > m.coulomb)
-            direction = np.where(breakaway, np.sign(volts), direction)
+        np.multiply(clipped, m.battery_v, out=volts)
+        direction = _friction_direction(m, z[:, 1], volts, load)
         np.multiply(direction, -m.coulomb, out=z[:, 4])
+        z[:, 4] += load
         xs = z @ stack                                             # (K, n, 3)
         if not direction.all():
             held = direction == 0
@@ -95,23 +101,44 @@ class DriveTrain:
         signed = xs[:, :, 1] * direction
         if signed.min() < 0:
             crossed = (signed < 0).any(axis=0)
-            xs[:, crossed] = _stick_slip(m, z[crossed, :3], volts[crossed], direction[crossed],
+            const = volts[crossed].copy()
+            xs[:, crossed] = _stick_slip(m, z[crossed, :3], lambda x: const, load[crossed],
                                          phi1, gam1, decay[0], k_steps)
         self.x = xs[-1].copy()
         return xs
 
 
-def _stick_slip(m: MotorModel, x: np.ndarray, volts: np.ndarray, direction: np.ndarray,
+def _friction_direction(m: MotorModel, speed: np.ndarray, volts: np.ndarray, load: np.ndarray) -> np.ndarray:
+    """Coulomb friction opposes the motion; at rest it opposes the (quasi-static) stall
+    torque plus the load if they beat static friction, else the wheel stays (0)."""
+    drive = volts * (m.k / m.resistance_ohm) + load
+    breakaway = np.where(np.abs(drive) > m.coulomb, np.sign(drive), 0.0)
+    return np.where(speed == 0, breakaway, np.sign(speed))
+
+
+def _sagging(m: MotorModel, duty: np.ndarray, r_int: np.ndarray):
+    """Each wheel's terminal voltage for the wheels' states, its robot's pack sagging:
+    V = E - R_int (d_l i_l + d_r i_r), i = (d V - k w) / R, solved for V."""
+    def volts(x: np.ndarray) -> np.ndarray:
+        back = (r_int * duty * (m.k / m.resistance_ohm) * x[:, 1]).reshape(-1, 2).sum(axis=1)
+        gain = (r_int * duty * duty / m.resistance_ohm).reshape(-1, 2).sum(axis=1)
+        return duty * np.repeat((m.battery_v + back) / (1.0 + gain), 2)
+    return volts
+
+
+def _stick_slip(m: MotorModel, x: np.ndarray, volts_of, load: np.ndarray,
                 phi_t: np.ndarray, gam_t: np.ndarray, decay1: float, k_steps: int) -> np.ndarray:
-    """Sequential sub-steps for the few wheels that reach zero speed in this step: a wheel
-    stops at the crossing, stays stuck while the drive torque is below Coulomb friction,
-    and breaks away (either way) when it is above."""
+    """Sequential sub-steps (for the few wheels that reach zero speed in this step, or all
+    when the voltage moves): each sub-step at volts_of(state), a wheel stops at a zero
+    crossing, stays stuck while the drive torque is below Coulomb friction, and breaks away
+    (either way) when it is above."""
     out = np.empty((k_steps,) + x.shape)
     x = x.copy()
-    drive = m.k * volts / m.resistance_ohm
     for j in range(k_steps):
+        volts = volts_of(x)
+        direction = _friction_direction(m, x[:, 1], volts, load)
         held = direction == 0
-        u = np.stack([volts, -m.coulomb * direction], axis=1)
+        u = np.stack([volts, -m.coulomb * direction + load], axis=1)
         nxt = x @ phi_t + u @ gam_t
         i_ss = volts / m.resistance_ohm
         nxt[held, 0] = i_ss[held] + (x[held, 0] - i_ss[held]) * decay1
@@ -119,10 +146,6 @@ def _stick_slip(m: MotorModel, x: np.ndarray, volts: np.ndarray, direction: np.n
         stop = ~held & (nxt[:, 1] * direction < 0)
         nxt[stop, 1] = 0.0
         x = nxt
-        # Decide the friction direction of the next sub-step.
-        at_rest = x[:, 1] == 0
-        direction = np.where(at_rest, np.where(np.abs(drive) > m.coulomb, np.sign(drive), 0.0), np.sign(x[:, 1]))
-        # A wheel stopped this sub-step only restarts if the drive beats friction.
         out[j] = x
     return out
 
@@ -240,12 +263,15 @@ class OraclePlant:
     rezero_encoders, edges_address)."""
 
     def __init__(self, robot, initial_poses, slip: Slip = Slip(), substep_s: float = 1e-3,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None, internal_ohm: np.ndarray | None = None):
+        """internal_ohm: each robot's pack resistance (default: ideal packs)."""
         self.robot = robot
         self.model = MotorModel.from_robot(robot)
         self.pose = np.array(initial_poses, dtype=float)
         self.n = len(self.pose)
         self.drive = DriveTrain(self.model, 2 * self.n)
+        self.internal_ohm = np.zeros(self.n) if internal_ohm is None else np.asarray(internal_ohm, float)
+        self.load = np.zeros(2 * self.n)      # external shaft torque per wheel, as Plant.load
         self.slip = slip
         self.substep_us = substep_s * 1e6
         self.rng = rng if rng is not None else np.random.default_rng(0)
@@ -273,7 +299,7 @@ class OraclePlant:
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         x0 = self.drive.x
-        xs = self.drive.step(duty, dt_us, k)
+        xs = self.drive.step(duty, dt_us, k, self.load, self.internal_ohm)
         angles = np.concatenate([x0[None, :, 2], xs[:, :, 2]], axis=0)      # (K+1, n_wheels)
         travel = np.diff(angles, axis=0)
         travel *= self.robot.geometry.wheel_radius_m / self.robot.encoder.gear_ratio * self.slip.scale

@@ -54,6 +54,10 @@ def test_draws_stay_within_their_tolerances(described, distribution):
     within([b.marker.rotation_rad for b in builds], 0.0, tol.marker_rotation_rad)
     within([b.marker.dz_m for b in builds], 0.0, tol.marker_height_m)
     within([b.left.motor.battery_v for b in builds], m.battery_v, tol.battery_v)
+    within([b.battery_internal_ohm for b in builds], m.battery_internal_ohm,
+           tol.battery_internal_rel * m.battery_internal_ohm)
+    within([w.rolling_resistance for w in wheels], robot.tyre.rolling_resistance,
+           tol.rolling_resistance_rel * robot.tyre.rolling_resistance)
     assert all(b.left.motor.battery_v == b.right.motor.battery_v for b in builds)   # one pack
     # What the firmware is told stays as described: only the toleranced values move.
     assert {dataclasses.replace(w.motor, back_emf_v_s_rad=0, resistance_ohm=0, coulomb_n_m=0,
@@ -80,10 +84,13 @@ def test_a_build_is_the_plant_of_the_description_it_was_drawn_as(described):
     description moves as that description's plant does."""
     motor = dataclasses.replace(described.motor, back_emf_v_s_rad=0.0033, resistance_ohm=6.9,
                                 coulomb_n_m=3.1e-4, gear_efficiency=0.74)
+    # (its tyres roll freely: their load comes from the mass share, which the radius moves)
     other = dataclasses.replace(described, motor=motor, geometry=dataclasses.replace(
-        described.geometry, wheel_radius_m=0.0213, wheel_base_m=0.096))
+        described.geometry, wheel_radius_m=0.0213, wheel_base_m=0.096),
+        tyre=dataclasses.replace(described.tyre, rolling_resistance=0.0))
     wheel = WheelBuild(0.0213, motor)
-    built = _drive(described, [RobotBuild(wheel, wheel, 0.096, RobotBuild.nominal(described).marker)], 0.6)
+    built = _drive(described, [RobotBuild(wheel, wheel, 0.096, RobotBuild.nominal(described).marker,
+                                          described.motor.battery_internal_ohm)], 0.6)
     ref = _drive(other, [RobotBuild.nominal(other)], 0.6)
     np.testing.assert_array_equal(built.pose, ref.pose)
     np.testing.assert_array_equal(built.x, ref.x)

@@ -3,6 +3,7 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
+from mitotiani_sim.fleet import MarkerPlacement, RobotBuild, WheelBuild
 from mitotiani_sim.plant import Plant, Slip, edges_between
 
 from .plant_oracle import OraclePlant, numpy_edges
@@ -37,6 +38,28 @@ def test_compiled_period_matches_numpy(robot, duties, hold, dt_us, th):
     mid = t - dt_us // 2
     for a, b in zip(fast.state_at(mid), ref.state_at(mid)):
         np.testing.assert_allclose(a, b, atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(duties=duty_seqs, hold=st.integers(1, 30), dt_us=st.sampled_from([10_000, 3_333]),
+       r_int=st.floats(0.0, 2.0), loads=arrays(np.float64, 4, elements=st.floats(-8e-4, 8e-4)))
+def test_compiled_sag_and_loads_match_numpy(robot, duties, hold, dt_us, r_int, loads):
+    """Packs that sag (robot 1's at half robot 0's resistance) and external shaft loads,
+    which also move where a wheel breaks away or sticks."""
+    poses = np.array([[0.1, -0.2, 0.3], [0.0, 0.3, -1.0]])
+    wheel = WheelBuild(robot.geometry.wheel_radius_m, robot.motor)     # free tyres, as the oracle
+    fast = Plant(robot, poses, builds=[RobotBuild(wheel, wheel, robot.geometry.wheel_base_m,
+                                                  MarkerPlacement(), r) for r in (r_int, 0.5 * r_int)])
+    ref = OraclePlant(robot, poses, internal_ohm=[r_int, 0.5 * r_int])
+    fast.load[:] = ref.load[:] = loads
+    t = 0
+    for left, right in duties:
+        duty = np.array([[left, right], [right, -left]])
+        for _ in range(hold):
+            assert_same_edges(fast.step(duty, t, dt_us), ref.step(duty, t, dt_us))
+            t += dt_us
+    np.testing.assert_allclose(fast.x, ref.x, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fast.pose, ref.pose, atol=1e-10)
 
 
 def test_compiled_period_with_slip_noise_matches_numpy(robot):

@@ -22,40 +22,56 @@ GRAY = (0, 1, 3, 2)
 
 
 @njit(cache=True, nogil=True)
-def motors(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps, states):
+def motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states):
     """Advance every wheel's [current, shaft speed, shaft angle] (x (nw, 3), in place) by
     k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times its
-    battery voltage, with stick-slip Coulomb friction; states (K+1, nw, 3) gets the path.
-    Every other argument is per wheel (each wheel has its own gearmotor as built): phi
-    (nw, 3, 3), gam (nw, 2, 3), the rest (nw,)."""
-    for w in range(x.shape[0]):
-        i, om, q = x[w, 0], x[w, 1], x[w, 2]
-        v = min(max(duty[w], -1.0), 1.0) * battery_v[w]
-        drive = v * k_over_r[w]
-        coulomb_w, r_w, decay_w, ph, ga = coulomb[w], r_ohm[w], decay1[w], phi[w], gam[w]
-        states[0, w, 0], states[0, w, 1], states[0, w, 2] = i, om, q
+    robot's battery terminal voltage, with stick-slip Coulomb friction and an external
+    shaft torque load (nw,); states (K+1, nw, 3) gets the path. Robot r's pack (EMF emf[r],
+    internal resistance r_int[r]) feeds both its wheels: at each sub-step its terminal
+    voltage is the quasi-static one for the wheels' speeds (motor.py). Every other
+    argument is per wheel (each wheel has its own gearmotor as built): phi (nw, 3, 3),
+    gam (nw, 2, 3), the rest (nw,)."""
+    for r in range(x.shape[0] // 2):
+        e, sag = emf[r], r_int[r]
+        for w in range(2 * r, 2 * r + 2):
+            states[0, w, 0], states[0, w, 1], states[0, w, 2] = x[w, 0], x[w, 1], x[w, 2]
         for j in range(k_steps):
-            if om > 0.0:
-                d = 1.0
-            elif om < 0.0:
-                d = -1.0
-            elif abs(drive) > coulomb_w:
-                d = 1.0 if drive > 0.0 else -1.0
-            else:
-                d = 0.0
-            if d == 0.0:           # held by static friction: only the current moves
-                iss = v / r_w
-                i = iss + (i - iss) * decay_w
-            else:
-                tf = -coulomb_w * d
-                ni = i * ph[0, 0] + om * ph[1, 0] + q * ph[2, 0] + v * ga[0, 0] + tf * ga[1, 0]
-                no = i * ph[0, 1] + om * ph[1, 1] + q * ph[2, 1] + v * ga[0, 1] + tf * ga[1, 1]
-                nq = i * ph[0, 2] + om * ph[1, 2] + q * ph[2, 2] + v * ga[0, 2] + tf * ga[1, 2]
-                if no * d < 0.0:   # met zero speed: stops there
-                    no = 0.0
-                i, om, q = ni, no, nq
-            states[j + 1, w, 0], states[j + 1, w, 1], states[j + 1, w, 2] = i, om, q
-        x[w, 0], x[w, 1], x[w, 2] = i, om, q
+            volts = e
+            if sag > 0.0:          # V = E - R_int sum(d i), i = (d V - k w) / R, solved for V
+                num, den = e, 1.0
+                for w in range(2 * r, 2 * r + 2):
+                    dw = min(max(duty[w], -1.0), 1.0)
+                    num += sag * dw * k_over_r[w] * x[w, 1]
+                    den += sag * dw * dw / r_ohm[w]
+                volts = num / den
+            for w in range(2 * r, 2 * r + 2):
+                i, om, q = x[w, 0], x[w, 1], x[w, 2]
+                v = min(max(duty[w], -1.0), 1.0) * volts
+                ext = load[w]
+                drive = v * k_over_r[w] + ext     # the stall torque the wheel feels at rest
+                coulomb_w = coulomb[w]
+                if om > 0.0:
+                    d = 1.0
+                elif om < 0.0:
+                    d = -1.0
+                elif abs(drive) > coulomb_w:
+                    d = 1.0 if drive > 0.0 else -1.0
+                else:
+                    d = 0.0
+                if d == 0.0:           # held by static friction: only the current moves
+                    iss = v / r_ohm[w]
+                    i = iss + (i - iss) * decay1[w]
+                else:
+                    ph, ga = phi[w], gam[w]
+                    tf = -coulomb_w * d + ext
+                    ni = i * ph[0, 0] + om * ph[1, 0] + q * ph[2, 0] + v * ga[0, 0] + tf * ga[1, 0]
+                    no = i * ph[0, 1] + om * ph[1, 1] + q * ph[2, 1] + v * ga[0, 1] + tf * ga[1, 1]
+                    nq = i * ph[0, 2] + om * ph[1, 2] + q * ph[2, 2] + v * ga[0, 2] + tf * ga[1, 2]
+                    if no * d < 0.0:   # met zero speed: stops there
+                        no = 0.0
+                    i, om, q = ni, no, nq
+                x[w, 0], x[w, 1], x[w, 2] = i, om, q
+                states[j + 1, w, 0], states[j + 1, w, 1], states[j + 1, w, 2] = i, om, q
 
 
 @njit(cache=True, nogil=True)
@@ -134,11 +150,11 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
 
 
 @njit(cache=True, nogil=True)
-def period(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps,
+def period(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps,
            pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
            path, states):
     """One plant period for all robots (two wheels each): motors, then bodies, then the
     encoder edges of the period, as `edges` returns them."""
-    motors(x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k_steps, states)
+    motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states)
     bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path)
     return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2)

@@ -13,7 +13,7 @@ import numpy as np
 
 from mitotiani.robot import RobotDescription
 
-from . import kernel
+from . import kernel, traction
 from .encoder import EDGE_DTYPE, counts
 from .motor import MotorModel, zoh_step
 
@@ -48,8 +48,10 @@ class Plant:
                  slip: Slip = Slip(), substep_s: float = 1e-3,
                  rng: np.random.Generator | None = None,
                  builds: Sequence[RobotBuild] | None = None):
-        """robot: the description (gear ratio, encoder). builds: each robot as built (its
-        wheels, motors, wheel base; mitotiani_sim.fleet); None: all built as described."""
+        """robot: the description (gear ratio, encoder, tyre). builds: each robot as built
+        (its wheels, motors, tyres, wheel base, pack; mitotiani_sim.fleet); None: all built
+        as described, from ideal packs on an ideal floor (no sag, no rolling resistance:
+        the plant before those were modelled)."""
         poses = np.array(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or not np.isfinite(poses).all():
             raise ValueError(f"initial poses must be a finite (n, 3) array of x, y, theta; got shape {poses.shape}")
@@ -61,6 +63,14 @@ class Plant:
         if builds is not None and len(builds) != self.n:
             raise ValueError(f"need one robot build per robot ({self.n}), got {len(builds)}")
         self.builds = None if builds is None else tuple(builds)
+        for i, b in enumerate(self.builds or ()):
+            if b.left.motor.battery_v != b.right.motor.battery_v:
+                raise ValueError(f"robot build {i}: one pack drives both motors, got battery_v "
+                                 f"{b.left.motor.battery_v} and {b.right.motor.battery_v}")
+        self.internal_ohm = np.array([b.battery_internal_ohm for b in self.builds]) \
+            if self.builds is not None else np.zeros(self.n)
+        self.load = np.zeros(2 * self.n)      # external torque on each motor shaft [N m]
+        self._tyres = None                    # (capacity, slip gain) per wheel, once needed
         self.pose = poses
         self.x = np.zeros((2 * self.n, 3))    # per wheel: current, shaft speed, shaft angle
         self.slip = slip
@@ -139,38 +149,73 @@ class Plant:
         if c is None:
             c = self._constants[(dt_us, k)] = self._period_constants(dt_us, k)
         phi, gam, decay1, r_ohm, coulomb, k_over_r, travel, half_base_inv, scale, h_us, \
-            battery_v, ones, path, states = c
+            emf, ones, path, states = c
         noise = ones
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         self._last = (t0_us, t0_us + dt_us, k)
         rows, robot, self.edges_address = kernel.period(
-            self.x, duty, battery_v, phi, gam, decay1, r_ohm, coulomb, k_over_r, k,
+            self.x, duty, emf, self.internal_ohm, phi, gam, decay1, r_ohm, coulomb, k_over_r,
+            self.load, k,
             self.pose, travel, noise, half_base_inv, scale,
             int(t0_us), h_us, self._phase, path, states)
         self._path = (path, states)    # overwritten by the next step of this length: only
         return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
 
-    def _wheels(self) -> tuple[list[MotorModel], list[float], list[float]]:
-        """Per wheel its motor model and radius, per robot its wheel base: as built, or
-        (no builds) self.model and the description's geometry for all."""
+    def hold(self, robots: np.ndarray, shift: np.ndarray, period_s: float) -> None:
+        """The contacts moved these robots (k,) by shift (k, 2) [m] from where their wheels
+        took them over the last period: the floor's friction on their sliding tyres loads
+        their motors over the next one (traction.slip_loads); every other wheel is free."""
+        if self._tyres is None:
+            self._tyres = self._tyre_constants()
+        capacity, gain = self._tyres
+        self.load[:] = 0.0
+        if len(robots):
+            th = self.pose[robots, 2]
+            along = shift[:, 0] * np.cos(th) + shift[:, 1] * np.sin(th)
+            w = np.stack([2 * robots, 2 * robots + 1], axis=1)
+            self.load[w] = traction.slip_loads(along, period_s, capacity[w], gain[w])
+
+    def _wheels(self) -> tuple[list[MotorModel], list[float], list[float], list[float], list[float]]:
+        """Per wheel its motor model, radius, gearbox efficiency and tyre's rolling
+        resistance, per robot its wheel base: as built, or (no builds) self.model and the
+        description's geometry for all, rolling freely."""
+        m = self.robot.motor
         if self.builds is None:
-            g = self.robot.geometry
-            return [self.model] * (2 * self.n), [g.wheel_radius_m] * (2 * self.n), [g.wheel_base_m] * self.n
+            g, nw = self.robot.geometry, 2 * self.n
+            return ([self.model] * nw, [g.wheel_radius_m] * nw, [m.gear_efficiency] * nw,
+                    [0.0] * nw, [g.wheel_base_m] * self.n)
         gear = self.model.gear_ratio
         wheels = [w for b in self.builds for w in b.wheels]
         return ([MotorModel.from_motor(w.motor, gear) for w in wheels], [w.radius_m for w in wheels],
+                [w.motor.gear_efficiency for w in wheels], [w.rolling_resistance for w in wheels],
                 [b.wheel_base_m for b in self.builds])
 
+    def _tyre_constants(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per wheel the most torque its tyre's sliding friction puts on the motor shaft,
+        mu N R through the gearbox, and its slip gain J / (mu N R^2) (traction.slip_loads)."""
+        models, radii, effs, _, _ = self._wheels()
+        n_load = traction.wheel_load_n(self.robot.motor.load_inertia_kg_m2, self.robot.geometry.wheel_radius_m)
+        grip = self.robot.tyre.floor_friction * n_load
+        radii, effs = np.array(radii), np.array(effs)
+        gear = self.model.gear_ratio
+        wheel_inertia = np.array([mm.inertia for mm in models]) * gear * gear
+        return traction.at_shaft(grip * radii, gear, effs), wheel_inertia / (grip * radii ** 2)
+
     def _period_constants(self, dt_us: int, k: int) -> tuple:
-        models, radii, bases = self._wheels()
+        models, radii, effs, c_rr, bases = self._wheels()
         steps = [zoh_step(m, int(dt_us), int(k)) for m in models]
         phi, gam = np.stack([s[0] for s in steps]), np.stack([s[1] for s in steps])
         per_wheel = lambda f: np.array([f(m) for m in models])  # noqa: E731
+        coulomb = per_wheel(lambda m: m.coulomb)
+        if any(c_rr):      # the tyre's rolling resistance: one more friction torque of the wheel
+            n_load = traction.wheel_load_n(self.robot.motor.load_inertia_kg_m2, self.robot.geometry.wheel_radius_m)
+            coulomb = coulomb + traction.at_shaft(np.array(c_rr) * n_load * np.array(radii),
+                                                  self.model.gear_ratio, np.array(effs))
         return (phi, gam, np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),
-                per_wheel(lambda m: m.coulomb), per_wheel(lambda m: m.k / m.resistance_ohm),
+                coulomb, per_wheel(lambda m: m.k / m.resistance_ohm),
                 np.array([r / self.robot.encoder.gear_ratio * self.slip.scale for r in radii]),
                 np.array([0.5 / b for b in bases]),
                 self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k,
-                per_wheel(lambda m: m.battery_v),
+                per_wheel(lambda m: m.battery_v)[0::2],      # one pack per robot
                 np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)), np.empty((k + 1, 2 * self.n, 3)))
