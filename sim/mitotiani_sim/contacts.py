@@ -10,9 +10,11 @@ their relative sliding is cut by up to μ × the depth pushed (Coulomb friction 
 positions); a wall pushes a body back inside. Headings are left alone (no contact torque).
 
 The wheels keep turning as the motors drive them while the body is held: a blocked robot's
-wheels slip on the floor and its encoders count travel that did not happen. The motors are
-not loaded by the contact (their current does not rise): that needs the contact force in
-the motor model, which this model does not compute.
+wheels slip on the floor and its encoders count travel that did not happen. How far each
+body was moved from where its wheels took it is what `resolve` returns: the plant turns
+that slide of the tyres on the floor into their friction load on the motors
+(Plant.hold, plant/traction.py), so a blocked robot's current rises and a pushed robot's
+wheels are dragged.
 
 A period with no robot near another or near a wall costs the broad phase only and changes
 nothing, bit for bit.
@@ -49,9 +51,11 @@ class Contacts:
         self._events: list[dict] = []
         self.count = 0                             # contact onsets so far
 
-    def resolve(self, path: np.ndarray, pose: np.ndarray, t0_s: float) -> None:
+    def resolve(self, path: np.ndarray, pose: np.ndarray, t0_s: float) -> tuple[np.ndarray, np.ndarray] | None:
         """Correct the path (K+1, n, 3) and end pose (n, 3) of the period that began at
-        world time t0_s, in place."""
+        world time t0_s, in place. Returns the robots that were near anything (k,) and how
+        far the correction moved each one's end position (k, 2) [m], or None when no robot
+        was near anything (nothing changed)."""
         start = path[0, :, :2]
         reach = float(np.sqrt(np.max(np.sum((path[:, :, :2] - start) ** 2, axis=2))))
         near = np.zeros(len(start), bool)
@@ -63,7 +67,7 @@ class Contacts:
             near |= (np.abs(start) > self.half - reach).any(axis=1)
         if not near.any():
             self._touch(set(), t0_s)
-            return
+            return None
         idx = np.flatnonzero(near)
         local = np.full(len(start), -1)
         local[idx] = np.arange(len(idx))
@@ -72,6 +76,7 @@ class Contacts:
         hit_pair = np.zeros(len(pairs), np.bool_)
         hit_wall = np.zeros((len(idx), 4), np.bool_)
         half = np.full(2, np.inf) if self.half is None else self.half
+        kinematic = path[-1, idx, :2].copy()
         path[1:, idx, :2] = _replay(path[0, idx, :2].copy(), moves, pairs, half, self.r,
                                     self.mu, ITERATIONS, hit_pair, hit_wall)
         pose[idx, :2] = path[-1, idx, :2]
@@ -79,6 +84,7 @@ class Contacts:
         rows, sides = np.nonzero(hit_wall)
         touched.update((int(idx[r]), _SIDES[w]) for r, w in zip(rows, sides))
         self._touch(touched, t0_s)
+        return idx, pose[idx, :2] - kinematic
 
     def _touch(self, touched: set[tuple], t_s: float) -> None:
         """Log each contact as it begins (a pair or a robot and a wall)."""

@@ -36,6 +36,7 @@ from .plant import EDGE_DTYPE, Plant, Slip
 
 U32 = 0xFFFFFFFF                 # firmware clocks are uint32 µs and wrap
 NO_EDGES = np.zeros(0, EDGE_DTYPE)
+NO_ROBOTS, NO_SHIFT = np.zeros(0, np.intp), np.zeros((0, 2))
 
 
 @dataclass(frozen=True)
@@ -129,6 +130,7 @@ class World:
 
         self.closed = False
         self.contacts = contacts
+        self._held = False                     # the plant's wheels carry contact loads
         self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
         seeds = np.random.SeedSequence(seed).spawn(n + 1)
         self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
@@ -251,7 +253,10 @@ class World:
         t0 = self._t_us
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
         if self.contacts is not None:       # bodies cannot overlap: correct the period's path
-            self.contacts.resolve(self.plant.path, self.plant.pose, t0 * 1e-6)
+            moved = self.contacts.resolve(self.plant.path, self.plant.pose, t0 * 1e-6)
+            if moved is not None or self._held:   # ... and load the motors of the tyres that slid
+                self.plant.hold(*(moved or (NO_ROBOTS, NO_SHIFT)), self.period_us * 1e-6)
+                self._held = moved is not None
         if self._reset_at is not None and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
         self._edges = edges            # kept alive while the firmware reads it by address
