@@ -18,6 +18,8 @@ from mitotiani.robot import Motor, RobotDescription
 
 # Tags the fleet's random stream apart from the world's and the camera's.
 FLEET_STREAM = 11
+# Tags the fast pose mode's detection noise (one stream per marker, RobotStreams).
+POSE_NOISE_STREAM = 7
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,27 @@ def draw_build(robot: RobotDescription, seed: int, index: int) -> RobotBuild:
 def draw_fleet(robot: RobotDescription, n: int, seed: int) -> list[RobotBuild]:
     """The n robots of a run, each drawn as built from the description's tolerances."""
     return [draw_build(robot, seed, i) for i in range(n)]
+
+
+class RobotStreams:
+    """Independent standard-normal streams, one per robot, robot i's seeded by (run seed,
+    stream, i) as its build is: adding a robot leaves the others' draws as they were.
+    normal() gives the next (n, width) draws; each generator is called once a block of
+    `block` rows (the same values as row by row: numpy draws a block as the scalars in
+    sequence), so a frame costs no call per robot."""
+
+    def __init__(self, seed: int, stream: int, n: int, width: int, block: int = 256):
+        self._gens = [np.random.default_rng(np.random.SeedSequence([seed, stream, i])) for i in range(n)]
+        self._shape, self._block = (block, width), block
+        self._rows = np.zeros((0, n, width))
+        self._at = 0
+
+    def normal(self) -> np.ndarray:
+        if self._at == len(self._rows):
+            self._rows = np.stack([g.standard_normal(self._shape) for g in self._gens], axis=1)
+            self._at = 0
+        self._at += 1
+        return self._rows[self._at - 1]
 
 
 def marker_offsets(builds: Sequence[RobotBuild]) -> np.ndarray | None:

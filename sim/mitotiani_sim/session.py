@@ -26,7 +26,7 @@ from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 from mitotiani_sim.camera import CameraModel, Occluder, Renderer
-from mitotiani_sim.fleet import draw_fleet, marker_offsets, marker_poses
+from mitotiani_sim.fleet import POSE_NOISE_STREAM, RobotStreams, draw_fleet, marker_offsets, marker_poses
 from mitotiani_sim.link import LinkConfig
 from mitotiani_sim.contacts import Contacts
 from mitotiani_sim.world import World
@@ -66,7 +66,8 @@ class _SimSource:
         self._latency_us = int(round(run.camera.latency_s * 1e6))
         self._next_capture_us: int | None = None
         self._exposed: deque = deque()   # (capture time, true poses, hidden) not yet delivered
-        self.rng = np.random.default_rng(np.random.SeedSequence([run.seed, 7]))
+        # Each marker's detection noise is its own (adding a robot keeps the others').
+        self.draws = RobotStreams(run.seed, POSE_NOISE_STREAM, run.n, 3)
         self.ids = np.array([r.marker_id for r in run.robots])
         self.occlusions = [f for f in run.simulation.faults if f.kind == "occlude"]
         sigma = run.simulation.pose_noise_m
@@ -112,7 +113,7 @@ class _SimSource:
         now = self.world.now()
         t, truth, hidden = self._exposed.popleft()
         if self.renderer is None:
-            poses = truth + self.rng.normal(size=truth.shape) * self.noise
+            poses = truth + self.draws.normal() * self.noise
             poses[:, 2] = np.angle(np.exp(1j * poses[:, 2]))
             poses[hidden] = np.nan
             return t, poses, now

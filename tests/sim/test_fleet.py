@@ -7,12 +7,13 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from mitotiani.robot import Tolerances, load_robot
 from mitotiani.runner.config import parse_config, read_toml
 from mitotiani.runner.starts import random_starts
-from mitotiani_sim.fleet import (RobotBuild, WheelBuild, draw_build, draw_fleet, marker_offsets,
-                                 marker_poses)
+from mitotiani_sim.fleet import (RobotBuild, RobotStreams, WheelBuild, draw_build, draw_fleet,
+                                 marker_offsets, marker_poses)
 from mitotiani_sim.plant import Plant
 from mitotiani_sim.session import open_sim_session
 
@@ -64,6 +65,21 @@ def test_draws_stay_within_their_tolerances(described, distribution):
                                 viscous_n_m_s_rad=0, gear_efficiency=0, battery_v=0) for w in wheels} == {
         dataclasses.replace(m, back_emf_v_s_rad=0, resistance_ohm=0, coulomb_n_m=0,
                             viscous_n_m_s_rad=0, gear_efficiency=0, battery_v=0)}
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 6), block=st.integers(1, 9),
+       frames=st.integers(1, 25))
+def test_each_robots_noise_is_its_own_stream(seed, n, block, frames):
+    """Robot i's draws are its own generator's, row by row, whatever the block size and
+    however many robots there are."""
+    fewer, more = RobotStreams(seed, 7, n, 3, block), RobotStreams(seed, 7, n + 1, 3, 4)
+    own = [np.random.default_rng(np.random.SeedSequence([seed, 7, i])) for i in range(n)]
+    for _ in range(frames):
+        a, b = fewer.normal(), more.normal()
+        assert a.shape == (n, 3) and b.shape == (n + 1, 3)
+        np.testing.assert_array_equal(a, b[:n])
+        np.testing.assert_array_equal(a, [g.standard_normal(3) for g in own])
 
 
 def test_zero_tolerances_build_the_description(described):
