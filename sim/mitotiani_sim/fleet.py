@@ -150,6 +150,13 @@ def marker_offsets(builds: Sequence[RobotBuild]) -> np.ndarray | None:
     return off if off.any() else None
 
 
+def marker_heights(robot: RobotDescription, builds: Sequence[RobotBuild]) -> np.ndarray | None:
+    """(n,) how high each robot's plate really sits, or None when every one sits at the
+    description's height (what the host's localizer assumes)."""
+    dz = np.array([b.marker.dz_m for b in builds])
+    return robot.geometry.height_m + dz if dz.any() else None
+
+
 def marker_poses(poses: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     """Where the camera sees each marker: the body poses (n, 3) moved by their offsets."""
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])

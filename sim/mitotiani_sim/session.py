@@ -8,7 +8,8 @@ carry that capture time, as a real camera's frame reaches the host after its exp
 Faults of the config are applied here: an occluded marker is covered in the frame (or its
 pose withheld), a link drop is an outage of that robot's radio. With `simulation.fleet =
 "toleranced"` each robot is drawn as built (mitotiani_sim.fleet): its build drives the
-world's plant, and the camera sees its marker where it was glued.
+world's plant, and the camera sees its marker where it was glued and at the height it sits
+(rendered; fast mode moves the pose by the same perspective error).
 
 The host reaches it through the simulator's entry point (`mitotiani_sim.plugin`), never by
 importing it.
@@ -16,6 +17,7 @@ importing it.
 from __future__ import annotations
 
 from collections import deque
+from functools import partial
 
 import cv2
 import numpy as np
@@ -26,7 +28,8 @@ from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 from mitotiani_sim.camera import CameraModel, Occluder, Renderer
-from mitotiani_sim.fleet import POSE_NOISE_STREAM, RobotStreams, draw_fleet, marker_offsets, marker_poses
+from mitotiani_sim.fleet import (POSE_NOISE_STREAM, RobotStreams, draw_fleet, marker_heights,
+                                 marker_offsets, marker_poses)
 from mitotiani_sim.link import LinkConfig
 from mitotiani_sim.contacts import Contacts
 from mitotiani_sim.world import World
@@ -55,11 +58,13 @@ class _SimSource:
     time); rendered mode a Frame with both times."""
 
     def __init__(self, run: ExperimentConfig, world: World, renderer: Renderer | None,
-                 markers: np.ndarray | None = None):
+                 markers: np.ndarray | None = None, parallax=None):
         """markers: (n, 3) body-frame offset of each robot's marker (fleet.marker_offsets),
-        None when every marker sits on its axle centre."""
+        None when every marker sits on its axle centre. parallax: where the host sees the
+        marker centres xy (n, 2) of plates not at the height it assumes (fast mode; None:
+        all at it)."""
         self.run, self.world, self.renderer = run, world, renderer
-        self.markers = markers
+        self.markers, self.parallax = markers, parallax
         self.period = 1.0 / run.camera.fps
         # On the world's whole-µs clock, so that captures and deliveries never drift apart.
         self._period_us = int(round(self.period * 1e6))
@@ -103,7 +108,10 @@ class _SimSource:
 
     def _seen(self, poses: np.ndarray) -> np.ndarray:
         """What the camera sees of the true poses: the markers, where they are glued."""
-        return poses.copy() if self.markers is None else marker_poses(poses, self.markers)
+        seen = poses.copy() if self.markers is None else marker_poses(poses, self.markers)
+        if self.parallax is not None:
+            seen[:, :2] = self.parallax(seen[:, :2])
+        return seen
 
     def read(self):
         deliver_us = self.world.t_us + self._period_us
@@ -173,13 +181,13 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
         raise ConfigError("simulation.backend", str(exc), run.source) from exc
     links = None
     try:
-        renderer = project = None
+        renderer = project = parallax = None
+        camera = CameraModel.from_config({"width": run.camera.width, "height": run.camera.height})
+        heights = None if builds is None else marker_heights(robot, builds)
         if run.simulation.pose_mode == "rendered":
-            camera = CameraModel.from_config({"width": run.camera.width,
-                                              "height": run.camera.height})
             renderer = Renderer(camera, [r.marker_id for r in run.robots], robot=robot,
                                 dictionary=getattr(cv2.aruco, run.camera.dictionary),
-                                seed=run.seed)
+                                seed=run.seed, plate_heights_m=heights)
             # The host is calibrated exactly: the simulated camera is its ground truth.
             mapping = PlaneMapping(Intrinsics(camera.K, camera.dist, camera.width, camera.height),
                                    CameraPose(camera.rvec, camera.t))
@@ -187,7 +195,9 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
             project = projector(mapping)
         else:
             observe = _fast_observe
-        source = _SimSource(run, world, renderer,
+            if heights is not None:     # the perspective error the rendered camera shows
+                parallax = partial(camera.seen_on_plane, true_z=heights, plane_z=robot.geometry.height_m)
+        source = _SimSource(run, world, renderer, parallax=parallax,
                             markers=None if builds is None else marker_offsets(builds))
         step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731
         links = LinkManager(run.robots, clock=world.now)

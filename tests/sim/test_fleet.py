@@ -12,8 +12,9 @@ from hypothesis import given, settings, strategies as st
 from mitotiani.robot import Tolerances, load_robot
 from mitotiani.runner.config import parse_config, read_toml
 from mitotiani.runner.starts import random_starts
+from mitotiani_sim.camera import CameraModel
 from mitotiani_sim.fleet import (RobotBuild, RobotStreams, WheelBuild, draw_build, draw_fleet,
-                                 marker_offsets, marker_poses)
+                                 marker_heights, marker_offsets, marker_poses)
 from mitotiani_sim.plant import Plant
 from mitotiani_sim.session import open_sim_session
 
@@ -134,12 +135,12 @@ def test_markers_sit_on_the_body_where_they_were_glued():
     np.testing.assert_allclose(seen[1], [1.002, 2.003, np.pi / 2 + 0.03])
 
 
-def _run_config(fleet: str):
+def _run_config(fleet: str, pose_mode: str = "rendered"):
     data, _, _ = read_toml(None)
     data = copy.deepcopy(data)
     data.pop("variants")
     data["experiment"].update(duration_s=8.0, seed=4, name="fleet")
-    data["simulation"]["fleet"] = fleet
+    data["simulation"].update(fleet=fleet, pose_mode=pose_mode)
     return parse_config(data, "fleet.toml")
 
 
@@ -157,15 +158,37 @@ def test_the_host_keeps_the_description_and_the_world_runs_the_builds(described)
         assert world.plant.builds == tuple(builds)
         assert session.mode["fleet"] == "toleranced"
         assert session.mode["builds"] == [b.to_dict() for b in builds]
+        # The rendered camera draws each plate at its own height ...
+        np.testing.assert_array_equal(session.source.renderer._heights, marker_heights(described, builds))
+        assert session.source.parallax is None
     finally:
         session.close()
 
 
-def test_a_nominal_fleet_is_built_as_described():
+def test_fast_mode_sees_the_markers_as_the_rendered_camera_would(described):
+    """... and fast mode moves the pose by the same perspective error, analytically."""
+    run = _run_config("toleranced", pose_mode="fast")
+    session = open_sim_session(run, random_starts(run))
+    try:
+        builds = draw_fleet(described, run.n, run.seed)
+        truth = session.sim.poses()
+        camera = CameraModel.from_config({"width": run.camera.width, "height": run.camera.height})
+        on_body = marker_poses(truth, marker_offsets(builds))
+        seen = session.source._seen(truth)
+        np.testing.assert_allclose(seen[:, :2], camera.seen_on_plane(
+            on_body[:, :2], marker_heights(described, builds), described.geometry.height_m))
+        np.testing.assert_array_equal(seen[:, 2], on_body[:, 2])
+    finally:
+        session.close()
+
+
+def test_a_nominal_fleet_is_built_as_described(described):
     run = _run_config("nominal")
     session = open_sim_session(run, random_starts(run))
     try:
         assert session.sim.plant.builds is None
+        assert session.source.parallax is None and session.source.markers is None
+        assert np.all(session.source.renderer._heights == described.geometry.height_m)
         assert session.mode["fleet"] == "nominal" and "builds" not in session.mode
     finally:
         session.close()

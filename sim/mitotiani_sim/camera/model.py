@@ -110,6 +110,15 @@ class CameraModel:
     def position(self) -> np.ndarray:
         return -self.R.T @ self.t
 
+    def seen_on_plane(self, xy: np.ndarray, true_z: np.ndarray, plane_z: float) -> np.ndarray:
+        """Where a localizer that puts every point on the plane z = plane_z sees points xy
+        (n, 2) that really are at heights true_z (n,): where the ray from the camera centre
+        through each meets that plane (exact for a pinhole camera, whatever its tilt;
+        the lens moves both alike)."""
+        c = self.position
+        f = (c[2] - plane_z) / (c[2] - np.asarray(true_z, dtype=np.float64))
+        return c[:2] + (np.asarray(xy) - c[:2]) * f[:, None]
+
     def project(self, points_world: np.ndarray) -> np.ndarray:
         """World points (n, 3) -> distorted pixel coordinates (n, 2)."""
         pts = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)

@@ -84,7 +84,11 @@ class Renderer:
                  robot: RobotDescription | None = None, margin_m: float | None = None,
                  dictionary: int = cv2.aruco.DICT_4X4_50, effects: Effects = Effects(),
                  supersample: int = 1, full_frame_effects: bool = False, seed: int = 0,
-                 occluders: Iterable[Occluder] = ()):
+                 occluders: Iterable[Occluder] = (), plate_heights_m: Sequence[float] | None = None):
+        """plate_heights_m: per marker id, how high its robot's plate really sits above the
+        floor (a robot as built, fleet.MarkerPlacement.dz_m); default the description's
+        height for all. A localizer that assumes the description's height then sees the
+        others' markers with the perspective error a lab would."""
         robot = robot or load_robot()
         g = robot.geometry
         self.camera = camera
@@ -105,6 +109,12 @@ class Renderer:
             raise ValueError(f"Renderer: marker ids {bad} are not in the dictionary "
                              f"(0..{self.dictionary.bytesList.shape[0] - 1})")
         self._tile = {mid: k for k, mid in enumerate(ids)}
+        heights = np.full(len(ids), g.height_m) if plate_heights_m is None else \
+            np.asarray(plate_heights_m, dtype=np.float64).reshape(-1)
+        if len(heights) != len(ids) or not (np.isfinite(heights) & (heights > 0)).all():
+            raise ValueError(f"Renderer: plate_heights_m needs one height > 0 m per marker id "
+                             f"({len(ids)}), got {list(np.atleast_1d(plate_heights_m))}")
+        self._heights = heights             # by tile index
         tiles = []
         for mid in ids:
             tex, self.texel_m = plate_texture(self.dictionary, mid, self.plate)
@@ -131,8 +141,9 @@ class Renderer:
         self._floor_degraded = effects.apply(self._floor, self._gain, self.rng)
 
     # ---- geometry -------------------------------------------------------------------
-    def _plate_homographies(self, poses: np.ndarray) -> np.ndarray:
-        """Ideal-image pixel -> texture coordinate homographies, (n, 3, 3)."""
+    def _plate_homographies(self, poses: np.ndarray, heights=None) -> np.ndarray:
+        """Ideal-image pixel -> texture coordinate homographies, (n, 3, 3), of plates at
+        heights (n,) (default the description's)."""
         n = len(poses)
         s, c = self.texel_m, self._tile_size / 2.0
         # texture (tu, tv, 1) -> robot frame (x forward, y left, 1): y flips image rows.
@@ -142,7 +153,7 @@ class Renderer:
         P = np.zeros((n, 3, 3))
         P[:, 0, 0], P[:, 0, 1], P[:, 0, 2] = cos, -sin, poses[:, 0]
         P[:, 1, 0], P[:, 1, 1], P[:, 1, 2] = sin, cos, poses[:, 1]
-        P[:, 2, 2] = self.plate.height_m
+        P[:, 2, 2] = self.plate.height_m if heights is None else heights
         cam = self.camera
         # world point on the plane -> ideal pixel: K (R X + t) with X = P [x y 1]
         M = cam.R @ P  # (n, 3, 3): columns x, y map; translation needs + t
@@ -173,28 +184,37 @@ class Renderer:
         tex = h[:, :2] / h[:, 2:]
         return float(np.sqrt(abs(np.linalg.det(np.c_[tex[1] - tex[0], tex[2] - tex[0]]))))
 
-    def _robot_outline_points(self, poses: np.ndarray) -> np.ndarray:
-        """Body circle at floor and at plate height plus the card corners, (n, 2k+4, 3)."""
+    def _robot_outline_points(self, poses: np.ndarray, heights=None) -> np.ndarray:
+        """Body circle at floor and at plate height plus the card corners, (n, 2k+4, 3);
+        plates at heights (n,) (default the description's)."""
         local, z = self._outline_local
         cos, sin = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
         X = poses[:, 0, None] + cos * local[:, 0] - sin * local[:, 1]
         Y = poses[:, 1, None] + sin * local[:, 0] + cos * local[:, 1]
-        return np.stack([X, Y, np.broadcast_to(z, X.shape)], axis=-1)
+        Z = np.broadcast_to(z, X.shape)
+        if heights is not None:
+            Z = np.where(z > 0, np.asarray(heights)[:, None], 0.0)
+        return np.stack([X, Y, Z], axis=-1)
 
     def project(self, points_world: np.ndarray) -> np.ndarray:
         """Ground truth: world points (n, 3) -> distorted pixels (n, 2)."""
         return self.camera.project(points_world)
 
-    def marker_corners_world(self, poses: np.ndarray) -> np.ndarray:
+    def marker_corners_world(self, poses: np.ndarray, marker_ids: Sequence[int] | None = None) -> np.ndarray:
         """The 4 marker corners of each robot in ArUco order (top-left, top-right,
-        bottom-right, bottom-left of the marker image), world coordinates (n, 4, 3)."""
+        bottom-right, bottom-left of the marker image), world coordinates (n, 4, 3), at
+        the plate heights of marker_ids (default the description's height)."""
         poses = np.asarray(poses, float).reshape(-1, 3)
         h = self.plate.marker_size_m / 2
         local = np.array([[-h, h], [h, h], [h, -h], [-h, -h]])
         cos, sin = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
         X = poses[:, 0, None] + cos * local[:, 0] - sin * local[:, 1]
         Y = poses[:, 1, None] + sin * local[:, 0] + cos * local[:, 1]
-        return np.stack([X, Y, np.full_like(X, self.plate.height_m)], axis=-1)
+        z = self.plate.height_m if marker_ids is None else self._heights_of(marker_ids)[:, None]
+        return np.stack([X, Y, np.broadcast_to(z, X.shape)], axis=-1)
+
+    def _heights_of(self, marker_ids) -> np.ndarray:
+        return self._heights[[self._tile[int(i)] for i in marker_ids]]
 
     # ---- rendering ------------------------------------------------------------------
     def _sample(self, Hinv: np.ndarray, origins: np.ndarray, size: int,
@@ -246,11 +266,12 @@ class Renderer:
         n = len(poses)
         # Bounding boxes of every robot in the distorted image.
         k = 2 * 16 + 4  # outline points per robot
-        outline = cam.project(self._robot_outline_points(poses).reshape(-1, 3)).reshape(n, k, 2)
+        heights = self._heights_of(ids)
+        outline = cam.project(self._robot_outline_points(poses, heights).reshape(-1, 3)).reshape(n, k, 2)
         lo = np.floor(outline.min(axis=1)).astype(int) - 1
         hi = np.ceil(outline.max(axis=1)).astype(int) + 2
         visible = (hi[:, 0] > 0) & (hi[:, 1] > 0) & (lo[:, 0] < W) & (lo[:, 1] < Hh)
-        visible &= cam.position[2] > self.plate.height_m
+        visible &= cam.position[2] > heights
         boxes = self._effect_boxes(lo[visible], hi[visible], occl)
         if self.full_frame_effects:
             boxes = [[0, 0, W, Hh]]
@@ -263,7 +284,7 @@ class Renderer:
             top_lo = np.floor(top.min(axis=1)).astype(int) - 1
             size = int((np.ceil(top.max(axis=1)).astype(int) + 2 - top_lo).max())
             tiles = np.array([self._tile[int(i)] for i in ids[idx]])
-            patches = self._sample(self._plate_homographies(poses[idx]), top_lo, size, tiles)
+            patches = self._sample(self._plate_homographies(poses[idx], heights[idx]), top_lo, size, tiles)
         canvases = []
         for x0, y0, x1, y1 in boxes:
             canvas = self._floor[y0:y1, x0:x1].copy()
