@@ -4,7 +4,8 @@ Baseline, measured in this run: the plant's own step (plant/kernel.py, motors + 
 encoder edges) for the same 1,000 robots, which every period pays anyway. A camera frame
 (30 fps) is 3⅓ control periods of 10 ms; times are medians over periods.
 Cases: "apart" (robots 0.5 m apart: the broad phase only), "crowd" (0.125 m apart, every
-robot driving at the centre: most robots in contact, walls around).
+robot driving at the centre: most robots in contact, walls around). The contact time
+includes turning the contacts' slides into the motors' loads (Plant.hold).
 
     .venv/bin/python benchmarks/sim_contacts.py
 """
@@ -44,7 +45,9 @@ def measure(spacing: float, periods: int = 60) -> tuple[float, float, int]:
         t0 = time.perf_counter()
         plant.step(duty, p * PERIOD_US, PERIOD_US)
         t1 = time.perf_counter()
-        contacts.resolve(plant.path, plant.pose, p * 0.01)
+        moved = contacts.resolve(plant.path, plant.pose, p * 0.01)
+        if moved is not None:       # as the world does: the tyres that slid load the motors
+            plant.hold(*moved, PERIOD_US * 1e-6)
         t2 = time.perf_counter()
         t_plant.append(t1 - t0)
         t_contacts.append(t2 - t1)

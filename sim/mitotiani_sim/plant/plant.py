@@ -195,7 +195,7 @@ class Plant:
         """Per wheel the most torque its tyre's sliding friction puts on the motor shaft,
         mu N R through the gearbox, and its slip gain J / (mu N R^2) (traction.slip_loads)."""
         models, radii, effs, _, _ = self._wheels()
-        n_load = traction.wheel_load_n(self.robot.motor.load_inertia_kg_m2, self.robot.geometry.wheel_radius_m)
+        n_load = traction.wheel_load_n(self.robot)
         grip = self.robot.tyre.floor_friction * n_load
         radii, effs = np.array(radii), np.array(effs)
         gear = self.model.gear_ratio
@@ -209,7 +209,7 @@ class Plant:
         per_wheel = lambda f: np.array([f(m) for m in models])  # noqa: E731
         coulomb = per_wheel(lambda m: m.coulomb)
         if any(c_rr):      # the tyre's rolling resistance: one more friction torque of the wheel
-            n_load = traction.wheel_load_n(self.robot.motor.load_inertia_kg_m2, self.robot.geometry.wheel_radius_m)
+            n_load = traction.wheel_load_n(self.robot)
             coulomb = coulomb + traction.at_shaft(np.array(c_rr) * n_load * np.array(radii),
                                                   self.model.gear_ratio, np.array(effs))
         return (phi, gam, np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),

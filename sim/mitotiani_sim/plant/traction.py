@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from mitotiani.robot import RobotDescription
+
 G = 9.80665            # m/s^2
 
 
-def wheel_load_n(load_inertia_kg_m2: float, wheel_radius_m: float) -> float:
+def wheel_load_n(robot: RobotDescription) -> float:
     """Normal force [N] on one wheel: the weight of its mass share."""
-    return G * load_inertia_kg_m2 / wheel_radius_m ** 2
+    return G * robot.motor.load_inertia_kg_m2 / robot.geometry.wheel_radius_m ** 2
 
 
 def at_shaft(wheel_torque, gear_ratio: float, efficiency):
