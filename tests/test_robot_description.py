@@ -26,6 +26,10 @@ def test_reference_robot_encoder_matches_paper():
     ("geometry", "wheel_base_m", -1.0, "must be > 0"),
     ("pid", "kp", "fast", "expected a number"),
     ("link", "baud", True, "expected a number"),
+    ("motor", "battery_internal_ohm", -0.1, "must be >= 0"),
+    ("motor", "inductance_h", 0.0, "must be > 0"),
+    ("tyre", "rolling_resistance", float("nan"), "must be >= 0"),
+    ("tyre", "floor_friction", 0.0, "must be > 0"),
 ])
 def test_bad_values_are_named(section, key, value, fragment):
     data = reference_dict()

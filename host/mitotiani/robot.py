@@ -139,7 +139,10 @@ _POSITIVE = {"wheel_radius_m", "wheel_base_m", "height_m", "marker_size_m", "bod
              "counts_per_motor_rev", "gear_ratio", "max_wheel_speed_rad_s",
              "max_wheel_accel_rad_s2", "rate_hz", "output_limit", "baud", "watchdog_ms",
              "telemetry_hz", "battery_v", "resistance_ohm", "back_emf_v_s_rad",
-             "rotor_inertia_kg_m2", "gear_efficiency", "floor_friction"}
+             "rotor_inertia_kg_m2", "gear_efficiency", "floor_friction", "inductance_h"}
+# Values that may be zero (an ideal part) but never negative.
+_NON_NEGATIVE = {"viscous_n_m_s_rad", "coulomb_n_m", "load_inertia_kg_m2", "battery_internal_ohm",
+                 "rolling_resistance"}
 
 
 def _section(cls: type, table: Any, where: str, positive: set[str] = _POSITIVE) -> Any:
@@ -155,6 +158,8 @@ def _section(cls: type, table: Any, where: str, positive: set[str] = _POSITIVE) 
             raise RobotDescriptionError(f"{key}: expected a number, got {value!r}")
         if f.name in positive and not value > 0:
             raise RobotDescriptionError(f"{key}: must be > 0, got {value!r}")
+        if f.name in _NON_NEGATIVE and not value >= 0:
+            raise RobotDescriptionError(f"{key}: must be >= 0, got {value!r}")
         values[f.name] = int(value) if f.type in ("int", int) else float(value)
     unknown = set(table) - {f.name for f in fields(cls)}
     if unknown:

@@ -15,7 +15,7 @@ from .helpers import FRAME_S, LockstepHost
 
 def test_a_held_body_loads_its_wheels_against_the_drive_up_to_the_tyres_grip(robot):
     plant = Plant(robot, np.array([[0, 0, 0.0], [1, 0, np.pi / 2], [2, 0, 0.0]]))
-    capacity = plant._tyre_constants()[0]
+    capacity = plant.traction_limit
     # Robot 0 held back 2 mm, robot 1 pushed sideways, robot 2 free.
     plant.hold(np.array([0, 1]), np.array([[-0.002, 0.0], [0.002, 0.0]]), 0.01)
     np.testing.assert_allclose(plant.load[:2], -capacity[:2])        # slides fast: full grip
@@ -29,7 +29,7 @@ def test_a_held_body_loads_its_wheels_against_the_drive_up_to_the_tyres_grip(rob
 @given(shift=st.floats(-0.01, 0.01), heading=st.floats(-3.1, 3.1))
 def test_the_load_opposes_the_slide_and_never_exceeds_the_grip(robot, shift, heading):
     plant = Plant(robot, np.array([[0.0, 0.0, heading]]))
-    capacity = plant._tyre_constants()[0]
+    capacity = plant.traction_limit
     plant.hold(np.array([0]), np.array([[shift * np.cos(heading), shift * np.sin(heading)]]), 0.01)
     assert np.all(np.abs(plant.load) <= capacity * (1 + 1e-12))
     assert np.all(plant.load * shift >= 0)       # pushed back: a torque backwards, and so on
@@ -70,7 +70,7 @@ def test_a_robot_driving_into_a_wall_draws_the_current_of_its_tyres_grip(robot):
         _drive(world, hosts, [None], 0.3)
         free = _drive(world, hosts, [(10.0, 10.0)], 0.7)      # settled at 10 rad/s by 0.4 s
         pressed = _drive(world, hosts, [(10.0, 10.0)], 2.0)   # at the wall from ~0.9 s
-        capacity = world.plant._tyre_constants()[0]
+        capacity = world.plant.traction_limit
     late = slice(-30, None)
     # Held at the wall, the wheels keep turning at the setpoint: the encoders count travel
     # that does not happen, and the PID pays for the tyres' sliding friction.

@@ -162,13 +162,19 @@ class Plant:
         self._path = (path, states)    # overwritten by the next step of this length: only
         return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
 
+    @property
+    def traction_limit(self) -> np.ndarray:
+        """Per wheel (2n,) the most torque [N m] at its motor shaft that its tyre's
+        sliding friction can put on it: mu N R through the gearbox."""
+        if self._tyres is None:
+            self._tyres = self._tyre_constants()
+        return self._tyres[0]
+
     def hold(self, robots: np.ndarray, shift: np.ndarray, period_s: float) -> None:
         """The contacts moved these robots (k,) by shift (k, 2) [m] from where their wheels
         took them over the last period: the floor's friction on their sliding tyres loads
         their motors over the next one (traction.slip_loads); every other wheel is free."""
-        if self._tyres is None:
-            self._tyres = self._tyre_constants()
-        capacity, gain = self._tyres
+        capacity, gain = self.traction_limit, self._tyres[1]
         self.load[:] = 0.0
         if len(robots):
             th = self.pose[robots, 2]
