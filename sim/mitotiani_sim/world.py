@@ -109,7 +109,8 @@ class World:
         GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it.
         builds: each robot as built (mitotiani_sim.fleet), for the plant only: the firmware
         keeps the description (default: every robot built exactly as described).
-        contacts: keeps the bodies from overlapping (contacts.py); None: they pass through."""
+        contacts: keeps the bodies from overlapping (contacts.py), and the tyres it makes
+        slide load their motors (Plant.hold); None: they pass through."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:

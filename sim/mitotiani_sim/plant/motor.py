@@ -1,12 +1,15 @@
 """DC gearmotor + H-bridge: the model and its exact sub-step (kernel.motors runs it).
 
 State per wheel (motor shaft side): armature current i [A], shaft speed w [rad/s] and shaft
-angle q [rad]. With the terminal voltage V = duty * battery and a Coulomb friction torque
-tf held constant over a sub-step the model is linear,
+angle q [rad]. With the terminal voltage V = duty * V_pack and a torque tf (Coulomb friction
+plus any external load) held constant over a sub-step the model is linear,
 
     L di/dt = V - R i - k w
     J dw/dt = k i - b w + tf          J = J_rotor + J_load / (eta N^2)
       dq/dt = w
+
+V_pack is the robot's pack after its sag under both motors' current, solved each sub-step
+from the wheels' speeds (kernel.motors; battery_v is its EMF).
 
 so a zero-order-hold step is exact: x' = Phi x + Gamma u (matrix exponentials, computed
 once per sub-step length). That is why the stiff electrical time constant L/R (~0.16 ms)
