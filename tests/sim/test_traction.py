@@ -3,11 +3,15 @@ floor because its body is held or pushed feels the floor's kinetic friction, and
 real firmware's PID answers it."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from mitotiani_sim.contacts import Contacts
 from mitotiani_sim.plant import Plant
+from mitotiani_sim.plant.traction import start_traction
 from mitotiani_sim.world import World
 
 from .helpers import FRAME_S, LockstepHost
@@ -115,3 +119,13 @@ def test_a_pushed_idle_robot_skids_its_gearbox_holds_its_wheels(robot):
     assert np.abs(push["angle"][:, 1]).max() == 0.0           # its wheels never turned
     assert np.all(load[2:] > 0)                               # dragged forwards
     assert np.all(push["current"][-30:, 0].mean(axis=0) > 1.5 * free["current"][-6:, 0].mean(axis=0))
+
+
+def test_free_wheels_roll_without_slip_where_the_tyres_can_carry_a_start(robot):
+    """The reference robot's full-duty start needs less traction than its tyres have
+    (the plant rolls free wheels); a slippery floor that could not is said, not hidden."""
+    needed, grip = start_traction(robot)
+    assert 0 < needed < grip
+    icy = dataclasses.replace(robot, tyre=dataclasses.replace(robot.tyre, floor_friction=0.1))
+    with pytest.warns(UserWarning, match="floor_friction"):
+        Plant(icy, np.zeros((1, 3)))

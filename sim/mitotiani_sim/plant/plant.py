@@ -5,6 +5,7 @@ Wheel w of the flat wheel arrays is robot w // 2, side w % 2 (0 = left, 1 = righ
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 from collections.abc import Sequence
@@ -59,6 +60,12 @@ class Plant:
             raise ValueError(f"plant sub-step must be within 10 µs .. 10 ms, got {substep_s} s")
         self.robot = robot
         self.model = MotorModel.from_robot(robot)
+        needed, grip = traction.start_traction(robot)
+        if needed > grip:       # the plant would roll a wheel that spins in a lab
+            warnings.warn(f"robot {robot.name}: a full-duty start asks {needed:.2f} N of a tyre "
+                          f"that grips {grip:.2f} N (tyre.floor_friction); the simulator does "
+                          f"not model wheel spin in free driving (docs/simulator.md, Tyres)",
+                          stacklevel=2)
         self.n = len(poses)
         if builds is not None and len(builds) != self.n:
             raise ValueError(f"need one robot build per robot ({self.n}), got {len(builds)}")

@@ -18,6 +18,19 @@ def wheel_load_n(robot: RobotDescription) -> float:
     return G * robot.motor.load_inertia_kg_m2 / robot.geometry.wheel_radius_m ** 2
 
 
+def start_traction(robot: RobotDescription) -> tuple[float, float]:
+    """(needed, available) [N] at one tyre when a wheel starts from rest at full duty:
+    the force that accelerates its mass share with the wheel (the motor's stall torque
+    less its friction over the shaft inertia, rotor and reflected share), and mu N. The
+    plant rolls free wheels without slip, which holds while needed <= available."""
+    m, gear = robot.motor, robot.encoder.gear_ratio
+    inertia = m.rotor_inertia_kg_m2 + m.load_inertia_kg_m2 / (m.gear_efficiency * gear * gear)
+    stall = m.back_emf_v_s_rad * m.battery_v / m.resistance_ohm - m.coulomb_n_m
+    wheel_accel = max(stall, 0.0) / inertia / gear
+    needed = m.load_inertia_kg_m2 * wheel_accel / robot.geometry.wheel_radius_m
+    return needed, robot.tyre.floor_friction * wheel_load_n(robot)
+
+
 def at_shaft(wheel_torque, gear_ratio: float, efficiency):
     """A torque at the wheel as the motor feels it through the gearbox (the plant's one
     efficiency for both directions, as for the reflected inertia)."""
