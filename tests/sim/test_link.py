@@ -115,3 +115,24 @@ def test_lossless_latencies_are_the_generators_draws_in_order(seed, writes):
         expected = ref.uniform(cfg.latency_min_s, cfg.latency_max_s)
         assert ch.next_arrival() == k * 0.1 + bt + expected
         assert ch.receive(k * 0.1 + 0.05) == b"x"
+
+
+@settings(max_examples=5, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 4))
+def test_adding_a_robot_keeps_every_other_robots_link_draws(seed, n):
+    """Each robot's link draws from its own generator (the world's seed, spawned per
+    robot): a world with one more robot gives the others the same latencies."""
+    from mitotiani_sim.world import World
+
+    def arrivals(count):
+        poses = np.c_[np.arange(count), np.zeros((count, 2))]
+        with World(poses, seed=seed) as world:
+            out = []
+            for lk in world.links[:n]:
+                for ch in (lk.to_robot, lk.to_host):
+                    for k in range(20):
+                        ch.send(b"x", k * 0.1)
+                        out.append(ch.next_arrival())
+                        ch.receive(k * 0.1 + 0.05)
+            return out
+    assert arrivals(n) == arrivals(n + 1)
