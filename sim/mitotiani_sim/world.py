@@ -36,6 +36,7 @@ from .plant import EDGE_DTYPE, Plant, Slip
 
 U32 = 0xFFFFFFFF                 # firmware clocks are uint32 µs and wrap
 NO_EDGES = np.zeros(0, EDGE_DTYPE)
+NO_ROBOTS, NO_SHIFT = np.zeros(0, np.intp), np.zeros((0, 2))
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,8 @@ class World:
         GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it.
         builds: each robot as built (mitotiani_sim.fleet), for the plant only: the firmware
         keeps the description (default: every robot built exactly as described).
-        contacts: keeps the bodies from overlapping (contacts.py); None: they pass through."""
+        contacts: keeps the bodies from overlapping (contacts.py), and the tyres it makes
+        slide load their motors (Plant.hold); None: they pass through."""
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or "mitotiani_v1")
         poses = np.asarray(initial_poses, dtype=float)
         if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) == 0:
@@ -134,6 +136,7 @@ class World:
 
         self.closed = False
         self.contacts = contacts
+        self._held = False                     # the plant's wheels carry contact loads
         self.period_us = int(round(1e6 / self.robot.pid.rate_hz))
         seeds = np.random.SeedSequence(seed).spawn(n + 1)
         self.plant = Plant(self.robot, poses, slip=slip, substep_s=substep_s,
@@ -258,7 +261,10 @@ class World:
         t0 = self._t_us
         edges, robot = self.plant.step(self._duty, t0, self.period_us)
         if self.contacts is not None:       # bodies cannot overlap: correct the period's path
-            self.contacts.resolve(self.plant.path, self.plant.pose, t0 * 1e-6)
+            moved = self.contacts.resolve(self.plant.path, self.plant.pose, t0 * 1e-6)
+            if moved is not None or self._held:   # ... and load the motors of the tyres that slid
+                self.plant.hold(*(moved or (NO_ROBOTS, NO_SHIFT)), self.period_us * 1e-6)
+                self._held = moved is not None
         if self._reset_at is not None and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
         self._edges = edges            # kept alive while the firmware reads it by address

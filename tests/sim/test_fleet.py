@@ -7,12 +7,14 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from mitotiani.robot import Tolerances, load_robot
 from mitotiani.runner.config import parse_config, read_toml
 from mitotiani.runner.starts import random_starts
-from mitotiani_sim.fleet import (RobotBuild, WheelBuild, draw_build, draw_fleet, marker_offsets,
-                                 marker_poses)
+from mitotiani_sim.camera import CameraModel
+from mitotiani_sim.fleet import (RobotBuild, RobotStreams, WheelBuild, draw_build, draw_fleet,
+                                 marker_heights, marker_offsets, marker_poses)
 from mitotiani_sim.plant import Plant
 from mitotiani_sim.session import open_sim_session
 
@@ -54,12 +56,31 @@ def test_draws_stay_within_their_tolerances(described, distribution):
     within([b.marker.rotation_rad for b in builds], 0.0, tol.marker_rotation_rad)
     within([b.marker.dz_m for b in builds], 0.0, tol.marker_height_m)
     within([b.left.motor.battery_v for b in builds], m.battery_v, tol.battery_v)
+    within([b.battery_internal_ohm for b in builds], m.battery_internal_ohm,
+           tol.battery_internal_rel * m.battery_internal_ohm)
+    within([w.rolling_resistance for w in wheels], robot.tyre.rolling_resistance,
+           tol.rolling_resistance_rel * robot.tyre.rolling_resistance)
     assert all(b.left.motor.battery_v == b.right.motor.battery_v for b in builds)   # one pack
     # What the firmware is told stays as described: only the toleranced values move.
     assert {dataclasses.replace(w.motor, back_emf_v_s_rad=0, resistance_ohm=0, coulomb_n_m=0,
                                 viscous_n_m_s_rad=0, gear_efficiency=0, battery_v=0) for w in wheels} == {
         dataclasses.replace(m, back_emf_v_s_rad=0, resistance_ohm=0, coulomb_n_m=0,
                             viscous_n_m_s_rad=0, gear_efficiency=0, battery_v=0)}
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 6), block=st.integers(1, 9),
+       frames=st.integers(1, 25))
+def test_each_robots_noise_is_its_own_stream(seed, n, block, frames):
+    """Robot i's draws are its own generator's, row by row, whatever the block size and
+    however many robots there are."""
+    fewer, more = RobotStreams(seed, 7, n, 3, block), RobotStreams(seed, 7, n + 1, 3, 4)
+    own = [np.random.default_rng(np.random.SeedSequence([seed, 7, i])) for i in range(n)]
+    for _ in range(frames):
+        a, b = fewer.normal(), more.normal()
+        assert a.shape == (n, 3) and b.shape == (n + 1, 3)
+        np.testing.assert_array_equal(a, b[:n])
+        np.testing.assert_array_equal(a, [g.standard_normal(3) for g in own])
 
 
 def test_zero_tolerances_build_the_description(described):
@@ -80,10 +101,13 @@ def test_a_build_is_the_plant_of_the_description_it_was_drawn_as(described):
     description moves as that description's plant does."""
     motor = dataclasses.replace(described.motor, back_emf_v_s_rad=0.0033, resistance_ohm=6.9,
                                 coulomb_n_m=3.1e-4, gear_efficiency=0.74)
+    # (its tyres roll freely: their load comes from the mass share, which the radius moves)
     other = dataclasses.replace(described, motor=motor, geometry=dataclasses.replace(
-        described.geometry, wheel_radius_m=0.0213, wheel_base_m=0.096))
+        described.geometry, wheel_radius_m=0.0213, wheel_base_m=0.096),
+        tyre=dataclasses.replace(described.tyre, rolling_resistance=0.0))
     wheel = WheelBuild(0.0213, motor)
-    built = _drive(described, [RobotBuild(wheel, wheel, 0.096, RobotBuild.nominal(described).marker)], 0.6)
+    built = _drive(described, [RobotBuild(wheel, wheel, 0.096, RobotBuild.nominal(described).marker,
+                                          described.motor.battery_internal_ohm)], 0.6)
     ref = _drive(other, [RobotBuild.nominal(other)], 0.6)
     np.testing.assert_array_equal(built.pose, ref.pose)
     np.testing.assert_array_equal(built.x, ref.x)
@@ -111,12 +135,12 @@ def test_markers_sit_on_the_body_where_they_were_glued():
     np.testing.assert_allclose(seen[1], [1.002, 2.003, np.pi / 2 + 0.03])
 
 
-def _run_config(fleet: str):
+def _run_config(fleet: str, pose_mode: str = "rendered"):
     data, _, _ = read_toml(None)
     data = copy.deepcopy(data)
     data.pop("variants")
     data["experiment"].update(duration_s=8.0, seed=4, name="fleet")
-    data["simulation"]["fleet"] = fleet
+    data["simulation"].update(fleet=fleet, pose_mode=pose_mode)
     return parse_config(data, "fleet.toml")
 
 
@@ -134,15 +158,37 @@ def test_the_host_keeps_the_description_and_the_world_runs_the_builds(described)
         assert world.plant.builds == tuple(builds)
         assert session.mode["fleet"] == "toleranced"
         assert session.mode["builds"] == [b.to_dict() for b in builds]
+        # The rendered camera draws each plate at its own height ...
+        np.testing.assert_array_equal(session.source.renderer._heights, marker_heights(described, builds))
+        assert session.source.parallax is None
     finally:
         session.close()
 
 
-def test_a_nominal_fleet_is_built_as_described():
+def test_fast_mode_sees_the_markers_as_the_rendered_camera_would(described):
+    """... and fast mode moves the pose by the same perspective error, analytically."""
+    run = _run_config("toleranced", pose_mode="fast")
+    session = open_sim_session(run, random_starts(run))
+    try:
+        builds = draw_fleet(described, run.n, run.seed)
+        truth = session.sim.poses()
+        camera = CameraModel.from_config({"width": run.camera.width, "height": run.camera.height})
+        on_body = marker_poses(truth, marker_offsets(builds))
+        seen = session.source._seen(truth)
+        np.testing.assert_allclose(seen[:, :2], camera.seen_on_plane(
+            on_body[:, :2], marker_heights(described, builds), described.geometry.height_m))
+        np.testing.assert_array_equal(seen[:, 2], on_body[:, 2])
+    finally:
+        session.close()
+
+
+def test_a_nominal_fleet_is_built_as_described(described):
     run = _run_config("nominal")
     session = open_sim_session(run, random_starts(run))
     try:
         assert session.sim.plant.builds is None
+        assert session.source.parallax is None and session.source.markers is None
+        assert np.all(session.source.renderer._heights == described.geometry.height_m)
         assert session.mode["fleet"] == "nominal" and "builds" not in session.mode
     finally:
         session.close()
