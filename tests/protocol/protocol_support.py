@@ -98,7 +98,9 @@ frames = st.tuples(any_message, st.integers(0, 255))
 
 def close(got, want, spec: P.FieldSpec) -> bool:
     if spec.scale is not None:
-        return abs(got - want) <= spec.scale / 2 + 1e-9 * max(1.0, abs(want))
+        # The encoder rounds in float32 (value, 1/scale and their product: three roundings
+        # of at most 2^-24 relative each), so half a step plus those is the bound.
+        return abs(got - want) <= spec.scale / 2 + 3 * 2.0**-24 * max(1.0, abs(want))
     if isinstance(want, float) and math.isnan(want):
         return math.isnan(got)
     return got == want
