@@ -41,9 +41,11 @@ class Simulator(Protocol):
         ...
 
     def serve_ports(self, *, robot: RobotDescription, names: Sequence[str],
-                    robot_ids: Sequence[int], poses: Sequence[Sequence[float]]) -> SimulatedPorts:
-        """Robots of one description at `poses`, running the firmware, on `sim://<name>`.
-        Raises ValueError (or a firmware build error) when they cannot be started."""
+                    robot_ids: Sequence[int], poses: Sequence[Sequence[float]],
+                    robot_keys: Sequence[bytes | None] | None = None) -> SimulatedPorts:
+        """Robots of one description at `poses`, running the firmware, on `sim://<name>`,
+        each flashed with its key of `robot_keys` (None: the test key). Raises ValueError
+        (or a firmware build error) when they cannot be started."""
         ...
 
 

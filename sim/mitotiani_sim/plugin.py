@@ -14,6 +14,9 @@ __all__ = ["open_session", "serve_ports"]
 
 
 def serve_ports(*, robot: RobotDescription, names: Sequence[str], robot_ids: Sequence[int],
-                poses: Sequence[Sequence[float]]) -> World:
-    """A lockstep world running the SIL firmware whose robots answer on sim://<name>."""
-    return World(poses, robot=robot, names=list(names), robot_ids=list(robot_ids))
+                poses: Sequence[Sequence[float]],
+                robot_keys: Sequence[bytes | None] | None = None) -> World:
+    """A lockstep world running the SIL firmware whose robots answer on sim://<name>,
+    each with its key (None: the test key), as a robot flashed with `mitotiani flash --key`."""
+    return World(poses, robot=robot, names=list(names), robot_ids=list(robot_ids),
+                 robot_keys=robot_keys)

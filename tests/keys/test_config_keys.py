@@ -109,3 +109,18 @@ def test_any_key_value_resolves_to_a_readable_key_or_one_error_naming_the_key(st
         assert "robots[0].key" in str(exc)
         return
     assert len(robots[0].key.load()) == 16
+
+
+def test_robots_simulate_flashes_each_robot_with_its_config_key(store, tmp_path, capsys):
+    """`robots --simulate` on a keyed lab file: each simulated robot holds its entry's key,
+    so the host's signed config is accepted (with the test key it would be WrongKey)."""
+    from mitotiani.cli.main import main
+    lab = tmp_path / "lab.toml"
+    lab.write_text('[[robots]]\nname = "r1"\nport = "sim://r1"\nmarker_id = 1\nkey = "r1"\n'
+                   '[[robots]]\nname = "r2"\nport = "sim://r2"\nmarker_id = 2\nkey = "r2"\n')
+    code = main(["robots", "--config", str(lab), "--simulate", "--configure", "--listen", "0.5"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.out + captured.err
+    rows = [line for line in captured.out.splitlines() if line.startswith(("r1", "r2"))]
+    assert len(rows) == 2 and all("ready" in row for row in rows), captured.out
+    assert "WrongKey" not in captured.out and "key" not in captured.err.lower()

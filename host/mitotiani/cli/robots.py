@@ -75,8 +75,10 @@ def _simulated_world(entries):
     ids = [(e.marker_id if e.marker_id is not None else i) % 256 for i, e in enumerate(entries)]
     poses = [[0.3 * i, 0.0, 0.0] for i in range(len(entries))]  # apart: nothing collides
     try:
+        # Each simulated robot holds the key its [[robots]] entry names, as if flashed with it.
+        keys = [None if e.key is None else e.key.load() for e in entries]
         return simulator.serve_ports(robot=entries[0].description, names=names, robot_ids=ids,
-                                     poses=poses)
+                                     poses=poses, robot_keys=keys)
     except (FirmwareBuildError, ValueError) as exc:
         raise CommandError(f"cannot start the simulated world: {exc}") from exc
 
