@@ -11,7 +11,7 @@ from importlib import resources
 import pytest
 
 from mitotiani.cli.main import main
-from mitotiani.keys import load_key, new_key
+from mitotiani.keys import fingerprint, load_key, new_key
 
 pytest.importorskip("mitotiani_sim.session")
 
@@ -55,6 +55,7 @@ def test_a_keyed_simulated_run_writes_no_key_anywhere(tmp_path, monkeypatch, cap
             assert form.decode("latin-1") not in logged
     meta = next(p for p in files if p.name.endswith(".meta.json")).read_text()
     assert '"r1"' in meta                     # the robots are named; only their keys are not
+    assert fingerprint(keys[0]) in meta       # which key ran is recorded by its fingerprint
 
 
 @pytest.mark.parametrize("prefix", [b"", b"a", b"ab", b"abc"])

@@ -6,6 +6,7 @@ import dataclasses
 from typing import Any
 
 from mitotiani.config.experiment import ExperimentConfig
+from mitotiani.keys import fingerprint
 
 
 def config_to_dict(cfg: ExperimentConfig) -> dict[str, Any]:
@@ -18,7 +19,11 @@ def config_to_dict(cfg: ExperimentConfig) -> dict[str, Any]:
         "start_margin_m": cfg.start_margin_m,
         "robots": [{"name": r.name, "port": r.port, "marker_id": r.marker_id,
                     "description": r.description.name,
-                    "description_source": r.description.source} for r in cfg.robots],
+                    "description_source": r.description.source,
+                    # which key signed its frames, never the key: its name and fingerprint
+                    "key": None if r.key is None else {"name": r.key.given,
+                                                       "fingerprint": fingerprint(r.key.load())}}
+                   for r in cfg.robots],
         **{k: _plain(v) for k, v in sections.items()},
         "source": cfg.source,
     }
