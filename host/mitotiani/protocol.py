@@ -536,6 +536,7 @@ _DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 14), 3: (_frame_setpoint
 
 _CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS)
 encode = _CODEC.encode
+encode_signed = _CODEC.encode_signed
 decode_frame = _CODEC.decode_frame
 
 
@@ -565,6 +566,7 @@ __all__ = [
     "MESSAGE_BY_NAME",
     "StreamDecoder",
     "encode",
+    "encode_signed",
     "decode_frame",
     "crc16",
     "cobs_encode",

@@ -216,6 +216,8 @@ def integer(value, lo, hi, where, unit) -> int:
 # ----------------------------------------------------------------------------- framing
 
 _CRC = struct.Struct("<H")
+_MAC = struct.Struct("<I")  # an authenticated message's last field
+_MAC_SIZE = _MAC.size
 _crc_hqx = binascii.crc_hqx
 _cobs_decode = _cobs.decode
 _DecodeError = _cobs.DecodeError
@@ -270,14 +272,29 @@ class Codec:
 
     def encode(self, msg, seq: int = 0) -> bytes:
         """The complete wire frame of `msg`: COBS(frame) followed by the 0x00 delimiter."""
+        return self._frame(msg.MSG_ID, seq, self._payload(msg))
+
+    def encode_signed(self, msg, seq: int, mac_of: Callable[[int, int, bytes], int]) -> bytes:
+        """The wire frame of an authenticated `msg` (its last field is the u32 `mac`) with
+        the mac set to mac_of(id, seq, payload before the mac): the payload is packed once,
+        not once to be signed and again to be sent."""
+        payload = self._payload(msg)[:-_MAC_SIZE]
+        if seq.__class__ is not int or not 0 <= seq <= 255:
+            seq = integer(seq, 0, 255, "seq", "(u8 sequence number)")
+        return self._frame(msg.MSG_ID, seq, payload + _MAC.pack(mac_of(msg.MSG_ID, seq, payload)))
+
+    def _payload(self, msg) -> bytes:
         try:
-            payload = self._encoders[msg.__class__](msg)
+            encoder = self._encoders[msg.__class__]
         except KeyError:
             raise EncodeError(f"cannot encode {type(msg).__name__}: not a protocol message "
                               f"(one of {', '.join(c.__name__ for c in self._encoders)})") from None
+        return encoder(msg)
+
+    def _frame(self, msg_id: int, seq: int, payload: bytes) -> bytes:
         if seq.__class__ is not int or not 0 <= seq <= 255:
             seq = integer(seq, 0, 255, "seq", "(u8 sequence number)")
-        body = bytes((self._version_byte, msg.MSG_ID, seq)) + payload
+        body = bytes((self._version_byte, msg_id, seq)) + payload
         return _cobs.encode(body + _CRC.pack(_crc_hqx(body, 0xFFFF))) + b"\0"
 
     def verdict(self, seg: bytes) -> Frame | Reject:

@@ -47,6 +47,7 @@ _TAIL = '''
 
 _CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS)
 encode = _CODEC.encode
+encode_signed = _CODEC.encode_signed
 decode_frame = _CODEC.decode_frame
 
 
@@ -207,7 +208,7 @@ def emit_python(schema: Schema) -> str:
     exports = (["PROTOCOL_VERSION", "FINGERPRINT", "HEADER_SIZE", "CRC_SIZE", "MAX_PAYLOAD_SIZE",
                 "MAX_FRAME_SIZE", "MAX_ENCODED_SIZE", "MAX_WIRE_SIZE", "Reject", "EncodeError",
                 "FrameError", "FieldSpec", "Frame", "Message", "MESSAGES", "MESSAGE_BY_ID",
-                "MESSAGE_BY_NAME", "StreamDecoder", "encode", "decode_frame", "crc16",
+                "MESSAGE_BY_NAME", "StreamDecoder", "encode", "encode_signed", "decode_frame", "crc16",
                 "cobs_encode", "cobs_decode"]
                + [f.class_name for f in schema.flags.values()]
                + [e.class_name for e in schema.enums.values()]

@@ -41,13 +41,17 @@ class FrameSigner:
         self.session = session
         self.counter = 0
 
+    def encode(self, msg, seq: int) -> bytes:
+        """The wire frame of msg signed for this seq (unsigned when unauthenticated)."""
+        if not msg.AUTHENTICATED:
+            return protocol.encode(msg, seq)
+        return protocol.encode_signed(msg, seq, self.mac)
+
     def sign(self, msg, seq: int):
         """msg with its mac field set for a frame with this seq (msg itself when unauthenticated)."""
         if not msg.AUTHENTICATED:
             return msg
-        body = protocol.cobs_decode(protocol.encode(msg, seq)[:-1])  # header, payload, CRC
-        payload = body[protocol.HEADER_SIZE:-protocol.CRC_SIZE - 4]  # without the mac
-        return msg._replace(mac=self.mac(msg.MSG_ID, seq, payload))
+        return msg._replace(mac=protocol.decode_frame(self.encode(msg, seq)[:-1]).msg.mac)
 
     def mac(self, msg_id: int, seq: int, payload: bytes) -> int:
         """The MAC of the next frame of this id and seq, its payload given without the mac."""

@@ -295,7 +295,7 @@ class RobotLink:
         message under this session's key (links/frame_auth.py), then the wire bytes."""
         seq = self._next_seq()
         if msg.AUTHENTICATED and self._signer is not None:
-            msg = self._signer.sign(msg, seq)
+            return seq, self._signer.encode(msg, seq)
         return seq, _encode(msg, seq)
 
     def _next_seq(self) -> int:
