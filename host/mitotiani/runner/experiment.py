@@ -106,7 +106,20 @@ _C = {name: i for i, name in enumerate(COLUMNS)}
 _LINKS0 = _C[_LINK_COLUMNS[0]]
 assert COLUMNS[_LINKS0:_LINKS0 + len(_LINK_COLUMNS)] == _LINK_COLUMNS
 assert all(_C[b] == _C[a] + 1 for a, b in (("xd", "yd"), ("vxd", "vyd"), ("x", "y"),
-                                            ("ex", "ey"), ("ux", "uy")))
+                                            ("ex", "ey"), ("ux", "uy"), ("wl_cmd", "wr_cmd")))
+
+
+class _Command:
+    """One frame's command and what it was computed from, handed from step to step."""
+
+    __slots__ = ("t", "pose", "seen", "all_seen", "xi", "xi_d", "xi_d_dot", "u", "wheels",
+                 "stopped", "meas")
+
+    def __init__(self, t, pose, seen, all_seen, xi, xi_d, xi_d_dot, u, wheels, stopped):
+        self.t, self.pose, self.seen, self.all_seen = t, pose, seen, all_seen
+        self.xi, self.xi_d, self.xi_d_dot, self.u = xi, xi_d, xi_d_dot, u
+        self.wheels, self.stopped = wheels, stopped   # (n, 2) rad/s as sent; (n,) bool
+        self.meas = xi                 # the measured point as logged: NaN where not seen
 
 
 def _link_table(links: LinkManager) -> np.ndarray:
@@ -219,10 +232,28 @@ class Experiment:
 
     def _step(self, t: float, stamp: float, now: float, observation: Any,
               seen_before: np.ndarray, result: RunResult) -> None:
+        """One camera frame, in the order the module docstring gives."""
+        pose, seen = self._observe(stamp, observation, now)
+        self._news(t, seen, seen_before, result)
+        cmd = self._control(t, pose, seen, result)
+        self._send(now, cmd)
+        row = self._record(t, cmd)
+        if self.on_frame is not None:
+            self.on_frame(t, observation, cmd.xi_d, cmd.meas)
+        if self.live is not None:
+            self.live.frame(t, row, self.links)
+
+    def _observe(self, stamp: float, observation: Any, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """Poses (n, 3) predicted to the control time, and which robots were seen."""
         pose, seen = self.observe(stamp, observation)
         pose = np.asarray(pose, float)
         seen = np.asarray(seen, bool) & np.isfinite(pose).all(axis=1)
-        pose = self.predict(stamp, pose, seen, now)
+        return self.predict(stamp, pose, seen, now), seen
+
+    def _news(self, t: float, seen: np.ndarray, seen_before: np.ndarray,
+              result: RunResult) -> None:
+        """What happened since the last frame: link changes, the world's events (contacts),
+        markers lost or found."""
         if self.lockstep:
             self.links.poll()
         for change in self.links.drain_events():
@@ -240,6 +271,9 @@ class Experiment:
                             detail="resuming" if seen[i] else "commanded to stop")
             seen_before[:] = seen
 
+    def _control(self, t: float, pose: np.ndarray, seen: np.ndarray,
+                 result: RunResult) -> _Command:
+        """Reference, consensus (with membership), safety filter and saturated wheels."""
         xi_d, xi_d_dot, alpha = self.stages.at(t)      # the stage's reference and gain
         # Every robot seen (the usual frame): the masks below would change nothing.
         all_seen = bool(seen.all())
@@ -251,9 +285,8 @@ class Experiment:
             xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
         # Robots in the loop: seen, and their link ready (a lost link is a lost robot).
         active = seen & self.links.ready_mask()
-        all_active = bool(active.all())
         shown = None
-        if not (all_active and self.membership.all_in):
+        if not (active.all() and self.membership.all_in):
             err_now = xi - xi_d       # unseen robots: e = 0
             shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
         u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian, shown)
@@ -263,43 +296,45 @@ class Experiment:
             if filtered.changed.any() or not filtered.solved:
                 self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
             u = filtered.u
-        w_l, w_r = self.mapper.wheels(safe_pose, u)
+        wheels = np.empty((len(seen), 2))
+        wheels[:, 0], wheels[:, 1] = self.mapper.wheels(safe_pose, u)
         stopped = ~active                      # out of the loop, or held by the operator
         if self.live is not None:
             stopped = stopped | self._operator(t, result)
         if stopped.any():
-            w_l, w_r = np.where(stopped, 0.0, w_l), np.where(stopped, 0.0, w_r)
-        self.predict.commanded(now, *self.mapper.unicycle(w_l, w_r))
-        wheels = np.empty((len(seen), 2))
-        wheels[:, 0], wheels[:, 1] = w_l, w_r
-        self.links.send_wheel_speeds(wheels)
+            wheels[stopped] = 0.0
+        return _Command(t, pose, seen, all_seen, xi, xi_d, xi_d_dot, u, wheels, stopped)
 
-        if all_seen:
-            e, meas, theta = xi - xi_d, xi, pose[:, 2]
+    def _send(self, now: float, cmd: _Command) -> None:
+        """The wheel setpoints to the robots; the predictor learns what was commanded."""
+        self.predict.commanded(now, *self.mapper.unicycle(cmd.wheels[:, 0], cmd.wheels[:, 1]))
+        self.links.send_wheel_speeds(cmd.wheels)
+
+    def _record(self, t: float, cmd: _Command) -> np.ndarray:
+        """The frame's log table (robot by index, NaN where not measured), written."""
+        if cmd.all_seen:
+            e, theta = cmd.xi - cmd.xi_d, cmd.pose[:, 2]
         else:
-            e = np.where(seen[:, None], xi - xi_d, np.nan)
-            meas = np.where(seen[:, None], xi, np.nan)
-            theta = np.where(seen, pose[:, 2], np.nan)
-        row = np.empty((len(seen), len(COLUMNS)))
+            seen = cmd.seen
+            e = np.where(seen[:, None], cmd.xi - cmd.xi_d, np.nan)
+            cmd.meas = np.where(seen[:, None], cmd.xi, np.nan)
+            theta = np.where(seen, cmd.pose[:, 2], np.nan)
+        row = np.empty((len(cmd.seen), len(COLUMNS)))
         row[:, _C["t"]] = t
         row[:, _C["stage"]] = STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE
-        row[:, _C["xd"]:_C["yd"] + 1] = xi_d
-        row[:, _C["vxd"]:_C["vyd"] + 1] = xi_d_dot
-        row[:, _C["x"]:_C["y"] + 1] = meas
+        row[:, _C["xd"]:_C["yd"] + 1] = cmd.xi_d
+        row[:, _C["vxd"]:_C["vyd"] + 1] = cmd.xi_d_dot
+        row[:, _C["x"]:_C["y"] + 1] = cmd.meas
         row[:, _C["theta"]] = theta
-        row[:, _C["seen"]] = seen
+        row[:, _C["seen"]] = cmd.seen
         row[:, _C["ex"]:_C["ey"] + 1] = e
         row[:, _C["err"]] = np.hypot(e[:, 0], e[:, 1])
-        row[:, _C["ux"]:_C["uy"] + 1] = u
-        row[:, _C["wl_cmd"]] = w_l
-        row[:, _C["wr_cmd"]] = w_r
-        row[:, _C["stopped"]] = stopped
+        row[:, _C["ux"]:_C["uy"] + 1] = cmd.u
+        row[:, _C["wl_cmd"]:_C["wr_cmd"] + 1] = cmd.wheels
+        row[:, _C["stopped"]] = cmd.stopped
         row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)] = _link_table(self.links)
         self.log.frame_table(row)
-        if self.on_frame is not None:
-            self.on_frame(t, observation, xi_d, meas)
-        if self.live is not None:
-            self.live.frame(t, row, self.links)
+        return row
 
     def _operator(self, t: float, result: RunResult) -> np.ndarray:
         """Apply the page's stop/resume requests: a stop frame now, then zero setpoints."""

@@ -33,19 +33,25 @@ class ForwardPredictor:
             self._sent.popleft()
 
     def _in_effect(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        v = w = self._zero          # before the first command the robots stand still
-        for t_eff, v_k, w_k in self._sent:
-            if t_eff > t:
-                break
-            v, w = v_k, w_k
-        return v, w
+        # The latest command at or before t, searched from the newest: t is within a
+        # latency of now, the history holds seconds of commands (in time order).
+        for t_eff, v_k, w_k in reversed(self._sent):
+            if t_eff <= t:
+                return v_k, w_k
+        return self._zero, self._zero   # before the first command the robots stand still
 
     def __call__(self, stamp: float, pose: np.ndarray, seen: np.ndarray,
                  now: float) -> np.ndarray:
         """Poses (n, 3) at `now` from poses (n, 3) captured at `stamp`."""
         if not self.enabled or not now > stamp:
             return pose
-        cuts = [t for t, _, _ in self._sent if stamp < t < now]
+        cuts = []                            # command times inside (stamp, now), in order
+        for t, _, _ in reversed(self._sent):
+            if t <= stamp:
+                break
+            if t < now:
+                cuts.append(t)
+        cuts.reverse()
         x, y, th = pose[:, 0].copy(), pose[:, 1].copy(), pose[:, 2].copy()
         for a, b in zip([stamp, *cuts], [*cuts, now]):
             v, w = self._in_effect(a)
