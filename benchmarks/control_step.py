@@ -1,10 +1,11 @@
 """Controller + DDR mapping step time (reference, consensus command, wheel speeds with
-saturation) for n = 4, 100 and 10,000 robots on a ring with a sparse Laplacian.
+saturation) for n = 4 … 10,000 robots on a ring (sparse Laplacian above 100), by both
+paths of control.ControlStep: the fused compiled loop (the default) and numpy's.
 
 Baseline: the same step written as a naive per-robot Python loop (math module, adjacency
-lists), measured in this run for n = 4 and 100, batches of the two taking turns; both give
-the same wheel speeds (checked).
-Target: ≤ 2 ms per step at n = 10,000.
+lists), measured in this run up to n = 100, batches of all paths taking turns; all give
+the same wheel speeds (checked). The crossover of the two library paths is printed.
+Targets: the library's step at n = 4 no slower than the loop; ≤ 2 ms at n = 10,000.
 
     .venv/bin/python benchmarks/control_step.py
 """
@@ -16,20 +17,14 @@ import time
 
 import numpy as np
 
-from mitotiani.control import ConsensusController, DdrGeometry, DdrMapper, paper_circle
+from mitotiani.control import (ConsensusController, ControlStep, DdrGeometry, DdrMapper,
+                               paper_circle)
 from mitotiani.control import topology
 from mitotiani.control.formation import (PAPER_CENTRE_RADIUS_M, PAPER_CENTRE_RATE_RAD_S,
                                          PAPER_RADIUS_M, PAPER_ROTATION_RATE_RAD_S)
 
 ALPHA = 0.25
 TARGET_10K_S = 2e-3
-
-
-def vectorised_step(controller: ConsensusController, mapper: DdrMapper, t: float,
-                    pose: np.ndarray):
-    u = controller.control(t, mapper.control_point(pose))
-    cmd = mapper.wheels(pose, u)
-    return cmd.left, cmd.right
 
 
 def naive_step(neighbours: list[list[int]], geom: DdrGeometry, t: float, pose: list):
@@ -99,30 +94,46 @@ def main() -> None:
     t = 7.3
     print("control step = formation reference + consensus command + DDR wheel mapping "
           "with saturation; ring topology")
-    print(f"{'n':>7} {'laplacian':>9} {'vectorised':>12} {'naive loop':>12} {'ratio':>8}")
-    for n in (4, 100, 10_000):
+    print(f"{'n':>7} {'laplacian':>9} {'fused':>11} {'vectorised':>11} {'naive loop':>11} "
+          f"{'loop/fused':>10} {'vect/fused':>10}")
+    crossover = None
+    for n in (4, 16, 64, 100, 1000, 10_000):
         ring = topology.ring(n)
         controller = ConsensusController(paper_circle(n), ring, ALPHA, sparse=n > 100)
         pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
-        kind = "sparse" if n > 100 else "dense"
+        fused, vectorised = ControlStep(controller, mapper), ControlStep(controller, mapper,
+                                                                         fused=False)
+        assert fused.fused
+        got, want = fused(t, pose), vectorised(t, pose)
+        assert np.allclose(got.left, want.left, atol=1e-9) and \
+            np.allclose(got.right, want.right, atol=1e-9)
+        steps = [lambda: fused(t, pose), lambda: vectorised(t, pose)]
         if n <= 100:
             neighbours = [list(ring.adjacency.indices[ring.adjacency.indptr[i]:
                                                       ring.adjacency.indptr[i + 1]])
                           for i in range(n)]
             pose_list = pose.tolist()
             ref_l, ref_r = naive_step(neighbours, geom, t, pose_list)
-            got_l, got_r = vectorised_step(controller, mapper, t, pose)
-            assert np.allclose(got_l, ref_l, atol=1e-9) and np.allclose(got_r, ref_r, atol=1e-9)
-            fast, slow = per_step_seconds(lambda: vectorised_step(controller, mapper, t, pose),
-                                          lambda: naive_step(neighbours, geom, t, pose_list))
-            print(f"{n:>7} {kind:>9} {fast * 1e6:>9.1f} µs {slow * 1e6:>9.1f} µs "
-                  f"{slow / fast:>7.2f}x")
-        else:
-            fast, = per_step_seconds(lambda: vectorised_step(controller, mapper, t, pose))
-            print(f"{n:>7} {kind:>9} {fast * 1e6:>9.1f} µs {'—':>12} {'—':>8}   "
-                  f"target ≤ {TARGET_10K_S * 1e3:g} ms: {fast / TARGET_10K_S:.2f} of it "
-                  f"({'met' if fast <= TARGET_10K_S else 'NOT met'})")
-    print("ratio = naive loop time / vectorised time (same run, same inputs, same results)")
+            assert np.allclose(got.left, ref_l, atol=1e-9) and \
+                np.allclose(got.right, ref_r, atol=1e-9)
+            steps.append(lambda: naive_step(neighbours, geom, t, pose_list))
+        times = per_step_seconds(*steps)
+        f_s, v_s = times[:2]
+        if crossover is None and v_s < f_s:
+            crossover = n
+        loop = (f"{times[2] * 1e6:>8.1f} µs {times[2] / f_s:>9.2f}x" if n <= 100
+                else f"{'—':>11} {'—':>10}")
+        note = ""
+        if n == 4:
+            note = f"   loop ≥ fused: {'met' if times[2] >= f_s else 'NOT met'}"
+        if n == 10_000:
+            note = (f"   target ≤ {TARGET_10K_S * 1e3:g} ms: {f_s / TARGET_10K_S:.2f} of it "
+                    f"({'met' if f_s <= TARGET_10K_S else 'NOT met'})")
+        print(f"{n:>7} {'sparse' if n > 100 else 'dense':>9} {f_s * 1e6:>8.1f} µs "
+              f"{v_s * 1e6:>8.1f} µs {loop} {v_s / f_s:>9.2f}x{note}")
+    print("ratios = other path's time / fused time (same run, same inputs, same results); "
+          + ("the vectorised path was slower at every n (no crossover)" if crossover is None
+             else f"the vectorised path is faster from n = {crossover} on"))
 
 
 if __name__ == "__main__":

@@ -8,9 +8,10 @@ from mitotiani.control.formation import (Formation, check_spacing, circle_format
                                          paper_circle)
 from mitotiani.control.signals import Signal
 from mitotiani.control.stability import Stability, check_stability
+from mitotiani.control.step import ControlStep
 from mitotiani.control.topology import Topology
 
-__all__ = ["ConfigError", "ConsensusController", "DdrGeometry", "DdrMapper", "Formation",
+__all__ = ["ConfigError", "ConsensusController", "ControlStep", "DdrGeometry", "DdrMapper", "Formation",
            "Perturbation", "Signal", "Stability", "Topology", "WheelCommand",
            "apply_perturbations", "check_spacing", "check_stability", "circle_formation",
            "consensus_control", "paper_circle"]

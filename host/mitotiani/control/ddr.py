@@ -9,6 +9,7 @@ Point P lies ℓ ahead of the axle centre: P = (x + ℓ cos θ, y + ℓ sin θ) 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -103,9 +104,9 @@ def saturate_wheels(w_left: np.ndarray, w_right: np.ndarray,
     return w_left * k, w_right * k, k
 
 
-@dataclass(frozen=True)
-class WheelCommand:
-    """Per-robot wheel speeds after saturation, and the factor k applied (1 = unsaturated)."""
+class WheelCommand(NamedTuple):
+    """Per-robot wheel speeds after saturation, and the factor k applied (1 = unsaturated).
+    Immutable, and a tuple: made in a third of a frozen dataclass's time, every step."""
 
     left: np.ndarray
     right: np.ndarray
