@@ -272,13 +272,17 @@ class Codec:
 
     def encode(self, msg, seq: int = 0) -> bytes:
         """The complete wire frame of `msg`: COBS(frame) followed by the 0x00 delimiter."""
-        return self._frame(msg.MSG_ID, seq, self._payload(msg))
+        payload = self._payload(msg)   # first: it names what is not a message
+        return self._frame(msg.MSG_ID, seq, payload)
 
     def encode_signed(self, msg, seq: int, mac_of: Callable[[int, int, bytes], int]) -> bytes:
         """The wire frame of an authenticated `msg` (its last field is the u32 `mac`) with
         the mac set to mac_of(id, seq, payload before the mac): the payload is packed once,
         not once to be signed and again to be sent."""
-        payload = self._payload(msg)[:-_MAC_SIZE]
+        payload = self._payload(msg)[:-_MAC_SIZE]   # first: it names what is not a message
+        if not msg.AUTHENTICATED:
+            raise EncodeError(f"{type(msg).__name__} has no mac to sign: only authenticated "
+                              f"messages are (send it with encode)")
         if seq.__class__ is not int or not 0 <= seq <= 255:
             seq = integer(seq, 0, 255, "seq", "(u8 sequence number)")
         return self._frame(msg.MSG_ID, seq, payload + _MAC.pack(mac_of(msg.MSG_ID, seq, payload)))

@@ -4,6 +4,7 @@ the mac out of the decoded frame, MAC it under the replay counter, set the mac, 
 again. Same bytes for any setpoint, config and seq sequence, replay counter included."""
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -53,3 +54,8 @@ def test_sign_sets_the_mac_that_encode_sends(msg, seq):
     a = FrameSigner(TEST_KEY, protocol.FINGERPRINT, 1, 7)
     b = FrameSigner(TEST_KEY, protocol.FINGERPRINT, 1, 7)
     assert protocol.encode(a.sign(msg, seq), seq) == b.encode(msg, seq)
+
+
+def test_encode_signed_refuses_a_message_without_a_mac():
+    with pytest.raises(protocol.EncodeError, match="Stop has no mac"):
+        protocol.encode_signed(protocol.Stop(), 0, lambda *_: 0)
