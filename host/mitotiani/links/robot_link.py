@@ -485,7 +485,8 @@ class RobotLink:
                 frames = self._decoder.feed(data)
             for frame in frames:
                 self._handle(frame.seq, frame.msg, now)
-            self._update_rejected()
+            if data or self._rejected_total < 0:   # no bytes, no new rejects
+                self._update_rejected()
             self._check_timers(now)
             if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
