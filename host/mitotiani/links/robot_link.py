@@ -302,7 +302,7 @@ class RobotLink:
         message under this session's key (links/frame_auth.py), then the wire bytes."""
         seq = self._next_seq()
         if msg.AUTHENTICATED and self._signer is not None:
-            msg = self._signer.sign(msg, seq)
+            return seq, self._signer.encode(msg, seq)
         return seq, _encode(msg, seq)
 
     def _next_seq(self) -> int:
@@ -492,7 +492,8 @@ class RobotLink:
                 frames = self._decoder.feed(data)
             for frame in frames:
                 self._handle(frame.seq, frame.msg, now)
-            self._update_rejected()
+            if data or self._rejected_total < 0:   # no bytes, no new rejects
+                self._update_rejected()
             self._check_timers(now)
             if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
