@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mitotiani.control import topology
-from mitotiani.control.theory import expected_norm, steady_error
+from mitotiani.control.theory import disturbances_from_errors, expected_norm, steady_error
 
 ALPHA = 0.25
 DT = 0.005          # Euler–Maruyama's stationary covariance is off by ~dt λ / 2: 1 % at λ = 4.25
@@ -78,3 +80,28 @@ def test_expected_norm_limits():
     a = expected_norm([[1.0, 0.0]], [1.0 / 0.99e6])
     b = expected_norm([[1.0, 0.0]], [1.0 / 1.01e6])
     assert a == pytest.approx(b, rel=1e-6)
+
+
+# Disturbances read back from errors seen without consensus (the report's estimate).
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 6), st.floats(0.05, 3.0), st.integers(0, 2**31 - 1))
+def test_disturbances_read_from_lone_agents_give_back_their_steady_error(n, alpha, seed):
+    rng = np.random.default_rng(seed)
+    bias = rng.uniform(-0.01, 0.01, (n, 2))
+    noise = rng.uniform(1e-7, 1e-4, n)
+    alone = steady_error(np.zeros((n, n)), alpha, noise=noise, bias=bias)
+    # samples of each agent's stationary Gaussian: mean m_i, per-axis variance P_ii
+    sd = np.sqrt(np.diag(alone.covariance))
+    errors = alone.mean[None] + sd[None, :, None] * rng.standard_normal((20000, n, 2))
+    d = disturbances_from_errors(errors, alpha)
+    back = steady_error(np.zeros((n, n)), alpha, noise=d.noise, bias=d.bias)
+    np.testing.assert_allclose(back.per_agent, alone.per_agent, rtol=0.03)
+    measured = np.linalg.norm(errors, axis=2).mean(axis=0)
+    np.testing.assert_allclose(back.per_agent, measured, rtol=0.03)
+
+
+def test_disturbances_refuse_an_agent_never_seen():
+    errors = np.zeros((10, 3, 2))
+    errors[:, 1] = np.nan
+    with pytest.raises(ValueError, match="every agent"):
+        disturbances_from_errors(errors, 0.25)

@@ -22,7 +22,9 @@ def register(subparsers) -> None:
     p.add_argument("--fast", action="store_true",
                    help="fast pose mode: noisy true poses instead of rendered frames and the detector")
     p.add_argument("--duration", type=float, help="override experiment.duration_s [s]")
-    p.add_argument("--seed", type=int, help="override experiment.seed")
+    p.add_argument("--seed", type=int, help="override experiment.seed (the first seed)")
+    p.add_argument("--seeds", type=int, metavar="K",
+                   help="override experiment.seeds: every variant on K seeds from --seed on")
     p.add_argument("--only", action="append", metavar="RUN", help="run only this variant (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--force", action="store_true", help="replace the results already in --out")
@@ -44,6 +46,8 @@ def apply_overrides(data: dict, args) -> dict:
         exp["duration_s"] = args.duration
     if args.seed is not None:
         exp["seed"] = args.seed
+    if args.seeds is not None:
+        exp["seeds"] = args.seeds
     if args.only:
         variants = data.get("variants") or []
         names = [v.get("name") for v in variants if isinstance(v, dict)]
@@ -57,24 +61,35 @@ def apply_overrides(data: dict, args) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from mitotiani.runner.checks import check_config
+    from mitotiani.runner.suite import plan_runs
     from mitotiani.simulator import load_simulator
     try:
         data, source, base = read_toml(args.config)
         cfg = parse_config(apply_overrides(data, args), source, base)
         check_config(cfg, simulated=True)
+        plan = plan_runs(cfg, twins=True)
     except ConfigError as exc:
         raise CommandError(str(exc)) from exc
     simulator = load_simulator()
     config_text = args.config.read_text() if args.config else _bundled_text()
-    mode = "fast poses" if cfg.simulation.pose_mode == "fast" else "rendered frames + detector"
-    print(f"mitotiani sim: {len(cfg.runs())} run(s) of {cfg.duration_s:g} s, {cfg.n} robots, "
-          f"{cfg.simulation.backend} firmware, {mode} -> {args.out}", file=sys.stderr)
+    print(f"mitotiani sim: {len(plan)} run(s) of {cfg.duration_s:g} s ({_plan_text(cfg, plan)}), "
+          f"{cfg.n} robots, {cfg.simulation.backend} firmware -> {args.out}", file=sys.stderr)
     # The live page watches runs in this process, so it takes them one at a time.
-    with live_page(args, runs=len(cfg.runs())) as live, \
-            executor_from(args, len(cfg.runs()), jobs=1 if live is not None else None) as executor:
+    with live_page(args, runs=len(plan)) as live, \
+            executor_from(args, len(plan), jobs=1 if live is not None else None) as executor:
         return run_and_report(cfg, simulator.open_session, args.out, quiet=args.quiet,
                               config_text=config_text, force=args.force, live=live,
-                              executor=executor)
+                              executor=executor, twins=True)
+
+
+def _plan_text(cfg, plan) -> str:
+    """How the job's runs split: variants x seeds, in which pose mode."""
+    modes = {"fast": "fast poses", "rendered": "rendered frames + detector"}
+    samples = [p for p in plan if p.sample]
+    text = (f"{len(cfg.runs())} variant(s) x {len(cfg.seed_list)} seed(s), "
+            f"{modes[samples[0].run.simulation.pose_mode]}")
+    shown = len(plan) - len(samples)
+    return text + (f"; {shown} of them also rendered" if shown else "")
 
 
 def _bundled_text() -> str:

@@ -15,6 +15,7 @@ the system (geometry, stability, ports) are in mitotiani.runner.checks.
 from __future__ import annotations
 
 import dataclasses
+from typing import Annotated
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 from pydantic.dataclasses import dataclass
@@ -28,13 +29,16 @@ from mitotiani.config.safety import SafetyConfig
 from mitotiani.config.simulation import SimulationConfig
 from mitotiani.config.stages import DEFAULT_CONVERGE_S, Stages
 from mitotiani.config.timed import Perturbation
-from mitotiani.config.types import (TABLE, FileName, NonNegative, NonNegativeInteger, Positive,
-                                    context)
+from mitotiani.config.types import (TABLE, FileName, Integer, NonNegative, NonNegativeInteger,
+                                    Positive, context)
 
 # The report reads a run's whole log into memory: 30 fps x 30 columns x 8 B per robot is
 # ~26 MB per robot-hour. The checks before a run (the whole path sampled every 50 ms) take
 # ~0.2 s per hour since they are vectorised; lab runs last minutes.
 MAX_DURATION_S = 3600.0
+# A job of `seeds` runs per variant; beyond this it is a sweep (mitotiani sweep resumes).
+MAX_SEEDS = 1000
+Seeds = Annotated[Integer, Field(ge=1, le=MAX_SEEDS)]
 
 
 def _table():
@@ -47,6 +51,13 @@ class ExperimentSection:
     name: FileName = "experiment"
     duration_s: Positive = 60.0
     seed: NonNegativeInteger = 1
+    # Every variant runs on the seeds seed, seed + 1, ..., seed + seeds - 1 (the same starts,
+    # fleet draw and noise for every variant); the report gives mean ± 95 % CI over them.
+    seeds: Seeds = 1
+    # Simulation with pose_mode = "rendered" and seeds > 1: the statistics come from fast
+    # pose runs of every seed; the first rendered_seeds seeds also run rendered (video,
+    # trajectories, and the check that rendered agrees with its fast twin).
+    rendered_seeds: NonNegativeInteger = 1
 
     @field_validator("duration_s")
     @classmethod
@@ -152,6 +163,11 @@ class ExperimentConfig:
     @property
     def seed(self) -> int:
         return self.experiment.seed
+
+    @property
+    def seed_list(self) -> list[int]:
+        """The seeds every variant runs on."""
+        return [self.seed + k for k in range(self.experiment.seeds)]
 
     @property
     def converge_s(self) -> float:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mitotiani.report import export, figures, safety, table
+from mitotiani.report import export, figures, safety, seeds, table
 from mitotiani.runner.log import RunData
 
 
@@ -25,18 +25,38 @@ def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
     if not runs:
         raise ReportError(f"no frames were logged by run(s) {', '.join(empty)}: did the "
                           "camera source end at once?")
-    plain = [r for r in runs if not r.meta.get("perturbations")]
-    perturbed = [r for r in runs if r.meta.get("perturbations")]
     rows = [table.error_row(r) for r in runs]
-    perts = [p for p in (table.perturbation_row(r) for r in perturbed) if p is not None]
+    perts = [p for p in (table.perturbation_row(r) for r in runs
+                         if r.meta.get("perturbations")) if p is not None]
     converge_s = float(runs[0].meta.get("config", {}).get("converge_s", 0.0))
+    variants = seeds.group(runs, rows)
+    over_seeds = seeds.has_seeds(variants)
     paths = {"table_md": out / "table.md", "table_csv": out / "table.csv"}
-    paths["table_md"].write_text(table.markdown(rows, perts, converge_s) + "\n"
-                                 + safety.markdown([safety.safety_row(r) for r in runs]))
+    per_run = table.markdown(rows, perts, converge_s) + "\n" + \
+        safety.markdown([safety.safety_row(r) for r in runs])
+    paths["table_md"].write_text(seeds.markdown(variants) + "\n# Per run\n\n" + per_run
+                                 if over_seeds else per_run)
     paths["table_csv"].write_text(table.csv_text(rows))
-    shown = plain or runs
-    paths["trajectories"] = figures.trajectories(shown, out / "trajectories.png")
-    paths["error_norm"] = figures.error_over_time(shown, out / "error_norm.png")
+    if over_seeds:
+        for key, name, text in (("table_seeds", seeds.SEEDS_CSV, seeds.seeds_csv),
+                                ("table_paired", seeds.PAIRED_CSV, seeds.paired_csv),
+                                ("table_twins", seeds.TWINS_CSV, seeds.twins_csv)):
+            paths[key] = out / name
+            paths[key].write_text(text(variants))
+    # The figures show one run per variant (its rendered twin, else its first seed); the
+    # error over time, every seed of each variant as a band.
+    shown = seeds.showcase(variants)
+    plain = [r for r in shown if not r.meta.get("perturbations")]
+    perturbed = [r for r in shown if r.meta.get("perturbations")]
+    paths["trajectories"] = figures.trajectories(plain or shown, out / "trajectories.png")
+    if over_seeds:
+        plain_variants = [v for v in variants if not v.perturbations and v.samples] or \
+            [v for v in variants if v.samples]
+        paths["error_norm"] = figures.error_bands(
+            [(v.name, [s.run for s in v.samples]) for v in plain_variants],
+            out / "error_norm.png")
+    else:
+        paths["error_norm"] = figures.error_over_time(plain or shown, out / "error_norm.png")
     if perturbed:
         paths["perturbation"] = figures.perturbation(perturbed, out / "perturbation.png")
     for run in runs:

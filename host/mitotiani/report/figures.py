@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from mitotiani.report.stats import CONFIDENCE, t_bands  # noqa: E402
 from mitotiani.report.table import formation_error  # noqa: E402
 from mitotiani.runner.log import RunData  # noqa: E402
 
@@ -60,6 +61,51 @@ def error_over_time(runs: list[RunData], path: Path) -> Path:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("formation error norm [mm]")
     ax.set_title("Mean over agents of ‖ξ_i − ξ_iD‖")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+# The band's floor on the log axis [m]: a t-interval may reach below zero.
+_LOG_FLOOR_M = 1e-4
+
+
+def _on_grid(runs: list[RunData]) -> tuple[np.ndarray, np.ndarray]:
+    """Each run's formation error on the first run's frame times (cut to the shortest
+    run), interpolated over the frames where no agent was seen: (T,), (runs, T)."""
+    end = min(r.t[-1] for r in runs)
+    grid = runs[0].t[runs[0].t <= end]
+    values = []
+    for run in runs:
+        x = formation_error(run)
+        seen = np.isfinite(x)
+        values.append(np.interp(grid, run.t[seen], x[seen]) if seen.any()
+                      else np.full(len(grid), np.nan))
+    return grid, np.array(values)
+
+
+def error_bands(groups: list[tuple[str, list[RunData]]], path: Path) -> Path:
+    """Formation error against time per variant: the mean over its seeds and the
+    CONFIDENCE t-band (groups: (variant, its runs on the seeds))."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    seeds = 0
+    for name, runs in groups:
+        grid, values = _on_grid(runs)
+        mean, low, high = t_bands(values, axis=0)
+        line, = ax.plot(grid, mean * 1000, lw=1.0, label=f"{name} ({len(runs)} seeds)")
+        ax.fill_between(grid, np.maximum(low, _LOG_FLOOR_M) * 1000, high * 1000, alpha=0.2,
+                        color=line.get_color(), lw=0)
+        seeds = max(seeds, len(runs))
+    if groups:
+        _shade_convergence(ax, groups[0][1][0])
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("formation error norm [mm]")
+    ax.set_title(f"Mean over agents of ‖ξ_i − ξ_iD‖: mean over seeds, {CONFIDENCE:.0%} "
+                 f"t-band (up to {seeds} seeds)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -22,6 +22,9 @@ STEADY_FRACTION = 0.5
 SETTLE_FACTOR = 2.0
 # The error before a perturbation: its mean over this long before t0, inside tracking.
 BEFORE_S = 5.0
+# "At the end of stage 1": the formation error's mean over its last this long (a few
+# frames, so that one frame's detection noise does not decide it).
+STAGE_END_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -45,6 +48,13 @@ class RunMetrics:
     shape_agents: tuple[SignalMetrics, ...]  # shape error, per agent
     shape: SignalMetrics                     # shape error, mean over agents
     perturbed: int | None                    # index of the (first) perturbed agent
+    stage_end: float = float("nan")          # formation error over the last STAGE_END_S
+                                             # of stage 1 [m]; NaN without a stage 1
+
+    @property
+    def ends_converged(self) -> bool:
+        """Stage 1 ended with the formation within SETTLE_FACTOR x its steady error."""
+        return bool(self.stage_end <= SETTLE_FACTOR * self.formation.steady_mean)
 
 
 def mean_over_agents(values: np.ndarray) -> np.ndarray:
@@ -86,15 +96,21 @@ def integral(t: np.ndarray, x: np.ndarray) -> float:
     return float(np.trapezoid(x[keep], t[keep])) if keep.sum() > 1 else 0.0
 
 
+def steady_mask(t: np.ndarray, tracking: np.ndarray) -> np.ndarray:
+    """(T,) the steady window: the last STEADY_FRACTION of the tracking stage."""
+    track_t = t[tracking]
+    if not len(track_t):
+        return np.zeros(len(t), dtype=bool)
+    steady_from = track_t[0] + (1.0 - STEADY_FRACTION) * (track_t[-1] - track_t[0])
+    return tracking & (t >= steady_from)
+
+
 def signal_metrics(t: np.ndarray, x: np.ndarray, tracking: np.ndarray,
                    perturbation: dict | None = None) -> SignalMetrics:
     """The metrics of one signal x (T,) at run times t, ``tracking`` (T,) the stage mask,
     ``perturbation`` the run's first one ({"t0", "t1", ...}) or None."""
     nan = float("nan")
-    track_t = t[tracking]
-    steady_from = track_t[0] + (1.0 - STEADY_FRACTION) * (track_t[-1] - track_t[0]) \
-        if len(track_t) else np.inf
-    steady = _mean(x[tracking & (t >= steady_from)])
+    steady = _mean(x[steady_mask(t, tracking)])
     # Convergence is judged until the perturbation starts: after it there is recovery.
     until = np.inf if perturbation is None else float(perturbation["t0"])
     before_pert = t < until
@@ -123,8 +139,11 @@ def run_metrics(run: RunData) -> RunMetrics:
     def of(x: np.ndarray) -> SignalMetrics:
         return signal_metrics(run.t, x, tracking, pert)
 
+    formation = mean_over_agents(err)
+    stage1 = ~tracking
+    end = stage1 & (run.t >= run.t[stage1].max() - STAGE_END_S) if stage1.any() else stage1
     return RunMetrics(agents=tuple(of(err[:, i]) for i in range(err.shape[1])),
-                      formation=of(mean_over_agents(err)),
+                      formation=of(formation), stage_end=_mean(formation[end]),
                       shape_agents=tuple(of(shape[:, i]) for i in range(shape.shape[1])),
                       shape=of(mean_over_agents(shape)),
                       perturbed=None if pert is None else int(pert["agent"]))

@@ -28,6 +28,8 @@ def rebuild(results: Path) -> dict[str, Path]:
                               f"in {logs}: {exc}") from exc
     if not runs:
         raise ReportError(f"no run logs (*.meta.json) in {logs}")
+    # A job's runs in its own order (its plan's, in the meta); older logs as they started.
+    runs = sorted(runs, key=lambda r: r.meta.get("order", len(runs)))
     for run in runs:
         if run.torn_bytes:
             log.warning("%s: an incomplete final frame (%d bytes) left out", run.name,

@@ -16,8 +16,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mitotiani.report.metrics import (BEFORE_S, SETTLE_FACTOR, STEADY_FRACTION, RunMetrics,
-                                     SignalMetrics, mean_over_agents, run_metrics)
+from mitotiani.report.metrics import (BEFORE_S, SETTLE_FACTOR, STAGE_END_S, STEADY_FRACTION,
+                                     RunMetrics, SignalMetrics, mean_over_agents, run_metrics)
 from mitotiani.runner.log import STAGE_TRACK, RunData
 
 
@@ -31,6 +31,9 @@ class ErrorRow:
     frames: int                    # tracking-stage frames averaged
     metrics: RunMetrics | None = None
     converge_s: float = float("nan")   # end of the convergence stage [s]
+    variant: str = ""                  # the job's variant (runner.suite.plan_runs)
+    seed: int = -1
+    sample: bool = True                # counted in the statistics over seeds
 
 
 def tracking_mask(run: RunData) -> np.ndarray:
@@ -53,7 +56,9 @@ def error_row(run: RunData) -> ErrorRow:
     return ErrorRow(run=run.name, topology=str(topology), consensus=bool(ctrl.get("consensus", True)),
                     per_agent=per_agent, formation=float(np.mean(per_agent)),
                     frames=int(mask.sum()), metrics=run_metrics(run),
-                    converge_s=float(run.meta.get("config", {}).get("converge_s", np.nan)))
+                    converge_s=float(run.meta.get("config", {}).get("converge_s", np.nan)),
+                    variant=str(run.meta.get("variant", run.name)),
+                    seed=int(run.meta.get("seed", -1)), sample=bool(run.meta.get("sample", True)))
 
 
 @dataclass(frozen=True)
@@ -152,14 +157,19 @@ def _metrics_tables(out: io.StringIO, rows: list[ErrorRow]) -> None:
               f"{STEADY_FRACTION:.0%} of the tracking stage; converged at = run time from which "
               f"the error stays within {SETTLE_FACTOR:g}x steady (until a perturbation); "
               "integral over the whole run [mm·s]; shape = ‖e_i − ē‖ (ē the agents' mean "
-              "error), its tracking mean and steady mean.\n\n")
-    out.write("| run | steady | converged at [s] | in stage 1 | integral [mm·s] | shape | "
-              "shape steady |\n|---|---:|---:|---|---:|---:|---:|\n")
+              "error), its tracking mean and steady mean; stage 1 end = the formation error over the "
+              f"last {STAGE_END_S:g} s of stage 1, ends converged = within {SETTLE_FACTOR:g}x "
+              "steady.\n\n")
+    out.write("| run | steady | converged at [s] | in stage 1 | stage 1 end | ends converged | "
+              "integral [mm·s] | shape | shape steady |\n"
+              "|---|---:|---:|---|---:|---|---:|---:|---:|\n")
     for r in rows:
         f, sh = r.metrics.formation, r.metrics.shape
+        ended = "n/a" if not np.isfinite(r.metrics.stage_end) else \
+            "yes" if r.metrics.ends_converged else "no"
         out.write(f"| {r.run} | {_mm(f.steady_mean)} | {_s(f.convergence_s)} | "
-                  f"{_converged(r)} | {_mm(f.integral_m_s)} | {_mm(sh.tracking_mean)} | "
-                  f"{_mm(sh.steady_mean)} |\n")
+                  f"{_converged(r)} | {_mm(r.metrics.stage_end)} | {ended} | "
+                  f"{_mm(f.integral_m_s)} | {_mm(sh.tracking_mean)} | {_mm(sh.steady_mean)} |\n")
     out.write("\n## Per-agent metrics [mm, s]\n\n| run | agent | tracking | steady | "
               "converged at [s] | integral [mm·s] | shape | shape steady |\n"
               "|---|---|---:|---:|---:|---:|---:|---:|\n")
@@ -181,7 +191,8 @@ def _formation_columns() -> list[tuple[str, Callable[[RunMetrics], float]]]:
             ("formation_peak_m", lambda m: m.formation.peak),
             ("formation_recovery_s", lambda m: m.formation.recovery_s),
             ("perturbed_peak_m", lambda m: _perturbed(m).peak),
-            ("perturbed_recovery_s", lambda m: _perturbed(m).recovery_s)]
+            ("perturbed_recovery_s", lambda m: _perturbed(m).recovery_s),
+            ("stage_end_m", lambda m: m.stage_end)]
 
 
 _AGENT_COLUMNS: list[tuple[str, Callable[[SignalMetrics], float]]] = [
@@ -205,7 +216,7 @@ def csv_text(rows: list[ErrorRow]) -> str:
     w.writerow(["run", "topology", "consensus", *[f"{n}_m" for n in names], "formation_m",
                 "frames", *[c for c, _ in formation_cols],
                 *[c.format(a=a) for a in names for c, _ in _AGENT_COLUMNS],
-                *[f"shape {a}_m" for a in names]])
+                *[f"shape {a}_m" for a in names], "variant", "seed", "sample"])
     nan = float("nan")
     for r in rows:
         pad = [nan] * (n - len(r.per_agent))        # a run with fewer robots than another
@@ -216,9 +227,11 @@ def csv_text(rows: list[ErrorRow]) -> str:
             extra += [get(a) for a in m.agents for _, get in _AGENT_COLUMNS]
             extra += pad * len(_AGENT_COLUMNS)
             extra += [s.tracking_mean for s in m.shape_agents] + pad
+        else:
+            extra = [nan] * (len(formation_cols) + n * (len(_AGENT_COLUMNS) + 1))
         w.writerow([r.run, r.topology, int(r.consensus),
                     *[repr(v) for v in r.per_agent + tuple(pad)], repr(r.formation), r.frames,
-                    *[repr(float(v)) for v in extra]])
+                    *[repr(float(v)) for v in extra], r.variant, r.seed, int(r.sample)])
     return out.getvalue()
 
 

@@ -21,7 +21,12 @@ def _rekey(exc: ConfigError, prefix: str, source: str) -> ConfigError:
 
 
 def build_topology(cfg: ExperimentConfig) -> Topology:
-    ctrl = cfg.controller
+    return controller_topology(cfg.controller, cfg.n, cfg.source)
+
+
+def controller_topology(ctrl, n: int, source: str = "") -> Topology:
+    """The graph of a [controller] table: the parsed one, or a run meta's record of it
+    (anything with topology, adjacency, edges and directed attributes)."""
     if ctrl.adjacency is not None:
         key, value = "adjacency", {"adjacency": [list(r) for r in ctrl.adjacency],
                                    "directed": ctrl.directed}
@@ -30,11 +35,11 @@ def build_topology(cfg: ExperimentConfig) -> Topology:
     else:
         key, value = "topology", _TOPOLOGY_NAMES[ctrl.topology]
     try:
-        return from_config(value, cfg.n, key="controller")
+        return from_config(value, n, key="controller")
     except ConfigError as exc:
         # from_edges names the edge ("controller.edges[2]"); keep that, else the section key.
         where = exc.key if exc.key.startswith(f"controller.{key}") else f"controller.{key}"
-        raise ConfigError(where, exc.reason, cfg.source) from exc
+        raise ConfigError(where, exc.reason, source) from exc
 
 
 def build_formation(cfg: ExperimentConfig) -> Formation:

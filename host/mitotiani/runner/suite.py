@@ -1,5 +1,9 @@
 """Run every run of a config (through an executor: in this process, on local processes or
-a Dask cluster, runner.executor), then write the results folder:
+a Dask cluster, runner.executor), then write the results folder. Each variant runs on every
+seed of the config (experiment.seeds, the same seeds for every variant); in simulation with
+rendered frames and several seeds, every seed runs in fast pose mode for the statistics and
+the first `rendered_seeds` also rendered, for the video, the trajectories and the check
+that rendered agrees with its fast twin (plan_runs).
 
   results/
     config.toml, versions.json      the inputs, to repeat the job
@@ -11,6 +15,7 @@ a Dask cluster, runner.executor), then write the results folder:
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import shutil
@@ -23,7 +28,7 @@ import numpy as np
 
 from mitotiani.report import write_report
 from mitotiani.report.video import AnnotatedVideo, topdown_video
-from mitotiani.runner.config import ExperimentConfig, config_to_dict
+from mitotiani.runner.config import ConfigError, ExperimentConfig, config_to_dict
 from mitotiani.runner.executor import Executor, InProcess
 from mitotiani.runner.experiment import Experiment, FrameSource, LiveHook, Observer, RunResult
 from mitotiani.runner.log import RunLog, read_run, versions
@@ -67,12 +72,64 @@ class SuiteResult:
     outputs: dict[str, Path] = field(default_factory=dict)
 
 
-def run_meta(run: ExperimentConfig, starts: np.ndarray, mode: dict[str, Any]) -> dict[str, Any]:
-    return {"run": run.name, "robots": [r.name for r in run.robots], "seed": run.seed,
-            "config": config_to_dict(run), "mode": mode, "starts": starts.tolist(),
+def run_meta(run: ExperimentConfig, starts: np.ndarray, mode: dict[str, Any],
+             tags: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What a run's meta records; `tags` (a PlannedRun's variant and sample) come first
+    so that the report can group the runs of a job."""
+    return {**(tags or {}), "run": run.name, "robots": [r.name for r in run.robots],
+            "seed": run.seed, "config": config_to_dict(run), "mode": mode,
+            "starts": starts.tolist(),
             "perturbations": [{"agent": p.agent, "t0": p.t0, "t1": p.t1,
                                "reference": list(p.reference)} for p in run.perturbations],
             "versions": versions()}
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of a job: a variant on one seed."""
+    run: ExperimentConfig          # named for its files, its seed and pose mode set
+    variant: str
+    sample: bool                   # one of the runs the statistics over seeds are made of
+    order: int = 0                 # its place in the job (the report's order on a rebuild)
+
+    @property
+    def tags(self) -> dict[str, Any]:
+        return {"variant": self.variant, "sample": self.sample, "order": self.order}
+
+
+def plan_runs(cfg: ExperimentConfig, *, twins: bool = False) -> list[PlannedRun]:
+    """Every variant on every seed of cfg; one seed keeps the variant's own name, several
+    are named <variant>_seed<S>. `twins` (simulation): with rendered frames and several
+    seeds the statistics' runs go in fast pose mode, and the first rendered_seeds seeds
+    also run rendered as <variant>_seed<S>_rendered. Rendered runs come first: the
+    longest runs start first on a pool."""
+    seeds = cfg.seed_list
+    rendered = twins and len(seeds) > 1 and cfg.simulation.pose_mode == "rendered"
+    shown, samples = [], []
+    for variant in cfg.runs():
+        for seed in seeds:
+            name = variant.name if len(seeds) == 1 else f"{variant.name}_seed{seed}"
+            samples.append(PlannedRun(_on_seed(variant, name, seed, "fast" if rendered else None),
+                                      variant.name, True))
+        if rendered:
+            shown += [PlannedRun(_on_seed(variant, f"{variant.name}_seed{seed}_rendered", seed,
+                                          None), variant.name, False)
+                      for seed in seeds[:cfg.experiment.rendered_seeds]]
+    plan = [dataclasses.replace(p, order=k) for k, p in enumerate(shown + samples)]
+    names = [p.run.name for p in plan]
+    clash = next((n for n in names if names.count(n) > 1), None)
+    if clash is not None:
+        raise ConfigError("variants", f"run name {clash!r} is given twice once the seeds are "
+                          "added (<variant>_seed<S>); rename the variant", cfg.source)
+    return plan
+
+
+def _on_seed(run: ExperimentConfig, name: str, seed: int,
+             pose_mode: str | None) -> ExperimentConfig:
+    sim = run.simulation if pose_mode is None else \
+        dataclasses.replace(run.simulation, pose_mode=pose_mode)
+    return dataclasses.replace(run, experiment=dataclasses.replace(run.experiment, name=name,
+                                                                   seed=seed), simulation=sim)
 
 
 class _VideoHook:
@@ -121,14 +178,15 @@ class _Teller:
 
 def run_one(run: ExperimentConfig, open_session: SessionFactory, log_dir: Path, *,
             video: Path | None = None, show_progress: bool = True,
-            label: str = "", live: LiveHook | None = None) -> RunResult:
+            label: str = "", live: LiveHook | None = None,
+            tags: dict[str, Any] | None = None) -> RunResult:
     starts = random_starts(run)
     session = open_session(run, starts)
     hook = _VideoHook(video, run, session.project) if video and session.project else None
     progress = Progress(run.duration_s, label or run.name, enabled=show_progress)
     try:
         with RunLog(log_dir, run.name) as log:
-            log.write_meta(run_meta(run, starts, session.mode))
+            log.write_meta(run_meta(run, starts, session.mode, tags))
             exp = Experiment(run, session.source, session.observe, session.links, log,
                              on_frame=hook, progress=progress.update,
                              on_event=_Teller() if show_progress else None,
@@ -157,11 +215,13 @@ class RunTask:
     show_progress: bool = True
     label: str = ""
     live: LiveHook | None = None                 # in-process runs only (it holds a server)
+    tags: dict[str, Any] | None = None           # PlannedRun.tags, into the meta
 
 
 def perform_run(task: RunTask) -> RunResult:
     return run_one(task.run, task.open_session, task.log_dir, video=task.video,
-                   show_progress=task.show_progress, label=task.label, live=task.live)
+                   show_progress=task.show_progress, label=task.label, live=task.live,
+                   tags=task.tags)
 
 
 def _report_partial(out: Path, log_dir: Path, names: list[str]) -> None:
@@ -176,14 +236,25 @@ def _report_partial(out: Path, log_dir: Path, names: list[str]) -> None:
         write_report(out, runs)
 
 
+def _video_run(plan: list[PlannedRun], wanted: str | None) -> str:
+    """The run the video shows: `wanted` by run name, else the first run (rendered ones
+    come first) of the variant `wanted`, else of the first variant."""
+    if wanted is not None and any(p.run.name == wanted for p in plan):
+        return wanted
+    variant = wanted if any(p.variant == wanted for p in plan) else plan[0].variant
+    mine = [p for p in plan if p.variant == variant]
+    return next((p for p in mine if not p.sample), mine[0]).run.name
+
+
 def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Path, *,
               config_text: str | None = None, show_progress: bool = True,
               video_run: str | None = None, executor: Executor | None = None,
-              live: LiveHook | None = None) -> SuiteResult:
-    """Run every variant of `cfg` on `executor` (default: one after the other in this
-    process), then write the report; the video shows `video_run` (default: the first run).
-    The first run that fails stops the job with its exception. `live` (the operator's
-    page) watches every run, so its runs go one at a time in this process."""
+              live: LiveHook | None = None, twins: bool = False) -> SuiteResult:
+    """Run every variant of `cfg` on every seed (plan_runs; `twins` for simulation) on
+    `executor` (default: one after the other in this process), then write the report; the
+    video shows `video_run` (a variant or run name; default: the first variant, its first
+    rendered run). The first run that fails stops the job with its exception. `live` (the
+    operator's page) watches every run, so its runs go one at a time in this process."""
     out = Path(out)
     log_dir = out / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -192,14 +263,15 @@ def run_suite(cfg: ExperimentConfig, open_session: SessionFactory, out: str | Pa
     elif cfg.source and Path(cfg.source).is_file():
         shutil.copyfile(cfg.source, out / "config.toml")
     (out / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
-    runs = cfg.runs()
-    video_run = video_run or runs[0].name
+    plan = plan_runs(cfg, twins=twins)
+    runs = [p.run for p in plan]
+    video = _video_run(plan, video_run)
     executor = InProcess() if executor is None or live is not None else executor
     # Several runs in flight: one line per finished run instead of per-frame bars.
     per_frame = show_progress and not executor.parallel
-    tasks = [RunTask(run, open_session, log_dir, out / "video.mp4" if run.name == video_run
-                     else None, per_frame, f"[{k + 1}/{len(runs)}] {run.name}", live)
-             for k, run in enumerate(runs)]
+    tasks = [RunTask(p.run, open_session, log_dir, out / "video.mp4" if p.run.name == video
+                     else None, per_frame, f"[{k + 1}/{len(runs)}] {p.run.name}", live, p.tags)
+             for k, p in enumerate(plan)]
     bar = RunsBar(len(tasks), enabled=show_progress and executor.parallel)
     results: list[RunResult | None] = [None] * len(tasks)
     try:

@@ -11,25 +11,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
 
+from mitotiani.report import stats as report_stats  # noqa: E402
+from mitotiani.report.stats import CONFIDENCE  # noqa: E402
 from mitotiani.runner.config import ConfigError  # noqa: E402
 from mitotiani.sweep.results import STATUS_DONE  # noqa: E402
 
-CONFIDENCE = 0.95
 DEFAULT_METRIC = "formation_m"
 
 
 def t_interval(values: np.ndarray) -> tuple[float, float, float]:
     """(mean, low, high) of the CONFIDENCE t-interval of the mean; one value: no band."""
-    values = values[np.isfinite(values)]
-    if len(values) == 0:
-        return float("nan"), float("nan"), float("nan")
-    mean = float(values.mean())
-    if len(values) < 2:
-        return mean, mean, mean
-    half = stats.t.ppf((1 + CONFIDENCE) / 2, len(values) - 1) * stats.sem(values)
-    return mean, mean - half, mean + half
+    interval = report_stats.t_interval(values)
+    return interval.mean, interval.low, interval.high
 
 
 def summarise(table: pd.DataFrame, axis: str, metric: str) -> tuple[pd.DataFrame, list[str]]:
