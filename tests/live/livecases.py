@@ -27,7 +27,7 @@ def config(duration_s: float, *, variants: tuple[str, ...] = (), seed: int = 3) 
     `variants`: those of the paper's runs, one after the other."""
     d = copy.deepcopy(read_toml(None)[0])
     d["variants"] = [v for v in d.get("variants", []) if v["name"] in variants]
-    d["experiment"].update(duration_s=duration_s, seed=seed, name="live")
+    d["experiment"].update(duration_s=duration_s, seed=seed, seeds=1, name="live")
     d["stages"]["converge_s"] = duration_s / 2
     d["simulation"]["pose_mode"] = "fast"
     cfg = parse_config(d, "live.toml")

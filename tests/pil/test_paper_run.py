@@ -18,7 +18,8 @@ def errors(tmp_path_factory):
     result = {}
     for backend in ("sil", "pil"):
         out = tmp_path_factory.mktemp(backend)
-        assert main(["sim", "--backend", backend, "--fast", "--duration", "20", "--only", "full",
+        assert main(["sim", "--backend", backend, "--fast", "--duration", "20", "--seeds", "1",
+                     "--only", "full",
                      "--out", str(out), "--quiet"]) == 0
         result[backend] = formation_error(out)
     return result

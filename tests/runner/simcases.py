@@ -21,13 +21,16 @@ PAPER, _, _ = read_toml(None)
 
 # The first runs' protocol: one gain (α) and the moving formation from t = 0.
 ONE_GAIN_STAGES = {"converge_mode": "track", "converge_alpha": 0.25}
+# The short runs of these tests keep a 5 s stage 1 (paper.toml's is longer, for the farthest
+# random starts: test_stages.py runs that one).
+TEST_CONVERGE_S = 5.0
 
 
 def config(duration_s: float, *, pose_mode: str = "fast", faults=(), topology="full",
            seed: int = 3, stages: dict | None = None, **experiment) -> ExperimentConfig:
     d = copy.deepcopy(PAPER)
     d.pop("variants")
-    d["stages"].update(stages or {})
+    d["stages"].update({"converge_s": TEST_CONVERGE_S, **(stages or {})})
     d["experiment"].update(duration_s=duration_s, seed=seed, name="test", **experiment)
     d["controller"]["topology"] = topology
     d["simulation"]["pose_mode"] = pose_mode

@@ -10,15 +10,21 @@ from mitotiani.runner.log import STAGE_CONVERGE, STAGE_TRACK, RunLog
 
 def write_synthetic_run(out: Path, name: str, offsets_m: np.ndarray, *, duration_s=4.0,
                         fps=10.0, converge_s=1.0, consensus=True, perturbation=None,
-                        hidden: tuple[int, float, float] | None = None) -> None:
+                        hidden: tuple[int, float, float] | None = None, topology="ring",
+                        alpha=0.25, tags: dict | None = None) -> None:
     """Agent i sits `offsets_m[i]` metres (along x) from its reference during tracking,
-    10x that during convergence; `hidden` = (agent, t0, t1) marks its marker unseen."""
+    10x that during convergence; `hidden` = (agent, t0, t1) marks its marker unseen;
+    `tags`: a planned run's meta keys (variant, seed, sample)."""
     n = len(offsets_m)
-    meta = {"robots": [f"r{i + 1}" for i in range(n)],
+    meta = {**(tags or {}), "robots": [f"r{i + 1}" for i in range(n)],
             "config": {"converge_s": converge_s, "workspace_m": [4.13, 2.32],
                        "camera": {"fps": fps},
-                       "controller": {"topology": "ring", "consensus": consensus}},
+                       "controller": {"topology": topology, "consensus": consensus,
+                                      "alpha": alpha, "adjacency": None, "edges": None,
+                                      "directed": False}},
             "perturbations": [perturbation] if perturbation else []}
+    if tags and "seed" in tags:
+        meta["seed"] = tags["seed"]
     with RunLog(out, name) as log:
         log.write_meta(meta)
         for k in range(int(duration_s * fps)):

@@ -17,7 +17,7 @@ from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.starts import random_starts
 from mitotiani_sim.session import open_sim_session
 
-from simcases import run_recorded
+from simcases import TEST_CONVERGE_S, run_recorded
 
 PAPER, _, _ = read_toml(None)
 
@@ -26,6 +26,7 @@ def config(duration_s=8.0, pose_mode="fast", **camera):
     d = copy.deepcopy(PAPER)
     d.pop("variants")
     d["experiment"].update(duration_s=duration_s, seed=4, name="test")
+    d["stages"]["converge_s"] = TEST_CONVERGE_S
     d["camera"].update(camera)
     # Robots built as described: the camera then sees the bodies' poses themselves (a
     # toleranced fleet's markers sit a few mm off their axles).

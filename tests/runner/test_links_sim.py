@@ -14,7 +14,7 @@ from mitotiani.runner.config import parse_config
 from mitotiani.runner.starts import random_starts
 from mitotiani_sim.session import open_sim_session
 
-from simcases import PAPER
+from simcases import PAPER, TEST_CONVERGE_S
 
 
 def config_with(duration_s: float, *, ports=None, link=None, faults=(), seed: int = 3):
@@ -22,6 +22,7 @@ def config_with(duration_s: float, *, ports=None, link=None, faults=(), seed: in
     d = copy.deepcopy(PAPER)
     d.pop("variants")
     d["experiment"].update(duration_s=duration_s, seed=seed, name="test")
+    d["stages"]["converge_s"] = TEST_CONVERGE_S
     d["simulation"]["pose_mode"] = "fast"
     d["simulation"]["faults"] = [dict(f) for f in faults]
     if link:

@@ -15,7 +15,7 @@ from mitotiani.control.stages import StagedReference
 from mitotiani.control.topology import from_config
 from mitotiani.report.metrics import run_metrics
 from mitotiani.report.table import formation_error
-from mitotiani.runner.checks import check_config
+from mitotiani.runner.checks import check_config, start_area, top_speed
 
 from simcases import PAPER, config, run_recorded
 
@@ -76,20 +76,34 @@ def test_paper_config_converges_in_its_own_stage():
     assert cfg.controller.alpha == ALPHA
 
 
-# The paper config as shipped (its seed, 5 s stage, stage gain 2/s), 7 s of tracking.
+# The paper config as shipped (its 10 s stage at gain 2/s) on the seeds whose formation
+# converged last under the former 5 s stage (6.6 and 6.9 s of seeds 1-12) and on seed 11,
+# in fast mode, with 6 s of tracking after it.
+@pytest.mark.parametrize("seed", [2, 5, 11])
 @pytest.mark.parametrize("topology, consensus", [("full", True), ("ring", True),
                                                  ("tree", True), ("full", False)])
-def test_stage_one_ends_converged(tmp_path, topology, consensus):
-    cfg = config(12.0, topology=topology, seed=PAPER["experiment"]["seed"])
+def test_stage_one_ends_converged(tmp_path, topology, consensus, seed):
+    cfg = config(PAPER["stages"]["converge_s"] + 6.0, topology=topology, seed=seed,
+                 stages=dict(PAPER["stages"]))
     cfg = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller,
                                                                   consensus=consensus))
     data = run_recorded(cfg, tmp_path).data
-    form = formation_error(data)
-    steady = run_metrics(data).formation.steady_mean     # last half of the tracking stage
-    end = form[np.flatnonzero(data.t < cfg.converge_s)[-1]]
-    assert form[0] > 20 * steady                          # it had far to go
-    assert end <= 2.0 * steady, (end, steady)
-    assert run_metrics(data).formation.convergence_s <= cfg.converge_s
+    metrics = run_metrics(data)
+    steady = metrics.formation.steady_mean              # last half of the tracking stage
+    assert formation_error(data)[0] > 20 * steady        # it had far to go
+    assert metrics.ends_converged, (metrics.stage_end, steady)
+
+
+def test_the_paper_stage_is_long_enough_for_the_farthest_start():
+    """The rule docs/experiments.md gives for stage 1: the farthest a start can lie from
+    any place of the formation, at the robot's top speed, plus 4 time constants of the
+    stage gain's tail."""
+    cfg = parse_config(copy.deepcopy(PAPER), "paper.toml")
+    hx, hy = start_area(cfg)
+    f = cfg.formation
+    farthest = np.hypot(hx, hy) + f.center_amplitude_m + f.radius_m
+    speed = min(top_speed(r) for r in cfg.robots)
+    assert cfg.converge_s >= farthest / speed + 4.0 / cfg.stages.converge_alpha
 
 
 def test_held_stage_logs_a_still_reference_that_tracking_starts_from(tmp_path):

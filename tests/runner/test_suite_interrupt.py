@@ -17,12 +17,13 @@ from mitotiani.runner.log import COLUMNS, read_run
 from mitotiani.runner.suite import run_suite
 from mitotiani_sim.session import open_sim_session
 
-from simcases import PAPER
+from simcases import PAPER, TEST_CONVERGE_S
 
 
 def test_ctrl_c_in_the_second_run_reports_both(tmp_path):
     d = copy.deepcopy(PAPER)
-    d["experiment"]["duration_s"] = 7.0
+    d["experiment"].update(duration_s=7.0, seeds=1)
+    d["stages"]["converge_s"] = TEST_CONVERGE_S
     d["simulation"]["pose_mode"] = "fast"
     d["variants"] = [{"name": "first"}, {"name": "second", "consensus": False}]
     cfg = parse_config(d, "test.toml")

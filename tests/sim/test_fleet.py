@@ -116,6 +116,7 @@ def _run_config(fleet: str):
     data = copy.deepcopy(data)
     data.pop("variants")
     data["experiment"].update(duration_s=8.0, seed=4, name="fleet")
+    data["stages"]["converge_s"] = 5.0
     data["simulation"]["fleet"] = fleet
     return parse_config(data, "fleet.toml")
 

@@ -16,7 +16,7 @@ PAPER, _, _ = read_toml(None)
 
 def tiny_suite():
     d = copy.deepcopy(PAPER)
-    d["experiment"].update(duration_s=2.0, seed=4)
+    d["experiment"].update(duration_s=2.0, seed=4, seeds=1)
     d["stages"]["converge_s"] = 1.0
     d["simulation"]["pose_mode"] = "fast"
     d["variants"] = [{"name": "full"}, {"name": "ring", "topology": "ring"},
@@ -50,7 +50,7 @@ def test_logs_are_byte_identical_in_process_on_a_pool_and_on_dask(tmp_path, loca
 
 def test_a_failing_run_stops_the_job_with_its_error(tmp_path):
     d = copy.deepcopy(PAPER)
-    d["experiment"]["duration_s"] = 2.0
+    d["experiment"].update(duration_s=2.0, seeds=1)
     d["stages"]["converge_s"] = 1.0
     d["simulation"].update(pose_mode="fast", link={"drop_prob": 1.0})   # nobody answers
     d["variants"] = [{"name": "a"}, {"name": "b"}]
