@@ -21,12 +21,13 @@ def refusal(d: dict) -> ConfigError:
     return info.value
 
 
-@pytest.mark.parametrize("duration", [5.060750031609134e-244, 1.0, 5.0])
-def test_a_run_shorter_than_the_default_convergence_names_the_duration(duration):
+@pytest.mark.parametrize("duration", [5.060750031609134e-244, 1.0, 5.0, 10.0])
+def test_a_run_shorter_than_the_paper_convergence_names_the_duration(duration):
     d = paper()
     d["experiment"]["duration_s"] = duration
     err = refusal(d)
-    assert err.key == "experiment.duration_s" and "stages.converge_s = 5 s" in str(err)
+    assert err.key == "experiment.duration_s"
+    assert f"stages.converge_s = {d['stages']['converge_s']:g} s" in str(err)
 
 
 def test_a_convergence_stage_longer_than_the_run_names_the_stage():

@@ -27,7 +27,7 @@ from mitotiani.config.formation import FormationConfig
 from mitotiani.config.robots import RobotConfig, Robots
 from mitotiani.config.safety import SafetyConfig
 from mitotiani.config.simulation import SimulationConfig
-from mitotiani.config.stages import DEFAULT_CONVERGE_S, Stages
+from mitotiani.config.stages import SHIPPED_CONVERGE_S, Stages
 from mitotiani.config.timed import Perturbation
 from mitotiani.config.types import (TABLE, FileName, Integer, NonNegative, NonNegativeInteger,
                                     Positive, context)
@@ -115,10 +115,11 @@ class ExperimentConfig:
         if exp is None or stages.converge_s < exp.duration_s:
             return stages
         # Name the value that was changed: a run cut short, or a longer convergence stage.
-        if stages.converge_s == DEFAULT_CONVERGE_S:
+        if stages.converge_s <= SHIPPED_CONVERGE_S:
             raise ConfigError("experiment.duration_s", "must be longer than the convergence "
                               f"stage (stages.converge_s = {stages.converge_s:g} s), got "
-                              f"{exp.duration_s:g} s")
+                              f"{exp.duration_s:g} s; a shorter run needs a shorter "
+                              "stages.converge_s")
         raise Below("converge_s", f"must be shorter than the run ({exp.duration_s:g} s)")
 
     @field_validator("robots")

@@ -9,6 +9,9 @@ from pydantic.dataclasses import dataclass
 from mitotiani.config.types import TABLE, NonNegative, Positive
 
 DEFAULT_CONVERGE_S = 5.0
+# paper.toml's stage (docs/experiments.md, The two stages). A run too short for a stage up to
+# this long was cut short, so the refusal names its duration; a longer stage was asked for.
+SHIPPED_CONVERGE_S = 10.0
 # "track": stage 1 chases the moving formation; "held": the formation stands still at its
 # pose of t = converge_s during stage 1 (mitotiani.control.stages).
 CONVERGE_MODES = ("track", "held")

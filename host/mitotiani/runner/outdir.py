@@ -10,8 +10,9 @@ import tempfile
 from pathlib import Path
 
 # What a job writes (runner.suite); --force removes exactly these, nothing else.
-RESULTS = ("config.toml", "versions.json", "logs", "table.md", "table.csv", "trajectories.png",
-           "error_norm.png", "perturbation.png", "video.mp4")
+RESULTS = ("config.toml", "versions.json", "logs", "table.md", "table.csv", "table_seeds.csv",
+           "table_paired.csv", "table_twins.csv", "trajectories.png", "error_norm.png",
+           "perturbation.png", "video.mp4")
 
 
 class OutDirError(Exception):
