@@ -84,24 +84,31 @@ def test_expected_norm_limits():
 
 # Disturbances read back from errors seen without consensus (the report's estimate).
 @settings(max_examples=40, deadline=None)
-@given(st.integers(2, 6), st.floats(0.05, 3.0), st.integers(0, 2**31 - 1))
-def test_disturbances_read_from_lone_agents_give_back_their_steady_error(n, alpha, seed):
+@given(st.integers(2, 6), st.floats(0.05, 3.0), st.floats(0.0, 1.0), st.integers(0, 2**31 - 1))
+def test_disturbances_read_from_lone_agents_predict_every_graph(n, alpha, shared, seed):
     rng = np.random.default_rng(seed)
     bias = rng.uniform(-0.01, 0.01, (n, 2))
-    noise = rng.uniform(1e-7, 1e-4, n)
-    alone = steady_error(np.zeros((n, n)), alpha, noise=noise, bias=bias)
-    # samples of each agent's stationary Gaussian: mean m_i, per-axis variance P_ii
-    sd = np.sqrt(np.diag(alone.covariance))
-    errors = alone.mean[None] + sd[None, :, None] * rng.standard_normal((20000, n, 2))
+    own = rng.uniform(1e-7, 1e-4, n)
+    # noise partly common to every robot (the same lag on each), partly each robot's own
+    q = np.diag(own) + shared * 1e-4 * np.ones((n, n))
+    alone = steady_error(np.zeros((n, n)), alpha, noise=q, bias=bias)
+    # samples of the lone agents' stationary Gaussian: mean m, per-axis covariance P
+    chol = np.linalg.cholesky(alone.covariance)
+    z = rng.standard_normal((40000, 2, n))
+    errors = alone.mean[None] + np.einsum("ij,tdj->tid", chol, z)
     d = disturbances_from_errors(errors, alpha)
+    np.testing.assert_allclose(d.noise, q, atol=0.03 * q.max())
+    lap = np.asarray(topology.complete(n).laplacian(sparse=False))
+    want = steady_error(lap, alpha, noise=q, bias=bias).per_agent
+    got = steady_error(lap, alpha, noise=d.noise, bias=d.bias).per_agent
+    np.testing.assert_allclose(got, want, rtol=0.05)
     back = steady_error(np.zeros((n, n)), alpha, noise=d.noise, bias=d.bias)
-    np.testing.assert_allclose(back.per_agent, alone.per_agent, rtol=0.03)
-    measured = np.linalg.norm(errors, axis=2).mean(axis=0)
-    np.testing.assert_allclose(back.per_agent, measured, rtol=0.03)
+    np.testing.assert_allclose(back.per_agent, np.linalg.norm(errors, axis=2).mean(axis=0),
+                               rtol=0.03)
 
 
-def test_disturbances_refuse_an_agent_never_seen():
+def test_disturbances_need_frames_with_every_agent_seen():
     errors = np.zeros((10, 3, 2))
     errors[:, 1] = np.nan
-    with pytest.raises(ValueError, match="every agent"):
+    with pytest.raises(ValueError, match="every agent is seen"):
         disturbances_from_errors(errors, 0.25)

@@ -91,25 +91,28 @@ def steady_error(laplacian: np.ndarray, alpha: float, *, noise: np.ndarray | Non
 @dataclass(frozen=True)
 class Disturbances:
     bias: np.ndarray          # (n, d) constant velocity disturbance b_i [m/s]
-    noise: np.ndarray         # (n,) white-noise intensity q_i per axis [m²/s]
+    noise: np.ndarray         # (n, n) white-noise intensity Q per axis [m²/s]
 
 
 def disturbances_from_errors(errors: np.ndarray, alpha: float) -> Disturbances:
     """The per-robot disturbances that explain steady errors seen without consensus.
 
-    Without consensus (L = 0) each agent is alone: ė_i = −α e_i + d_i settles to
-    N(b_i / α, q_i / (2α) I), so its steady errors' mean and per-axis variance give
-    b_i = α mean(e_i) and q_i = 2α var(e_i) (the axes' variances averaged: the model has
-    one intensity per robot). errors: (T, n, d) error vectors of a steady window; NaN
-    samples (an agent not seen) are left out."""
+    Without consensus (L = 0, A = −αI) each agent is alone: ė_i = −α e_i + d_i settles to
+    mean b_i / α and per-axis covariance P = Q / (2α), for any Q. So the steady errors'
+    mean and cross-covariance between robots give b = α mean(e) and Q = 2α Cov(e) (the
+    axes' covariances averaged: the model has one Q for both). Q keeps what robots share
+    (a lag the same on every robot lies along 1, where consensus cannot reject it).
+    errors: (T, n, d) error vectors of a steady window; a frame where any agent is not
+    seen (NaN) is left out."""
     if not alpha > 0:
         raise ValueError(f"alpha must be > 0, got {alpha!r}")
     e = np.asarray(errors, dtype=float)
     if e.ndim != 3:
         raise ValueError(f"errors must be (T, n, d), got shape {e.shape}")
-    seen = np.isfinite(e).all(axis=-1)
-    if not seen.any(axis=0).all():
-        raise ValueError("every agent needs at least one seen sample")
-    mean = np.stack([e[seen[:, i], i].mean(axis=0) for i in range(e.shape[1])])
-    var = np.array([e[seen[:, i], i].var(axis=0).mean() for i in range(e.shape[1])])
-    return Disturbances(bias=alpha * mean, noise=2.0 * alpha * var)
+    e = e[np.isfinite(e).all(axis=(1, 2))]
+    if len(e) < 2:
+        raise ValueError("needs at least two frames where every agent is seen")
+    mean = e.mean(axis=0)
+    c = e - mean
+    cov = np.einsum("tid,tjd->ij", c, c) / (len(e) * e.shape[2])
+    return Disturbances(bias=alpha * mean, noise=2.0 * alpha * cov)

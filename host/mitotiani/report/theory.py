@@ -2,9 +2,10 @@
 with the per-robot disturbances read from the run without consensus on the same seed.
 
 A seed's fleet draw, starts and noise are the same in every variant, so the run without
-consensus shows each robot's own disturbance: with L = 0 agent i's steady error is
-N(b_i / α, q_i / 2α), whose mean and variance over the steady window give b_i and q_i
-(theory.disturbances_from_errors). The same b, q then go through each variant's graph.
+consensus shows each robot's own disturbance: with L = 0 the steady errors have mean b / α
+and per-axis covariance Q / 2α, so their mean and cross-covariance between robots over the
+steady window give b and Q (theory.disturbances_from_errors). The same b, Q then go
+through each variant's graph (theory.steady_error).
 """
 from __future__ import annotations
 
@@ -55,8 +56,6 @@ def predicted_steady(run: RunData, reference: RunData | None) -> float:
             len(reference.robots) != len(run.robots):
         return float("nan")
     errors = _steady_errors(reference)
-    if not len(errors) or not np.isfinite(errors).all(axis=-1).any(axis=0).all():
-        return float("nan")
     try:
         d = disturbances_from_errors(errors, float(_controller(reference)["alpha"]))
         return steady_error(_laplacian(run), float(_controller(run)["alpha"]), noise=d.noise,
