@@ -141,3 +141,10 @@ def test_a_job_over_two_seeds_writes_the_statistics_and_every_output(tmp_path, c
     ok, frame = cap.read()
     assert ok and frame.shape == (360, 640, 3)
     assert "9 run(s)" in capsys.readouterr().err          # 3 variants x 2 seeds + 3 rendered
+
+
+def test_sim_command_refuses_a_bad_seed_count_naming_the_key(capsys, tmp_path):
+    for bad in ("0", "1001"):
+        assert main(["sim", "--seeds", bad, "--out", str(tmp_path / "r")]) == 2
+        assert "experiment.seeds" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
