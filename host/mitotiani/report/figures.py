@@ -52,21 +52,7 @@ def trajectories(runs: list[RunData], path: Path) -> Path:
 
 def error_over_time(runs: list[RunData], path: Path) -> Path:
     """Formation error norm against time, one curve per run."""
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for run in runs:
-        ax.plot(run.t, formation_error(run) * 1000, lw=1.0, label=run.name)
-    if runs:
-        _shade_convergence(ax, runs[0])
-    ax.set_yscale("log")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("formation error norm [mm]")
-    ax.set_title("Mean over agents of ‖ξ_i − ξ_iD‖")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return error_bands([(run.name, [run]) for run in runs], path)
 
 
 # The band's floor on the log axis [m]: a t-interval may reach below zero.
@@ -89,23 +75,26 @@ def _on_grid(runs: list[RunData]) -> tuple[np.ndarray, np.ndarray]:
 
 def error_bands(groups: list[tuple[str, list[RunData]]], path: Path) -> Path:
     """Formation error against time per variant: the mean over its seeds and the
-    CONFIDENCE t-band (groups: (variant, its runs on the seeds))."""
+    CONFIDENCE t-band (groups: (variant, its runs on the seeds); one run: its curve)."""
     fig, ax = plt.subplots(figsize=(8, 4))
     seeds = 0
     for name, runs in groups:
         grid, values = _on_grid(runs)
         mean, low, high = t_bands(values, axis=0)
-        line, = ax.plot(grid, mean * 1000, lw=1.0, label=f"{name} ({len(runs)} seeds)")
-        ax.fill_between(grid, np.maximum(low, _LOG_FLOOR_M) * 1000, high * 1000, alpha=0.2,
-                        color=line.get_color(), lw=0)
+        line, = ax.plot(grid, mean * 1000, lw=1.0,
+                        label=name if len(runs) == 1 else f"{name} ({len(runs)} seeds)")
+        if len(runs) > 1:
+            ax.fill_between(grid, np.maximum(low, _LOG_FLOOR_M) * 1000, high * 1000,
+                            alpha=0.2, color=line.get_color(), lw=0)
         seeds = max(seeds, len(runs))
     if groups:
         _shade_convergence(ax, groups[0][1][0])
     ax.set_yscale("log")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("formation error norm [mm]")
-    ax.set_title(f"Mean over agents of ‖ξ_i − ξ_iD‖: mean over seeds, {CONFIDENCE:.0%} "
-                 f"t-band (up to {seeds} seeds)", fontsize=10)
+    ax.set_title("Mean over agents of ‖ξ_i − ξ_iD‖" + (
+        f": mean over seeds, {CONFIDENCE:.0%} t-band (up to {seeds} seeds)" if seeds > 1
+        else ""), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
