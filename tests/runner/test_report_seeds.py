@@ -11,7 +11,7 @@ from scipy import stats as sps
 
 from mitotiani.control import topology
 from mitotiani.control.theory import steady_error
-from mitotiani.report import seeds, stats, write_report
+from mitotiani.report import seeds, seeds_table, stats, write_report
 from mitotiani.runner.log import read_run
 
 from synthetic import write_synthetic_run
@@ -154,5 +154,5 @@ def test_one_run_per_variant_keeps_the_plain_report(tmp_path):
     write_synthetic_run(tmp_path, "a", np.array([0.01, 0.02]))
     write_synthetic_run(tmp_path, "b", np.array([0.01, 0.03]), consensus=False)
     paths = write_report(tmp_path, [read_run(tmp_path, "a"), read_run(tmp_path, "b")])
-    assert "table_seeds" not in paths and not (tmp_path / seeds.SEEDS_CSV).exists()
+    assert "table_seeds" not in paths and not (tmp_path / seeds_table.SEEDS_CSV).exists()
     assert "Over" not in paths["table_md"].read_text()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mitotiani.report import export, figures, safety, seeds, table
+from mitotiani.report import export, figures, safety, seeds, seeds_table, table
 from mitotiani.runner.log import RunData
 
 
@@ -34,13 +34,13 @@ def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
     paths = {"table_md": out / "table.md", "table_csv": out / "table.csv"}
     per_run = table.markdown(rows, perts, converge_s) + "\n" + \
         safety.markdown([safety.safety_row(r) for r in runs])
-    paths["table_md"].write_text(seeds.markdown(variants) + "\n# Per run\n\n" + per_run
+    paths["table_md"].write_text(seeds_table.markdown(variants) + "\n# Per run\n\n" + per_run
                                  if over_seeds else per_run)
     paths["table_csv"].write_text(table.csv_text(rows))
     if over_seeds:
-        for key, name, text in (("table_seeds", seeds.SEEDS_CSV, seeds.seeds_csv),
-                                ("table_paired", seeds.PAIRED_CSV, seeds.paired_csv),
-                                ("table_twins", seeds.TWINS_CSV, seeds.twins_csv)):
+        for key, name, text in (("table_seeds", seeds_table.SEEDS_CSV, seeds_table.seeds_csv),
+                                ("table_paired", seeds_table.PAIRED_CSV, seeds_table.paired_csv),
+                                ("table_twins", seeds_table.TWINS_CSV, seeds_table.twins_csv)):
             paths[key] = out / name
             paths[key].write_text(text(variants))
     # The figures show one run per variant (its rendered twin, else its first seed); the
