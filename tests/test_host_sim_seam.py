@@ -87,7 +87,7 @@ def no_simulator(monkeypatch):
 
 
 @pytest.mark.parametrize("argv", [
-    ["sim", "--fast", "--only", "full", "--duration", "10", "--quiet"],
+    ["sim", "--fast", "--only", "full", "--duration", "12", "--quiet"],
     ["robots", "--port", "sim://alpha", "--simulate", "--listen", "0"],
 ])
 def test_commands_that_need_the_simulator_say_it_is_not_installed(no_simulator, argv, capsys,
