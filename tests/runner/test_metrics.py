@@ -28,6 +28,17 @@ def test_constant_errors_give_their_offsets_and_the_stage_end(tmp_path):
     assert math.isclose(m.formation.tracking_mean, offsets.mean())
     assert m.formation.convergence_s == 1.0
     assert m.perturbed is None
+    # stage 1 (t < 1 s) ends 10x off: not within 2x the steady error
+    assert math.isclose(m.stage_end, 10 * offsets.mean()) and not m.ends_converged
+
+
+def test_the_stage_end_is_the_last_half_second_of_stage_one(tmp_path):
+    t = np.arange(0.0, 4.0, 0.1)
+    ex = np.where(t < 2.0, 0.05, 0.01)[:, None] * np.ones((1, 2))
+    ex[(t > 1.3) & (t < 2.0)] = 0.015          # the end of stage 1 (its last 0.5 s): near steady
+    write_error_run(tmp_path, "s", t, ex, converge_s=2.0)
+    m = metrics.run_metrics(read_run(tmp_path, "s"))
+    assert math.isclose(m.stage_end, 0.015) and m.ends_converged
 
 
 def test_an_equal_offset_has_no_shape_error(tmp_path):
