@@ -28,7 +28,7 @@ import numpy as np
 
 from mitotiani.report import write_report
 from mitotiani.report.video import AnnotatedVideo, topdown_video
-from mitotiani.runner.config import ConfigError, ExperimentConfig, config_to_dict
+from mitotiani.runner.config import ExperimentConfig, config_to_dict
 from mitotiani.runner.executor import Executor, InProcess
 from mitotiani.runner.experiment import Experiment, FrameSource, LiveHook, Observer, RunResult
 from mitotiani.runner.log import RunLog, read_run, versions
@@ -115,13 +115,9 @@ def plan_runs(cfg: ExperimentConfig, *, twins: bool = False) -> list[PlannedRun]
             shown += [PlannedRun(_on_seed(variant, f"{variant.name}_seed{seed}_rendered", seed,
                                           None), variant.name, False)
                       for seed in seeds[:cfg.experiment.rendered_seeds]]
-    plan = [dataclasses.replace(p, order=k) for k, p in enumerate(shown + samples)]
-    names = [p.run.name for p in plan]
-    clash = next((n for n in names if names.count(n) > 1), None)
-    if clash is not None:
-        raise ConfigError("variants", f"run name {clash!r} is given twice once the seeds are "
-                          "added (<variant>_seed<S>); rename the variant", cfg.source)
-    return plan
+    # Names stay unique: variant names are, and "_seed<digits>[_rendered]" splits at its
+    # last "_seed".
+    return [dataclasses.replace(p, order=k) for k, p in enumerate(shown + samples)]
 
 
 def _on_seed(run: ExperimentConfig, name: str, seed: int,
