@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mitotiani.control import topology
-from mitotiani.control.theory import expected_norm, steady_error
+from mitotiani.control.theory import disturbances_from_errors, expected_norm, steady_error
 
 ALPHA = 0.25
 DT = 0.005          # Euler–Maruyama's stationary covariance is off by ~dt λ / 2: 1 % at λ = 4.25
@@ -78,3 +80,35 @@ def test_expected_norm_limits():
     a = expected_norm([[1.0, 0.0]], [1.0 / 0.99e6])
     b = expected_norm([[1.0, 0.0]], [1.0 / 1.01e6])
     assert a == pytest.approx(b, rel=1e-6)
+
+
+# Disturbances read back from errors seen without consensus (the report's estimate).
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 6), st.floats(0.05, 3.0), st.floats(0.0, 1.0), st.integers(0, 2**31 - 1))
+def test_disturbances_read_from_lone_agents_predict_every_graph(n, alpha, shared, seed):
+    rng = np.random.default_rng(seed)
+    bias = rng.uniform(-0.01, 0.01, (n, 2))
+    own = rng.uniform(1e-7, 1e-4, n)
+    # noise partly common to every robot (the same lag on each), partly each robot's own
+    q = np.diag(own) + shared * 1e-4 * np.ones((n, n))
+    alone = steady_error(np.zeros((n, n)), alpha, noise=q, bias=bias)
+    # samples of the lone agents' stationary Gaussian: mean m, per-axis covariance P
+    chol = np.linalg.cholesky(alone.covariance)
+    z = rng.standard_normal((40000, 2, n))
+    errors = alone.mean[None] + np.einsum("ij,tdj->tid", chol, z)
+    d = disturbances_from_errors(errors, alpha)
+    np.testing.assert_allclose(d.noise, q, atol=0.03 * q.max())
+    lap = np.asarray(topology.complete(n).laplacian(sparse=False))
+    want = steady_error(lap, alpha, noise=q, bias=bias).per_agent
+    got = steady_error(lap, alpha, noise=d.noise, bias=d.bias).per_agent
+    np.testing.assert_allclose(got, want, rtol=0.05)
+    back = steady_error(np.zeros((n, n)), alpha, noise=d.noise, bias=d.bias)
+    np.testing.assert_allclose(back.per_agent, np.linalg.norm(errors, axis=2).mean(axis=0),
+                               rtol=0.03)
+
+
+def test_disturbances_need_frames_with_every_agent_seen():
+    errors = np.zeros((10, 3, 2))
+    errors[:, 1] = np.nan
+    with pytest.raises(ValueError, match="every agent is seen"):
+        disturbances_from_errors(errors, 0.25)

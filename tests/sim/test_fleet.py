@@ -140,6 +140,7 @@ def _run_config(fleet: str, pose_mode: str = "rendered"):
     data = copy.deepcopy(data)
     data.pop("variants")
     data["experiment"].update(duration_s=8.0, seed=4, name="fleet")
+    data["stages"]["converge_s"] = 5.0
     data["simulation"].update(fleet=fleet, pose_mode=pose_mode)
     return parse_config(data, "fleet.toml")
 

@@ -86,3 +86,33 @@ def steady_error(laplacian: np.ndarray, alpha: float, *, noise: np.ndarray | Non
     rms = np.sqrt(np.sum(mean ** 2, axis=1) + dims * var)
     return SteadyError(mean=mean, covariance=cov, per_agent=per_agent, rms=rms,
                        formation=float(per_agent.mean()))
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    bias: np.ndarray          # (n, d) constant velocity disturbance b_i [m/s]
+    noise: np.ndarray         # (n, n) white-noise intensity Q per axis [m²/s]
+
+
+def disturbances_from_errors(errors: np.ndarray, alpha: float) -> Disturbances:
+    """The per-robot disturbances that explain steady errors seen without consensus.
+
+    Without consensus (L = 0, A = −αI) each agent is alone: ė_i = −α e_i + d_i settles to
+    mean b_i / α and per-axis covariance P = Q / (2α), for any Q. So the steady errors'
+    mean and cross-covariance between robots give b = α mean(e) and Q = 2α Cov(e) (the
+    axes' covariances averaged: the model has one Q for both). Q keeps what robots share
+    (a lag the same on every robot lies along 1, where consensus cannot reject it).
+    errors: (T, n, d) error vectors of a steady window; a frame where any agent is not
+    seen (NaN) is left out."""
+    if not alpha > 0:
+        raise ValueError(f"alpha must be > 0, got {alpha!r}")
+    e = np.asarray(errors, dtype=float)
+    if e.ndim != 3:
+        raise ValueError(f"errors must be (T, n, d), got shape {e.shape}")
+    e = e[np.isfinite(e).all(axis=(1, 2))]
+    if len(e) < 2:
+        raise ValueError("needs at least two frames where every agent is seen")
+    mean = e.mean(axis=0)
+    c = e - mean
+    cov = np.einsum("tid,tjd->ij", c, c) / (len(e) * e.shape[2])
+    return Disturbances(bias=alpha * mean, noise=2.0 * alpha * cov)
