@@ -71,3 +71,16 @@ def test_without_consensus_only_alpha_counts():
     with pytest.raises(ConfigError) as info:
         check_sampled(None, 14.0, 1 / 30, 0.05)
     assert "13.3" in info.value.reason
+
+
+@settings(max_examples=40, deadline=None)
+@given(alpha=st.floats(1e3, 1.7e308), consensus=st.booleans())
+def test_any_huge_gain_is_refused_naming_alpha_and_a_stable_value(alpha, consensus):
+    """A gain past Tα = 2 can never be stable: refused by the alpha key with a suggestion
+    that is itself stable, never an eigensolver's overflow."""
+    lap = np.array([[1.0, -1.0], [-1.0, 1.0]]) if consensus else None
+    with pytest.raises(ConfigError) as err:
+        check_sampled(lap, alpha, 1 / 30, 0.05)
+    assert err.value.key == "controller.alpha"
+    best = float(str(err.value).rsplit(" ", 1)[1])
+    assert 0 < best and check_sampled(lap, best, 1 / 30, 0.05).radius < 1.0

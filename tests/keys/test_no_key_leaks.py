@@ -40,7 +40,7 @@ def test_a_keyed_simulated_run_writes_no_key_anywhere(tmp_path, monkeypatch, cap
     out = tmp_path / "out"
     with caplog.at_level(logging.DEBUG):
         code = main(["-v", "sim", "--config", str(cfg), "--out", str(out), "--fast",
-                     "--duration", "6", "--only", "full", "--quiet"])
+                     "--duration", "12", "--seeds", "1", "--only", "full", "--quiet"])
     assert code == 0
     said = capsys.readouterr()
     keys = [load_key(tmp_path / "store" / f"r{i}.key") for i in (1, 2, 3)]

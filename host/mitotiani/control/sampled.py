@@ -50,8 +50,19 @@ def companion(t_mu: complex, d: int) -> np.ndarray:
 
 def mode_radius(mu: np.ndarray, period_s: float, d: int) -> float:
     """The largest spectral radius over the modes μ."""
-    return max(float(np.max(np.abs(np.linalg.eigvals(companion(period_s * m, d)))))
-               for m in np.unique(np.round(np.asarray(mu, complex), 12)))
+    mu = np.asarray(mu, complex)
+    with np.errstate(over="ignore", invalid="ignore"):   # rounding a huge μ overflows
+        near = np.round(mu, 12)                          # equal modes, solved once
+    return max(_radius(period_s * m, d) for m in np.unique(np.where(np.isfinite(near), near, mu)))
+
+
+def _radius(t_mu: complex, d: int) -> float:
+    # The d + 1 roots of z^(d+1) − z^d + Tμ multiply to ±Tμ, so the largest is at least
+    # |Tμ|^(1/(d+1)): past |Tμ| = 2 the mode is unstable whatever d, and this bound says so
+    # without an eigensolver that overflows on a huge gain.
+    if abs(t_mu) > 2.0:
+        return abs(t_mu) ** (1.0 / (d + 1))
+    return float(np.max(np.abs(np.linalg.eigvals(companion(t_mu, d)))))
 
 
 def graph_modes(laplacian: np.ndarray) -> np.ndarray:
@@ -94,9 +105,11 @@ def check_sampled(laplacian: np.ndarray | None, alpha: float, period_s: float, l
              f"({latency_s * 1e3:.0f} ms latency + one frame) is unstable (spectral radius "
              f"{radius:.3g} >= 1)")
     if not stable(alpha, 0.0):
-        best = _largest(stable, alpha)
+        # The mode μ = α (L has λ = 0) is unstable past Tα = 2 (_radius): search below that.
+        hi = min(alpha, 2.0 / period_s)
+        best = _largest(stable, hi)
         if best <= 0.0:                      # the graph alone is too heavy as well
-            best = _largest(lambda a: stable(a, 0.0), alpha)
+            best = _largest(lambda a: stable(a, 0.0), hi)
             raise ConfigError(alpha_key, f"{where} for α = {alpha:g}; the largest stable α "
                               f"without consensus is {best:.3g}, and the graph's weights must "
                               "shrink too")
