@@ -18,7 +18,8 @@ from simcases import PAPER, Recorded
 
 
 def offsets_config(offsets, duration_s: float, *, safety: dict | None = None,
-                   simulation: dict | None = None, seed: int = 3, check: bool = True, **workspace) -> ExperimentConfig:
+                   simulation: dict | None = None, controller: dict | None = None,
+                   seed: int = 3, check: bool = True, **workspace) -> ExperimentConfig:
     """Robots held at fixed `offsets` from a still centre (the origin). check=False skips
     the checks before a run, e.g. to put a goal beyond a wall."""
     d = copy.deepcopy(PAPER)
@@ -30,6 +31,7 @@ def offsets_config(offsets, duration_s: float, *, safety: dict | None = None,
     d["robots"] = d["robots"][:len(offsets)]
     d["simulation"].update(pose_mode="fast", **(simulation or {}))
     d["workspace"].update(workspace)
+    d["controller"].update(controller or {})
     if safety is not None:
         d["safety"] = safety
     cfg = parse_config(d, "safety.toml")

@@ -257,16 +257,16 @@ class Experiment:
             err_now = xi - xi_d       # unseen robots: e = 0
             shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
         u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian, shown)
+        stopped = ~active                      # out of the loop, or held by the operator
+        if self.live is not None:              # before the filter: held robots are obstacles
+            stopped = stopped | self._operator(t, result)
         if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
-            # Seen robots out of the loop stop: avoided as still obstacles, not steered.
-            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & ~active)
+            # Seen robots that will stand still (link lost, held): avoided, not steered.
+            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & stopped)
             if filtered.changed.any() or not filtered.solved:
                 self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
             u = filtered.u
         w_l, w_r = self.mapper.wheels(safe_pose, u)
-        stopped = ~active                      # out of the loop, or held by the operator
-        if self.live is not None:
-            stopped = stopped | self._operator(t, result)
         if stopped.any():
             w_l, w_r = np.where(stopped, 0.0, w_l), np.where(stopped, 0.0, w_r)
         self.predict.commanded(now, *self.mapper.unicycle(w_l, w_r))
