@@ -1,28 +1,36 @@
-"""Safety filter step time (control/safety.py) for n = 100 and 1,000 robots in a crowd.
+"""Safety filter step time (control/safety.py) for n = 100 and 1,000 robots in a moving crowd.
 
-The crowd: robots on a jittered grid 0.32 m apart (the pair distance D is 0.25 m), random
-headings, every command pulling towards the centre at up to 0.3 m/s, so that most
-neighbour pairs and many robots are constrained.
-Baseline: the dense per-step QP: every robot and every pair in one problem, same solver
-(OSQP, same settings), same inputs, measured in this run; the two answers are compared.
-Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 (medians). With the default γ and with
-γ = 4 (a smaller sensing radius: fewer pair rows).
+The crowd: robots on a jittered grid 0.32 m apart (the pair distance D is 0.27 m), random
+headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
+pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
+at 30 fps, 40 ms command latency) and the crowd moves frame after frame with what it
+gets: each step starts from the last one's answer, as in a run.
+Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
+set up anew each step, same solver (OSQP, same settings), same inputs and wheel state,
+measured in this run on some of the same frames; the two answers are compared.
+Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 (medians over the frames), with the
+default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs).
 
-    .venv/bin/python benchmarks/safety_filter.py
+    .venv/bin/python benchmarks/safety_filter.py [--frames 30]
 """
 from __future__ import annotations
 
+import argparse
+import copy
 import os
 import statistics
 import time
 
 import numpy as np
 
-from mitotiani.control.ddr import DdrGeometry
+from mitotiani.control.ddr import DdrGeometry, unicycle_from_point_velocity
 from mitotiani.config.safety import SafetyConfig
 from mitotiani.control.safety import SafetyFilter
+from mitotiani.robot import load_robot
 
 G = DdrGeometry.from_robot()
+BODY = load_robot().geometry.body_radius_m
+FPS = 30.0
 TARGETS_S = {100: 2e-3, 1000: 20e-3}
 
 
@@ -31,52 +39,75 @@ def crowd(n: int, seed: int = 0):
     side = int(np.ceil(np.sqrt(n)))
     grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n]
     xy = (grid - (side - 1) / 2) * 0.32 + rng.uniform(-0.02, 0.02, (n, 2))
-    pose = np.c_[xy, rng.uniform(-np.pi, np.pi, n)]
-    point = pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
-    u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * rng.uniform(0.1, 0.3, (n, 1))
-    return pose, point, u
+    return np.c_[xy, rng.uniform(-np.pi, np.pi, n)], rng.uniform(0.1, 0.3, (n, 1))
+
+
+def points(pose):
+    return pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
 
 
 def make(n: int, side_m: float, gamma: float) -> SafetyFilter:
-    return SafetyFilter(0.06, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+    slew = G.wheel_radius_m * load_robot().limits.max_wheel_accel_rad_s2 / FPS
+    return SafetyFilter(BODY, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
                         G.max_wheel_speed_rad_s, workspace=(side_m, side_m),
-                        margin=SafetyConfig().margin_m, gamma=gamma)
+                        margin=SafetyConfig().margin_m, gamma=gamma,
+                        lead_s=SafetyConfig().command_latency_s + 1 / FPS, slew_per_frame=slew)
 
 
 def dense(f: SafetyFilter, pose, point, u):
-    """Every robot and every pair in one QP."""
+    """Every robot and every pair in one QP, on the filter's (predicted) points."""
     n = len(u)
+    point = point + f.lead_s * f.point_velocity(pose, f.rim)
     pairs = np.column_stack(np.triu_indices(n, 1))
     d, h = f.pair_terms(point, pairs)
     lo, hi = f.wall_bounds(point)
+    f._fixed = np.zeros(n, bool)
     return f.solve(pose, u, np.arange(n), pairs, d, h, lo, hi)[0]
 
 
-def timed(fn, reps: int) -> float:
-    out = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return statistics.median(out)
-
-
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=30)
+    args = ap.parse_args()
     print(f"load: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} cores")
-    for gamma, n, reps, dense_reps in ((SafetyConfig().gamma_per_s, 100, 50, 10),
-                                        (SafetyConfig().gamma_per_s, 1000, 10, 1),
-                                        (4.0, 100, 50, 10), (4.0, 1000, 10, 1)):
-        pose, point, u = crowd(n)
+    for gamma, n in ((SafetyConfig().gamma_per_s, 100), (SafetyConfig().gamma_per_s, 1000),
+                     (4.0, 100), (4.0, 1000)):
+        pose, speed = crowd(n)
         f = make(n, 0.32 * np.sqrt(n) + 1.0, gamma)
-        res = f(pose, point, u)
-        ref = dense(f, pose, point, u)
-        ours = timed(lambda: f(pose, point, u), reps)
-        base = timed(lambda: dense(f, pose, point, u), dense_reps)
-        print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter {ours * 1e3:7.2f} ms ({int(res.changed.sum())} robots "
-              f"changed, {len(f.pairs(point))} candidate pairs); dense QP "
-              f"{base * 1e3:8.1f} ms ({n * (n - 1) // 2} pairs): {base / ours:6.1f}x; "
-              f"max |u - u_dense| {np.abs(res.u - ref).max():.1e} m/s; target "
-              f"{TARGETS_S[n] * 1e3:g} ms: {'met' if ours <= TARGETS_S[n] else 'MISSED'}")
+        times, frames, changed = [], [], 0
+        for _ in range(args.frames):
+            point = points(pose)
+            u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
+            frames.append((pose.copy(), point, u, f.rim.copy()))
+            t0 = time.perf_counter()
+            res = f(pose, point, u)
+            times.append(time.perf_counter() - t0)
+            changed += int(res.changed.sum())
+            v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
+                                                G.control_point_m)
+            pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / FPS
+        # The baseline on the middle frame (n = 1,000: one dense QP takes seconds) and on
+        # more where it is quick; our answer on the same frame, from the same wheel state.
+        picks = [len(frames) // 2] if n > 200 else list(range(0, len(frames), 3))
+        base, err = [], 0.0
+        for k in picks:
+            p, pt, u, rim = frames[k]
+            g = copy.deepcopy(f)
+            g.rim = rim.copy()
+            t0 = time.perf_counter()
+            ref = dense(g, p, pt, u)
+            base.append(time.perf_counter() - t0)
+            g.rim = rim.copy()
+            err = max(err, float(np.abs(g(p, pt, u).u - ref).max()))
+        ours, theirs = statistics.median(times[1:]), statistics.median(base)
+        print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
+              f"{ours * 1e3:7.2f} ms median over {len(times) - 1} frames "
+              f"({changed / len(times):.0f} robots changed per frame); dense QP "
+              f"{theirs * 1e3:8.1f} ms over {len(base)} ({n * (n - 1) // 2} pairs): "
+              f"{theirs / ours:6.1f}x; max |u - u_dense| {err:.1e} m/s; target "
+              f"{TARGETS_S[n] * 1e3:g} ms: {'met' if ours <= TARGETS_S[n] else 'MISSED'}",
+              flush=True)
+    print(f"load: {os.getloadavg()[0]:.2f} (1 min)")
 
 
 if __name__ == "__main__":

@@ -1,18 +1,20 @@
 """Collisions of 16 robots from random starts through the convergence stage, with the
-safety filter on and off, over many seeds (docs/control.md, "Safety filter").
+safety filter on and off, over many seeds (docs/safety.md, "Measured").
 
-Each seed runs twice with the same starts (the runner's random starts, or with
---safe-starts starts where every pair barrier already holds): [safety] enabled = true and false (simulator
-contacts off, so bodies that meet pass through and every overlap is seen). A collision is
-a pair whose true bodies (discs of body_radius_m about the axle centres, from the world)
-begin to overlap; the closest approach is over the whole run.
+Each seed runs twice from the same starts, the runner's random starts for the filter on
+(where every barrier holds, runner/starts.py): [safety] enabled = true and false
+(simulator contacts off, so bodies that meet pass through and every overlap is seen). A
+collision is a pair whose true bodies (discs of body_radius_m about the axle centres, from
+the world) begin to overlap; the closest approach is over the whole run. The runs are
+spread over the executor's processes (--jobs).
 
-    .venv/bin/python scripts/safety_study.py [--seeds 20] [--duration 8]
+    .venv/bin/python scripts/safety_study.py [--seeds 100] [--duration 8] [--jobs 2]
 """
 from __future__ import annotations
 
 import argparse
 import copy
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -21,6 +23,7 @@ import numpy as np
 
 from mitotiani.runner.checks import body_radius, check_config
 from mitotiani.runner.config import parse_config, read_toml
+from mitotiani.runner.executor import make_executor
 from mitotiani.runner.experiment import Experiment
 from mitotiani.runner.log import RunLog
 from mitotiani.runner.starts import random_starts
@@ -52,25 +55,8 @@ def config(seed: int, duration_s: float, safety: bool, **table):
     return cfg
 
 
-def safe_starts(cfg) -> np.ndarray:
-    """Random starts (seeded like random_starts) where every pair barrier already holds:
-    axle centres at least the filter's pair distance + 2ℓ apart, whatever the headings."""
-    from mitotiani.control.safety import SafetyFilter
-    f = SafetyFilter.from_config(cfg)
-    spacing = 2 * f.rho.max() + f.margin + 2 * np.abs(f.ell).max()
-    rng = np.random.default_rng(cfg.seed)
-    hx, hy = np.array(cfg.workspace_m) / 2 - cfg.start_margin_m - f.rho.max()
-    placed: list[np.ndarray] = []
-    while len(placed) < N:
-        p = rng.uniform((-hx, -hy), (hx, hy))
-        if not placed or np.hypot(*(np.asarray(placed) - p).T).min() >= spacing:
-            placed.append(p)
-    return np.column_stack([placed, rng.uniform(-np.pi, np.pi, N)])
-
-
-def run(cfg, out: Path, safe: bool) -> tuple[int, float, int]:
+def run(cfg, out: Path, starts: np.ndarray) -> tuple[int, float, int]:
     """(collisions, smallest true clearance [m], frames the filter acted)."""
-    starts = safe_starts(cfg) if safe else random_starts(cfg)
     session = open_sim_session(cfg, starts)
     world, poses = session.sim, []
     try:
@@ -92,35 +78,50 @@ def run(cfg, out: Path, safe: bool) -> tuple[int, float, int]:
     return int(onsets.sum()), float(gap.min()), acted
 
 
+def seed_pair(job: tuple[int, float, dict]) -> tuple[int, dict]:
+    """One seed, filter on and off from the same starts: {on: (collisions, gap, acted)}."""
+    seed, duration_s, table = job
+    cfgs = {on: config(seed, duration_s, on, **table) for on in (True, False)}
+    starts = random_starts(cfgs[True])
+    with tempfile.TemporaryDirectory() as tmp:
+        return seed, {on: run(cfg, Path(tmp), starts) for on, cfg in cfgs.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--duration", type=float, default=8.0)
+    ap.add_argument("--jobs", type=int, default=None, help="processes (default: every core)")
     ap.add_argument("--margin", type=float, help="[safety] margin_m (default: its default)")
     ap.add_argument("--gamma", type=float, help="[safety] gamma_per_s")
-    ap.add_argument("--safe-starts", action="store_true",
-                    help="draw starts where every pair barrier holds (h >= 0) instead of "
-                         "the runner's random starts (0.144 m apart)")
+    ap.add_argument("--no-lag", action="store_true",
+                    help="[safety] lag = false: no wheel model, barriers on the points as seen")
     args = ap.parse_args()
-    table = {k: v for k, v in (("margin_m", args.margin), ("gamma_per_s", args.gamma))
-             if v is not None}
+    table = {k: v for k, v in (("margin_m", args.margin), ("gamma_per_s", args.gamma),
+                               ("lag", False if args.no_lag else None)) if v is not None}
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     totals = {True: [], False: []}
-    with tempfile.TemporaryDirectory() as tmp:
-        for seed in range(1, args.seeds + 1):
-            t0 = time.perf_counter()
+    t0 = time.perf_counter()
+    print(f"load: {os.getloadavg()[0]:.2f} (1 min); [safety] {table or 'defaults'}", flush=True)
+    with make_executor(jobs=args.jobs, runs=len(seeds)) as ex:
+        for outcome in ex.outcomes(seed_pair, [(k, args.duration, table) for k in seeds]):
+            if outcome.error is not None:
+                raise outcome.error
+            seed, res = outcome.value
             line = [f"seed {seed:3d}:"]
             for on in (True, False):
-                c, gap, acted = run(config(seed, args.duration, on, **table), Path(tmp),
-                                    args.safe_starts)
+                c, gap, acted = res[on]
                 totals[on].append((c, gap))
                 line.append(f"{'on ' if on else 'off'} {c:3d} collisions, min clearance "
                             f"{gap * 1000:7.1f} mm" + (f", filter acted {acted} frames" if on else ""))
-            print("  ".join(line) + f"  ({time.perf_counter() - t0:.0f} s)", flush=True)
+            print("  ".join(line), flush=True)
     for on in (True, False):
         c = [x[0] for x in totals[on]]
         print(f"filter {'on ' if on else 'off'}: {sum(c)} collisions over {len(c)} seeds "
               f"({sum(x > 0 for x in c)} seeds with any); min clearance "
               f"{min(x[1] for x in totals[on]) * 1000:.1f} mm")
+    print(f"{time.perf_counter() - t0:.0f} s; load {os.getloadavg()[0]:.2f} (1 min)")
 
 
 if __name__ == "__main__":

@@ -25,3 +25,9 @@ class SafetyConfig:
     sensing_radius_m: NonNegative = 0.0
     # Keep the control points inside the workspace rectangle (less the enlarged disc).
     boundary: Flag = True
+    # Model the loop's lag (docs/safety.md, "The lag"): the wheels slew at the robot's
+    # max_wheel_accel_rad_s2 (the filtered command asks only what they reach in a frame),
+    # and the barriers are on the points predicted over command_latency_s, from a command
+    # sent to the robot acting on it (the HC-05's 25-40 ms: its worst). false: neither.
+    lag: Flag = True
+    command_latency_s: NonNegative = 0.040

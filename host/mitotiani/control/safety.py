@@ -19,6 +19,13 @@ not respect the wheel limits jointly. But only where it is needed: a command who
 velocity (after the mapping's wheel saturation) already satisfies every barrier is returned
 unchanged, bit for bit, and the QP covers only the connected groups of neighbours (pairs
 within the sensing radius, from a cKDTree) that contain a violated barrier.
+
+The loop's lag (docs/safety.md, "The lag"): a command acts only after the radio's latency
+and the firmware slews each wheel's setpoint at its acceleration limit. The filter keeps a
+model of every wheel (its setpoint slewed by a·T per frame towards what was sent), asks of
+the new command only wheel speeds the slew reaches within the frame (so the robot does
+what the barrier assumed), and puts the barriers on the points predicted over the latency
+with the modelled wheels, P̂ = P + latency · Ṗ(wheels): where the new command starts from.
 """
 from __future__ import annotations
 
@@ -58,7 +65,8 @@ class SafetyFilter:
     def __init__(self, body_radius: np.ndarray, ell: np.ndarray, wheel_radius: np.ndarray,
                  wheel_base: np.ndarray, max_wheel_speed: np.ndarray, *,
                  workspace: tuple[float, float] | None, margin: float, gamma: float,
-                 sensing_radius: float = 0.0):
+                 sensing_radius: float = 0.0, lead_s: float = 0.0,
+                 slew_per_frame: np.ndarray | float = np.inf, period_s: float = 0.0):
         as_n = lambda a: np.broadcast_to(np.asarray(a, float), np.shape(ell)).copy()  # noqa: E731
         self.ell = np.asarray(ell, float)
         self.rho = as_n(body_radius) + np.abs(self.ell)    # disc about P holding the body
@@ -69,12 +77,23 @@ class SafetyFilter:
             0.5 * np.asarray(workspace, float)[None, :] - (self.rho + self.margin)[:, None]
         # The fastest a point can move inside the wheel diamond: at one of its vertices.
         self.u_max = float(np.max(self.speed * np.maximum(1.0, 1.0 / np.abs(self.kappa))))
-        d = 2.0 * self.rho.max() + self.margin
-        # Beyond this, −2dᵀ(u_i − u_j) ≤ 4‖d‖u_max ≤ γh holds for any commands within the
-        # limits: such a pair can never constrain, so leaving it out changes nothing.
-        exact = (2.0 * self.u_max + np.hypot(2.0 * self.u_max, self.gamma * d)) / self.gamma
-        self.sensing_radius = float(sensing_radius) or float(exact)
         self._fixed = np.zeros(len(self.ell), bool)     # of the frame being filtered
+        self.lead_s = float(lead_s)
+        # R × (wheel acceleration limit) × frame period: how far a rim speed moves in a frame
+        # (inf: the wheels take any command at once). The model of the rim speeds
+        # (v + κℓω, v − κℓω), from rest, as the firmware's slew takes them.
+        self.slew = as_n(slew_per_frame)
+        self.rim = np.zeros((len(self.ell), 2))
+        self.period_s = float(period_s)     # the frame the wheels are held for; 0: ignore
+        d = 2.0 * self.rho.max() + self.margin
+        # The largest turn allowance e (turn_allowance) per robot: ‖Ṗ‖|ω| peaks on the spot.
+        omega_max = np.max(self.speed / np.abs(self.kappa * self.ell))
+        u = self.u_max * (1.0 + omega_max * 0.5 * self.period_s)
+        # Beyond this, −2dᵀ(u_i − u_j) + 2‖d‖(e_i + e_j) ≤ 4‖d‖u ≤ γh holds for any
+        # commands within the limits: such a pair can never constrain, so leaving it out
+        # changes nothing.
+        exact = (2.0 * u + np.hypot(2.0 * u, self.gamma * d)) / self.gamma
+        self.sensing_radius = float(sensing_radius) or float(exact)
 
     @classmethod
     def from_config(cls, cfg) -> SafetyFilter:
@@ -88,7 +107,22 @@ class SafetyFilter:
                    np.array([g.wheel_base_m for g in geoms]),
                    np.array([g.max_wheel_speed_rad_s for g in geoms]),
                    workspace=cfg.workspace_m if s.boundary else None, margin=s.margin_m,
-                   gamma=s.gamma_per_s, sensing_radius=s.sensing_radius_m)
+                   gamma=s.gamma_per_s, sensing_radius=s.sensing_radius_m,
+                   **({"lead_s": s.command_latency_s + 1.0 / cfg.camera.fps,
+                       "slew_per_frame": np.array([g.wheel_radius_m for g in geoms])
+                       * np.array([r.description.limits.max_wheel_accel_rad_s2
+                                   for r in cfg.robots]) / cfg.camera.fps,
+                       "period_s": 1.0 / cfg.camera.fps}
+                      if s.lag else {}))
+
+    def start_clearance(self) -> tuple[float, float]:
+        """(distance between axle centres, inset of the axle centres from the walls) at which
+        every barrier holds whatever the headings: h_ij ≥ 0 needs ‖P_i − P_j‖ ≥ D_ij, and
+        ‖P_i − P_j‖ ≥ ‖c_i − c_j‖ − 2|ℓ|_max. The inset is 0 without walls."""
+        ell = float(np.abs(self.ell).max())
+        spacing = 2.0 * float(self.rho.max()) + self.margin + 2.0 * ell
+        inset = 0.0 if self.half is None else float(self.rho.max()) + self.margin + ell
+        return spacing, inset
 
     # ------------------------------------------------------------------ the barriers
     def pairs(self, point: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
@@ -106,6 +140,18 @@ class SafetyFilter:
         dist = self.rho[i] + self.rho[j] + self.margin
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
+    def turn_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        """(m,) what the pair rows give up for the wheels being held for a frame: P's
+        velocity turns with the heading, by ωT, so over the frame it averages up to
+        e = ‖Ṗ‖·|ω|·T/2 away from the command (ω, Ṗ of the modelled wheels); each row then
+        asks ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
+        if not self.period_s:
+            return np.zeros(len(pairs))
+        rim = self.rim
+        omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
+        e = np.hypot(*self.point_velocity(pose, rim).T) * np.abs(omega) * (0.5 * self.period_s)
+        return 2.0 * np.hypot(*d.T) * (e[pairs[:, 0]] + e[pairs[:, 1]])
+
     def wall_bounds(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds (n, 2) on u from the walls (±inf without a workspace)."""
         if self.half is None:
@@ -113,16 +159,54 @@ class SafetyFilter:
             return -inf, inf
         return -self.gamma * (self.half + point), self.gamma * (self.half - point)
 
-    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """The point velocity the DDR mapping will really give u: its wheel saturation scales
-        each robot's whole command by k ≤ 1 (mitotiani.control.ddr.saturate_wheels).
-        pose and u are those of `robots` (default: all)."""
+    def saturated(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """u as the DDR mapping's wheel saturation leaves it: scaled by k ≤ 1 per robot
+        (mitotiani.control.ddr.saturate_wheels). pose and u are those of `robots`."""
         c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
         v = c * u[:, 0] + s * u[:, 1]
         lat = -s * u[:, 0] + c * u[:, 1]
         peak = np.abs(v) + np.abs(self.kappa[robots] * lat)     # R × the faster wheel
         speed = self.speed[robots]
         return u * (speed / np.maximum(peak, speed))[:, None]
+
+    def rims(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """(k, 2) rim speeds R ω of the two wheels, v ± κ·ℓω, that give P the velocity u."""
+        c, s, kap = np.cos(pose[:, 2]), np.sin(pose[:, 2]), self.kappa[robots]
+        v = c * u[:, 0] + s * u[:, 1]
+        lat = kap * (-s * u[:, 0] + c * u[:, 1])
+        return np.column_stack([v + lat, v - lat])
+
+    def point_velocity(self, pose: np.ndarray, rim: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """Ṗ (k, 2) for rim speeds (k, 2): rims() inverted."""
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        v, lat = 0.5 * (rim[:, 0] + rim[:, 1]), 0.5 * (rim[:, 0] - rim[:, 1]) / self.kappa[robots]
+        return np.column_stack([c * v - s * lat, s * v + c * lat])
+
+    def reach(self, robots=slice(None)) -> tuple[np.ndarray, np.ndarray]:
+        """Lowest and highest rim speeds (k, 2) the wheels can be at by the frame's end."""
+        step, top = self.slew[robots][:, None], self.speed[robots][:, None]
+        return np.maximum(self.rim[robots] - step, -top), np.minimum(self.rim[robots] + step, top)
+
+    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """The point velocity u really gets by the frame's end: saturated by the mapping,
+        then each wheel slewed at most a·T from the model (exactly u within both)."""
+        u = self.saturated(pose, u, robots)
+        if not np.isfinite(self.slew).any():
+            return u
+        lo, hi = self.reach(robots)
+        rim = self.rims(pose, u, robots)
+        inside = ((rim >= lo) & (rim <= hi)).all(axis=1)
+        if inside.all():
+            return u
+        out = u.copy()
+        out[~inside] = self.point_velocity(pose[~inside], np.clip(rim, lo, hi)[~inside],
+                                           np.arange(len(self.ell))[robots][~inside])
+        return out
+
+    def braking(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """Ṗ (k, 2) of robots told to stop: their wheels slewed towards 0."""
+        lo, hi = self.reach(robots)
+        return self.point_velocity(pose, np.clip(0.0, lo, hi), robots)
 
     # ------------------------------------------------------------------ the filter
     def __call__(self, pose: np.ndarray, point: np.ndarray, u_nom: np.ndarray,
@@ -134,15 +218,20 @@ class SafetyFilter:
         n = len(u_nom)
         act = np.ones(n, bool) if active is None else np.asarray(active, bool)
         self._fixed = np.zeros(n, bool) if fixed is None else np.asarray(fixed, bool) & act
+        still = self._fixed | ~act
+        if self.lead_s:     # where the wheels take the points before u is reached
+            point = point + self.lead_s * self.point_velocity(pose, self.rim)
         pairs = self.pairs(point, act)
         d, h = self.pair_terms(point, pairs)
+        b = self.gamma * h - self.turn_allowance(pose, d, pairs)    # the pair rows' bounds
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
-        u_exec[self._fixed] = 0.0
+        u_exec[still] = self.braking(pose[still], still)
         rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
-        pair_bad = -2.0 * np.einsum("ij,ij->i", d, rel) > self.gamma * h
+        pair_bad = -2.0 * np.einsum("ij,ij->i", d, rel) > b
         wall_bad = act & ((u_exec < lo) | (u_exec > hi)).any(axis=1)
         if not pair_bad.any() and not wall_bad.any():
+            self._sent(pose, u_nom, still)
             return FilterResult(u_nom, np.zeros(n, bool))
         # The groups of robots linked by candidate pairs that hold a violated barrier.
         graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (n, n))
@@ -152,27 +241,36 @@ class SafetyFilter:
         bad[label[wall_bad]] = True
         robots = np.flatnonzero(bad[label] & act)
         keep = bad[label[pairs[:, 0]]]
-        pairs, d, h = pairs[keep], d[keep], h[keep]
+        pairs, d, b = pairs[keep], d[keep], b[keep]
         # Most candidate pairs never bind: start from those that bind or nearly do at the
         # executed nominal command, add any the answer violates and solve again. Rows that
         # hold at the optimum do not move it, so the answer is the one with every row.
         row = -2.0 * np.einsum("ij,ij->i", d, rel[keep])
-        use = row > 0.5 * self.gamma * h
+        use = row > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
-            u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], h[use], lo, hi)
+            u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], b[use], lo, hi)
             if not ok:
                 break
             row = -2.0 * np.einsum("ij,ij->i", d, u[pairs[:, 0]] - u[pairs[:, 1]])
-            missed = ~use & (row > self.gamma * h + _ROW_TOL)
+            missed = ~use & (row > b + _ROW_TOL)
             if not missed.any():
                 break
             use |= missed
         changed = np.zeros(n, bool)
         changed[robots] = (u[robots] != u_nom[robots]).any(axis=1)
         changed &= ~self._fixed
+        self._sent(pose, u, still)
         return FilterResult(u, changed, ok)
 
-    def solve(self, pose, u_nom, robots, pairs, d, h, lo, hi) -> tuple[np.ndarray, bool]:
+    def _sent(self, pose: np.ndarray, u: np.ndarray, still: np.ndarray) -> None:
+        """The wheels of the frame's command (zero for robots that stop), through the slew."""
+        if not (np.isfinite(self.slew).any() or self.lead_s):
+            return
+        target = self.rims(pose, self.saturated(pose, u))
+        target[still] = 0.0
+        self.rim = np.clip(target, *self.reach())
+
+    def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi) -> tuple[np.ndarray, bool]:
         """The QP over `robots` (pairs among them only): min ‖u − u_nom‖² subject to the
         pair rows, the wall bounds and the wheel diamond. Robots of a QP that fails stop."""
         k = len(robots)
@@ -198,12 +296,17 @@ class SafetyFilter:
         cols = np.concatenate([c_pair, wall, c_wheel])
         vals = np.concatenate([v_pair, np.ones(w), wheel])
         A = sp.csc_matrix((vals, (rows, cols)), shape=(m + w + 2 * k, 2 * k))
-        # A robot that stands still has no room at all: its wheel rows pin u to 0.
-        lim = np.repeat(np.where(self._fixed[robots], 0.0, self.speed[robots] * _WHEEL_SHRINK), 2)
-        lower = np.concatenate([np.full(m, -np.inf), lo[wall], -lim])
-        upper = np.concatenate([self.gamma * h, hi[wall], lim])
+        # The wheels: within their limit (a hair inside) and what the slew reaches this frame;
+        # a robot that stands still has no room at all: its rows pin it to its braking.
+        w_lo, w_hi = self.reach(robots)
+        top = self.speed[robots, None] * _WHEEL_SHRINK
+        w_lo, w_hi = np.maximum(w_lo, -top), np.minimum(w_hi, top)
+        fix = self._fixed[robots]
+        w_lo[fix] = w_hi[fix] = np.clip(0.0, w_lo[fix], w_hi[fix])
+        lower = np.concatenate([np.full(m, -np.inf), lo[wall], w_lo.ravel()])
+        upper = np.concatenate([b, hi[wall], w_hi.ravel()])
         x0 = self.executed(pose[robots], u_nom[robots], robots)
-        x0[self._fixed[robots]] = 0.0
+        x0[fix] = self.braking(pose[robots][fix], robots[fix])
         x0 = x0.ravel()
         x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
         if not ok:
@@ -213,7 +316,8 @@ class SafetyFilter:
             x, ok = _qp(u_nom[robots].ravel(), A, np.minimum(lower, 0.0),
                         np.maximum(upper, 0.0), x0)
         out = u_nom.copy()
-        out[robots] = x.reshape(k, 2) if ok else 0.0
+        # Failed: every robot of the QP brakes as hard as its wheels allow.
+        out[robots] = x.reshape(k, 2) if ok else self.braking(pose[robots], robots)
         return out, ok
 
 
@@ -228,3 +332,4 @@ def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarr
     solver.warm_start(x=x0)
     res = solver.solve(raise_error=False)
     return res.x, res.info.status_val in _SOLVED
+
