@@ -1,6 +1,7 @@
 """Safety filter step time (control/safety.py) for n = 100 and 1,000 robots in a moving crowd.
 
-The crowd: robots on a jittered grid 0.32 m apart (the pair distance D is 0.27 m), random
+The crowd: robots on a jittered grid 0.38 m apart (the pair distance D is 0.27 m: D + 2ℓ = 0.37 m, so every barrier holds at the
+start, as in the runner's starts), random
 headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
 pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
 at 30 fps, 40 ms command latency) and the crowd moves frame after frame with what it
@@ -38,7 +39,7 @@ def crowd(n: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     side = int(np.ceil(np.sqrt(n)))
     grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n]
-    xy = (grid - (side - 1) / 2) * 0.32 + rng.uniform(-0.02, 0.02, (n, 2))
+    xy = (grid - (side - 1) / 2) * 0.38 + rng.uniform(-0.004, 0.004, (n, 2))
     return np.c_[xy, rng.uniform(-np.pi, np.pi, n)], rng.uniform(0.1, 0.3, (n, 1))
 
 
@@ -73,7 +74,7 @@ def main() -> None:
     for gamma, n in ((SafetyConfig().gamma_per_s, 100), (SafetyConfig().gamma_per_s, 1000),
                      (4.0, 100), (4.0, 1000)):
         pose, speed = crowd(n)
-        f = make(n, 0.32 * np.sqrt(n) + 1.0, gamma)
+        f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma)
         times, frames, changed = [], [], 0
         for _ in range(args.frames):
             point = points(pose)
@@ -93,11 +94,11 @@ def main() -> None:
         for k in picks:
             p, pt, u, rim = frames[k]
             g = copy.deepcopy(f)
-            g.rim = rim.copy()
+            g.set_wheels(rim.copy())
             t0 = time.perf_counter()
             ref = dense(g, p, pt, u)
             base.append(time.perf_counter() - t0)
-            g.rim = rim.copy()
+            g.set_wheels(rim.copy())
             err = max(err, float(np.abs(g(p, pt, u).u - ref).max()))
         ours, theirs = statistics.median(times[1:]), statistics.median(base)
         print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "

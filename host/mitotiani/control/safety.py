@@ -40,7 +40,8 @@ from scipy.spatial import cKDTree
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
 # diamond so that the mapping's saturation does not scale the safe command back out of it.
 _WHEEL_SHRINK = 1.0 - 1e-6
-_SETTINGS = dict(verbose=False, eps_abs=1e-5, eps_rel=1e-5, polishing=True, max_iter=20000)
+_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000)
+_REFINE = dict(eps_abs=1e-7, eps_rel=1e-7, polishing=False)     # when polishing failed
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
@@ -83,12 +84,15 @@ class SafetyFilter:
         # (inf: the wheels take any command at once). The model of the rim speeds
         # (v + κℓω, v − κℓω), from rest, as the firmware's slew takes them.
         self.slew = as_n(slew_per_frame)
-        self.rim = np.zeros((len(self.ell), 2))
+        self.set_wheels(np.zeros((len(self.ell), 2)))
         self.period_s = float(period_s)     # the frame the wheels are held for; 0: ignore
         d = 2.0 * self.rho.max() + self.margin
         # The largest turn allowance e (turn_allowance) per robot: ‖Ṗ‖|ω| peaks on the spot.
         omega_max = np.max(self.speed / np.abs(self.kappa * self.ell))
-        u = self.u_max * (1.0 + omega_max * 0.5 * self.period_s)
+        u = self.u_max * (1.0 + omega_max * 1.5 * self.period_s)     # + the turn in a frame
+        if self.period_s and np.isfinite(self.slew).all():        # + the slew in a frame
+            u += float(np.max(2.0 * self.slew * np.hypot(1.0, 1.0 / self.kappa)))
+        self._pv = np.zeros((len(self.ell), 2))     # the modelled Ṗ of the last frame
         # Beyond this, −2dᵀ(u_i − u_j) + 2‖d‖(e_i + e_j) ≤ 4‖d‖u ≤ γh holds for any
         # commands within the limits: such a pair can never constrain, so leaving it out
         # changes nothing.
@@ -141,15 +145,20 @@ class SafetyFilter:
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
     def turn_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-        """(m,) what the pair rows give up for the wheels being held for a frame: P's
-        velocity turns with the heading, by ωT, so over the frame it averages up to
-        e = ‖Ṗ‖·|ω|·T/2 away from the command (ω, Ṗ of the modelled wheels); each row then
-        asks ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
+        """(m,) what the pair rows give up for what the wheel model leaves out, per robot e:
+        the wheels are held for a frame while the heading turns by ωT, so P's velocity
+        averages up to ‖Ṗ‖·|ω|·T/2 away from the command; and the wheels follow the slewed
+        setpoint about a frame late (their PID), so P's velocity is off by up to its change
+        over the last frame (ω, Ṗ of the modelled wheels). Each row then asks
+        ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
         if not self.period_s:
             return np.zeros(len(pairs))
         rim = self.rim
         omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
-        e = np.hypot(*self.point_velocity(pose, rim).T) * np.abs(omega) * (0.5 * self.period_s)
+        pv = self.point_velocity(pose, rim)
+        e = np.hypot(*pv.T) * np.abs(omega) * (0.5 * self.period_s)
+        e += np.hypot(*(pv - self._pv).T)
+        self._pv = pv
         return 2.0 * np.hypot(*d.T) * (e[pairs[:, 0]] + e[pairs[:, 1]])
 
     def wall_bounds(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -184,8 +193,25 @@ class SafetyFilter:
 
     def reach(self, robots=slice(None)) -> tuple[np.ndarray, np.ndarray]:
         """Lowest and highest rim speeds (k, 2) the wheels can be at by the frame's end."""
-        step, top = self.slew[robots][:, None], self.speed[robots][:, None]
-        return np.maximum(self.rim[robots] - step, -top), np.minimum(self.rim[robots] + step, top)
+        return self._reach[0][robots], self._reach[1][robots]
+
+    def set_wheels(self, rim: np.ndarray) -> None:
+        """Set the wheel model, and what the slew reaches from it in the next frame."""
+        self.rim = rim
+        step, top = self.slew[:, None], self.speed[:, None]
+        self._reach = np.maximum(rim - step, -top), np.minimum(rim + step, top)
+
+    def support(self, pose: np.ndarray, g: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """max gᵀu over the commands whose rims the slew reaches this frame, per row
+        (g (m, 2), robots (m,)): u is linear in the two rims, each in an interval."""
+        c, s = np.cos(pose[robots, 2]), np.sin(pose[robots, 2])
+        k = 0.5 / self.kappa[robots]
+        lo, hi = self.reach(robots)
+        # ∂u/∂r₊ = (c/2 − s k, s/2 + c k), ∂u/∂r₋ = (c/2 + s k, s/2 − c k)
+        a = g[:, 0] * (0.5 * c - s * k) + g[:, 1] * (0.5 * s + c * k)
+        b = g[:, 0] * (0.5 * c + s * k) + g[:, 1] * (0.5 * s - c * k)
+        return (np.where(a > 0, a * hi[:, 0], a * lo[:, 0])
+                + np.where(b > 0, b * hi[:, 1], b * lo[:, 1]))
 
     def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """The point velocity u really gets by the frame's end: saturated by the mapping,
@@ -242,11 +268,17 @@ class SafetyFilter:
         robots = np.flatnonzero(bad[label] & act)
         keep = bad[label[pairs[:, 0]]]
         pairs, d, b = pairs[keep], d[keep], b[keep]
-        # Most candidate pairs never bind: start from those that bind or nearly do at the
-        # executed nominal command, add any the answer violates and solve again. Rows that
-        # hold at the optimum do not move it, so the answer is the one with every row.
+        # Most candidate pairs never bind. With the wheel slew modelled, each robot's answer
+        # lies in the box of rim speeds the slew reaches, so a row whose largest value over
+        # those boxes is within its bound never binds: the rest are exactly the rows that
+        # can. Without it, start from the rows that bind or nearly do. Either way, add any row the answer violates and solve again: rows
+        # that hold at the optimum do not move it, so it is the answer with every row.
         row = -2.0 * np.einsum("ij,ij->i", d, rel[keep])
-        use = row > np.minimum(0.5 * b, b)
+        if np.isfinite(self.slew).all():
+            use = (self.support(pose, -2.0 * d, pairs[:, 0])
+                   + self.support(pose, 2.0 * d, pairs[:, 1])) > b
+        else:
+            use = row > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
             u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], b[use], lo, hi)
             if not ok:
@@ -268,7 +300,7 @@ class SafetyFilter:
             return
         target = self.rims(pose, self.saturated(pose, u))
         target[still] = 0.0
-        self.rim = np.clip(target, *self.reach())
+        self.set_wheels(np.clip(target, *self.reach()))
 
     def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi) -> tuple[np.ndarray, bool]:
         """The QP over `robots` (pairs among them only): min ‖u − u_nom‖² subject to the
@@ -325,11 +357,17 @@ def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarr
         x0: np.ndarray) -> tuple[np.ndarray, bool]:
     """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper, warm-started at x0 (the executed
     nominal command: mostly feasible, and the solution where no row binds). The set of
-    rows changes from frame to frame with the neighbours, so each frame sets OSQP up anew:
-    its matrix update needs a fixed sparsity pattern."""
-    solver = osqp.OSQP()
+    rows changes from frame to frame with the neighbours, so each frame sets OSQP up anew
+    (its update needs a fixed sparsity pattern); the setup is a factorisation, cheap next
+    to the iterations. Loose tolerances, then polishing: OSQP guesses the active set and
+    solves its KKT system exactly, so the answer is exact once the guess is right; when
+    polishing fails, the iterations go on to tight tolerances instead."""
+    solver = osqp.OSQP(algebra="builtin")   # named: the default probes for CUDA each time
     solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper, **_SETTINGS)
     solver.warm_start(x=x0)
     res = solver.solve(raise_error=False)
+    if res.info.status_val in _SOLVED and res.info.status_polish != 1:
+        solver.update_settings(**_REFINE)
+        solver.warm_start(x=res.x, y=res.y)
+        res = solver.solve(raise_error=False)
     return res.x, res.info.status_val in _SOLVED
-

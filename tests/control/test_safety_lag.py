@@ -1,0 +1,100 @@
+"""The safety filter with its model of the loop's lag (control/safety.py, docs/safety.md
+"The lag"): commands the wheels' slew can reach, barriers robust to what the model leaves
+out, exact pass-through, and every row that can bind in the QP."""
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from mitotiani.control.ddr import DdrGeometry
+from mitotiani.control.safety import SafetyFilter
+from mitotiani.robot import load_robot
+
+G = DdrGeometry.from_robot()
+BODY = load_robot().geometry.body_radius_m
+FPS = 30.0
+SLEW = G.wheel_radius_m * load_robot().limits.max_wheel_accel_rad_s2 / FPS
+W, H = 4.13, 2.32
+TOL = 1e-6
+
+
+def make(n: int) -> SafetyFilter:
+    return SafetyFilter(BODY, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+                        G.max_wheel_speed_rad_s, workspace=(W, H), margin=0.05, gamma=2.0,
+                        lead_s=0.04 + 1 / FPS, slew_per_frame=SLEW, period_s=1 / FPS)
+
+
+def points(pose):
+    return pose[:, :2] + G.control_point_m * np.column_stack([np.cos(pose[:, 2]), np.sin(pose[:, 2])])
+
+
+def spread(rng, n: int) -> np.ndarray:
+    """n poses in a crowded patch, axle centres D + 2ℓ apart: every barrier holds."""
+    f = make(1)
+    spacing, inset = f.start_clearance()
+    pose = np.zeros((0, 3))
+    while len(pose) < n:
+        c = np.r_[rng.uniform(-W / 2 + inset, -W / 2 + inset + 2.0),
+                  rng.uniform(-H / 2 + inset, -H / 2 + inset + 1.4), rng.uniform(-np.pi, np.pi)]
+        if not len(pose) or np.hypot(*(pose[:, :2] - c[:2]).T).min() >= spacing:
+            pose = np.vstack([pose, c])
+    return pose
+
+
+def test_far_apart_robots_keep_their_command_bit_for_bit():
+    f = make(3)
+    pose = np.array([[-1.5, 0.0, 0.0], [1.5, 0.0, np.pi], [0.0, 0.8, 0.3]])
+    for _ in range(5):              # slow commands the wheels reach: nothing binds
+        u = np.array([[0.02, 0.0], [-0.02, 0.0], [0.0, 0.01]])
+        res = f(pose, points(pose), u)
+        assert res.u is u and not res.changed.any()
+
+
+def test_a_command_asks_only_what_the_slew_reaches():
+    f = make(2)
+    # Head on, from rest, near enough that even the slewed first step breaks the barrier.
+    pose = np.array([[-0.2, 0.0, 0.0], [0.2, 0.0, np.pi]])
+    u = np.array([[0.4, 0.0], [-0.4, 0.0]])
+    lo, hi = f.reach()
+    res = f(pose, points(pose), u)
+    assert res.changed.all()
+    rims = f.rims(pose, res.u)
+    assert (rims >= lo - TOL).all() and (rims <= hi + TOL).all()
+    # The model takes the step the firmware's slew takes: a·T at most.
+    assert np.abs(f.rim).max() <= SLEW + 1e-12
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 10), st.integers(0, 2**31 - 1), st.integers(0, 6))
+def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
+    """After some frames of random commands (a random wheel state), the command the robots
+    get keeps every pair and wall barrier to first order (ḣ ≥ −γh + allowance), including
+    the rows the QP left out, and a changed one needs no more than the slew reaches."""
+    rng = np.random.default_rng(seed)
+    pose = spread(rng, n)
+    f = make(n)
+    for _ in range(frames):
+        f(pose, points(pose), rng.normal(0, 0.3, (n, 2)))
+    u_nom = rng.normal(0, 0.4, (n, 2))
+    lo, hi = f.reach()
+    pv, rim = f._pv.copy(), f.rim.copy()
+    res = f(pose, points(pose), u_nom)
+    if not res.solved:                  # nothing the wheels reach satisfies every row
+        return
+    g = make(n)                         # the same state, to recompute the rows
+    g.set_wheels(rim)
+    g._pv = pv
+    # What the robots really get: the slew clips the commands the filter let through.
+    u = g.executed(pose, res.u)
+    assert np.allclose(u[res.changed], res.u[res.changed], atol=1e-7)  # only what it reaches
+    rims = g.rims(pose, u)
+    assert (rims >= lo - TOL).all() and (rims <= hi + TOL).all()
+    p = points(pose) + g.lead_s * g.point_velocity(pose, rim)
+    allpairs = np.column_stack(np.triu_indices(n, 1))
+    d, h = g.pair_terms(p, allpairs)
+    b = g.gamma * h - g.turn_allowance(pose, d, allpairs)
+    row = -2 * np.einsum("ij,ij->i", d, u[allpairs[:, 0]] - u[allpairs[:, 1]])
+    assert (row <= b + 1e-5).all()
+    w_lo, w_hi = g.wall_bounds(p)
+    assert (u >= w_lo - 1e-5).all() and (u <= w_hi + 1e-5).all()
+    assert np.array_equal(res.u[~res.changed], u_nom[~res.changed])
