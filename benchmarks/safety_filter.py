@@ -8,9 +8,12 @@ at 30 fps, 40 ms command latency) and the crowd moves frame after frame with wha
 gets: each step starts from the last one's answer, as in a run.
 Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
 set up anew each step, same solver (OSQP, same settings), same inputs and wheel state,
-measured in this run on some of the same frames; the two answers are compared.
-Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 (medians over the frames), with the
-default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs).
+measured in this run on some of the same frames; the two answers are compared (objective,
+and every pair's row at the filter's answer).
+Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 on one core (medians over the frames),
+with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs). Each
+step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
+time counts the time other processes held the core, the CPU time what one core spent.
 
     .venv/bin/python benchmarks/safety_filter.py [--frames 30]
 """
@@ -75,14 +78,15 @@ def main() -> None:
                      (4.0, 100), (4.0, 1000)):
         pose, speed = crowd(n)
         f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma)
-        times, frames, changed = [], [], 0
+        times, cpu, frames, changed = [], [], [], 0
         for _ in range(args.frames):
             point = points(pose)
             u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
             frames.append((pose.copy(), point, u, f.rim.copy()))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             res = f(pose, point, u)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
             changed += int(res.changed.sum())
             v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
                                                 G.control_point_m)
@@ -90,24 +94,36 @@ def main() -> None:
         # The baseline on the middle frame (n = 1,000: one dense QP takes seconds) and on
         # more where it is quick; our answer on the same frame, from the same wheel state.
         picks = [len(frames) // 2] if n > 200 else list(range(0, len(frames), 3))
-        base, err = [], 0.0
+        base, base_cpu, err, worse = [], [], -np.inf, -np.inf
         for k in picks:
             p, pt, u, rim = frames[k]
             g = copy.deepcopy(f)
             g.set_wheels(rim.copy())
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             ref = dense(g, p, pt, u)
             base.append(time.perf_counter() - t0)
+            base_cpu.append(time.thread_time() - c0)
             g.set_wheels(rim.copy())
-            err = max(err, float(np.abs(g(p, pt, u).u - ref).max()))
-        ours, theirs = statistics.median(times[1:]), statistics.median(base)
+            # Both answers: the objective ‖u − u_nom‖² (OSQP stops at its tolerance, so
+            # the two differ; lower is better) and the worst row over every pair.
+            ours_u = g(p, pt, u).u
+            g.set_wheels(rim.copy())
+            worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
+            point_ahead = pt + g.lead_s * g.point_velocity(p, rim)
+            allp = np.column_stack(np.triu_indices(n, 1))
+            d, h = g.pair_terms(point_ahead, allp)
+            moved = g.executed(p, ours_u)
+            row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
+            err = max(err, float((row - g.gamma * h).max()))
+        ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
         print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
-              f"{ours * 1e3:7.2f} ms median over {len(times) - 1} frames "
-              f"({changed / len(times):.0f} robots changed per frame); dense QP "
-              f"{theirs * 1e3:8.1f} ms over {len(base)} ({n * (n - 1) // 2} pairs): "
-              f"{theirs / ours:6.1f}x; max |u - u_dense| {err:.1e} m/s; target "
-              f"{TARGETS_S[n] * 1e3:g} ms: {'met' if ours <= TARGETS_S[n] else 'MISSED'}",
-              flush=True)
+              f"{ours * 1e3:7.2f} ms CPU ({statistics.median(times[1:]) * 1e3:.2f} ms wall), "
+              f"median over {len(times) - 1} frames ({changed / len(times):.0f} robots "
+              f"changed per frame); dense QP {theirs * 1e3:8.1f} ms CPU "
+              f"({statistics.median(base) * 1e3:.1f} ms wall) over {len(base)} "
+              f"({n * (n - 1) // 2} pairs): {theirs / ours:6.1f}x; objective minus the dense "
+              f"one {worse:+.1e} (m/s)², worst row over all pairs {err:+.1e}; target {TARGETS_S[n] * 1e3:g} ms: "
+              f"{'met' if ours <= TARGETS_S[n] else 'MISSED'}", flush=True)
     print(f"load: {os.getloadavg()[0]:.2f} (1 min)")
 
 

@@ -9,6 +9,12 @@ the world) begin to overlap; the closest approach is over the whole run. The run
 spread over the executor's processes (--jobs).
 
     .venv/bin/python scripts/safety_study.py [--seeds 100] [--duration 8] [--jobs 2]
+
+--paper: the paper's own job (its 4 robots, formation and 60 s, fast pose mode) with the
+filter on and off from the same starts: the formation error over the tracking stage, the
+frames the filter acted, collisions. Where the filter never acts the two runs agree.
+
+    .venv/bin/python scripts/safety_study.py --paper [--seeds 10] [--jobs 2]
 """
 from __future__ import annotations
 
@@ -55,6 +61,36 @@ def config(seed: int, duration_s: float, safety: bool, **table):
     return cfg
 
 
+def paper_config(seed: int, safety: bool):
+    d, _, _ = read_toml(None)
+    d = copy.deepcopy(d)
+    d.pop("variants")
+    d["experiment"].update(name=f"p{seed}_{'on' if safety else 'off'}", seed=seed)
+    d["simulation"]["pose_mode"] = "fast"
+    d["safety"] = {"enabled": safety}
+    cfg = parse_config(d, "safety_paper.toml")
+    check_config(cfg, simulated=True)
+    return cfg
+
+
+def paper_pair(seed: int) -> tuple[int, dict]:
+    """The paper's job, filter on and off from the same starts: {on: (formation error over
+    the tracking stage [m], frames the filter acted (converging, tracking), collisions)}."""
+    from mitotiani.report.table import error_row
+    from mitotiani.runner.log import read_run
+    cfgs = {on: paper_config(seed, on) for on in (True, False)}
+    starts = random_starts(cfgs[True])
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for on, cfg in cfgs.items():
+            c, _, _ = run(cfg, Path(tmp), starts)
+            data = read_run(Path(tmp), cfg.name)
+            acted = [e["t"] for e in data.events if e["kind"] == "safety_filter"]
+            late = sum(t >= cfg.converge_s for t in acted)
+            out[on] = (error_row(data).formation, (len(acted) - late, late), c)
+    return seed, out
+
+
 def run(cfg, out: Path, starts: np.ndarray) -> tuple[int, float, int]:
     """(collisions, smallest true clearance [m], frames the filter acted)."""
     session = open_sim_session(cfg, starts)
@@ -70,7 +106,7 @@ def run(cfg, out: Path, starts: np.ndarray) -> tuple[int, float, int]:
     finally:
         session.close()
     p = np.array(poses)
-    i, j = np.triu_indices(N, 1)
+    i, j = np.triu_indices(cfg.n, 1)
     gap = np.hypot(*(p[:, i] - p[:, j]).transpose(2, 0, 1)) - 2 * body_radius(cfg)
     overlap = gap < 0
     onsets = overlap & ~np.vstack([np.zeros((1, len(i)), bool), overlap[:-1]])
@@ -81,6 +117,8 @@ def run(cfg, out: Path, starts: np.ndarray) -> tuple[int, float, int]:
 def seed_pair(job: tuple[int, float, dict]) -> tuple[int, dict]:
     """One seed, filter on and off from the same starts: {on: (collisions, gap, acted)}."""
     seed, duration_s, table = job
+    if duration_s is None:
+        return paper_pair(seed)
     cfgs = {on: config(seed, duration_s, on, **table) for on in (True, False)}
     starts = random_starts(cfgs[True])
     with tempfile.TemporaryDirectory() as tmp:
@@ -97,7 +135,10 @@ def main() -> None:
     ap.add_argument("--gamma", type=float, help="[safety] gamma_per_s")
     ap.add_argument("--no-lag", action="store_true",
                     help="[safety] lag = false: no wheel model, barriers on the points as seen")
+    ap.add_argument("--paper", action="store_true", help="the paper's job, on and off")
     args = ap.parse_args()
+    if args.paper:
+        return paper_main(range(args.first_seed, args.first_seed + args.seeds), args.jobs)
     table = {k: v for k, v in (("margin_m", args.margin), ("gamma_per_s", args.gamma),
                                ("lag", False if args.no_lag else None)) if v is not None}
     seeds = range(args.first_seed, args.first_seed + args.seeds)
@@ -122,6 +163,24 @@ def main() -> None:
               f"({sum(x > 0 for x in c)} seeds with any); min clearance "
               f"{min(x[1] for x in totals[on]) * 1000:.1f} mm")
     print(f"{time.perf_counter() - t0:.0f} s; load {os.getloadavg()[0]:.2f} (1 min)")
+
+
+def paper_main(seeds, jobs) -> None:
+    print(f"load: {os.getloadavg()[0]:.2f} (1 min); the paper's job, [safety] defaults")
+    print("| seed | error on [mm] | error off [mm] | difference [mm] | filter acted [frames] "
+          "converging / tracking | collisions on | collisions off |\n"
+          "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    rows = []
+    with make_executor(jobs=jobs, runs=len(seeds)) as ex:
+        for outcome in ex.outcomes(seed_pair, [(k, None, {}) for k in seeds]):
+            if outcome.error is not None:
+                raise outcome.error
+            seed, r = outcome.value
+            rows.append((seed, r))
+            (e1, acted, c1), (e0, _, c0) = r[True], r[False]
+            print(f"| {seed} | {e1 * 1e3:.2f} | {e0 * 1e3:.2f} | {(e1 - e0) * 1e3:+.3f} | "
+                  f"{acted[0]} / {acted[1]} | {c1} | {c0} |", flush=True)
+    print(f"load: {os.getloadavg()[0]:.2f} (1 min)")
 
 
 if __name__ == "__main__":

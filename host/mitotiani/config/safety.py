@@ -1,5 +1,5 @@
 """``[safety]``: the safety filter between the formation controller and the DDR mapping
-(mitotiani.control.safety, docs/control.md "Safety filter"). Off by default: a run without
+(mitotiani.control.safety, docs/safety.md). Off by default: a run without
 this table, or with ``enabled = false``, is the run it was before the filter existed."""
 from __future__ import annotations
 
@@ -12,13 +12,13 @@ from mitotiani.config.types import TABLE, Flag, NonNegative, Positive
 class SafetyConfig:
     enabled: Flag = False
     # Clearance kept between bodies and from the workspace edge, on top of the body discs
-    # enlarged by the control-point offset ℓ: it absorbs what the barrier does not model,
-    # the robots' lag behind their commands (radio, PID, acceleration) and pose noise.
+    # enlarged by the control-point offset ℓ: it absorbs what neither the barrier nor its
+    # lag model (`lag` below) covers: pose noise, the fleet's tolerances, PID lag beyond a frame.
     # 0.05 m still lets the paper's path (|y| up to 1.0 m) run inside its 2.32 m workspace.
     margin_m: NonNegative = 0.05
     # Barrier rate: ḣ ≥ −γ h. γ × frame period ≤ 1 keeps the sampled pair barrier safe;
     # a smaller γ approaches more slowly, which lagging robots follow better
-    # (scripts/safety_study.py: γ = 4 collided more than γ = 2).
+    # (scripts/safety_study.py before the lag model: γ = 4 collided more than γ = 2).
     gamma_per_s: Positive = 2.0
     # Pairs farther apart than this are not constrained. 0: the smallest radius beyond
     # which no pair can ever constrain a command within the wheel limits (computed).

@@ -1,5 +1,5 @@
 """Safety filter: the formation command u changed as little as possible so that no two
-robots collide and none leaves the workspace (docs/control.md, "Safety filter").
+robots collide and none leaves the workspace (docs/safety.md).
 
 Control barrier functions on the control points P (a single integrator, Ṗ = u, exactly,
 through eq. 11). Each body is a disc of radius r about the axle centre and P lies ℓ ahead
