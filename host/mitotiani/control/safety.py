@@ -343,10 +343,11 @@ class SafetyFilter:
         x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
         if not ok:
             # Bodies already too close (h < 0), or a point outside its walls, may ask for
-            # more than the wheels give: ask only that nothing gets worse; u = 0 is then
-            # always feasible.
-            x, ok = _qp(u_nom[robots].ravel(), A, np.minimum(lower, 0.0),
-                        np.maximum(upper, 0.0), x0)
+            # more than the wheels give: ask only that no barrier gets worse (u = 0 would
+            # meet those rows; the wheel rows stay, what the slew reaches).
+            barrier = np.arange(len(lower)) < m + w
+            x, ok = _qp(u_nom[robots].ravel(), A, np.where(barrier, np.minimum(lower, 0.0), lower),
+                        np.where(barrier, np.maximum(upper, 0.0), upper), x0)
         out = u_nom.copy()
         # Failed: every robot of the QP brakes as hard as its wheels allow.
         out[robots] = x.reshape(k, 2) if ok else self.braking(pose[robots], robots)
