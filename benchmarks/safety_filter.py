@@ -7,7 +7,8 @@ pairs and many robots are constrained. The filter is built as a run builds it (w
 at 30 fps, 40 ms command latency) and the crowd moves frame after frame with what it
 gets: each step starts from the last one's answer, as in a run.
 Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
-set up anew each step, same solver (OSQP, same settings), same inputs and wheel state,
+set up anew each step, same solver (OSQP, same settings, no refinement), same inputs and
+wheel state,
 measured in this run on some of the same frames; the two answers are compared (objective,
 and every pair's row at the filter's answer).
 Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 on one core (medians over the frames),
@@ -26,9 +27,12 @@ import statistics
 import time
 
 import numpy as np
+import osqp
+import scipy.sparse as sp
 
 from mitotiani.control.ddr import DdrGeometry, unicycle_from_point_velocity
 from mitotiani.config.safety import SafetyConfig
+from mitotiani.control import safety
 from mitotiani.control.safety import SafetyFilter
 from mitotiani.robot import load_robot
 
@@ -58,6 +62,18 @@ def make(n: int, side_m: float, gamma: float) -> SafetyFilter:
                         lead_s=SafetyConfig().command_latency_s + 1 / FPS, slew_per_frame=slew)
 
 
+def _qp_once(target, A, lower, upper, x0):
+    """One OSQP solve at the filter's settings, without its refinement when polishing
+    fails: refined, the dense QP of n = 1,000 ran for many minutes (to the baseline's
+    advantage: it is timed at the loose tolerance)."""
+    solver = osqp.OSQP(algebra="builtin")
+    solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
+                 **safety._SETTINGS)
+    solver.warm_start(x=x0)
+    res = solver.solve(raise_error=False)
+    return res.x, res.info.status_val in safety._SOLVED
+
+
 def dense(f: SafetyFilter, pose, point, u):
     """Every robot and every pair in one QP, on the filter's (predicted) points."""
     n = len(u)
@@ -66,7 +82,11 @@ def dense(f: SafetyFilter, pose, point, u):
     d, h = f.pair_terms(point, pairs)
     lo, hi = f.wall_bounds(point)
     f._fixed = np.zeros(n, bool)
-    return f.solve(pose, u, np.arange(n), pairs, d, h, lo, hi)[0]
+    qp, safety._qp = safety._qp, _qp_once
+    try:
+        return f.solve(pose, u, np.arange(n), pairs, d, f.gamma * h, lo, hi)[0]
+    finally:
+        safety._qp = qp
 
 
 def main() -> None:
