@@ -1,28 +1,44 @@
-"""Safety filter step time (control/safety.py) for n = 100 and 1,000 robots in a crowd.
+"""Safety filter step time (control/safety.py) for n = 100 and 1,000 robots in a moving crowd.
 
-The crowd: robots on a jittered grid 0.32 m apart (the pair distance D is 0.25 m), random
-headings, every command pulling towards the centre at up to 0.3 m/s, so that most
-neighbour pairs and many robots are constrained.
-Baseline: the dense per-step QP: every robot and every pair in one problem, same solver
-(OSQP, same settings), same inputs, measured in this run; the two answers are compared.
-Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 (medians). With the default γ and with
-γ = 4 (a smaller sensing radius: fewer pair rows).
+The crowd: robots on a jittered grid 0.38 m apart (the pair distance D is 0.27 m: D + 2ℓ = 0.37 m, so every barrier holds at the
+start, as in the runner's starts), random
+headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
+pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
+at 30 fps, 40 ms command latency) and the crowd moves frame after frame with what it
+gets: each step starts from the last one's answer, as in a run.
+Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
+set up anew each step, same solver (OSQP, same settings, no refinement), same inputs and
+wheel state,
+measured in this run on some of the same frames; the two answers are compared (objective,
+and every pair's row at the filter's answer).
+Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 on one core (medians over the frames),
+with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs). Each
+step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
+time counts the time other processes held the core, the CPU time what one core spent.
 
-    .venv/bin/python benchmarks/safety_filter.py
+    .venv/bin/python benchmarks/safety_filter.py [--frames 30]
 """
 from __future__ import annotations
 
+import argparse
+import copy
 import os
 import statistics
 import time
 
 import numpy as np
+import osqp
+import scipy.sparse as sp
 
-from mitotiani.control.ddr import DdrGeometry
+from mitotiani.control.ddr import DdrGeometry, unicycle_from_point_velocity
 from mitotiani.config.safety import SafetyConfig
+from mitotiani.control import safety
 from mitotiani.control.safety import SafetyFilter
+from mitotiani.robot import load_robot
 
 G = DdrGeometry.from_robot()
+BODY = load_robot().geometry.body_radius_m
+FPS = 30.0
 TARGETS_S = {100: 2e-3, 1000: 20e-3}
 
 
@@ -30,53 +46,105 @@ def crowd(n: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     side = int(np.ceil(np.sqrt(n)))
     grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n]
-    xy = (grid - (side - 1) / 2) * 0.32 + rng.uniform(-0.02, 0.02, (n, 2))
-    pose = np.c_[xy, rng.uniform(-np.pi, np.pi, n)]
-    point = pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
-    u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * rng.uniform(0.1, 0.3, (n, 1))
-    return pose, point, u
+    xy = (grid - (side - 1) / 2) * 0.38 + rng.uniform(-0.004, 0.004, (n, 2))
+    return np.c_[xy, rng.uniform(-np.pi, np.pi, n)], rng.uniform(0.1, 0.3, (n, 1))
+
+
+def points(pose):
+    return pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
 
 
 def make(n: int, side_m: float, gamma: float) -> SafetyFilter:
-    return SafetyFilter(0.06, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+    slew = G.wheel_radius_m * load_robot().limits.max_wheel_accel_rad_s2 / FPS
+    return SafetyFilter(BODY, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
                         G.max_wheel_speed_rad_s, workspace=(side_m, side_m),
-                        margin=SafetyConfig().margin_m, gamma=gamma)
+                        margin=SafetyConfig().margin_m, gamma=gamma,
+                        lead_s=SafetyConfig().command_latency_s + 1 / FPS, slew_per_frame=slew)
+
+
+def _qp_once(target, A, lower, upper, x0):
+    """One OSQP solve at the filter's settings, without its refinement when polishing
+    fails: refined, the dense QP of n = 1,000 ran for many minutes (to the baseline's
+    advantage: it is timed at the loose tolerance)."""
+    solver = osqp.OSQP(algebra="builtin")
+    solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
+                 **safety._SETTINGS)
+    solver.warm_start(x=x0)
+    res = solver.solve(raise_error=False)
+    return res.x, res.info.status_val in safety._SOLVED
 
 
 def dense(f: SafetyFilter, pose, point, u):
-    """Every robot and every pair in one QP."""
+    """Every robot and every pair in one QP, on the filter's (predicted) points."""
     n = len(u)
+    point = point + f.lead_s * f.point_velocity(pose, f.rim)
     pairs = np.column_stack(np.triu_indices(n, 1))
     d, h = f.pair_terms(point, pairs)
     lo, hi = f.wall_bounds(point)
-    return f.solve(pose, u, np.arange(n), pairs, d, h, lo, hi)[0]
-
-
-def timed(fn, reps: int) -> float:
-    out = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return statistics.median(out)
+    f._fixed = np.zeros(n, bool)
+    qp, safety._qp = safety._qp, _qp_once
+    try:
+        return f.solve(pose, u, np.arange(n), pairs, d, f.gamma * h, lo, hi)[0]
+    finally:
+        safety._qp = qp
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=30)
+    args = ap.parse_args()
     print(f"load: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} cores")
-    for gamma, n, reps, dense_reps in ((SafetyConfig().gamma_per_s, 100, 50, 10),
-                                        (SafetyConfig().gamma_per_s, 1000, 10, 1),
-                                        (4.0, 100, 50, 10), (4.0, 1000, 10, 1)):
-        pose, point, u = crowd(n)
-        f = make(n, 0.32 * np.sqrt(n) + 1.0, gamma)
-        res = f(pose, point, u)
-        ref = dense(f, pose, point, u)
-        ours = timed(lambda: f(pose, point, u), reps)
-        base = timed(lambda: dense(f, pose, point, u), dense_reps)
-        print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter {ours * 1e3:7.2f} ms ({int(res.changed.sum())} robots "
-              f"changed, {len(f.pairs(point))} candidate pairs); dense QP "
-              f"{base * 1e3:8.1f} ms ({n * (n - 1) // 2} pairs): {base / ours:6.1f}x; "
-              f"max |u - u_dense| {np.abs(res.u - ref).max():.1e} m/s; target "
-              f"{TARGETS_S[n] * 1e3:g} ms: {'met' if ours <= TARGETS_S[n] else 'MISSED'}")
+    for gamma, n in ((SafetyConfig().gamma_per_s, 100), (SafetyConfig().gamma_per_s, 1000),
+                     (4.0, 100), (4.0, 1000)):
+        pose, speed = crowd(n)
+        f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma)
+        times, cpu, frames, changed = [], [], [], 0
+        for _ in range(args.frames):
+            point = points(pose)
+            u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
+            frames.append((pose.copy(), point, u, f.rim.copy()))
+            t0, c0 = time.perf_counter(), time.thread_time()
+            res = f(pose, point, u)
+            times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
+            changed += int(res.changed.sum())
+            v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
+                                                G.control_point_m)
+            pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / FPS
+        # The baseline on the middle frame (n = 1,000: one dense QP takes seconds) and on
+        # more where it is quick; our answer on the same frame, from the same wheel state.
+        picks = [len(frames) // 2] if n > 200 else list(range(0, len(frames), 3))
+        base, base_cpu, err, worse = [], [], -np.inf, -np.inf
+        for k in picks:
+            p, pt, u, rim = frames[k]
+            g = copy.deepcopy(f)
+            g.set_wheels(rim.copy())
+            t0, c0 = time.perf_counter(), time.thread_time()
+            ref = dense(g, p, pt, u)
+            base.append(time.perf_counter() - t0)
+            base_cpu.append(time.thread_time() - c0)
+            g.set_wheels(rim.copy())
+            # Both answers: the objective ‖u − u_nom‖² (OSQP stops at its tolerance, so
+            # the two differ; lower is better) and the worst row over every pair.
+            ours_u = g(p, pt, u).u
+            g.set_wheels(rim.copy())
+            worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
+            point_ahead = pt + g.lead_s * g.point_velocity(p, rim)
+            allp = np.column_stack(np.triu_indices(n, 1))
+            d, h = g.pair_terms(point_ahead, allp)
+            moved = g.executed(p, ours_u)
+            row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
+            err = max(err, float((row - g.gamma * h).max()))
+        ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
+        print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
+              f"{ours * 1e3:7.2f} ms CPU ({statistics.median(times[1:]) * 1e3:.2f} ms wall), "
+              f"median over {len(times) - 1} frames ({changed / len(times):.0f} robots "
+              f"changed per frame); dense QP {theirs * 1e3:8.1f} ms CPU "
+              f"({statistics.median(base) * 1e3:.1f} ms wall) over {len(base)} "
+              f"({n * (n - 1) // 2} pairs): {theirs / ours:6.1f}x; objective minus the dense "
+              f"one {worse:+.1e} (m/s)², worst row over all pairs {err:+.1e}; target {TARGETS_S[n] * 1e3:g} ms: "
+              f"{'met' if ours <= TARGETS_S[n] else 'MISSED'}", flush=True)
+    print(f"load: {os.getloadavg()[0]:.2f} (1 min)")
 
 
 if __name__ == "__main__":
