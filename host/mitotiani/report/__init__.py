@@ -57,8 +57,12 @@ def write_report(out_dir: str | Path, runs: list[RunData]) -> dict[str, Path]:
             out / "error_norm.png")
     else:
         paths["error_norm"] = figures.error_over_time(plain or shown, out / "error_norm.png")
-    if perturbed:
-        paths["perturbation"] = figures.perturbation(perturbed, out / "perturbation.png")
+    perturbed_variants = [(v.name, [s.run for s in v.samples]) for v in variants
+                          if v.perturbations and v.samples] if over_seeds else \
+        [(r.name, [r]) for r in perturbed]
+    if perturbed_variants:
+        paths["perturbation"] = figures.perturbation(perturbed_variants,
+                                                     out / "perturbation.png")
     for run in runs:
         if run.path is not None:
             paths["logs"] = export.export_run(run)["csv"].parent

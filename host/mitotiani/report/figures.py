@@ -59,14 +59,15 @@ def error_over_time(runs: list[RunData], path: Path) -> Path:
 _LOG_FLOOR_M = 1e-4
 
 
-def _on_grid(runs: list[RunData]) -> tuple[np.ndarray, np.ndarray]:
-    """Each run's formation error on the first run's frame times (cut to the shortest
-    run), interpolated over the frames where no agent was seen: (T,), (runs, T)."""
+def _on_grid(runs: list[RunData], metric=formation_error) -> tuple[np.ndarray, np.ndarray]:
+    """Each run's metric (the formation error unless given) on the first run's frame times
+    (cut to the shortest run), interpolated over the frames where it is not measured:
+    (T,), (runs, T)."""
     end = min(r.t[-1] for r in runs)
     grid = runs[0].t[runs[0].t <= end]
     values = []
     for run in runs:
-        x = formation_error(run)
+        x = metric(run)
         seen = np.isfinite(x)
         values.append(np.interp(grid, run.t[seen], x[seen]) if seen.any()
                       else np.full(len(grid), np.nan))
@@ -103,21 +104,32 @@ def error_bands(groups: list[tuple[str, list[RunData]]], path: Path) -> Path:
     return path
 
 
-def perturbation(runs: list[RunData], path: Path) -> Path:
-    """Per-agent error norm around the perturbation, with and without consensus."""
-    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.8 * len(runs)), sharex=True,
+def perturbation(groups: list[tuple[str, list[RunData]]], path: Path) -> Path:
+    """Per-agent error norm around the perturbation, with and without consensus: one panel
+    per variant (groups: (variant, its runs on the seeds)), each agent's mean over the
+    seeds with its CONFIDENCE t-band (one run: its curves)."""
+    fig, axes = plt.subplots(len(groups), 1, figsize=(8, 2.8 * len(groups)), sharex=True,
                              squeeze=False)
-    for ax, run in zip(axes[:, 0], runs):
-        for i, name in enumerate(run.robots):
-            ax.plot(run.t, run.err[:, i] * 1000, lw=1.0, label=name)
+    for ax, (name, runs) in zip(axes[:, 0], groups):
+        run = runs[0]
+        for i, agent in enumerate(run.robots):
+            grid, values = _on_grid(runs, lambda r, i=i: r.err[:, i])
+            mean, low, high = t_bands(values, axis=0)
+            line, = ax.plot(grid, mean * 1000, lw=1.0, label=agent)
+            if len(runs) > 1:
+                ax.fill_between(grid, np.maximum(low, _LOG_FLOOR_M) * 1000, high * 1000,
+                                alpha=0.2, color=line.get_color(), lw=0)
         for p in run.meta.get("perturbations", []):
             ax.axvspan(p["t0"], p["t1"], color="tab:red", alpha=0.15,
                        label=f"ξ_D of {run.robots[p['agent']]} forced to {p['reference']}")
         _shade_convergence(ax, run)
         consensus = run.meta.get("config", {}).get("controller", {}).get("consensus", True)
-        ax.set_title(f"{run.name} ({'with' if consensus else 'without'} consensus)")
+        seeds = f", mean over {len(runs)} seeds, {CONFIDENCE:.0%} t-band" if len(runs) > 1 else ""
+        ax.set_title(f"{name} ({'with' if consensus else 'without'} consensus{seeds})",
+                     fontsize=10)
+        ax.set_yscale("log")        # the convergence from metres and the kick of millimetres
         ax.set_ylabel("error norm [mm]")
-        ax.grid(True, alpha=0.3)
+        ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
