@@ -1,85 +1,124 @@
-"""One control step, pose to wheels: the formation reference (perturbations applied), the
-consensus command u = ξ̇_D − α e − L e (DESIGN eq. 2–4) and the DDR mapping with
-saturation (eq. 10–12), for robots sharing one geometry.
+"""One control step, pose to wheels, as the run loop computes it (runner/experiment.py):
+the control point ξ, the consensus command u = ξ̇_D − α e − L e with membership weights
+(DESIGN eq. 2–4) and the DDR mapping with saturation (eq. 10–12), by the compiled loops of
+control/step_kernel.py. The reference ξ_D, ξ̇_D and the gain come from the caller (the
+stages, or the controller's formation for ``__call__``).
 
-Two paths give the same wheel speeds (tests/control/test_control_step.py holds them to it):
-the vectorised one (ConsensusController.control, then DdrMapper) for any formation, and a
-fused compiled loop (control/step_kernel.py) for planar formations turned and scaled by
-signals, the paper's kind. A handful of robots pays numpy's per-call overhead, not its
-arithmetic: ~40 calls of ~0.5 µs each, more than a plain Python loop over four robots.
-benchmarks/control_step.py measures both paths for n = 4 … 10,000: the fused one was
-the faster at every n (no crossover: 0.16x the vectorised time at n = 4, 0.4x at 10,000),
-so it is taken for every formation it can compute.
+The vectorised formulas (consensus_control, DdrMapper.wheels) stay the documented
+reference, which tests/control/test_control_step.py holds these loops to. A handful of
+robots pays numpy's per-call overhead, not its arithmetic: ~40 calls of ~0.5 µs each, more
+than a plain Python loop over four robots; benchmarks/control_step.py measures it.
 """
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp
 
 from mitotiani.control.consensus import ConsensusController
-from mitotiani.control.ddr import DdrMapper, WheelCommand
+from mitotiani.control.ddr import DdrGeometry, WheelCommand
 
-_NOTHING_HELD = np.zeros((0, 3))
+
+def _per_robot(geometry: DdrGeometry | Sequence[DdrGeometry] | None,
+               n: int) -> tuple[np.ndarray, ...]:
+    """(ℓ, R, L/2, ω_max), each (n,): one geometry for all robots, or one per robot."""
+    if geometry is None or isinstance(geometry, DdrGeometry):
+        geometry = [geometry or DdrGeometry.from_robot()] * n
+    if len(geometry) != n:
+        raise ValueError(f"need one robot geometry per robot ({n}), got {len(geometry)}")
+    return tuple(np.array([getattr(g, name) for g in geometry], dtype=np.float64) * f
+                 for name, f in (("control_point_m", 1.0), ("wheel_radius_m", 1.0),
+                                 ("wheel_base_m", 0.5), ("max_wheel_speed_rad_s", 1.0)))
+
+
+def _graph(laplacian: np.ndarray | sp.sparray | None, n: int) -> tuple[np.ndarray, ...]:
+    """L as (diagonal, indptr, indices, weights): its diagonal and the CSR arrays of its
+    other entries; None (no consensus term) is the zero matrix."""
+    lap = sp.csr_array((n, n)) if laplacian is None else sp.csr_array(laplacian)
+    if lap.shape != (n, n):
+        raise ValueError(f"the Laplacian must be ({n}, {n}), got {lap.shape}")
+    diagonal = np.ascontiguousarray(lap.diagonal(), dtype=np.float64)
+    off = sp.csr_array(lap - sp.diags_array(diagonal))
+    off.eliminate_zeros()
+    off.sort_indices()
+    return (diagonal, off.indptr.astype(np.int64), off.indices.astype(np.int64),
+            off.data.astype(np.float64))
 
 
 class ControlStep:
-    """``step(t, pose)`` → WheelCommand for poses (n, 3) = (x, y, θ) of the axle centres.
+    """The compiled control step for ``controller``'s graph and robots of ``geometry`` (one
+    for all, or one per robot). Poses (n, 3) = (x, y, θ) of the axle centres; every
+    array is float64 (n, ·). ``run(pose, xi_d, xi_d_dot, alpha)`` is the whole step;
+    ``point``, ``command`` and ``wheels`` are its parts, for when something acts between
+    them; ``__call__(t, pose)`` takes the reference from the controller."""
 
-    ``fused``: None takes the fused path when the formation allows it (planar, turned by
-    an orientation and scaled, not moved by a transform), True insists on it, False takes
-    numpy's."""
-
-    def __init__(self, controller: ConsensusController, mapper: DdrMapper | None = None,
-                 fused: bool | None = None):
+    def __init__(self, controller: ConsensusController,
+                 geometry: DdrGeometry | Sequence[DdrGeometry] | None = None):
+        from mitotiani.control import step_kernel    # numba: compiled (or cached) on first use
+        self._k = step_kernel
         self.controller = controller
-        self.mapper = mapper or DdrMapper()
-        f = controller.formation
-        planar = f.transform is None and f.orientation is not None     # d = 2, M = s R(θ)
-        if fused and not planar:
-            raise ValueError("the fused control step needs a planar formation given by "
-                             "orientation and scale (not a transform); use fused=None")
-        self.fused = planar and fused is not False
-        if self.fused:
-            self._prepare()
+        self.n = n = controller.formation.n
+        self._graph = _graph(controller.laplacian, n)
+        self._geometry = self.ell, self.radius, self.half_base, self.limit = _per_robot(geometry, n)
+        self._everyone = np.ones(n)
+
+    def _check(self, pose: np.ndarray) -> np.ndarray:
+        pose = np.ascontiguousarray(pose, dtype=np.float64)
+        if pose.shape != (self.n, 3):
+            raise ValueError(f"poses must have shape ({self.n}, 3) (x, y, θ per robot), "
+                             f"got {pose.shape}")
+        return pose
+
+    def _pair(self, a: np.ndarray, name: str) -> np.ndarray:
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        if a.shape != (self.n, 2):      # the loops do not check their bounds
+            raise ValueError(f"{name} must have shape ({self.n}, 2), got {a.shape}")
+        return a
+
+    def _shown(self, shown: np.ndarray | None) -> np.ndarray:
+        if shown is None:
+            return self._everyone
+        shown = np.ascontiguousarray(shown, dtype=np.float64)
+        if shown.shape != (self.n,):
+            raise ValueError(f"shown must have shape ({self.n},), got {shown.shape}")
+        return shown
+
+    def point(self, pose: np.ndarray) -> np.ndarray:
+        """ξ (n, 2): the control points ℓ ahead of the axle centres."""
+        xi = np.empty((self.n, 2))
+        self._k.control_point(self._check(pose), self.ell, xi)
+        return xi
+
+    def command(self, xi: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray, alpha: float,
+                shown: np.ndarray | None = None) -> np.ndarray:
+        """u (n, 2), as consensus_control(xi, xi_d, xi_d_dot, alpha, L, shown)."""
+        u = np.empty((self.n, 2))
+        self._k.command(self._pair(xi, "xi"), self._pair(xi_d, "xi_d"),
+                        self._pair(xi_d_dot, "xi_d_dot"), float(alpha),
+                        *self._graph, self._shown(shown), u)
+        return u
+
+    def wheels(self, pose: np.ndarray, u: np.ndarray) -> WheelCommand:
+        """Saturated wheel speeds (rad/s) to move P with u (n, 2), as DdrMapper.wheels."""
+        out, scale = np.empty((self.n, 2)), np.empty(self.n)
+        self._k.wheels(self._check(pose), self._pair(u, "u"),
+                       *self._geometry, out, scale)
+        return WheelCommand(out[:, 0], out[:, 1], scale)
+
+    def run(self, pose: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray, alpha: float,
+            shown: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                      np.ndarray]:
+        """point, command and wheels in one compiled call: (ξ, u, wheels (n, 2), k (n,))."""
+        n = self.n
+        xi, u, out, scale = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(n)
+        self._k.step(self._check(pose), self._pair(xi_d, "xi_d"),
+                     self._pair(xi_d_dot, "xi_d_dot"), float(alpha), *self._graph,
+                     self._shown(shown), *self._geometry, xi, u, out, scale)
+        return xi, u, out, scale
 
     def __call__(self, t: float, pose: np.ndarray) -> WheelCommand:
-        if not self.fused:
-            mapper = self.mapper
-            return mapper.wheels(pose, self.controller.control(t, mapper.control_point(pose)))
-        return self._fused(float(t), np.asarray(pose, dtype=np.float64))
-
-    def _prepare(self) -> None:
-        from mitotiani.control.step_kernel import wheel_step    # compiled on first use only
-        self._kernel = wheel_step
-        c, g = self.controller, self.mapper.geometry
-        n = c.formation.n
-        offsets = np.ascontiguousarray(c.formation.offsets, dtype=np.float64)
-        lap = sp.csr_array((n, n)) if c.laplacian is None else sp.csr_array(c.laplacian)
-        diagonal = np.ascontiguousarray(lap.diagonal(), dtype=np.float64)
-        off = sp.csr_array(lap - sp.diags_array(lap.diagonal()))
-        off.eliminate_zeros()
-        off.sort_indices()
-        self._graph = (offsets, diagonal, off.indptr.astype(np.int64),
-                       off.indices.astype(np.int64), off.data.astype(np.float64))
-        self._geometry = (g.control_point_m, g.wheel_radius_m, 0.5 * g.wheel_base_m,
-                          g.max_wheel_speed_rad_s)
-
-    def _fused(self, t: float, pose: np.ndarray) -> WheelCommand:
-        c = self.controller
-        f = c.formation
-        n = f.n
-        if pose.shape != (n, 3):
-            raise ValueError(f"poses must have shape ({n}, 3) (x, y, θ per robot), "
-                             f"got {pose.shape}")
-        # ξ_iD = c + s e^{iθ} o_i, ξ̇_iD = ċ + (ṡ + i s θ̇) e^{iθ} o_i (formation.py)
-        cv, cr = f.centre.value(t), f.centre.rate(t)
-        held = _NOTHING_HELD
-        if c.perturbations:
-            active = [(p.agent, *p.value) for p in c.perturbations if p.active(t)]
-            held = np.array(active, dtype=np.float64) if active else held
-        out = np.empty((3, n))
-        self._kernel(pose, *self._graph, held, float(cv[0]), float(cv[1]), float(cr[0]),
-                     float(cr[1]), float(f.scale.value(t)), float(f.scale.rate(t)),
-                     float(f.orientation.value(t)), float(f.orientation.rate(t)),
-                     float(c.alpha), *self._geometry, out)
-        return WheelCommand(out[0], out[1], out[2])
+        """The step at t with the controller's reference (perturbations applied) and α."""
+        xi_d, xi_d_dot = self.controller.reference(t)
+        _, _, out, scale = self.run(pose, xi_d, xi_d_dot, self.controller.alpha)
+        return WheelCommand(out[:, 0], out[:, 1], scale)

@@ -1,13 +1,13 @@
-"""The fused control step as one compiled loop (numba, as the simulator's plant): the
-reference of a planar formation, u = ξ̇_D − α e − L e and the saturated DDR wheels, robot
-by robot, for control/step.py. Called with ~20 arguments it costs about a microsecond
-whatever the fleet, where numpy pays ~0.5 µs per call for each of some forty calls.
-Without numba the same function runs interpreted (slowly, and still right)."""
+"""The per-frame control arithmetic as compiled loops (numba, as the simulator's plant),
+robot by robot, for control/step.py: the control point ξ (eq. 11), the consensus command
+u = ξ̇_D − α e − L e with membership weights (eq. 2–4) and the saturated DDR wheels
+(eq. 10–12). ``step`` is the three in one call, the usual frame; the run loop calls the
+halves when the membership or the safety filter must act between them. A call costs about
+a microsecond whatever the fleet, where numpy pays ~0.5 µs for each of some forty calls.
+Without numba the same functions run interpreted (slowly, and still right)."""
 from __future__ import annotations
 
 import math
-
-import numpy as np
 
 try:
     from numba import njit
@@ -17,41 +17,48 @@ except ImportError:          # pragma: no cover - numba is a dependency
 
 
 @njit(cache=True, nogil=True)
-def wheel_step(pose, offsets, diagonal, indptr, indices, weights, held, centre_x, centre_y,
-               centre_dx, centre_dy, scale, scale_rate, angle, angle_rate, alpha, ell, radius,
-               half_base, limit, out):
-    """out (3, n) ← (ω_l, ω_r, k) for poses (n, 3). The reference of robot i is
-    c + z o_i with velocity ċ + ż o_i, z = s e^{iθ}, ż = (ṡ + i s θ̇) e^{iθ} (complex
-    numbers written as (re, im) pairs), or held[h] = (i, x, y) at rest; L is its
-    diagonal and the CSR arrays (indptr, indices, weights) of its other entries."""
-    n = pose.shape[0]
-    turn_re, turn_im = math.cos(angle), math.sin(angle)
-    z_re, z_im = scale * turn_re, scale * turn_im
-    zd_re = scale_rate * turn_re - scale * angle_rate * turn_im
-    zd_im = scale_rate * turn_im + scale * angle_rate * turn_re
-    ex, ey, rdx, rdy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    cos, sin = np.empty(n), np.empty(n)
-    for i in range(n):
-        ox, oy = offsets[i, 0], offsets[i, 1]
-        rx, ry = centre_x + z_re * ox - z_im * oy, centre_y + z_re * oy + z_im * ox
-        rdx[i], rdy[i] = centre_dx + zd_re * ox - zd_im * oy, centre_dy + zd_re * oy + zd_im * ox
-        for h in range(held.shape[0]):         # perturbations in force, the last one wins
-            if int(held[h, 0]) == i:
-                rx, ry, rdx[i], rdy[i] = held[h, 1], held[h, 2], 0.0, 0.0
-        cos[i], sin[i] = math.cos(pose[i, 2]), math.sin(pose[i, 2])
-        ex[i] = pose[i, 0] + ell * cos[i] - rx
-        ey[i] = pose[i, 1] + ell * sin[i] - ry
-    for i in range(n):
+def control_point(pose, ell, xi):
+    """xi (n, 2) ← P = (x + ℓ cos θ, y + ℓ sin θ) for poses (n, 3), ℓ per robot (n,)."""
+    for i in range(pose.shape[0]):
+        xi[i, 0] = pose[i, 0] + ell[i] * math.cos(pose[i, 2])
+        xi[i, 1] = pose[i, 1] + ell[i] * math.sin(pose[i, 2])
+
+
+@njit(cache=True, nogil=True)
+def command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, u):
+    """u (n, 2) ← ξ̇_D − α e − Σ_j a_ij (e_i − shown_j e_j), e = ξ − ξ_D: with L = D − A
+    given as its diagonal and the CSR arrays of its other entries (−a_ij), row i is
+    ξ̇_D,i − (α + L_ii) e_i − Σ_{j≠i} L_ij shown_j e_j (consensus.consensus_control)."""
+    for i in range(xi.shape[0]):
         gain = alpha + diagonal[i]
-        ux, uy = rdx[i] - gain * ex[i], rdy[i] - gain * ey[i]
+        ux = xi_d_dot[i, 0] - gain * (xi[i, 0] - xi_d[i, 0])
+        uy = xi_d_dot[i, 1] - gain * (xi[i, 1] - xi_d[i, 1])
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            ux -= weights[p] * ex[j]
-            uy -= weights[p] * ey[j]
-        c, s = cos[i], sin[i]
-        v = c * ux + s * uy                        # eq. 11 inverted: (v, ℓ ω)
-        half = (c * uy - s * ux) / ell * half_base
-        w_l, w_r = (v - half) / radius, (v + half) / radius
+            w = weights[p] * shown[j]
+            ux -= w * (xi[j, 0] - xi_d[j, 0])
+            uy -= w * (xi[j, 1] - xi_d[j, 1])
+        u[i, 0], u[i, 1] = ux, uy
+
+
+@njit(cache=True, nogil=True)
+def wheels(pose, u, ell, radius, half_base, limit, out, scale):
+    """out (n, 2) ← saturated (ω_l, ω_r), scale (n,) ← k ≤ 1, for robots at poses (n, 3)
+    moving P with u (n, 2); geometry per robot (n,) (ddr.DdrMapper.wheels)."""
+    for i in range(pose.shape[0]):
+        c, s = math.cos(pose[i, 2]), math.sin(pose[i, 2])
+        v = c * u[i, 0] + s * u[i, 1]                 # eq. 11 inverted: (v, ℓ ω)
+        half = (c * u[i, 1] - s * u[i, 0]) / ell[i] * half_base[i]
+        w_l, w_r = (v - half) / radius[i], (v + half) / radius[i]
         peak = max(abs(w_l), abs(w_r))
-        k = limit / peak if peak > limit else 1.0  # both wheels alike (ddr.saturate_wheels)
-        out[0, i], out[1, i], out[2, i] = w_l * k, w_r * k, k
+        k = limit[i] / peak if peak > limit[i] else 1.0   # both wheels alike (saturate_wheels)
+        out[i, 0], out[i, 1], scale[i] = w_l * k, w_r * k, k
+
+
+@njit(cache=True, nogil=True)
+def step(pose, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, ell, radius,
+         half_base, limit, xi, u, out, scale):
+    """control_point, command and wheels in one call (the outputs as theirs)."""
+    control_point(pose, ell, xi)
+    command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, u)
+    wheels(pose, u, ell, radius, half_base, limit, out, scale)

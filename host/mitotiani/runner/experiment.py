@@ -23,11 +23,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mitotiani.control.consensus import consensus_control
 from mitotiani.control.membership import Membership
-from mitotiani.control.ddr import (DdrGeometry, saturate_wheels, unicycle_from_point_velocity,
-                                   unicycle_from_wheels,
-                                   wheels_from_unicycle)
+from mitotiani.control.ddr import DdrGeometry, unicycle_from_wheels
+from mitotiani.control.step import ControlStep
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller, build_stages
@@ -73,29 +71,15 @@ class RunResult:
 
 
 class _Wheels:
-    """DDR mapping per robot (robots may have different descriptions), vectorised."""
+    """Wheel speeds → (v, ω) per robot (robots may have different descriptions), for the
+    predictor; the other way is the control step's (control/step.py)."""
 
-    def __init__(self, cfg: ExperimentConfig):
-        geoms = [DdrGeometry.from_robot(r.description) for r in cfg.robots]
-        self.ell = np.array([g.control_point_m for g in geoms])
+    def __init__(self, geoms: list[DdrGeometry]):
         self.radius = np.array([g.wheel_radius_m for g in geoms])
         self.base = np.array([g.wheel_base_m for g in geoms])
-        self.limit = np.array([g.max_wheel_speed_rad_s for g in geoms])
-
-    def point(self, pose: np.ndarray) -> np.ndarray:
-        theta = pose[:, 2]
-        heading = np.empty((len(theta), 2))
-        heading[:, 0], heading[:, 1] = np.cos(theta), np.sin(theta)
-        return pose[:, :2] + self.ell[:, None] * heading
 
     def unicycle(self, w_l: np.ndarray, w_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return unicycle_from_wheels(w_l, w_r, self.radius, self.base)
-
-    def wheels(self, pose: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        v, omega = unicycle_from_point_velocity(u, pose[:, 2], self.ell)
-        w_l, w_r = wheels_from_unicycle(v, omega, self.radius, self.base)
-        w_l, w_r, _ = saturate_wheels(w_l, w_r, self.limit)
-        return w_l, w_r
 
 
 _LINK_COLUMNS = ("link_ok", "speed_l", "speed_r", "status", "ack_seq", "rtt_ms",
@@ -175,7 +159,9 @@ class Experiment:
         self.live = live                  # the operator's page: sees every frame, may hold robots
         self.controller = build_controller(cfg)
         self.stages = build_stages(cfg, self.controller)
-        self.mapper = _Wheels(cfg)
+        geoms = [DdrGeometry.from_robot(r.description) for r in cfg.robots]
+        self.mapper = _Wheels(geoms)
+        self.step = ControlStep(self.controller, geoms)   # compiled loops (control/step_kernel.py)
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
         self.membership = Membership(cfg.n)
@@ -275,35 +261,47 @@ class Experiment:
                  result: RunResult) -> _Command:
         """Reference, consensus (with membership), safety filter and saturated wheels."""
         xi_d, xi_d_dot, alpha = self.stages.at(t)      # the stage's reference and gain
-        # Every robot seen (the usual frame): the masks below would change nothing.
-        all_seen = bool(seen.all())
-        if all_seen:
-            safe_pose = pose
-            xi = self.mapper.point(pose)
-        else:
-            safe_pose = np.where(seen[:, None], pose, 0.0)
-            xi = np.where(seen[:, None], self.mapper.point(safe_pose), xi_d)
         # Robots in the loop: seen, and their link ready (a lost link is a lost robot).
         active = seen & self.links.ready_mask()
-        shown = None
-        if not (active.all() and self.membership.all_in):
-            err_now = xi - xi_d       # unseen robots: e = 0
-            shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
-        u = consensus_control(xi, xi_d, xi_d_dot, alpha, self.controller.laplacian, shown)
-        if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
-            # Seen robots out of the loop stop: avoided as still obstacles, not steered.
-            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & ~active)
-            if filtered.changed.any() or not filtered.solved:
-                self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
-            u = filtered.u
-        wheels = np.empty((len(seen), 2))
-        wheels[:, 0], wheels[:, 1] = self.mapper.wheels(safe_pose, u)
+        all_seen = bool(seen.all())
+        if self.safety is None and active.all() and self.membership.all_in:
+            # The usual frame: nothing acts between the parts, so one compiled call.
+            xi, u, wheels, _ = self.step.run(pose, xi_d, xi_d_dot, alpha)
+        else:
+            xi, u, wheels = self._control_parts(t, pose, seen, all_seen, active, xi_d,
+                                                xi_d_dot, alpha, result)
         stopped = ~active                      # out of the loop, or held by the operator
         if self.live is not None:
             stopped = stopped | self._operator(t, result)
         if stopped.any():
             wheels[stopped] = 0.0
         return _Command(t, pose, seen, all_seen, xi, xi_d, xi_d_dot, u, wheels, stopped)
+
+    def _control_parts(self, t: float, pose: np.ndarray, seen: np.ndarray, all_seen: bool,
+                       active: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray,
+                       alpha: float, result: RunResult) -> tuple[np.ndarray, ...]:
+        """(ξ, u, wheels) by the step's parts, with the membership weights and the safety
+        filter acting between them; unseen robots have e = 0 and get wheels for θ = 0."""
+        step = self.step
+        if all_seen:
+            safe_pose = pose
+            xi = step.point(pose)
+        else:
+            safe_pose = np.where(seen[:, None], pose, 0.0)
+            xi = np.where(seen[:, None], step.point(safe_pose), xi_d)
+        shown = None
+        if not (active.all() and self.membership.all_in):
+            err_now = xi - xi_d
+            shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
+        u = step.command(xi, xi_d, xi_d_dot, alpha, shown)
+        if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
+            # Seen robots out of the loop stop: avoided as still obstacles, not steered.
+            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & ~active)
+            if filtered.changed.any() or not filtered.solved:
+                self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
+            u = filtered.u
+        cmd = step.wheels(safe_pose, u)
+        return xi, u, np.column_stack([cmd.left, cmd.right])
 
     def _send(self, now: float, cmd: _Command) -> None:
         """The wheel setpoints to the robots; the predictor learns what was commanded."""
