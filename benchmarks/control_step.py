@@ -1,11 +1,14 @@
 """Controller + DDR mapping step time (reference, consensus command, wheel speeds with
-saturation) for n = 4 … 10,000 robots on a ring (sparse Laplacian above 100), by both
-paths of control.ControlStep: the fused compiled loop (the default) and numpy's.
+saturation) for n = 4 … 10,000 robots on a ring (sparse Laplacian above 100):
+control.ControlStep, the run loop's step (the formation's reference, then the compiled
+loops of control/step_kernel.py in one call), and its compiled call alone (the reference
+given, as the run loop's stages give it).
 
-Baseline: the same step written as a naive per-robot Python loop (math module, adjacency
-lists), measured in this run up to n = 100, batches of all paths taking turns; all give
-the same wheel speeds (checked). The crossover of the two library paths is printed.
-Targets: the library's step at n = 4 no slower than the loop; ≤ 2 ms at n = 10,000.
+Baselines, measured in this run: the same step written as a naive per-robot Python loop
+(math module, adjacency lists) up to n = 100, and the vectorised numpy formulas
+(ConsensusController.control, then DdrMapper.wheels); batches of all take turns and all
+give the same wheel speeds (checked). Targets: the step at n = 4 no slower than the loop;
+≤ 2 ms at n = 10,000.
 
     .venv/bin/python benchmarks/control_step.py
 """
@@ -94,20 +97,24 @@ def main() -> None:
     t = 7.3
     print("control step = formation reference + consensus command + DDR wheel mapping "
           "with saturation; ring topology")
-    print(f"{'n':>7} {'laplacian':>9} {'fused':>11} {'vectorised':>11} {'naive loop':>11} "
-          f"{'loop/fused':>10} {'vect/fused':>10}")
+    print(f"{'n':>7} {'laplacian':>9} {'step':>11} {'compiled':>11} {'vectorised':>11} "
+          f"{'naive loop':>11} {'loop/step':>10} {'vect/step':>10}")
     crossover = None
     for n in (4, 16, 64, 100, 1000, 10_000):
         ring = topology.ring(n)
         controller = ConsensusController(paper_circle(n), ring, ALPHA, sparse=n > 100)
         pose = np.column_stack([rng.uniform(-2, 2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
-        fused, vectorised = ControlStep(controller, mapper), ControlStep(controller, mapper,
-                                                                         fused=False)
-        assert fused.fused
-        got, want = fused(t, pose), vectorised(t, pose)
+        step = ControlStep(controller, geom)
+        xi_d, xi_d_dot = controller.reference(t)
+
+        def vectorised():
+            return mapper.wheels(pose, controller.control(t, mapper.control_point(pose)))
+
+        got, want = step(t, pose), vectorised()
         assert np.allclose(got.left, want.left, atol=1e-9) and \
             np.allclose(got.right, want.right, atol=1e-9)
-        steps = [lambda: fused(t, pose), lambda: vectorised(t, pose)]
+        steps = [lambda: step(t, pose), lambda: step.run(pose, xi_d, xi_d_dot, ALPHA),
+                 vectorised]
         if n <= 100:
             neighbours = [list(ring.adjacency.indices[ring.adjacency.indptr[i]:
                                                       ring.adjacency.indptr[i + 1]])
@@ -118,22 +125,25 @@ def main() -> None:
                 np.allclose(got.right, ref_r, atol=1e-9)
             steps.append(lambda: naive_step(neighbours, geom, t, pose_list))
         times = per_step_seconds(*steps)
-        f_s, v_s = times[:2]
+        f_s, c_s, v_s = times[:3]
         if crossover is None and v_s < f_s:
             crossover = n
-        loop = (f"{times[2] * 1e6:>8.1f} µs {times[2] / f_s:>9.2f}x" if n <= 100
-                else f"{'—':>11} {'—':>10}")
+        loop = (f"{times[3] * 1e6:>8.1f} µs" if n <= 100 else f"{'—':>11}")
+        loop_ratio = f"{times[3] / f_s:>9.2f}x" if n <= 100 else f"{'—':>10}"
         note = ""
         if n == 4:
-            note = f"   loop ≥ fused: {'met' if times[2] >= f_s else 'NOT met'}"
+            note = (f"   loop ≥ step: {'met' if times[3] >= f_s else 'NOT met'}, "
+                    f"loop ≥ compiled: {'met' if times[3] >= c_s else 'NOT met'}")
         if n == 10_000:
             note = (f"   target ≤ {TARGET_10K_S * 1e3:g} ms: {f_s / TARGET_10K_S:.2f} of it "
                     f"({'met' if f_s <= TARGET_10K_S else 'NOT met'})")
         print(f"{n:>7} {'sparse' if n > 100 else 'dense':>9} {f_s * 1e6:>8.1f} µs "
-              f"{v_s * 1e6:>8.1f} µs {loop} {v_s / f_s:>9.2f}x{note}")
-    print("ratios = other path's time / fused time (same run, same inputs, same results); "
-          + ("the vectorised path was slower at every n (no crossover)" if crossover is None
-             else f"the vectorised path is faster from n = {crossover} on"))
+              f"{c_s * 1e6:>8.1f} µs {v_s * 1e6:>8.1f} µs {loop} {loop_ratio} "
+              f"{v_s / f_s:>9.2f}x{note}")
+    print("step = reference + compiled call; compiled = the call alone (reference given); "
+          "ratios = baseline time / step time (same run, same inputs, same results); "
+          + ("the vectorised formulas were slower at every n" if crossover is None
+             else f"the vectorised formulas are faster from n = {crossover} on"))
 
 
 if __name__ == "__main__":

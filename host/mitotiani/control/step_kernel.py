@@ -16,7 +16,17 @@ except ImportError:          # pragma: no cover - numba is a dependency
         return lambda f: f
 
 
-@njit(cache=True, nogil=True)
+def _compiled(f):
+    """njit, cached on disk where numba finds a writable place (NUMBA_CACHE_DIR, the
+    source's __pycache__, the user's cache directory); where none is (a read-only install
+    and home) numba refuses to cache at import, so compile in memory on every start."""
+    try:
+        return njit(cache=True, nogil=True)(f)
+    except RuntimeError:
+        return njit(nogil=True)(f)
+
+
+@_compiled
 def control_point(pose, ell, xi):
     """xi (n, 2) ← P = (x + ℓ cos θ, y + ℓ sin θ) for poses (n, 3), ℓ per robot (n,)."""
     for i in range(pose.shape[0]):
@@ -24,7 +34,7 @@ def control_point(pose, ell, xi):
         xi[i, 1] = pose[i, 1] + ell[i] * math.sin(pose[i, 2])
 
 
-@njit(cache=True, nogil=True)
+@_compiled
 def command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, u):
     """u (n, 2) ← ξ̇_D − α e − Σ_j a_ij (e_i − shown_j e_j), e = ξ − ξ_D: with L = D − A
     given as its diagonal and the CSR arrays of its other entries (−a_ij), row i is
@@ -41,7 +51,7 @@ def command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown
         u[i, 0], u[i, 1] = ux, uy
 
 
-@njit(cache=True, nogil=True)
+@_compiled
 def wheels(pose, u, ell, radius, half_base, limit, out, scale):
     """out (n, 2) ← saturated (ω_l, ω_r), scale (n,) ← k ≤ 1, for robots at poses (n, 3)
     moving P with u (n, 2); geometry per robot (n,) (ddr.DdrMapper.wheels)."""
@@ -55,7 +65,7 @@ def wheels(pose, u, ell, radius, half_base, limit, out, scale):
         out[i, 0], out[i, 1], scale[i] = w_l * k, w_r * k, k
 
 
-@njit(cache=True, nogil=True)
+@_compiled
 def step(pose, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, ell, radius,
          half_base, limit, xi, u, out, scale):
     """control_point, command and wheels in one call (the outputs as theirs)."""
