@@ -73,11 +73,13 @@ def test_the_compiled_parts_and_the_whole_step_match_the_vectorised_formulas(fra
     v, omega = ddr.unicycle_from_point_velocity(u_want, pose[:, 2], ell)
     want = ddr.saturate_wheels(*ddr.wheels_from_unicycle(v, omega, radius, base), limit)
 
-    xi = step.point(pose)
+    xi, heading = step.point(pose)
     np.testing.assert_allclose(xi, xi_want, **TOL)
+    np.testing.assert_allclose(heading, np.column_stack([np.cos(pose[:, 2]),
+                                                         np.sin(pose[:, 2])]), **TOL)
     u = step.command(xi, xi_d, xi_d_dot, alpha, shown)
     np.testing.assert_allclose(u, u_want, **TOL)
-    got = step.wheels(pose, u)
+    got = step.wheels(heading, u)
     for a, b in zip(got, want):               # left, right, scale
         np.testing.assert_allclose(a, b, **TOL)
     assert np.all(np.maximum(np.abs(got.left), np.abs(got.right)) <= limit * (1 + 1e-12))
@@ -148,7 +150,8 @@ def test_a_transform_formation_is_stepped_too():
      r"xi_d must have shape \(4, 2\).*\(4, 3\)"),
     (lambda s: s.command(*[np.zeros((4, 2))] * 3, 1.0, np.ones(5)),
      r"shown must have shape \(4,\).*\(5,\)"),
-    (lambda s: s.wheels(np.zeros((4, 3)), np.zeros(4)), r"u must have shape \(4, 2\)"),
+    (lambda s: s.wheels(np.zeros((4, 2)), np.zeros(4)), r"u must have shape \(4, 2\)"),
+    (lambda s: s.wheels(np.zeros((4, 3)), np.zeros((4, 2))), r"heading must have shape"),
 ])
 def test_arrays_of_the_wrong_shape_are_refused_naming_the_shape(call, message):
     # the compiled loops do not check bounds: a wrong shape must not reach them

@@ -84,11 +84,12 @@ class ControlStep:
             raise ValueError(f"shown must have shape ({self.n},), got {shown.shape}")
         return shown
 
-    def point(self, pose: np.ndarray) -> np.ndarray:
-        """ξ (n, 2): the control points ℓ ahead of the axle centres."""
-        xi = np.empty((self.n, 2))
-        self._k.control_point(self._check(pose), self.ell, xi)
-        return xi
+    def point(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(ξ, heading), each (n, 2): the control points ℓ ahead of the axle centres, and
+        (cos θ, sin θ), which ``wheels`` takes."""
+        xi, heading = np.empty((self.n, 2)), np.empty((self.n, 2))
+        self._k.control_point(self._check(pose), self.ell, xi, heading)
+        return xi, heading
 
     def command(self, xi: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray, alpha: float,
                 shown: np.ndarray | None = None) -> np.ndarray:
@@ -99,11 +100,12 @@ class ControlStep:
                         *self._graph, self._shown(shown), u)
         return u
 
-    def wheels(self, pose: np.ndarray, u: np.ndarray) -> WheelCommand:
-        """Saturated wheel speeds (rad/s) to move P with u (n, 2), as DdrMapper.wheels."""
+    def wheels(self, heading: np.ndarray, u: np.ndarray) -> WheelCommand:
+        """Saturated wheel speeds (rad/s) for robots heading (cos θ, sin θ) (n, 2), from
+        ``point``, to move P with u (n, 2), as DdrMapper.wheels."""
         out, scale = np.empty((self.n, 2)), np.empty(self.n)
-        self._k.wheels(self._check(pose), self._pair(u, "u"),
-                       *self._geometry, out, scale)
+        self._k.wheels(self._pair(heading, "heading"), self._pair(u, "u"), *self._geometry,
+                       out, scale)
         return WheelCommand(out[:, 0], out[:, 1], scale)
 
     def run(self, pose: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray, alpha: float,

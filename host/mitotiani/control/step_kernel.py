@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 try:
     from numba import njit
 except ImportError:          # pragma: no cover - numba is a dependency
@@ -27,11 +29,14 @@ def _compiled(f):
 
 
 @_compiled
-def control_point(pose, ell, xi):
-    """xi (n, 2) ← P = (x + ℓ cos θ, y + ℓ sin θ) for poses (n, 3), ℓ per robot (n,)."""
+def control_point(pose, ell, xi, heading):
+    """xi (n, 2) ← P = (x + ℓ cos θ, y + ℓ sin θ) for poses (n, 3), ℓ per robot (n,);
+    heading (n, 2) ← (cos θ, sin θ), which ``wheels`` needs again."""
     for i in range(pose.shape[0]):
-        xi[i, 0] = pose[i, 0] + ell[i] * math.cos(pose[i, 2])
-        xi[i, 1] = pose[i, 1] + ell[i] * math.sin(pose[i, 2])
+        c, s = math.cos(pose[i, 2]), math.sin(pose[i, 2])
+        heading[i, 0], heading[i, 1] = c, s
+        xi[i, 0] = pose[i, 0] + ell[i] * c
+        xi[i, 1] = pose[i, 1] + ell[i] * s
 
 
 @_compiled
@@ -39,24 +44,29 @@ def command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown
     """u (n, 2) ← ξ̇_D − α e − Σ_j a_ij (e_i − shown_j e_j), e = ξ − ξ_D: with L = D − A
     given as its diagonal and the CSR arrays of its other entries (−a_ij), row i is
     ξ̇_D,i − (α + L_ii) e_i − Σ_{j≠i} L_ij shown_j e_j (consensus.consensus_control)."""
-    for i in range(xi.shape[0]):
+    n = xi.shape[0]
+    e = np.empty((n, 2))          # once per robot: each is read by all its neighbours
+    for i in range(n):
+        e[i, 0], e[i, 1] = xi[i, 0] - xi_d[i, 0], xi[i, 1] - xi_d[i, 1]
+    for i in range(n):
         gain = alpha + diagonal[i]
-        ux = xi_d_dot[i, 0] - gain * (xi[i, 0] - xi_d[i, 0])
-        uy = xi_d_dot[i, 1] - gain * (xi[i, 1] - xi_d[i, 1])
+        ux = xi_d_dot[i, 0] - gain * e[i, 0]
+        uy = xi_d_dot[i, 1] - gain * e[i, 1]
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             w = weights[p] * shown[j]
-            ux -= w * (xi[j, 0] - xi_d[j, 0])
-            uy -= w * (xi[j, 1] - xi_d[j, 1])
+            ux -= w * e[j, 0]
+            uy -= w * e[j, 1]
         u[i, 0], u[i, 1] = ux, uy
 
 
 @_compiled
-def wheels(pose, u, ell, radius, half_base, limit, out, scale):
-    """out (n, 2) ← saturated (ω_l, ω_r), scale (n,) ← k ≤ 1, for robots at poses (n, 3)
-    moving P with u (n, 2); geometry per robot (n,) (ddr.DdrMapper.wheels)."""
-    for i in range(pose.shape[0]):
-        c, s = math.cos(pose[i, 2]), math.sin(pose[i, 2])
+def wheels(heading, u, ell, radius, half_base, limit, out, scale):
+    """out (n, 2) ← saturated (ω_l, ω_r), scale (n,) ← k ≤ 1, for robots heading
+    (cos θ, sin θ) (n, 2) moving P with u (n, 2); geometry per robot (n,)
+    (ddr.DdrMapper.wheels)."""
+    for i in range(u.shape[0]):
+        c, s = heading[i, 0], heading[i, 1]
         v = c * u[i, 0] + s * u[i, 1]                 # eq. 11 inverted: (v, ℓ ω)
         half = (c * u[i, 1] - s * u[i, 0]) / ell[i] * half_base[i]
         w_l, w_r = (v - half) / radius[i], (v + half) / radius[i]
@@ -69,6 +79,7 @@ def wheels(pose, u, ell, radius, half_base, limit, out, scale):
 def step(pose, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, ell, radius,
          half_base, limit, xi, u, out, scale):
     """control_point, command and wheels in one call (the outputs as theirs)."""
-    control_point(pose, ell, xi)
+    heading = np.empty((pose.shape[0], 2))
+    control_point(pose, ell, xi, heading)
     command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, u)
-    wheels(pose, u, ell, radius, half_base, limit, out, scale)
+    wheels(heading, u, ell, radius, half_base, limit, out, scale)

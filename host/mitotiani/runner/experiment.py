@@ -283,12 +283,10 @@ class Experiment:
         """(ξ, u, wheels) by the step's parts, with the membership weights and the safety
         filter acting between them; unseen robots have e = 0 and get wheels for θ = 0."""
         step = self.step
-        if all_seen:
-            safe_pose = pose
-            xi = step.point(pose)
-        else:
-            safe_pose = np.where(seen[:, None], pose, 0.0)
-            xi = np.where(seen[:, None], step.point(safe_pose), xi_d)
+        safe_pose = pose if all_seen else np.where(seen[:, None], pose, 0.0)
+        xi, heading = step.point(safe_pose)
+        if not all_seen:
+            xi = np.where(seen[:, None], xi, xi_d)
         shown = None
         if not (active.all() and self.membership.all_in):
             err_now = xi - xi_d
@@ -300,7 +298,7 @@ class Experiment:
             if filtered.changed.any() or not filtered.solved:
                 self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
             u = filtered.u
-        cmd = step.wheels(safe_pose, u)
+        cmd = step.wheels(heading, u)
         return xi, u, np.column_stack([cmd.left, cmd.right])
 
     def _send(self, now: float, cmd: _Command) -> None:
