@@ -264,22 +264,23 @@ class Experiment:
         # Robots in the loop: seen, and their link ready (a lost link is a lost robot).
         active = seen & self.links.ready_mask()
         all_seen = bool(seen.all())
+        stopped = ~active                      # out of the loop, or held by the operator
+        if self.live is not None:              # before the filter: held robots are obstacles
+            stopped = stopped | self._operator(t, result)
         if self.safety is None and active.all() and self.membership.all_in:
             # The usual frame: nothing acts between the parts, so one compiled call.
             xi, u, wheels, _ = self.step.run(pose, xi_d, xi_d_dot, alpha)
         else:
-            xi, u, wheels = self._control_parts(t, pose, seen, all_seen, active, xi_d,
-                                                xi_d_dot, alpha, result)
-        stopped = ~active                      # out of the loop, or held by the operator
-        if self.live is not None:
-            stopped = stopped | self._operator(t, result)
+            xi, u, wheels = self._control_parts(t, pose, seen, all_seen, active, stopped,
+                                                xi_d, xi_d_dot, alpha, result)
         if stopped.any():
             wheels[stopped] = 0.0
         return _Command(t, pose, seen, all_seen, xi, xi_d, xi_d_dot, u, wheels, stopped)
 
     def _control_parts(self, t: float, pose: np.ndarray, seen: np.ndarray, all_seen: bool,
-                       active: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray,
-                       alpha: float, result: RunResult) -> tuple[np.ndarray, ...]:
+                       active: np.ndarray, stopped: np.ndarray, xi_d: np.ndarray,
+                       xi_d_dot: np.ndarray, alpha: float,
+                       result: RunResult) -> tuple[np.ndarray, ...]:
         """(ξ, u, wheels) by the step's parts, with the membership weights and the safety
         filter acting between them; unseen robots have e = 0 and get wheels for θ = 0."""
         step = self.step
@@ -293,8 +294,8 @@ class Experiment:
             shown = self.membership.shown(t, active, np.hypot(err_now[:, 0], err_now[:, 1]))
         u = step.command(xi, xi_d, xi_d_dot, alpha, shown)
         if self.safety is not None:     # [safety]: barrier certificates on u (control/safety.py)
-            # Seen robots out of the loop stop: avoided as still obstacles, not steered.
-            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & ~active)
+            # Seen robots that will stand still (link lost, held): avoided, not steered.
+            filtered = self.safety(safe_pose, xi, u, seen, fixed=seen & stopped)
             if filtered.changed.any() or not filtered.solved:
                 self._event(result, t, "safety_filter", **filtered.detail(u, self.names))
             u = filtered.u
