@@ -26,11 +26,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-try:
-    from numba import njit
-except ImportError:          # pragma: no cover - numba is a dependency
-    def njit(**_options):
-        return lambda f: f
+from mitotiani.compiled import compiled
 
 ITERATIONS = 4          # projection rounds per sub-step: enough for small clusters
 _SIDES = ("x-", "x+", "y-", "y+")
@@ -102,7 +98,7 @@ class Contacts:
         return out
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def _replay(q, moves, pairs, half, r, mu, iterations, hit_pair, hit_wall):
     """Positions (K, k, 2) of k robots from q (k, 2) after each sub-step's move (K, k, 2),
     each followed by up to `iterations` Gauss-Seidel rounds of projection over the pairs

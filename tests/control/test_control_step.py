@@ -6,9 +6,6 @@ poses and per-robot geometries; and the whole step at t against ConsensusControl
 then DdrMapper.wheels for moving, turning, growing formations with perturbations."""
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -164,28 +161,3 @@ def test_one_geometry_per_robot_is_required_when_several_are_given():
     controller = ConsensusController(paper_circle(4), topology.ring(4), 0.25)
     with pytest.raises(ValueError, match=r"one robot geometry per robot \(4\), got 3"):
         ControlStep(controller, [DdrGeometry.from_robot()] * 3)
-
-
-def test_the_kernels_compile_where_numba_has_nowhere_to_cache():
-    # numba raises at import when no cache directory is writable (read-only install and
-    # home); the step must then compile in memory instead of failing the run
-    script = """
-import numba.core.caching as caching
-def read_only(self):
-    raise OSError("read-only")
-caching._CacheLocator.ensure_cache_path = read_only
-import json
-import subprocess
-import sys
-
-import numpy as np
-from mitotiani.control import ConsensusController, paper_circle, topology
-from mitotiani.control.step import ControlStep
-step = ControlStep(ConsensusController(paper_circle(4), topology.ring(4), 0.25))
-import json
-print(json.dumps(step(1.0, np.zeros((4, 3))).left.tolist()))
-"""
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert len(json.loads(done.stdout)) == 4

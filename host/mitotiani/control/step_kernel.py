@@ -11,24 +11,11 @@ import math
 
 import numpy as np
 
-try:
-    from numba import njit
-except ImportError:          # pragma: no cover - numba is a dependency
-    def njit(**_options):
-        return lambda f: f
+from mitotiani.compiled import compiled
 
 
-def _compiled(f):
-    """njit, cached on disk where numba finds a writable place (NUMBA_CACHE_DIR, the
-    source's __pycache__, the user's cache directory); where none is (a read-only install
-    and home) numba refuses to cache at import, so compile in memory on every start."""
-    try:
-        return njit(cache=True, nogil=True)(f)
-    except RuntimeError:
-        return njit(nogil=True)(f)
 
-
-@_compiled
+@compiled
 def control_point(pose, ell, xi, heading):
     """xi (n, 2) ← P = (x + ℓ cos θ, y + ℓ sin θ) for poses (n, 3), ℓ per robot (n,);
     heading (n, 2) ← (cos θ, sin θ), which ``wheels`` needs again."""
@@ -39,7 +26,7 @@ def control_point(pose, ell, xi, heading):
         xi[i, 1] = pose[i, 1] + ell[i] * s
 
 
-@_compiled
+@compiled
 def command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, u):
     """u (n, 2) ← ξ̇_D − α e − Σ_j a_ij (e_i − shown_j e_j), e = ξ − ξ_D: with L = D − A
     given as its diagonal and the CSR arrays of its other entries (−a_ij), row i is
@@ -60,7 +47,7 @@ def command(xi, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown
         u[i, 0], u[i, 1] = ux, uy
 
 
-@_compiled
+@compiled
 def wheels(heading, u, ell, radius, half_base, limit, out, scale):
     """out (n, 2) ← saturated (ω_l, ω_r), scale (n,) ← k ≤ 1, for robots heading
     (cos θ, sin θ) (n, 2) moving P with u (n, 2); geometry per robot (n,)
@@ -75,7 +62,7 @@ def wheels(heading, u, ell, radius, half_base, limit, out, scale):
         out[i, 0], out[i, 1], scale[i] = w_l * k, w_r * k, k
 
 
-@_compiled
+@compiled
 def step(pose, xi_d, xi_d_dot, alpha, diagonal, indptr, indices, weights, shown, ell, radius,
          half_base, limit, xi, u, out, scale):
     """control_point, command and wheels in one call (the outputs as theirs)."""

@@ -12,16 +12,12 @@ import math
 
 import numpy as np
 
-try:
-    from numba import njit
-except ImportError:          # pragma: no cover - numba is a dependency
-    def njit(**_options):
-        return lambda f: f
+from mitotiani.compiled import compiled
 
 GRAY = (0, 1, 3, 2)
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states):
     """Advance every wheel's [current, shaft speed, shaft angle] (x (nw, 3), in place) by
     k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times its
@@ -74,7 +70,7 @@ def motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load
                 states[j + 1, w, 0], states[j + 1, w, 1], states[j + 1, w, 2] = i, om, q
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
     """Move every robot (pose (n, 3), in place) along exact arcs, one per sub-step, from its
     wheels' ground travel (shaft angle change x travel_scale (nw,) x noise) and its wheel
@@ -97,7 +93,7 @@ def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
         pose[r, 2] = math.pi - ((math.pi - th) % (2.0 * math.pi))
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
     """One edge per count boundary (floor(angle x scale)) crossed between the samples of
     angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation. Returns
@@ -149,7 +145,7 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
     return out, robot_of, out.ctypes.data
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def period(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps,
            pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
            path, states):
