@@ -130,12 +130,13 @@ class SafetyFilter:
 
     # ------------------------------------------------------------------ the barriers
     def pairs(self, point: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        """(m, 2) index pairs i < j of active robots within the sensing radius."""
+        """(m, 2) index pairs i < j of active robots within the sensing radius, sorted by i."""
         idx = np.arange(len(point)) if active is None else np.flatnonzero(active)
         if len(idx) < 2:
             return np.zeros((0, 2), int)
         found = cKDTree(point[idx]).query_pairs(self.sensing_radius, output_type="ndarray")
-        return idx[found]
+        found = idx[found]
+        return found[np.argsort(found[:, 0], kind="stable")]
 
     def pair_terms(self, point: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """d = P_i − P_j (m, 2) and h_ij (m,)."""
@@ -144,22 +145,50 @@ class SafetyFilter:
         dist = self.rho[i] + self.rho[j] + self.margin
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
-    def turn_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-        """(m,) what the pair rows give up for what the wheel model leaves out, per robot e:
-        the wheels are held for a frame while the heading turns by ωT, so P's velocity
-        averages up to ‖Ṗ‖·|ω|·T/2 away from the command; and the wheels follow the slewed
-        setpoint about a frame late (their PID), so P's velocity is off by up to its change
-        over the last frame (ω, Ṗ of the modelled wheels). Each row then asks
-        ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
+    def turn_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray,
+                       e: np.ndarray | None = None) -> np.ndarray:
+        """(m,) what the pair rows give up for what the wheel model leaves out: 2‖d‖(e_i + e_j)
+        with e the robots' allowances (allowance(); computed here unless given)."""
         if not self.period_s:
             return np.zeros(len(pairs))
+        e = self.allowance(pose) if e is None else e
+        return 2.0 * np.hypot(*d.T) * (e[pairs[:, 0]] + e[pairs[:, 1]])
+
+    def allowance(self, pose: np.ndarray) -> np.ndarray:
+        """(n,) per robot e: the wheels are held for a frame while the heading turns by ωT,
+        so P's velocity averages up to ‖Ṗ‖·|ω|·T/2 away from the command; and the wheels
+        follow the slewed setpoint about a frame late (their PID), so P's velocity is off
+        by up to its change over the last frame (ω, Ṗ of the modelled wheels). Each row
+        then asks ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
+        if not self.period_s:
+            return np.zeros(len(pose))
         rim = self.rim
         omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
         pv = self.point_velocity(pose, rim)
         e = np.hypot(*pv.T) * np.abs(omega) * (0.5 * self.period_s)
         e += np.hypot(*(pv - self._pv).T)
         self._pv = pv
-        return 2.0 * np.hypot(*d.T) * (e[pairs[:, 0]] + e[pairs[:, 1]])
+        return e
+
+    def frame_radius(self, pose: np.ndarray, e: np.ndarray, active: np.ndarray) -> float:
+        """The sensing radius of this frame: with the slew modelled every command a robot
+        can get this frame (the QP's, its fallback's, braking, or a passed-through one
+        once slewed) has its rims in the box reach() gives, so ‖u_i‖ is at most the
+        largest at the box's four corners, s_i. A pair's row is then at most
+        2‖d‖(s_i + s_j) and its allowance 2‖d‖(e_i + e_j): with U = max(s + e), the pair
+        cannot bind where 4‖d‖U ≤ γ(‖d‖² − D²), as in __init__ with U for u. Never more
+        than sensing_radius; that alone without the slew model."""
+        if not (np.isfinite(self.slew).all() and active.any()):
+            return self.sensing_radius
+        lo, hi = self._reach
+        n = len(pose)
+        corners = np.concatenate([lo, np.column_stack([lo[:, 0], hi[:, 1]]),
+                                  np.column_stack([hi[:, 0], lo[:, 1]]), hi])
+        pv = self.point_velocity(np.tile(pose, (4, 1)), corners, np.tile(np.arange(n), 4))
+        top = (np.hypot(*pv.T).reshape(4, n).max(axis=0) + e)[active].max()
+        d = 2.0 * self.rho.max() + self.margin
+        return min(self.sensing_radius, (2.0 * top + np.hypot(2.0 * top, self.gamma * d))
+                   / self.gamma)
 
     def wall_bounds(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds (n, 2) on u from the walls (±inf without a workspace)."""
@@ -201,17 +230,24 @@ class SafetyFilter:
         step, top = self.slew[:, None], self.speed[:, None]
         self._reach = np.maximum(rim - step, -top), np.minimum(rim + step, top)
 
-    def support(self, pose: np.ndarray, g: np.ndarray, robots: np.ndarray) -> np.ndarray:
-        """max gᵀu over the commands whose rims the slew reaches this frame, per row
-        (g (m, 2), robots (m,)): u is linear in the two rims, each in an interval."""
-        c, s = np.cos(pose[robots, 2]), np.sin(pose[robots, 2])
-        k = 0.5 / self.kappa[robots]
-        lo, hi = self.reach(robots)
-        # ∂u/∂r₊ = (c/2 − s k, s/2 + c k), ∂u/∂r₋ = (c/2 + s k, s/2 − c k)
-        a = g[:, 0] * (0.5 * c - s * k) + g[:, 1] * (0.5 * s + c * k)
-        b = g[:, 0] * (0.5 * c + s * k) + g[:, 1] * (0.5 * s - c * k)
-        return (np.where(a > 0, a * hi[:, 0], a * lo[:, 0])
-                + np.where(b > 0, b * hi[:, 1], b * lo[:, 1]))
+    def support(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        """max over the commands whose rims the slew reaches this frame of each pair row's
+        −2dᵀ(u_i − u_j) (d (m, 2), pairs (m, 2)): u is linear in the two rims, each in an
+        interval, so the maximum is at the interval ends, term by term."""
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        k = 0.5 / self.kappa
+        # Per robot, ∂u/∂r₊ = (c/2 − s k, s/2 + c k), ∂u/∂r₋ = (c/2 + s k, s/2 − c k),
+        # and the rims' ends; then the rows' coefficients −2d·∂u_i/∂r, +2d·∂u_j/∂r.
+        jac = np.stack([0.5 * c - s * k, 0.5 * s + c * k, 0.5 * c + s * k, 0.5 * s - c * k], 1)
+        lo, hi = self._reach
+        ends = np.concatenate([lo, hi], 1)          # (n, 4): lo₊, lo₋, hi₊, hi₋
+        i, j = pairs[:, 0], pairs[:, 1]
+        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
+        a_i = dx * jac[i, 0::2] + dy * jac[i, 1::2]     # (m, 2): the rows' ∂/∂r₊, ∂/∂r₋ of i
+        a_j = dx * jac[j, 0::2] + dy * jac[j, 1::2]
+        e_i, e_j = ends[i], ends[j]
+        return (np.maximum(a_i * e_i[:, 2:], a_i * e_i[:, :2]).sum(1)
+                - np.minimum(a_j * e_j[:, 2:], a_j * e_j[:, :2]).sum(1))
 
     def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """The point velocity u really gets by the frame's end: saturated by the mapping,
@@ -247,9 +283,10 @@ class SafetyFilter:
         still = self._fixed | ~act
         if self.lead_s:     # where the wheels take the points before u is reached
             point = point + self.lead_s * self.point_velocity(pose, self.rim)
+        e = self.allowance(pose)
         pairs = self.pairs(point, act)
         d, h = self.pair_terms(point, pairs)
-        b = self.gamma * h - self.turn_allowance(pose, d, pairs)    # the pair rows' bounds
+        b = self.gamma * h - self.turn_allowance(pose, d, pairs, e)     # the pair rows' bounds
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
         u_exec[still] = self.braking(pose[still], still)
@@ -260,7 +297,8 @@ class SafetyFilter:
             self._sent(pose, u_nom, still)
             return FilterResult(u_nom, np.zeros(n, bool))
         # The groups of robots linked by candidate pairs that hold a violated barrier.
-        graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (n, n))
+        graph = sp.csr_matrix((np.ones(len(pairs)), pairs[:, 1],
+                               np.searchsorted(pairs[:, 0], np.arange(n + 1))), (n, n))
         _, label = connected_components(graph, directed=False)
         bad = np.zeros(label.max() + 1, bool)
         bad[label[pairs[pair_bad, 0]]] = True
@@ -273,14 +311,18 @@ class SafetyFilter:
         # those boxes is within its bound never binds: the rest are exactly the rows that
         # can. Without it, start from the rows that bind or nearly do. Either way, add any row the answer violates and solve again: rows
         # that hold at the optimum do not move it, so it is the answer with every row.
-        row = -2.0 * np.einsum("ij,ij->i", d, rel[keep])
         if np.isfinite(self.slew).all():
-            use = (self.support(pose, -2.0 * d, pairs[:, 0])
-                   + self.support(pose, 2.0 * d, pairs[:, 1])) > b
+            # Only the pairs within this frame's radius can bind at all (frame_radius); the
+            # groups stay those of the sensing radius, so the answer is the same.
+            near = np.flatnonzero(np.einsum("ij,ij->i", d, d)
+                                  <= self.frame_radius(pose, e, act) ** 2)
+            use = np.zeros(len(pairs), bool)
+            use[near] = self.support(pose, d[near], pairs[near]) > b[near]
         else:
-            use = row > np.minimum(0.5 * b, b)
+            use = -2.0 * np.einsum("ij,ij->i", d, rel[keep]) > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
-            u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], b[use], lo, hi)
+            u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], b[use], lo, hi,
+                               u_exec[robots])
             if not ok:
                 break
             row = -2.0 * np.einsum("ij,ij->i", d, u[pairs[:, 0]] - u[pairs[:, 1]])
@@ -302,32 +344,34 @@ class SafetyFilter:
         target[still] = 0.0
         self.set_wheels(np.clip(target, *self.reach()))
 
-    def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi) -> tuple[np.ndarray, bool]:
+    def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi,
+              x0: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
         """The QP over `robots` (pairs among them only): min ‖u − u_nom‖² subject to the
-        pair rows, the wall bounds and the wheel diamond. Robots of a QP that fails stop."""
+        pair rows, the wall bounds and the wheel diamond. Robots of a QP that fails stop.
+        x0: the robots' executed nominal command (the warm start), if the caller has it."""
         k = len(robots)
         local = np.full(len(u_nom), -1)
-        local[robots] = np.arange(k)
-        a = 2 * local[pairs[:, 0]], 2 * local[pairs[:, 1]]
+        local[robots] = np.arange(0, 2 * k, 2)
         m = len(pairs)
         # Rows: m pair rows, the wall rows of the coordinates a wall can bound (those that
-        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows.
+        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows. Every row
+        # has a known number of entries (4, 1, 2), so A is built row-wise as it stands.
         lo, hi = lo[robots].ravel(), hi[robots].ravel()
         wall = np.flatnonzero((lo > -self.u_max) | (hi < self.u_max))
         w = len(wall)
-        r_pair = np.repeat(np.arange(m), 4)
-        c_pair = np.column_stack([a[0], a[0] + 1, a[1], a[1] + 1]).ravel()
-        v_pair = np.column_stack([-2 * d, 2 * d]).ravel()
+        ci, cj = local[pairs[:, 0]], local[pairs[:, 1]]
         th = pose[robots, 2]
         c, s, kap = np.cos(th), np.sin(th), self.kappa[robots]
+        col = 2 * np.arange(k)
         # v ± κ·lat with v = c u_x + s u_y, lat = −s u_x + c u_y: the two wheels, times R.
-        wheel = np.column_stack([c - kap * s, s + kap * c, c + kap * s, s - kap * c]).ravel()
-        r_wheel = m + w + np.repeat(np.arange(2 * k), 2)
-        c_wheel = np.repeat(2 * np.arange(k)[:, None] + np.arange(2)[None, :], 2, axis=0).ravel()
-        rows = np.concatenate([r_pair, m + np.arange(w), r_wheel])
-        cols = np.concatenate([c_pair, wall, c_wheel])
-        vals = np.concatenate([v_pair, np.ones(w), wheel])
-        A = sp.csc_matrix((vals, (rows, cols)), shape=(m + w + 2 * k, 2 * k))
+        cols = np.concatenate([np.column_stack([ci, ci + 1, cj, cj + 1]).ravel(), wall,
+                               np.column_stack([col, col + 1, col, col + 1]).ravel()])
+        vals = np.concatenate([np.column_stack([-2.0 * d, 2.0 * d]).ravel(), np.ones(w),
+                               np.column_stack([c - kap * s, s + kap * c,
+                                                c + kap * s, s - kap * c]).ravel()])
+        ptr = np.concatenate([np.arange(0, 4 * m, 4), 4 * m + np.arange(w),
+                              4 * m + w + np.arange(0, 4 * k + 1, 2)])
+        A = sp.csr_matrix((vals, cols, ptr), shape=(m + w + 2 * k, 2 * k)).tocsc()
         # The wheels: within their limit (a hair inside) and what the slew reaches this frame;
         # a robot that stands still has no room at all: its rows pin it to its braking.
         w_lo, w_hi = self.reach(robots)
@@ -337,8 +381,9 @@ class SafetyFilter:
         w_lo[fix] = w_hi[fix] = np.clip(0.0, w_lo[fix], w_hi[fix])
         lower = np.concatenate([np.full(m, -np.inf), lo[wall], w_lo.ravel()])
         upper = np.concatenate([b, hi[wall], w_hi.ravel()])
-        x0 = self.executed(pose[robots], u_nom[robots], robots)
-        x0[fix] = self.braking(pose[robots][fix], robots[fix])
+        if x0 is None:
+            x0 = self.executed(pose[robots], u_nom[robots], robots)
+            x0[fix] = self.braking(pose[robots][fix], robots[fix])
         x0 = x0.ravel()
         x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
         if not ok:
