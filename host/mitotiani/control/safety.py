@@ -30,6 +30,7 @@ with the modelled wheels, P̂ = P + latency · Ṗ(wheels): where the new comman
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import osqp
@@ -40,7 +41,7 @@ from scipy.spatial import cKDTree
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
 # diamond so that the mapping's saturation does not scale the safe command back out of it.
 _WHEEL_SHRINK = 1.0 - 1e-6
-_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000)
+_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000, rho=1.0)
 _REFINE = dict(eps_abs=1e-7, eps_rel=1e-7, polishing=False)     # when polishing failed
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
@@ -404,12 +405,10 @@ def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarr
     """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper, warm-started at x0 (the executed
     nominal command: mostly feasible, and the solution where no row binds). The set of
     rows changes from frame to frame with the neighbours, so each frame sets OSQP up anew
-    (its update needs a fixed sparsity pattern); the setup is a factorisation, cheap next
-    to the iterations. Loose tolerances, then polishing: OSQP guesses the active set and
-    solves its KKT system exactly, so the answer is exact once the guess is right; when
-    polishing fails, the iterations go on to tight tolerances instead."""
-    solver = osqp.OSQP(algebra="builtin")   # named: the default probes for CUDA each time
-    solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper, **_SETTINGS)
+    (its update needs a fixed sparsity pattern). Loose tolerances, then polishing: OSQP
+    guesses the active set and solves its KKT system exactly, so the answer is exact once
+    the guess is right; when polishing fails, the iterations go on to tight tolerances."""
+    solver = _setup(_identity(len(target)), -target, A, lower, upper)
     solver.warm_start(x=x0)
     res = solver.solve(raise_error=False)
     if res.info.status_val in _SOLVED and res.info.status_polish != 1:
@@ -417,3 +416,32 @@ def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarr
         solver.warm_start(x=res.x, y=res.y)
         res = solver.solve(raise_error=False)
     return res.x, res.info.status_val in _SOLVED
+
+
+@lru_cache(maxsize=8)
+def _identity(n: int) -> sp.csc_matrix:
+    return sp.identity(n, format="csc")
+
+
+def _setup(P: sp.csc_matrix, q, A: sp.csc_matrix, lower, upper) -> osqp.OSQP:
+    """OSQP set up for the problem. Its setup() first checks and copies P and A with scipy
+    (P's lower triangle, a CSC copy, the dtypes), which took twice as long as OSQP's own
+    setup at n = 100; both are already in OSQP's form here (CSC, sorted, float64, int32
+    indices, P upper triangular), so they go to the extension directly, with the wrapper's
+    own setup() where the extension is not the one this was written for."""
+    solver = osqp.OSQP(algebra="builtin")   # named: the default probes for CUDA each time
+    ext = solver.ext
+    try:
+        settings = ext.OSQPSettings()
+        ext.osqp_set_default_settings(settings)
+        for key, value in _SETTINGS.items():
+            setattr(settings, key, value)
+        inf = ext.OSQP_INFTY
+        solver.m, solver.n, solver.settings = A.shape[0], A.shape[1], settings
+        solver._solver = ext.OSQPSolver(ext.CSC(P), q, ext.CSC(A), np.maximum(lower, -inf),
+                                        np.minimum(upper, inf), A.shape[0], A.shape[1],
+                                        settings)
+    except (AttributeError, TypeError):
+        solver = osqp.OSQP(algebra="builtin")
+        solver.setup(P, q, A, lower, upper, **_SETTINGS)
+    return solver

@@ -1,0 +1,61 @@
+"""The safety filter's QP plumbing (control/safety.py): the direct OSQP setup gives the
+public setup's answer, and the per-frame radius leaves out only pairs that cannot bind."""
+from __future__ import annotations
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from hypothesis import given, settings, strategies as st
+
+from mitotiani.control import safety
+from mitotiani.control.ddr import DdrGeometry
+from mitotiani.control.safety import SafetyFilter
+
+G = DdrGeometry.from_robot()
+SLEW = G.wheel_radius_m * 40.0 / 30.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 12), st.integers(1, 30), st.integers(0, 2**31 - 1))
+def test_the_direct_setup_solves_what_the_public_one_solves(n: int, m: int, seed: int):
+    rng = np.random.default_rng(seed)
+    A = sp.random(m, n, density=0.4, random_state=rng, format="csr").tocsc()
+    A = sp.vstack([A, sp.identity(n)], format="csc")        # bounded: always a box
+    lower = np.concatenate([np.full(m, -np.inf), -np.ones(n)])
+    upper = np.concatenate([rng.uniform(-0.5, 1.0, m), np.ones(n)])
+    target = rng.normal(0, 2, n)
+    x, ok = safety._qp(target, A, lower, upper, np.zeros(n))
+    ref = osqp.OSQP(algebra="builtin")
+    ref.setup(sp.identity(n, format="csc"), -target, A, lower, upper, verbose=False,
+              eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=200000)
+    res = ref.solve(raise_error=False)
+    assert ok == (res.info.status_val in safety._SOLVED)
+    if ok:
+        assert np.allclose(x, res.x, atol=1e-5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.5, 8.0))
+def test_no_pair_beyond_the_frame_radius_can_bind(seed: int, gamma: float):
+    """Any wheel state, any commands the slew reaches: a pair at the frame's radius keeps
+    its row (with its allowance)."""
+    rng = np.random.default_rng(seed)
+    f = SafetyFilter(0.06, np.full(2, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+                     G.max_wheel_speed_rad_s, workspace=None, margin=0.05, gamma=gamma,
+                     lead_s=0.073, slew_per_frame=SLEW, period_s=1 / 30)
+    top = f.speed[:, None]
+    pose = np.c_[rng.uniform(-1, 1, (2, 2)), rng.uniform(-np.pi, np.pi, 2)]
+    f._pv = rng.normal(0, 0.2, (2, 2))
+    f.set_wheels(rng.uniform(-1, 1, (2, 2)) * top)
+    e = f.allowance(pose)
+    r = f.frame_radius(pose, e, np.ones(2, bool))
+    assert r <= f.sensing_radius
+    angle = rng.uniform(-np.pi, np.pi)
+    point = np.array([[0.0, 0.0], [np.cos(angle), np.sin(angle)]]) * r
+    d, h = f.pair_terms(point, np.array([[0, 1]]))
+    lo, hi = f.reach()
+    for _ in range(20):
+        pick = rng.integers(0, 2, (2, 2)).astype(bool)       # a corner of each box
+        u = f.point_velocity(pose, np.where(pick, hi, lo))
+        row = -2 * d[0] @ (u[0] - u[1]) + 2 * np.linalg.norm(d[0]) * e.sum()
+        assert row <= gamma * h[0] * (1 + 1e-9) + 1e-12
