@@ -285,7 +285,14 @@ class SafetyFilter:
         if self.lead_s:     # where the wheels take the points before u is reached
             point = point + self.lead_s * self.point_velocity(pose, self.rim)
         e = self.allowance(pose)
-        pairs = self.pairs(point, act)
+        links = self.pairs(point, act)      # the groups: robots within the sensing radius
+        # Of those, only the pairs within this frame's radius can bind at all, whatever the
+        # robots are told (frame_radius): the barrier rows are theirs alone.
+        radius = self.frame_radius(pose, e, act)
+        pairs = links
+        if radius < self.sensing_radius:
+            gap = point[links[:, 0]] - point[links[:, 1]]
+            pairs = links[np.einsum("ij,ij->i", gap, gap) <= radius * radius]
         d, h = self.pair_terms(point, pairs)
         b = self.gamma * h - self.turn_allowance(pose, d, pairs, e)     # the pair rows' bounds
         lo, hi = self.wall_bounds(point)
@@ -298,8 +305,8 @@ class SafetyFilter:
             self._sent(pose, u_nom, still)
             return FilterResult(u_nom, np.zeros(n, bool))
         # The groups of robots linked by candidate pairs that hold a violated barrier.
-        graph = sp.csr_matrix((np.ones(len(pairs)), pairs[:, 1],
-                               np.searchsorted(pairs[:, 0], np.arange(n + 1))), (n, n))
+        graph = sp.csr_matrix((np.ones(len(links)), links[:, 1],
+                               np.searchsorted(links[:, 0], np.arange(n + 1))), (n, n))
         _, label = connected_components(graph, directed=False)
         bad = np.zeros(label.max() + 1, bool)
         bad[label[pairs[pair_bad, 0]]] = True
@@ -310,15 +317,11 @@ class SafetyFilter:
         # Most candidate pairs never bind. With the wheel slew modelled, each robot's answer
         # lies in the box of rim speeds the slew reaches, so a row whose largest value over
         # those boxes is within its bound never binds: the rest are exactly the rows that
-        # can. Without it, start from the rows that bind or nearly do. Either way, add any row the answer violates and solve again: rows
-        # that hold at the optimum do not move it, so it is the answer with every row.
+        # can. Without it, start from the rows that bind or nearly do. Either way, add any
+        # row the answer violates and solve again: rows that hold at the optimum do not
+        # move it, so it is the answer with every row.
         if np.isfinite(self.slew).all():
-            # Only the pairs within this frame's radius can bind at all (frame_radius); the
-            # groups stay those of the sensing radius, so the answer is the same.
-            near = np.flatnonzero(np.einsum("ij,ij->i", d, d)
-                                  <= self.frame_radius(pose, e, act) ** 2)
-            use = np.zeros(len(pairs), bool)
-            use[near] = self.support(pose, d[near], pairs[near]) > b[near]
+            use = self.support(pose, d, pairs) > b
         else:
             use = -2.0 * np.einsum("ij,ij->i", d, rel[keep]) > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
