@@ -45,8 +45,11 @@ def test_no_pair_beyond_the_frame_radius_can_bind(seed: int, gamma: float):
                      lead_s=0.073, slew_per_frame=SLEW, period_s=1 / 30)
     top = f.speed[:, None]
     pose = np.c_[rng.uniform(-1, 1, (2, 2)), rng.uniform(-np.pi, np.pi, 2)]
-    f._pv = rng.normal(0, 0.2, (2, 2))
+    # A reachable state: wheels anywhere, then a frame's slew from there.
     f.set_wheels(rng.uniform(-1, 1, (2, 2)) * top)
+    f.allowance(pose)
+    lo, hi = f.reach()
+    f.set_wheels(rng.uniform(lo, hi))
     e = f.allowance(pose)
     r = f.frame_radius(pose, e, np.ones(2, bool))
     assert r <= f.sensing_radius

@@ -182,11 +182,12 @@ class SafetyFilter:
         if not (np.isfinite(self.slew).all() and active.any()):
             return self.sensing_radius
         lo, hi = self._reach
-        n = len(pose)
-        corners = np.concatenate([lo, np.column_stack([lo[:, 0], hi[:, 1]]),
-                                  np.column_stack([hi[:, 0], lo[:, 1]]), hi])
-        pv = self.point_velocity(np.tile(pose, (4, 1)), corners, np.tile(np.arange(n), 4))
-        top = (np.hypot(*pv.T).reshape(4, n).max(axis=0) + e)[active].max()
+        # ‖Ṗ‖ does not depend on the heading: in the body frame Ṗ = (v, lat) with
+        # v = (r₊ + r₋)/2, lat = (r₊ − r₋)/2κ (point_velocity).
+        plus = np.stack([lo[:, 0], lo[:, 0], hi[:, 0], hi[:, 0]])
+        minus = np.stack([lo[:, 1], hi[:, 1], lo[:, 1], hi[:, 1]])
+        speed = np.hypot(0.5 * (plus + minus), 0.5 * (plus - minus) / self.kappa).max(axis=0)
+        top = (speed + e)[active].max()
         d = 2.0 * self.rho.max() + self.margin
         return min(self.sensing_radius, (2.0 * top + np.hypot(2.0 * top, self.gamma * d))
                    / self.gamma)
@@ -358,8 +359,9 @@ class SafetyFilter:
         local[robots] = np.arange(0, 2 * k, 2)
         m = len(pairs)
         # Rows: m pair rows, the wall rows of the coordinates a wall can bound (those that
-        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows. Every row
-        # has a known number of entries (4, 1, 2), so A is built row-wise as it stands.
+        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows. The
+        # entries are made row by row; a stable sort by column puts them in OSQP's CSC
+        # order (rows ascending within each column) without a scipy conversion.
         lo, hi = lo[robots].ravel(), hi[robots].ravel()
         wall = np.flatnonzero((lo > -self.u_max) | (hi < self.u_max))
         w = len(wall)
@@ -373,9 +375,12 @@ class SafetyFilter:
         vals = np.concatenate([np.column_stack([-2.0 * d, 2.0 * d]).ravel(), np.ones(w),
                                np.column_stack([c - kap * s, s + kap * c,
                                                 c + kap * s, s - kap * c]).ravel()])
-        ptr = np.concatenate([np.arange(0, 4 * m, 4), 4 * m + np.arange(w),
-                              4 * m + w + np.arange(0, 4 * k + 1, 2)])
-        A = sp.csr_matrix((vals, cols, ptr), shape=(m + w + 2 * k, 2 * k)).tocsc()
+        rows = np.concatenate([np.repeat(np.arange(m), 4), m + np.arange(w),
+                               m + w + np.repeat(np.arange(2 * k), 2)])
+        order = np.argsort(cols, kind="stable")
+        ptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=2 * k))])
+        A = sp.csc_matrix((vals[order], rows[order].astype(np.int32), ptr.astype(np.int32)),
+                          shape=(m + w + 2 * k, 2 * k))
         # The wheels: within their limit (a hair inside) and what the slew reaches this frame;
         # a robot that stands still has no room at all: its rows pin it to its braking.
         w_lo, w_hi = self.reach(robots)
