@@ -4,19 +4,20 @@ The crowd: robots on a jittered grid 0.38 m apart (the pair distance D is 0.27 m
 start, as in the runner's starts), random
 headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
 pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
-at 30 fps, 40 ms command latency) and the crowd moves frame after frame with what it
-gets: each step starts from the last one's answer, as in a run.
+at 30 fps, 40 ms command latency; with --allowance also the turn allowance, whose sensing
+radius is about twice as large) and the crowd moves frame after frame with what it gets:
+each step starts from the last one's answer, as in a run.
 Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
-set up anew each step, same solver (OSQP, same settings, no refinement), same inputs and
-wheel state,
-measured in this run on some of the same frames; the two answers are compared (objective,
-and every pair's row at the filter's answer).
+set up anew each step through OSQP's own setup, same solver and settings (but OSQP's
+default rho, the better one for it), no refinement, same inputs and wheel state, measured
+in this run on some of the same frames; the two answers are compared (objective, and
+every pair's row at the filter's answer).
 Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 on one core (medians over the frames),
 with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs). Each
 step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
 time counts the time other processes held the core, the CPU time what one core spent.
 
-    .venv/bin/python benchmarks/safety_filter.py [--frames 30]
+    .venv/bin/python benchmarks/safety_filter.py [--frames 30] [--allowance]
 """
 from __future__ import annotations
 
@@ -54,21 +55,28 @@ def points(pose):
     return pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
 
 
-def make(n: int, side_m: float, gamma: float) -> SafetyFilter:
+def make(n: int, side_m: float, gamma: float, allowance: bool = False) -> SafetyFilter:
     slew = G.wheel_radius_m * load_robot().limits.max_wheel_accel_rad_s2 / FPS
     return SafetyFilter(BODY, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
                         G.max_wheel_speed_rad_s, workspace=(side_m, side_m),
                         margin=SafetyConfig().margin_m, gamma=gamma,
-                        lead_s=SafetyConfig().command_latency_s + 1 / FPS, slew_per_frame=slew)
+                        lead_s=SafetyConfig().command_latency_s + 1 / FPS, slew_per_frame=slew,
+                        period_s=1 / FPS if allowance else 0.0)
+
+
+# The filter's OSQP settings but OSQP's default rho: the filter's rho = 1 halves its own
+# iterations but doubles the dense QP's time (12 vs 25 ms at n = 100), and the baseline
+# gets the better one.
+BASE_SETTINGS = {k: v for k, v in safety._SETTINGS.items() if k != "rho"}
 
 
 def _qp_once(target, A, lower, upper, x0):
-    """One OSQP solve at the filter's settings, without its refinement when polishing
-    fails: refined, the dense QP of n = 1,000 ran for many minutes (to the baseline's
-    advantage: it is timed at the loose tolerance)."""
+    """One OSQP solve at the baseline's settings, through OSQP's own setup, without the
+    filter's refinement when polishing fails: refined, the dense QP of n = 1,000 ran for
+    many minutes (to the baseline's advantage: it is timed at the loose tolerance)."""
     solver = osqp.OSQP(algebra="builtin")
     solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
-                 **safety._SETTINGS)
+                 **BASE_SETTINGS)
     solver.warm_start(x=x0)
     res = solver.solve(raise_error=False)
     return res.x, res.info.status_val in safety._SOLVED
@@ -80,11 +88,12 @@ def dense(f: SafetyFilter, pose, point, u):
     point = point + f.lead_s * f.point_velocity(pose, f.rim)
     pairs = np.column_stack(np.triu_indices(n, 1))
     d, h = f.pair_terms(point, pairs)
+    b = f.gamma * h - f.turn_allowance(pose, d, pairs)
     lo, hi = f.wall_bounds(point)
     f._fixed = np.zeros(n, bool)
     qp, safety._qp = safety._qp, _qp_once
     try:
-        return f.solve(pose, u, np.arange(n), pairs, d, f.gamma * h, lo, hi)[0]
+        return f.solve(pose, u, np.arange(n), pairs, d, b, lo, hi)[0]
     finally:
         safety._qp = qp
 
@@ -92,17 +101,20 @@ def dense(f: SafetyFilter, pose, point, u):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=30)
+    ap.add_argument("--allowance", action="store_true",
+                    help="with the turn allowance, as a run builds the filter (its sensing "
+                         "radius is larger)")
     args = ap.parse_args()
     print(f"load: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} cores")
     for gamma, n in ((SafetyConfig().gamma_per_s, 100), (SafetyConfig().gamma_per_s, 1000),
                      (4.0, 100), (4.0, 1000)):
         pose, speed = crowd(n)
-        f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma)
+        f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma, args.allowance)
         times, cpu, frames, changed = [], [], [], 0
         for _ in range(args.frames):
             point = points(pose)
             u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
-            frames.append((pose.copy(), point, u, f.rim.copy()))
+            frames.append((pose.copy(), point, u, f.rim.copy(), f._pv.copy()))
             t0, c0 = time.perf_counter(), time.thread_time()
             res = f(pose, point, u)
             times.append(time.perf_counter() - t0)
@@ -116,25 +128,28 @@ def main() -> None:
         picks = [len(frames) // 2] if n > 200 else list(range(0, len(frames), 3))
         base, base_cpu, err, worse = [], [], -np.inf, -np.inf
         for k in picks:
-            p, pt, u, rim = frames[k]
+            p, pt, u, rim, pv = frames[k]
             g = copy.deepcopy(f)
             g.set_wheels(rim.copy())
+            g._pv = pv.copy()
             t0, c0 = time.perf_counter(), time.thread_time()
             ref = dense(g, p, pt, u)
             base.append(time.perf_counter() - t0)
             base_cpu.append(time.thread_time() - c0)
             g.set_wheels(rim.copy())
+            g._pv = pv.copy()
             # Both answers: the objective ‖u − u_nom‖² (OSQP stops at its tolerance, so
             # the two differ; lower is better) and the worst row over every pair.
             ours_u = g(p, pt, u).u
             g.set_wheels(rim.copy())
+            g._pv = pv.copy()
             worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
             point_ahead = pt + g.lead_s * g.point_velocity(p, rim)
             allp = np.column_stack(np.triu_indices(n, 1))
             d, h = g.pair_terms(point_ahead, allp)
             moved = g.executed(p, ours_u)
             row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
-            err = max(err, float((row - g.gamma * h).max()))
+            err = max(err, float((row - g.gamma * h + g.turn_allowance(p, d, allp)).max()))
         ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
         print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
               f"{ours * 1e3:7.2f} ms CPU ({statistics.median(times[1:]) * 1e3:.2f} ms wall), "
