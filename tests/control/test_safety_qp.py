@@ -2,6 +2,8 @@
 public setup's answer, and the per-frame radius leaves out only pairs that cannot bind."""
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import osqp
 import scipy.sparse as sp
@@ -62,3 +64,31 @@ def test_no_pair_beyond_the_frame_radius_can_bind(seed: int, gamma: float):
         u = f.point_velocity(pose, np.where(pick, hi, lo))
         row = -2 * d[0] @ (u[0] - u[1]) + 2 * np.linalg.norm(d[0]) * e.sum()
         assert row <= gamma * h[0] * (1 + 1e-9) + 1e-12
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 12), st.integers(0, 2**31 - 1), st.floats(1.0, 6.0),
+       st.integers(0, 4), st.booleans())
+def test_the_frame_radius_changes_no_answer(n: int, seed: int, gamma: float, frames: int,
+                                            allowance: bool):
+    """The filter answers as it does with every pair within the sensing radius in its rows
+    and its groups (the frame radius switched off), after any history, in crowds whose
+    groups do and do not split."""
+    rng = np.random.default_rng(seed)
+    f = SafetyFilter(0.06, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+                     G.max_wheel_speed_rad_s, workspace=(6.0, 6.0), margin=0.05, gamma=gamma,
+                     lead_s=0.073, slew_per_frame=SLEW, period_s=1 / 30 if allowance else 0.0)
+    spacing, _ = f.start_clearance()
+    pose = np.c_[np.arange(n)[:, None] * [spacing, 0.0] + rng.uniform(0, 0.4, (n, 2))
+                 + [[-2.5, rng.uniform(-2, 2)]], rng.uniform(-np.pi, np.pi, n)]
+    point = pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
+    for _ in range(frames):
+        f(pose, point, rng.normal(0, 0.2, (n, 2)))
+    u_nom = rng.normal(0, 0.3, (n, 2))
+    active = rng.random(n) < 0.9
+    g = copy.deepcopy(f)
+    g.frame_radius = lambda *_: g.sensing_radius
+    ours, ref = f(pose, point, u_nom, active), g(pose, point, u_nom, active)
+    assert np.array_equal(ours.changed, ref.changed) and ours.solved == ref.solved
+    assert np.allclose(ours.u, ref.u, atol=1e-9)
+    assert np.array_equal(ours.u[~ours.changed], u_nom[~ours.changed])

@@ -41,7 +41,8 @@ from scipy.spatial import cKDTree
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
 # diamond so that the mapping's saturation does not scale the safe command back out of it.
 _WHEEL_SHRINK = 1.0 - 1e-6
-_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000, rho=1.0)
+_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000, rho=1.0,
+                 check_termination=10)
 _REFINE = dict(eps_abs=1e-7, eps_rel=1e-7, polishing=False)     # when polishing failed
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
@@ -130,12 +131,15 @@ class SafetyFilter:
         return spacing, inset
 
     # ------------------------------------------------------------------ the barriers
-    def pairs(self, point: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        """(m, 2) index pairs i < j of active robots within the sensing radius, sorted by i."""
+    def pairs(self, point: np.ndarray, active: np.ndarray | None = None,
+              radius: float = 0.0) -> np.ndarray:
+        """(m, 2) index pairs i < j of active robots within `radius` (0: the sensing
+        radius), sorted by i."""
         idx = np.arange(len(point)) if active is None else np.flatnonzero(active)
         if len(idx) < 2:
             return np.zeros((0, 2), int)
-        found = cKDTree(point[idx]).query_pairs(self.sensing_radius, output_type="ndarray")
+        found = cKDTree(point[idx]).query_pairs(radius or self.sensing_radius,
+                                                output_type="ndarray")
         found = idx[found]
         return found[np.argsort(found[:, 0], kind="stable")]
 
@@ -286,14 +290,10 @@ class SafetyFilter:
         if self.lead_s:     # where the wheels take the points before u is reached
             point = point + self.lead_s * self.point_velocity(pose, self.rim)
         e = self.allowance(pose)
-        links = self.pairs(point, act)      # the groups: robots within the sensing radius
-        # Of those, only the pairs within this frame's radius can bind at all, whatever the
-        # robots are told (frame_radius): the barrier rows are theirs alone.
+        # Only the pairs within this frame's radius can bind at all, whatever the robots
+        # are told (frame_radius): the barrier rows are theirs alone.
         radius = self.frame_radius(pose, e, act)
-        pairs = links
-        if radius < self.sensing_radius:
-            gap = point[links[:, 0]] - point[links[:, 1]]
-            pairs = links[np.einsum("ij,ij->i", gap, gap) <= radius * radius]
+        pairs = self.pairs(point, act, radius)
         d, h = self.pair_terms(point, pairs)
         b = self.gamma * h - self.turn_allowance(pose, d, pairs, e)     # the pair rows' bounds
         lo, hi = self.wall_bounds(point)
@@ -305,13 +305,14 @@ class SafetyFilter:
         if not pair_bad.any() and not wall_bad.any():
             self._sent(pose, u_nom, still)
             return FilterResult(u_nom, np.zeros(n, bool))
-        # The groups of robots linked by candidate pairs that hold a violated barrier.
-        graph = sp.csr_matrix((np.ones(len(links)), links[:, 1],
-                               np.searchsorted(links[:, 0], np.arange(n + 1))), (n, n))
-        _, label = connected_components(graph, directed=False)
-        bad = np.zeros(label.max() + 1, bool)
-        bad[label[pairs[pair_bad, 0]]] = True
-        bad[label[wall_bad]] = True
+        # The groups of robots linked by pairs within the sensing radius that hold a violated
+        # barrier. Those groups are unions of the groups the rows' pairs link: when each of
+        # these holds a violated barrier already, so does each of those (the rule in a
+        # crowd), and the sensing radius's pairs are not needed.
+        label, bad = _groups(pairs, n, pair_bad, wall_bad)
+        if radius < self.sensing_radius and not bad[label[act]].all():
+            label, bad = _groups(self.pairs(point, act), n, None, wall_bad)
+            bad[label[pairs[pair_bad, 0]]] = True
         robots = np.flatnonzero(bad[label] & act)
         keep = bad[label[pairs[:, 0]]]
         pairs, d, b = pairs[keep], d[keep], b[keep]
@@ -406,6 +407,20 @@ class SafetyFilter:
         # Failed: every robot of the QP brakes as hard as its wheels allow.
         out[robots] = x.reshape(k, 2) if ok else self.braking(pose[robots], robots)
         return out, ok
+
+
+def _groups(pairs: np.ndarray, n: int, pair_bad: np.ndarray | None,
+            wall_bad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The connected components of the n robots linked by pairs (sorted by i): each
+    robot's label, and per label whether it holds a violated pair row or wall."""
+    graph = sp.csr_matrix((np.ones(len(pairs)), pairs[:, 1],
+                           np.searchsorted(pairs[:, 0], np.arange(n + 1))), (n, n))
+    _, label = connected_components(graph, directed=False)
+    bad = np.zeros(label.max() + 1, bool)
+    if pair_bad is not None:
+        bad[label[pairs[pair_bad, 0]]] = True
+    bad[label[wall_bad]] = True
+    return label, bad
 
 
 def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray,
