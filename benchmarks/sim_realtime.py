@@ -39,6 +39,8 @@ def paper(pose_mode: str, seconds: float) -> dict:
     d.pop("variants")
     d["experiment"].update(duration_s=seconds, name=f"paper_{pose_mode}")
     d["simulation"]["pose_mode"] = pose_mode
+    # A short case keeps both stages: the run must outlast stage 1 (10 s in paper.toml).
+    d["stages"]["converge_s"] = min(d["stages"]["converge_s"], seconds / 2)
     return d
 
 
