@@ -122,7 +122,7 @@ def _link_table(links: LinkManager) -> np.ndarray:
     return np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
 
 
-def _unpack(item: Any) -> tuple[float, Any, float]:
+def unpack_frame(item: Any) -> tuple[float, Any, float]:
     """(capture time, observation, delivery time) of what a frame source returned."""
     if hasattr(item, "timestamp_s"):
         delivered = getattr(item, "delivered_s", None)
@@ -187,7 +187,7 @@ class Experiment:
                     if item is None:
                         self._event(result, t, "source_ended")
                         break
-                    stamp, observation, now = _unpack(item)
+                    stamp, observation, now = unpack_frame(item)
                     # Run time is control time: when the frame reached the host.
                     t_start = now if t_start is None else t_start
                     self._t_start = t_start

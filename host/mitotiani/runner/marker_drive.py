@@ -21,7 +21,7 @@ import numpy as np
 
 from mitotiani.runner import signals
 from mitotiani.runner.config import ExperimentConfig
-from mitotiani.runner.experiment import _unpack
+from mitotiani.runner.experiment import unpack_frame
 from mitotiani.vision import VisionError
 from mitotiani.vision.marker_placement import PlacementEstimate, estimate_placement
 
@@ -101,7 +101,7 @@ class MarkerDrive:
         item = self.session.source.read()
         if item is None:
             raise MarkerDriveError("the camera gave no more frames")
-        stamp, observation, self.now = _unpack(item)
+        stamp, observation, self.now = unpack_frame(item)
         poses, seen = self.session.observe(stamp, observation)
         poses = np.asarray(poses, float)
         seen = np.asarray(seen, bool) & np.isfinite(poses).all(axis=1)
