@@ -8,13 +8,13 @@ seed, FLEET_STREAM, i), so adding a robot leaves the others as they were.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from collections.abc import Sequence
 
 import numpy as np
 
 from mitotiani.robot import Motor, RobotDescription
+from mitotiani.vision.marker_placement import marker_poses_from_axles
 
 # Tags the fleet's random stream apart from the world's and the camera's.
 FLEET_STREAM = 11
@@ -158,10 +158,6 @@ def marker_heights(robot: RobotDescription, builds: Sequence[RobotBuild]) -> np.
 
 
 def marker_poses(poses: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Where the camera sees each marker: the body poses (n, 3) moved by their offsets."""
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    out = np.empty_like(poses)
-    out[:, 0] = poses[:, 0] + c * offsets[:, 0] - s * offsets[:, 1]
-    out[:, 1] = poses[:, 1] + s * offsets[:, 0] + c * offsets[:, 1]
-    out[:, 2] = np.pi - np.mod(np.pi - (poses[:, 2] + offsets[:, 2]), 2 * math.pi)
-    return out
+    """Where the camera sees each marker: the body poses (n, 3) moved by their offsets
+    (the host's marker_placement holds the transform and its inverse together)."""
+    return marker_poses_from_axles(poses, offsets)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import VisionError
+from .track import wrap
 
 # Frames each move needs (after dropping unseen ones); a few seconds at 30 fps give ~100.
 MIN_FRAMES = 15
@@ -57,6 +58,17 @@ class PlacementEstimate:
         return self.dx_m, self.dy_m, self.rotation_rad
 
 
+def marker_poses_from_axles(axle: np.ndarray, placement: np.ndarray) -> np.ndarray:
+    """Where each marker is (n, 3) for axle-centre poses (n, 3) and each row's placement
+    (n, 3: dx, dy, rotation): the inverse of ``axle_poses``; the simulator's camera sees this."""
+    c, s = np.cos(axle[:, 2]), np.sin(axle[:, 2])
+    out = np.empty_like(axle)
+    out[:, 0] = axle[:, 0] + c * placement[:, 0] - s * placement[:, 1]
+    out[:, 1] = axle[:, 1] + s * placement[:, 0] + c * placement[:, 1]
+    out[:, 2] = wrap(axle[:, 2] + placement[:, 2])
+    return out
+
+
 def axle_poses(marker_poses: np.ndarray, placement: np.ndarray) -> np.ndarray:
     """Axle-centre poses (n, 3) from marker poses (n, 3) and each row's placement
     (n, 3: dx, dy, rotation). NaN rows stay NaN; headings are wrapped to (-pi, pi]."""
@@ -67,7 +79,7 @@ def axle_poses(marker_poses: np.ndarray, placement: np.ndarray) -> np.ndarray:
     out = np.empty_like(m)
     out[:, 0] = m[:, 0] - c * dx + s * dy
     out[:, 1] = m[:, 1] - s * dx - c * dy
-    out[:, 2] = np.pi - np.mod(np.pi - theta, 2 * np.pi)
+    out[:, 2] = wrap(theta)
     return out
 
 
@@ -147,6 +159,6 @@ def estimate_placement(spin: np.ndarray, line: np.ndarray, *,
     # d = R(rotation) q + e: q is O -> marker in the marker frame, e is O from the axle.
     cr, sr = math.cos(rotation), math.sin(rotation)
     return PlacementEstimate(dx_m=float(cr * q[0] - sr * q[1]), dy_m=float(sr * q[0] + cr * q[1] + e),
-                             rotation_rad=float(np.pi - np.mod(np.pi - rotation, 2 * np.pi)),
+                             rotation_rad=float(wrap(rotation)),
                              spin_rad=swept, spin_rms_m=rms, line_m=float(s[-1]),
                              spin_centre_m=float(e), frames=(frames, len(p)))

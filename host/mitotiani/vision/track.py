@@ -49,8 +49,10 @@ class TrackerSettings:
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+    """Angles to (-pi, pi]. np.mod of a tiny negative number rounds to 2 pi, which would
+    give -pi: that edge is moved to pi."""
+    out = np.pi - np.mod(np.pi - angle, 2 * np.pi)
+    return np.where(out <= -np.pi, np.pi, out)
 
 
 class Tracker:
