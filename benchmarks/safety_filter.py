@@ -33,7 +33,7 @@ import scipy.sparse as sp
 
 from mitotiani.control.ddr import DdrGeometry, unicycle_from_point_velocity
 from mitotiani.config.safety import SafetyConfig
-from mitotiani.control import safety
+from mitotiani.control import safety, safety_qp
 from mitotiani.control.safety import SafetyFilter
 from mitotiani.robot import load_robot
 
@@ -66,11 +66,12 @@ def make(n: int, side_m: float, gamma: float, allowance: bool = False) -> Safety
 
 # The filter's OSQP settings but OSQP's default rho: the filter's rho = 1 halves its own
 # iterations but doubles the dense QP's time (12 vs 25 ms at n = 100), and the baseline
-# gets the better one.
-BASE_SETTINGS = {k: v for k, v in safety._SETTINGS.items() if k != "rho"}
+# gets the better one; and OSQP's own infeasibility threshold (the filter's early one is
+# sound only with its certificate check).
+BASE_SETTINGS = {k: v for k, v in safety_qp._SETTINGS.items() if k not in ("rho", "eps_prim_inf")}
 
 
-def _qp_once(target, A, lower, upper, x0):
+def _qp_once(target, A, lower, upper, x0, jac=None):
     """One OSQP solve at the baseline's settings, through OSQP's own setup, without the
     filter's refinement when polishing fails: refined, the dense QP of n = 1,000 ran for
     many minutes (to the baseline's advantage: it is timed at the loose tolerance)."""
@@ -79,7 +80,7 @@ def _qp_once(target, A, lower, upper, x0):
                  **BASE_SETTINGS)
     solver.warm_start(x=x0)
     res = solver.solve(raise_error=False)
-    return res.x, res.info.status_val in safety._SOLVED
+    return res.x, res.info.status_val in safety_qp._SOLVED
 
 
 def dense(f: SafetyFilter, pose, point, u):
@@ -91,11 +92,11 @@ def dense(f: SafetyFilter, pose, point, u):
     b = f.gamma * h - f.turn_allowance(pose, d, pairs)
     lo, hi = f.wall_bounds(point)
     f._fixed = np.zeros(n, bool)
-    qp, safety._qp = safety._qp, _qp_once
+    qp, safety.solve_qp = safety.solve_qp, _qp_once
     try:
         return f.solve(pose, u, np.arange(n), pairs, d, b, lo, hi)[0]
     finally:
-        safety._qp = qp
+        safety.solve_qp = qp
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ import osqp
 import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
 
-from mitotiani.control import safety
+from mitotiani.control import safety_qp
 from mitotiani.control.ddr import DdrGeometry
 from mitotiani.control.safety import SafetyFilter
 
@@ -18,20 +18,24 @@ SLEW = G.wheel_radius_m * 40.0 / 30.0
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(1, 12), st.integers(1, 30), st.integers(0, 2**31 - 1))
-def test_the_direct_setup_solves_what_the_public_one_solves(n: int, m: int, seed: int):
+@given(st.integers(1, 6), st.integers(1, 30), st.integers(0, 2**31 - 1))
+def test_the_direct_setup_solves_what_the_public_one_solves(k: int, m: int, seed: int):
+    """Random barrier rows over k robots whose wheel rows are their commands' two
+    coordinates (jac = I): feasible or not, the filter's QP says what OSQP's public setup
+    at tight tolerances says, and finds its answer."""
+    n = 2 * k
     rng = np.random.default_rng(seed)
     A = sp.random(m, n, density=0.4, random_state=rng, format="csr").tocsc()
     A = sp.vstack([A, sp.identity(n)], format="csc")        # bounded: always a box
     lower = np.concatenate([np.full(m, -np.inf), -np.ones(n)])
     upper = np.concatenate([rng.uniform(-0.5, 1.0, m), np.ones(n)])
     target = rng.normal(0, 2, n)
-    x, ok = safety._qp(target, A, lower, upper, np.zeros(n))
+    x, ok = safety_qp.solve_qp(target, A, lower, upper, np.zeros(n), np.tile(np.eye(2), (k, 1, 1)))
     ref = osqp.OSQP(algebra="builtin")
     ref.setup(sp.identity(n, format="csc"), -target, A, lower, upper, verbose=False,
               eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=200000)
     res = ref.solve(raise_error=False)
-    assert ok == (res.info.status_val in safety._SOLVED)
+    assert ok == (res.info.status_val in safety_qp._SOLVED)
     if ok:
         assert np.allclose(x, res.x, atol=1e-5)
 

@@ -30,23 +30,19 @@ with the modelled wheels, P̂ = P + latency · Ṗ(wheels): where the new comman
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from mitotiani.control.safety_qp import solve_qp
+
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
 # diamond so that the mapping's saturation does not scale the safe command back out of it.
 _WHEEL_SHRINK = 1.0 - 1e-6
-_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000, rho=1.0,
-                 check_termination=10)
-_REFINE = dict(eps_abs=1e-7, eps_rel=1e-7, polishing=False)     # when polishing failed
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
-_SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
 
 @dataclass(frozen=True)
@@ -236,24 +232,26 @@ class SafetyFilter:
         step, top = self.slew[:, None], self.speed[:, None]
         self._reach = np.maximum(rim - step, -top), np.minimum(rim + step, top)
 
+    def rim_jacobian(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """(k, 2, 2) per robot: Ṗ = J (r₊, r₋), columns ∂Ṗ/∂r₊ and ∂Ṗ/∂r₋ (point_velocity
+        as a matrix)."""
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        k = 0.5 / self.kappa[robots]
+        return np.stack([np.column_stack([0.5 * c - s * k, 0.5 * c + s * k]),
+                         np.column_stack([0.5 * s + c * k, 0.5 * s - c * k])], 1)
+
     def support(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
         """max over the commands whose rims the slew reaches this frame of each pair row's
         −2dᵀ(u_i − u_j) (d (m, 2), pairs (m, 2)): u is linear in the two rims, each in an
         interval, so the maximum is at the interval ends, term by term."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        k = 0.5 / self.kappa
-        # Per robot, ∂u/∂r₊ = (c/2 − s k, s/2 + c k), ∂u/∂r₋ = (c/2 + s k, s/2 − c k),
-        # and the rims' ends; then the rows' coefficients −2d·∂u_i/∂r, +2d·∂u_j/∂r.
-        jac = np.stack([0.5 * c - s * k, 0.5 * s + c * k, 0.5 * c + s * k, 0.5 * s - c * k], 1)
+        jac = self.rim_jacobian(pose)
         lo, hi = self._reach
-        ends = np.concatenate([lo, hi], 1)          # (n, 4): lo₊, lo₋, hi₊, hi₋
         i, j = pairs[:, 0], pairs[:, 1]
-        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
-        a_i = dx * jac[i, 0::2] + dy * jac[i, 1::2]     # (m, 2): the rows' ∂/∂r₊, ∂/∂r₋ of i
-        a_j = dx * jac[j, 0::2] + dy * jac[j, 1::2]
-        e_i, e_j = ends[i], ends[j]
-        return (np.maximum(a_i * e_i[:, 2:], a_i * e_i[:, :2]).sum(1)
-                - np.minimum(a_j * e_j[:, 2:], a_j * e_j[:, :2]).sum(1))
+        # The rows' coefficients on the rims: −2dᵀ ∂u_i/∂r for i, +2dᵀ ∂u_j/∂r for j.
+        a_i = np.einsum("mx,mxr->mr", -2.0 * d, jac[i])
+        a_j = np.einsum("mx,mxr->mr", -2.0 * d, jac[j])
+        return (np.maximum(a_i * hi[i], a_i * lo[i]).sum(1)
+                - np.minimum(a_j * hi[j], a_j * lo[j]).sum(1))
 
     def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """The point velocity u really gets by the frame's end: saturated by the mapping,
@@ -395,14 +393,16 @@ class SafetyFilter:
             x0 = self.executed(pose[robots], u_nom[robots], robots)
             x0[fix] = self.braking(pose[robots][fix], robots[fix])
         x0 = x0.ravel()
-        x, ok = _qp(u_nom[robots].ravel(), A, lower, upper, x0)
+        jac = self.rim_jacobian(pose[robots], robots)
+        x, ok = solve_qp(u_nom[robots].ravel(), A, lower, upper, x0, jac)
         if not ok:
             # Bodies already too close (h < 0), or a point outside its walls, may ask for
             # more than the wheels give: ask only that no barrier gets worse (u = 0 would
             # meet those rows; the wheel rows stay, what the slew reaches).
             barrier = np.arange(len(lower)) < m + w
-            x, ok = _qp(u_nom[robots].ravel(), A, np.where(barrier, np.minimum(lower, 0.0), lower),
-                        np.where(barrier, np.maximum(upper, 0.0), upper), x0)
+            x, ok = solve_qp(u_nom[robots].ravel(), A,
+                             np.where(barrier, np.minimum(lower, 0.0), lower),
+                             np.where(barrier, np.maximum(upper, 0.0), upper), x0, jac)
         out = u_nom.copy()
         # Failed: every robot of the QP brakes as hard as its wheels allow.
         out[robots] = x.reshape(k, 2) if ok else self.braking(pose[robots], robots)
@@ -421,50 +421,3 @@ def _groups(pairs: np.ndarray, n: int, pair_bad: np.ndarray | None,
         bad[label[pairs[pair_bad, 0]]] = True
     bad[label[wall_bad]] = True
     return label, bad
-
-
-def _qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray,
-        x0: np.ndarray) -> tuple[np.ndarray, bool]:
-    """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper, warm-started at x0 (the executed
-    nominal command: mostly feasible, and the solution where no row binds). The set of
-    rows changes from frame to frame with the neighbours, so each frame sets OSQP up anew
-    (its update needs a fixed sparsity pattern). Loose tolerances, then polishing: OSQP
-    guesses the active set and solves its KKT system exactly, so the answer is exact once
-    the guess is right; when polishing fails, the iterations go on to tight tolerances."""
-    solver = _setup(_identity(len(target)), -target, A, lower, upper)
-    solver.warm_start(x=x0)
-    res = solver.solve(raise_error=False)
-    if res.info.status_val in _SOLVED and res.info.status_polish != 1:
-        solver.update_settings(**_REFINE)
-        solver.warm_start(x=res.x, y=res.y)
-        res = solver.solve(raise_error=False)
-    return res.x, res.info.status_val in _SOLVED
-
-
-@lru_cache(maxsize=8)
-def _identity(n: int) -> sp.csc_matrix:
-    return sp.identity(n, format="csc")
-
-
-def _setup(P: sp.csc_matrix, q, A: sp.csc_matrix, lower, upper) -> osqp.OSQP:
-    """OSQP set up for the problem. Its setup() first checks and copies P and A with scipy
-    (P's lower triangle, a CSC copy, the dtypes), which took twice as long as OSQP's own
-    setup at n = 100; both are already in OSQP's form here (CSC, sorted, float64, int32
-    indices, P upper triangular), so they go to the extension directly, with the wrapper's
-    own setup() where the extension is not the one this was written for."""
-    solver = osqp.OSQP(algebra="builtin")   # named: the default probes for CUDA each time
-    ext = solver.ext
-    try:
-        settings = ext.OSQPSettings()
-        ext.osqp_set_default_settings(settings)
-        for key, value in _SETTINGS.items():
-            setattr(settings, key, value)
-        inf = ext.OSQP_INFTY
-        solver.m, solver.n, solver.settings = A.shape[0], A.shape[1], settings
-        solver._solver = ext.OSQPSolver(ext.CSC(P), q, ext.CSC(A), np.maximum(lower, -inf),
-                                        np.minimum(upper, inf), A.shape[0], A.shape[1],
-                                        settings)
-    except (AttributeError, TypeError):
-        solver = osqp.OSQP(algebra="builtin")
-        solver.setup(P, q, A, lower, upper, **_SETTINGS)
-    return solver
