@@ -71,16 +71,20 @@ def make(n: int, side_m: float, gamma: float, allowance: bool = False) -> Safety
 BASE_SETTINGS = {k: v for k, v in safety_qp._SETTINGS.items() if k not in ("rho", "eps_prim_inf")}
 
 
-def _qp_once(target, A, lower, upper, x0, jac=None):
-    """One OSQP solve at the baseline's settings, through OSQP's own setup, without the
-    filter's refinement when polishing fails: refined, the dense QP of n = 1,000 ran for
-    many minutes (to the baseline's advantage: it is timed at the loose tolerance)."""
-    solver = osqp.OSQP(algebra="builtin")
-    solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
-                 **BASE_SETTINGS)
-    solver.warm_start(x=x0)
-    res = solver.solve(raise_error=False)
-    return res.x, res.info.status_val in safety_qp._SOLVED
+def _qp_once(target, A, bounds, x0, jac=None):
+    """OSQP at the baseline's settings, through OSQP's own setup, for each of the bounds
+    until one is solved (the filter's fallback order), without the filter's refinement
+    when polishing fails: refined, the dense QP of n = 1,000 ran for many minutes (to the
+    baseline's advantage: it is timed at the loose tolerance)."""
+    for lower, upper in bounds:
+        solver = osqp.OSQP(algebra="builtin")
+        solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
+                     **BASE_SETTINGS)
+        solver.warm_start(x=x0)
+        res = solver.solve(raise_error=False)
+        if res.info.status_val in safety_qp._SOLVED:
+            return res.x, True
+    return x0, False
 
 
 def dense(f: SafetyFilter, pose, point, u):

@@ -393,16 +393,14 @@ class SafetyFilter:
             x0 = self.executed(pose[robots], u_nom[robots], robots)
             x0[fix] = self.braking(pose[robots][fix], robots[fix])
         x0 = x0.ravel()
-        jac = self.rim_jacobian(pose[robots], robots)
-        x, ok = solve_qp(u_nom[robots].ravel(), A, lower, upper, x0, jac)
-        if not ok:
-            # Bodies already too close (h < 0), or a point outside its walls, may ask for
-            # more than the wheels give: ask only that no barrier gets worse (u = 0 would
-            # meet those rows; the wheel rows stay, what the slew reaches).
-            barrier = np.arange(len(lower)) < m + w
-            x, ok = solve_qp(u_nom[robots].ravel(), A,
-                             np.where(barrier, np.minimum(lower, 0.0), lower),
-                             np.where(barrier, np.maximum(upper, 0.0), upper), x0, jac)
+        # Bodies already too close (h < 0), or a point outside its walls, may ask for more
+        # than the wheels give: then ask only that no barrier gets worse (u = 0 would meet
+        # those rows; the wheel rows stay, what the slew reaches).
+        barrier = np.arange(len(lower)) < m + w
+        relaxed = (np.where(barrier, np.minimum(lower, 0.0), lower),
+                   np.where(barrier, np.maximum(upper, 0.0), upper))
+        x, ok = solve_qp(u_nom[robots].ravel(), A, [(lower, upper), relaxed], x0,
+                         self.rim_jacobian(pose[robots], robots))
         out = u_nom.copy()
         # Failed: every robot of the QP brakes as hard as its wheels allow.
         out[robots] = x.reshape(k, 2) if ok else self.braking(pose[robots], robots)

@@ -25,37 +25,50 @@ _SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_
 _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 _INFEASIBLE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE
+_RESET = ("eps_abs", "eps_rel", "eps_prim_inf")     # what solving changes
 _CERT_TOL = 1e-9          # relative to the certificate's terms: far above rounding
 
 
-def solve_qp(target: np.ndarray, A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray,
+def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray, np.ndarray]],
              x0: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, bool]:
-    """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper, warm-started at x0 (the executed
-    nominal command: mostly feasible, and the solution where no row binds); (x, solved).
+    """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper for the first (lower, upper) of `bounds`
+    that admits any x, warm-started at x0 (the executed nominal command: mostly feasible,
+    and the solution where no row binds); (x, False) if none does.
     The set of rows changes from frame to frame with the neighbours, so each frame sets
-    OSQP up anew (its update needs a fixed sparsity pattern). Loose tolerances, then
-    polishing: OSQP guesses the active set and solves its KKT system exactly, so the
-    answer is exact once the guess is right; when polishing fails, the iterations go on
-    to tight tolerances. OSQP is let call a problem infeasible early (eps_prim_inf 0.1,
-    not its default 1e-4) and that verdict is kept only where its certificate proves it
-    (infeasible()); otherwise the iterations go on from where they are at a tighter
-    threshold, down to OSQP's own."""
-    solver = _setup(_identity(len(target)), -target, A, lower, upper)
-    solver.warm_start(x=x0)
-    res = solver.solve(raise_error=False)
-    for tighter in _PRIM_INF[1:]:
-        if res.info.status_val != _INFEASIBLE or infeasible(A, lower, upper,
-                                                            res.prim_inf_cert, jac):
-            break
-        solver.update_settings(eps_prim_inf=tighter)
-        res = solver.solve(raise_error=False)   # on from its iterates
-    for eps in _REFINE:
-        if res.info.status_val not in _SOLVED or res.info.status_polish == 1:
-            break
-        solver.update_settings(eps_abs=eps, eps_rel=eps)
-        solver.warm_start(x=res.x, y=res.y)
+    OSQP up anew (its update needs a fixed sparsity pattern); the bounds after the first
+    reuse that setup and its factorisation. Loose tolerances, then polishing: OSQP
+    guesses the active set and solves its KKT system exactly, so the answer is exact once
+    the guess is right; when polishing fails, the iterations go on at tighter tolerances.
+    OSQP is let call a problem infeasible early (eps_prim_inf 0.1, not its default 1e-4)
+    and that verdict is kept only where its certificate proves it (infeasible());
+    otherwise the iterations go on from where they are at a tighter threshold, down to
+    OSQP's own."""
+    solver = None
+    for lower, upper in bounds:
+        if solver is None:
+            solver = _setup(_identity(len(target)), -target, A, lower, upper)
+        else:
+            inf = solver.constant("OSQP_INFTY")
+            solver._solver.update_data_vec(q=None, l=np.maximum(lower, -inf),
+                                           u=np.minimum(upper, inf))
+            solver.update_settings(**{k: _SETTINGS[k] for k in _RESET})
+        solver.warm_start(x=x0, y=np.zeros(len(lower)))
         res = solver.solve(raise_error=False)
-    return res.x, res.info.status_val in _SOLVED
+        for tighter in _PRIM_INF[1:]:
+            if res.info.status_val != _INFEASIBLE or infeasible(A, lower, upper,
+                                                                res.prim_inf_cert, jac):
+                break
+            solver.update_settings(eps_prim_inf=tighter)
+            res = solver.solve(raise_error=False)   # on from its iterates
+        for eps in _REFINE:
+            if res.info.status_val not in _SOLVED or res.info.status_polish == 1:
+                break
+            solver.update_settings(eps_abs=eps, eps_rel=eps)
+            solver.warm_start(x=res.x, y=res.y)
+            res = solver.solve(raise_error=False)
+        if res.info.status_val in _SOLVED:
+            return res.x, True
+    return x0, False
 
 
 def infeasible(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray, y: np.ndarray,
@@ -76,7 +89,7 @@ def infeasible(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray, y: np.nda
         return False
     bound = np.where(y > 0, up_b, 0.0) + np.where(y < 0, lo_b, 0.0)   # the rows' sides y takes
     beta = y @ bound
-    c = (A[:mb].T @ y).reshape(-1, 2)        # per robot, on (u_x, u_y)
+    c = (A.T @ np.concatenate([y, np.zeros(k2)])).reshape(-1, 2)   # per robot, on (u_x, u_y)
     g = np.einsum("kij,ki->kj", jac, c).ravel()     # on the rims (r₊, r₋)
     w_lo, w_hi = lower[mb:], upper[mb:]
     least = np.minimum(g * w_lo, g * w_hi).sum()
