@@ -4,9 +4,11 @@ The crowd: robots on a jittered grid 0.38 m apart (the pair distance D is 0.27 m
 start, as in the runner's starts), random
 headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
 pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
-at 30 fps, 40 ms command latency; with --allowance also the turn allowance, whose sensing
-radius is about twice as large) and the crowd moves frame after frame with what it gets:
-each step starts from the last one's answer, as in a run.
+at 30 fps, 40 ms command latency), without and with the turn allowance (a run's default,
+lag = true; its sensing radius is about twice as large, and in this crowd many frames'
+strict QPs are infeasible, so their "nothing worse" fallback is what the step returns),
+and the crowd moves frame after frame with what it gets: each step starts from the last
+one's answer, as in a run.
 Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
 set up anew each step through OSQP's own setup, same solver and settings (but OSQP's
 default rho, the better one for it), no refinement, same inputs and wheel state, measured
@@ -17,7 +19,8 @@ with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate p
 step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
 time counts the time other processes held the core, the CPU time what one core spent.
 
-    .venv/bin/python benchmarks/safety_filter.py [--frames 30] [--allowance]
+    .venv/bin/python benchmarks/safety_filter.py [--frames 30] [--allowance both|on|off]
+        [--sizes 100 1000]
 """
 from __future__ import annotations
 
@@ -106,15 +109,19 @@ def dense(f: SafetyFilter, pose, point, u):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=30)
-    ap.add_argument("--allowance", action="store_true",
-                    help="with the turn allowance, as a run builds the filter (its sensing "
-                         "radius is larger)")
+    ap.add_argument("--allowance", choices=("both", "on", "off"), default="both",
+                    help="with the turn allowance (on: the filter as a run with the defaults "
+                         "builds it; its sensing radius is larger), without it, or both")
+    ap.add_argument("--sizes", type=int, nargs="+", default=sorted(TARGETS_S),
+                    choices=sorted(TARGETS_S), help="crowd sizes to run")
     args = ap.parse_args()
     print(f"load: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} cores")
-    for gamma, n in ((SafetyConfig().gamma_per_s, 100), (SafetyConfig().gamma_per_s, 1000),
-                     (4.0, 100), (4.0, 1000)):
+    modes = {"both": (False, True), "on": (True,), "off": (False,)}[args.allowance]
+    cases = [(a, g, n) for a in modes for g in (SafetyConfig().gamma_per_s, 4.0)
+             for n in args.sizes]
+    for allowance, gamma, n in cases:
         pose, speed = crowd(n)
-        f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma, args.allowance)
+        f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma, allowance)
         times, cpu, frames, changed = [], [], [], 0
         for _ in range(args.frames):
             point = points(pose)
@@ -156,7 +163,7 @@ def main() -> None:
             row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
             err = max(err, float((row - g.gamma * h + g.turn_allowance(p, d, allp)).max()))
         ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
-        print(f"γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
+        print(f"allowance {'on ' if allowance else 'off'}, γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
               f"{ours * 1e3:7.2f} ms CPU ({statistics.median(times[1:]) * 1e3:.2f} ms wall), "
               f"median over {len(times) - 1} frames ({changed / len(times):.0f} robots "
               f"changed per frame); dense QP {theirs * 1e3:8.1f} ms CPU "
