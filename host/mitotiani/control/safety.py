@@ -248,8 +248,9 @@ class SafetyFilter:
         lo, hi = self._reach
         i, j = pairs[:, 0], pairs[:, 1]
         # The rows' coefficients on the rims: −2dᵀ ∂u_i/∂r for i, +2dᵀ ∂u_j/∂r for j.
-        a_i = np.einsum("mx,mxr->mr", -2.0 * d, jac[i])
-        a_j = np.einsum("mx,mxr->mr", -2.0 * d, jac[j])
+        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
+        a_i = dx * jac[i, 0] + dy * jac[i, 1]
+        a_j = dx * jac[j, 0] + dy * jac[j, 1]
         return (np.maximum(a_i * hi[i], a_i * lo[i]).sum(1)
                 - np.minimum(a_j * hi[j], a_j * lo[j]).sum(1))
 
