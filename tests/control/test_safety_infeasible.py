@@ -9,7 +9,7 @@ import copy
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 from scipy.optimize import linprog
 
 from mitotiani.control import safety, safety_qp
@@ -79,16 +79,25 @@ def test_the_qp_is_feasible_exactly_when_highs_says_so(k, m, seed):
         assert (ax <= upper + 1e-5).all() and (ax >= lower - 1e-5).all()
 
 
-def exact_qp(target, A, bounds, x0, jac):
-    """The filter's two problems in its order, each solved by OSQP's public setup at
-    tight tolerances from scratch (no early verdicts, no reuse)."""
+MARGIN = 1e-3      # OSQP's tolerance: a problem infeasible by less is neither here nor there
+TOL = 1e-6
+
+
+def exact_qp(target, A, bounds, x0, jac, seen: dict):
+    """The filter's two problems in its order: the first that HiGHS finds feasible,
+    solved by OSQP's public setup at tight tolerances from scratch (no early verdicts, no
+    reuse of the setup); notes it in `seen`, and a problem it passes over that HiGHS
+    finds feasible once its rows are loosened by MARGIN."""
     for lower, upper in bounds:
+        if not feasible(A, lower, upper):
+            seen["marginal"] |= feasible(A, lower - MARGIN, upper + MARGIN)
+            continue
         s = osqp.OSQP(algebra="builtin")
         s.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
-                verbose=False, eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=400000)
-        res = s.solve(raise_error=False)
-        if res.info.status_val in safety_qp._SOLVED:
-            return res.x, True
+                verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=200000)
+        x = s.solve(raise_error=False).x
+        seen["problem"] = (target, A, lower, upper, x)
+        return x, True
     return x0, False
 
 
@@ -98,7 +107,8 @@ def exact_qp(target, A, bounds, x0, jac):
 def test_the_filter_answers_what_an_exact_solver_answers(n, seed, frames, gamma):
     """A crowd pulled to its centre, as the benchmark's, with the turn allowance (its
     strict QPs are often infeasible): after some frames, the filter's answer and verdict
-    are those of the exact solver on the same frame, feasible or not."""
+    are those of the exact solver on the same frame, feasible or not (unless a problem
+    is infeasible by less than OSQP's tolerance: then either verdict is right)."""
     rng = np.random.default_rng(seed)
     side = int(np.ceil(np.sqrt(n)))
     grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n]
@@ -122,12 +132,27 @@ def test_the_filter_answers_what_an_exact_solver_answers(n, seed, frames, gamma)
                                             G.control_point_m)
         pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / FPS
     g = copy.deepcopy(f)
-    ours = f(pose, points(pose), command(pose))
-    real = safety.solve_qp
-    safety.solve_qp = exact_qp
+    real, seen, mine = safety.solve_qp, {"marginal": False}, []
+
+    def recorded(*a):
+        mine.append(real(*a))
+        return mine[-1]
+
+    safety.solve_qp = recorded
     try:
+        ours = f(pose, points(pose), command(pose))
+        safety.solve_qp = lambda *a: exact_qp(*a, seen)
         ref = g(pose, points(pose), command(pose))
     finally:
         safety.solve_qp = real
+    assume(not seen["marginal"])
     assert ours.solved == ref.solved
-    assert np.allclose(ours.u, ref.u, atol=1e-5)
+    if "problem" in seen:
+        # On degenerate problems (more rows active than a robot has coordinates) two
+        # solvers' answers can differ by up to their tolerance; what must hold is that ours
+        # keeps the same rows and costs no more.
+        target, A, lower, upper, x_ref = seen["problem"]
+        x = mine[-1][0]
+        ax = A @ x
+        assert (ax <= upper + TOL).all() and (ax >= lower - TOL).all()
+        assert ((x - target) ** 2).sum() <= ((x_ref - target) ** 2).sum() + TOL

@@ -23,6 +23,10 @@ _SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_
 # When polishing fails: on from the iterates at tighter tolerances, polishing again at
 # each, down to 1e-7 (where the iterations alone are as exact as the filter needs).
 _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
+# Polishing is kept by OSQP whenever it beats the iterate, which on degenerate problems
+# (more rows active than a robot has coordinates) can leave rows off by 3e-4: it counts
+# as exact here only when no row is off by more than this.
+_POLISHED = 1e-7
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 _INFEASIBLE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE
 _RESET = ("eps_abs", "eps_rel", "eps_prim_inf")     # what solving changes
@@ -61,9 +65,11 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
             solver.update_settings(eps_prim_inf=tighter)
             res = solver.solve(raise_error=False)   # on from its iterates
         for eps in _REFINE:
-            if res.info.status_val not in _SOLVED or res.info.status_polish == 1:
+            if res.info.status_val not in _SOLVED or (res.info.status_polish == 1
+                                                      and res.info.prim_res <= _POLISHED):
                 break
-            solver.update_settings(eps_abs=eps, eps_rel=eps)
+            # (at OSQP's own infeasibility threshold: there the early one is unchecked)
+            solver.update_settings(eps_abs=eps, eps_rel=eps, eps_prim_inf=_PRIM_INF[-1])
             solver.warm_start(x=res.x, y=res.y)
             res = solver.solve(raise_error=False)
         if res.info.status_val in _SOLVED:
