@@ -1,5 +1,5 @@
 """The safety filter's QP when the barriers ask for more than the wheels reach
-(control/safety_qp.py, docs/safety.md "How it is solved"): an infeasibility certificate is
+(control/safety_qp.py, docs/safety.md "When the QP is infeasible"): an infeasibility certificate is
 only ever believed when it proves infeasibility, and the filter answers what an exact
 solver of the same two problems (the strict one, then "nothing worse") answers."""
 from __future__ import annotations
