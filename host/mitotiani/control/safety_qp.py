@@ -1,6 +1,7 @@
 """The safety filter's QP (control/safety.py): min ½‖x − target‖² subject to barrier rows
 and the wheel rows, solved by OSQP 1.x set up through its extension, with an exact test of
-OSQP's early infeasibility verdicts (docs/safety.md, "How it is solved").
+OSQP's early infeasibility verdicts (docs/safety.md, "How it is solved" and "When the QP
+is infeasible").
 
 The problem's last 2k rows are the k robots' wheel rows: the rim speeds r = W x of each
 robot's command, each in an interval (the wheel box). `jac` (k, 2, 2) is W⁻¹ per robot:
