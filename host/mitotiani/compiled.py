@@ -2,11 +2,18 @@
 and contacts): numba's njit without the GIL, cached on disk where numba finds a writable
 place (NUMBA_CACHE_DIR, the source's __pycache__, the user's cache directory). Where none
 is (a read-only install and home) numba refuses to cache at import, so the loop is compiled
-in memory on every start instead; without numba it runs interpreted (slowly, still right)."""
+in memory on every start instead; without numba it runs interpreted (slowly, still right).
+
+``fma(a, b, c)`` is a b + c rounded once, in compiled loops and interpreted alike (Python
+3.11 has no math.fma): for matching numpy's loops that use the CPU's FMA instruction."""
 from __future__ import annotations
 
+import math
+from fractions import Fraction
+
 try:
-    from numba import njit
+    from numba import njit, types
+    from numba.extending import intrinsic, overload
 except ImportError:          # pragma: no cover - numba is a dependency
     njit = None
 
@@ -19,3 +26,22 @@ def compiled(f):
         return njit(cache=True, nogil=True)(f)
     except RuntimeError:
         return njit(nogil=True)(f)
+
+
+def fma(a: float, b: float, c: float) -> float:
+    """a b + c rounded once (see the module's docstring)."""
+    if not all(map(math.isfinite, (a, b, c))):
+        return a * b + c           # infinities and NaN: no rounding to speak of
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+if njit is not None:
+    @intrinsic
+    def _llvm_fma(typingctx, a, b, c):
+        def codegen(context, builder, signature, args):
+            return builder.fma(*args)     # llvm.fma: one rounding, a libm call without FMA
+        return types.float64(types.float64, types.float64, types.float64), codegen
+
+    @overload(fma)
+    def _fma_compiled(a, b, c):
+        return lambda a, b, c: _llvm_fma(float(a), float(b), float(c))
