@@ -7,6 +7,10 @@ and chain rules), so a reference velocity is never a finite difference.
 ``sample(times)`` evaluates at many times at once, (T, *shape) each: the signals built here
 carry a vectorised form (``many``); a Signal made from any other pair of functions of a
 scalar t is sampled one time after another, so user signals need not handle arrays.
+
+``node`` describes the signals built here (kind and parameters, a tree for sums, products
+and warps) so that reference_code.py can compile them into the formation's reference; a
+Signal from any other functions has none and is evaluated by its functions.
 """
 from __future__ import annotations
 
@@ -37,6 +41,7 @@ class Signal:
     value: ArrayFn
     rate: ArrayFn
     many: ManyFn | None = None
+    node: tuple | None = None     # (kind, parameters or operands...), see the module
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(self.value(t), dtype=float), np.asarray(self.rate(t), dtype=float)
@@ -67,11 +72,16 @@ class Signal:
             return op(av, ar, bv, br)
         return many
 
+    def _node(self, kind: str, *others: Signal) -> tuple | None:
+        nodes = (self.node, *(o.node for o in others))
+        return None if any(x is None for x in nodes) else (kind, *nodes)
+
     def __add__(self, other: Any) -> Signal:
         other = as_signal(other)
         return Signal(lambda t: np.add(self.value(t), other.value(t)),
                       lambda t: np.add(self.rate(t), other.rate(t)),
-                      self._both(other, lambda av, ar, bv, br: (av + bv, ar + br)))
+                      self._both(other, lambda av, ar, bv, br: (av + bv, ar + br)),
+                      self._node("add", other))
 
     __radd__ = __add__
 
@@ -79,7 +89,7 @@ class Signal:
         many = None if self.many is None else (
             lambda ts: tuple(np.negative(x) for x in self.many(ts)))
         return Signal(lambda t: np.negative(self.value(t)), lambda t: np.negative(self.rate(t)),
-                      many)
+                      many, self._node("neg"))
 
     def __sub__(self, other: Any) -> Signal:
         return self + (-as_signal(other))
@@ -93,7 +103,8 @@ class Signal:
         return Signal(lambda t: np.multiply(self.value(t), other.value(t)),
                       lambda t: np.add(np.multiply(self.rate(t), other.value(t)),
                                        np.multiply(self.value(t), other.rate(t))),
-                      self._both(other, lambda av, ar, bv, br: (av * bv, ar * bv + av * br)))
+                      self._both(other, lambda av, ar, bv, br: (av * bv, ar * bv + av * br)),
+                      self._node("mul", other))
 
     __rmul__ = __mul__
 
@@ -107,7 +118,8 @@ class Signal:
                 r, g_dot = _align(r, np.asarray(g_dot, float).reshape(-1))
                 return v, r * g_dot
         return Signal(lambda t: self.value(warp.value(t)),
-                      lambda t: np.multiply(self.rate(warp.value(t)), warp.rate(t)), many)
+                      lambda t: np.multiply(self.rate(warp.value(t)), warp.rate(t)), many,
+                      self._node("after", warp))
 
 
 def as_signal(x: Any) -> Signal:
@@ -120,7 +132,8 @@ def constant(c: Any) -> Signal:
     zero = np.zeros_like(c)
     return Signal(lambda t: c, lambda t: zero,
                   lambda ts: (np.broadcast_to(c, ts.shape + c.shape),
-                              np.broadcast_to(zero, ts.shape + c.shape)))
+                              np.broadcast_to(zero, ts.shape + c.shape)),
+                  ("constant", c))
 
 
 def linear(start: Any, rate: Any) -> Signal:
@@ -135,7 +148,8 @@ def linear(start: Any, rate: Any) -> Signal:
         value = lambda t: start + rate * t  # noqa: E731
     return Signal(value, lambda t: rate,
                   lambda ts: (start + rate * col(ts),
-                              np.broadcast_to(rate, ts.shape + shape)))
+                              np.broadcast_to(rate, ts.shape + shape)),
+                  ("linear", start, rate))
 
 
 def sinusoid(amplitude: Any, omega: float, phase: Any = 0.0, offset: Any = 0.0) -> Signal:
@@ -147,7 +161,8 @@ def sinusoid(amplitude: Any, omega: float, phase: Any = 0.0, offset: Any = 0.0) 
                   lambda t: a * omega * np.cos(omega * t + p),
                   lambda ts: (np.broadcast_to(o + a * np.sin(omega * col(ts) + p), ts.shape + shape),
                               np.broadcast_to(a * omega * np.cos(omega * col(ts) + p),
-                                              ts.shape + shape)))
+                                              ts.shape + shape)),
+                  ("sinusoid", a, omega, p, o))
 
 
 def circle(radius: float, omega: float, centre: Any = (0.0, 0.0), phase: float = 0.0) -> Signal:
@@ -165,4 +180,5 @@ def circle(radius: float, omega: float, centre: Any = (0.0, 0.0), phase: float =
         lambda t: c + np.array((radius * math.cos(omega * t + phase),
                                 radius * math.sin(omega * t + phase))),
         lambda t: np.array((-speed * math.sin(omega * t + phase),
-                            speed * math.cos(omega * t + phase))), many)
+                            speed * math.cos(omega * t + phase))), many,
+        ("circle", radius, omega, c, phase, speed))
