@@ -20,30 +20,30 @@ from mitotiani.control.consensus import ConsensusController
 from mitotiani.control.ddr import DdrGeometry, WheelCommand
 
 
-def _per_robot(geometry: DdrGeometry | Sequence[DdrGeometry] | None,
-               n: int) -> tuple[np.ndarray, ...]:
-    """(ℓ, R, L/2, ω_max), each (n,): one geometry for all robots, or one per robot."""
+def _per_robot(geometry: DdrGeometry | Sequence[DdrGeometry] | None, n: int) -> np.ndarray:
+    """(ℓ, R, L/2, ω_max) (4, n): one geometry for all robots, or one per robot."""
     if geometry is None or isinstance(geometry, DdrGeometry):
         geometry = [geometry or DdrGeometry.from_robot()] * n
     if len(geometry) != n:
         raise ValueError(f"need one robot geometry per robot ({n}), got {len(geometry)}")
-    return tuple(np.array([getattr(g, name) for g in geometry], dtype=np.float64) * f
-                 for name, f in (("control_point_m", 1.0), ("wheel_radius_m", 1.0),
-                                 ("wheel_base_m", 0.5), ("max_wheel_speed_rad_s", 1.0)))
+    return np.array([[getattr(g, name) * f for g in geometry]
+                     for name, f in (("control_point_m", 1.0), ("wheel_radius_m", 1.0),
+                                     ("wheel_base_m", 0.5), ("max_wheel_speed_rad_s", 1.0))],
+                    dtype=np.float64).reshape(4, n)
 
 
-def _graph(laplacian: np.ndarray | sp.sparray | None, n: int) -> tuple[np.ndarray, ...]:
-    """L as (diagonal, indptr, indices, weights): its diagonal and the CSR arrays of its
-    other entries; None (no consensus term) is the zero matrix."""
+def _graph(laplacian: np.ndarray | sp.sparray | None, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """L as (diagonal, weights) and (indptr, indices), each pair one array: its diagonal
+    and the CSR arrays of its other entries; None (no consensus term) is the zero matrix."""
     lap = sp.csr_array((n, n)) if laplacian is None else sp.csr_array(laplacian)
     if lap.shape != (n, n):
         raise ValueError(f"the Laplacian must be ({n}, {n}), got {lap.shape}")
-    diagonal = np.ascontiguousarray(lap.diagonal(), dtype=np.float64)
+    diagonal = lap.diagonal()
     off = sp.csr_array(lap - sp.diags_array(diagonal))
     off.eliminate_zeros()
     off.sort_indices()
-    return (diagonal, off.indptr.astype(np.int64), off.indices.astype(np.int64),
-            off.data.astype(np.float64))
+    return (np.concatenate([diagonal, off.data]).astype(np.float64),
+            np.concatenate([off.indptr, off.indices]).astype(np.int64))
 
 
 class ControlStep:
@@ -60,7 +60,8 @@ class ControlStep:
         self.controller = controller
         self.n = n = controller.formation.n
         self._graph = _graph(controller.laplacian, n)
-        self._geometry = self.ell, self.radius, self.half_base, self.limit = _per_robot(geometry, n)
+        self._geometry = _per_robot(geometry, n)
+        self.ell, self.radius, self.half_base, self.limit = self._geometry
         self._everyone = np.ones(n)
 
     def _check(self, pose: np.ndarray) -> np.ndarray:
@@ -88,7 +89,7 @@ class ControlStep:
         """(ξ, heading), each (n, 2): the control points ℓ ahead of the axle centres, and
         (cos θ, sin θ), which ``wheels`` takes."""
         xi, heading = np.empty((self.n, 2)), np.empty((self.n, 2))
-        self._k.control_point(self._check(pose), self.ell, xi, heading)
+        self._k.control_point(self._check(pose), self._geometry, xi, heading)
         return xi, heading
 
     def command(self, xi: np.ndarray, xi_d: np.ndarray, xi_d_dot: np.ndarray, alpha: float,
@@ -104,7 +105,7 @@ class ControlStep:
         """Saturated wheel speeds (rad/s) for robots heading (cos θ, sin θ) (n, 2), from
         ``point``, to move P with u (n, 2), as DdrMapper.wheels."""
         out, scale = np.empty((self.n, 2)), np.empty(self.n)
-        self._k.wheels(self._pair(heading, "heading"), self._pair(u, "u"), *self._geometry,
+        self._k.wheels(self._pair(heading, "heading"), self._pair(u, "u"), self._geometry,
                        out, scale)
         return WheelCommand(out[:, 0], out[:, 1], scale)
 
@@ -112,12 +113,11 @@ class ControlStep:
             shown: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                       np.ndarray]:
         """point, command and wheels in one compiled call: (ξ, u, wheels (n, 2), k (n,))."""
-        n = self.n
-        xi, u, out, scale = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty(n)
+        out, scale = np.empty((3, self.n, 2)), np.empty(self.n)
         self._k.step(self._check(pose), self._pair(xi_d, "xi_d"),
                      self._pair(xi_d_dot, "xi_d_dot"), float(alpha), *self._graph,
-                     self._shown(shown), *self._geometry, xi, u, out, scale)
-        return xi, u, out, scale
+                     self._shown(shown), self._geometry, out, scale)
+        return out[0], out[1], out[2], scale       # indexing: unpacking an array is slower
 
     def __call__(self, t: float, pose: np.ndarray) -> WheelCommand:
         """The step at t with the controller's reference (perturbations applied) and α."""
