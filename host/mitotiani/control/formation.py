@@ -1,7 +1,9 @@
 """Time-varying formations: ξ_iD(t) = c(t) + M(t) o_i with exact velocities.
 
 M(t) = s(t) R(θ(t)) in the plane (scale and orientation), s(t) I in any dimension d, or any
-d×d matrix signal. ``reference(t)`` returns (ξ_D, ξ̇_D), both (n, d), vectorised over robots.
+d×d matrix signal. ``reference(t)`` returns (ξ_D, ξ̇_D), both (n, d), vectorised over robots;
+``compile()`` makes it one compiled call (reference_code.py), ``python_reference`` is the
+formulas.
 The paper's circle (DESIGN eq. 13–15) is ``paper_circle(n)``.
 """
 from __future__ import annotations
@@ -50,6 +52,7 @@ class Formation:
         if not np.all(np.isfinite(o)):
             raise ConfigError(f"{key}.offsets", "contains NaN or infinity")
         self.offsets = o
+        self._compiled = None              # see compile()
         n, d = o.shape
         self.centre = as_signal(np.zeros(d) if centre is None else centre)
         self._expect(self.centre, (d,), f"{key}.centre")
@@ -69,7 +72,7 @@ class Formation:
             self.scale = as_signal(1.0 if scale is None else scale)
             if self.orientation is not None:
                 self._expect(self.orientation, (), f"{key}.orientation")
-                self._complex_offsets = o[:, 0] + 1j * o[:, 1]
+                self.complex_offsets = o[:, 0] + 1j * o[:, 1]
             self._expect(self.scale, (), f"{key}.scale")
 
     @staticmethod
@@ -100,7 +103,35 @@ class Formation:
         return s * rot, s_dot * rot + s * theta_dot * d_rot
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(ξ_D, ξ̇_D) at time t, each (n, d): ξ_iD = c + M o_i, ξ̇_iD = ċ + Ṁ o_i."""
+        """(ξ_D, ξ̇_D) at time t, each (n, d): ξ_iD = c + M o_i, ξ̇_iD = ċ + Ṁ o_i; by one
+        compiled call once ``compile`` has succeeded, else ``python_reference``."""
+        if self._compiled is not None:
+            return self._compiled(t)
+        return self.python_reference(t)
+
+    def compile(self) -> bool:
+        """Evaluate ``reference`` by one compiled call from now on (control/reference_code.py;
+        imports numba), the same values as ``python_reference``: bit for bit for scale and
+        orientation, to the last bits of a d×d transform's sums. False, keeping the Python
+        path, when a signal is not made of signals.py's kinds (a Signal of your own
+        functions) or the two paths disagree at a trial time."""
+        if self._compiled is None:
+            from mitotiani.control.reference_code import CompiledReference, Unsupported
+            try:
+                fast = CompiledReference(self)
+            except Unsupported:
+                return False
+            for t in (0.0, 1.7):           # a guard: never a faster but different reference
+                want, got = self.python_reference(t), fast(t)
+                if not all(np.allclose(g, w, rtol=1e-12, atol=1e-12, equal_nan=True)
+                           for g, w in zip(got, want)):
+                    return False
+            self._compiled = fast
+        return True
+
+    def python_reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``reference`` by the signals' Python functions: the documented formulas, which
+        the compiled path is held to (tests/control/test_control_reference.py)."""
         c, c_dot = self.centre(t)
         if self.orientation is not None:
             return self._planar_reference(t, c, c_dot)
@@ -114,8 +145,8 @@ class Formation:
         s, s_dot = (float(x) for x in self.scale(t))
         theta, theta_dot = (float(x) for x in self.orientation(t))
         turn = cmath.exp(1j * theta)   # scalars first: two array operations per output
-        xi = (s * turn) * self._complex_offsets + complex(c[0], c[1])
-        xi_dot = (complex(s_dot, s * theta_dot) * turn) * self._complex_offsets \
+        xi = (s * turn) * self.complex_offsets + complex(c[0], c[1])
+        xi_dot = (complex(s_dot, s * theta_dot) * turn) * self.complex_offsets \
             + complex(c_dot[0], c_dot[1])
         # complex128 viewed as float64 pairs is (x, y) per row
         return xi.view(np.float64).reshape(-1, 2), xi_dot.view(np.float64).reshape(-1, 2)

@@ -59,6 +59,7 @@ class ControlStep:
         self._k = step_kernel
         self.controller = controller
         self.n = n = controller.formation.n
+        controller.formation.compile()    # its reference by one compiled call, where it can
         self._graph = _graph(controller.laplacian, n)
         self._geometry = _per_robot(geometry, n)
         self.ell, self.radius, self.half_base, self.limit = self._geometry
