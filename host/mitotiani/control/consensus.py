@@ -58,6 +58,8 @@ class Perturbation:
 def apply_perturbations(t: float, xi_d: np.ndarray, xi_d_dot: np.ndarray,
                         perturbations: Sequence[Perturbation]) -> tuple[np.ndarray, np.ndarray]:
     """The references with every active perturbation applied (copies; inputs untouched)."""
+    if not perturbations:          # the usual case, every frame: not even the loop below
+        return xi_d, xi_d_dot
     active = [p for p in perturbations if p.active(t)]
     if not active:
         return xi_d, xi_d_dot
