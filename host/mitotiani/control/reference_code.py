@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from mitotiani.compiled import fma
+from mitotiani.compiled import fma, njit
 from mitotiani.control import reference_kernel as K
 
 
@@ -126,6 +126,8 @@ class CompiledReference:
     compiled call; raises Unsupported when a signal does not compile."""
 
     def __init__(self, formation):
+        if njit is None:               # pragma: no cover - interpreted, it would be slower
+            raise Unsupported("numba is not installed")
         prog, d = Program(), formation.d
         centre = prog.place(formation.centre.node, (d,))
         offsets = formation.offsets
