@@ -114,7 +114,8 @@ class Formation:
         imports numba), the same values as ``python_reference``: bit for bit for scale and
         orientation, to the last bits of a d×d transform's sums. False, keeping the Python
         path, when a signal is not made of signals.py's kinds (a Signal of your own
-        functions) or the two paths disagree at a trial time."""
+        functions) or the two paths disagree at a trial time. It compiles the signals the
+        formation holds now: assign new ones to a new Formation."""
         if self._compiled is None:
             from mitotiani.control.reference_code import CompiledReference, Unsupported
             try:

@@ -8,7 +8,8 @@ order (the last bits may differ from numpy's matrix product).
 A program row is (op, out, size, a, b, ia, ib, slot, p): the result goes to the scratch
 values [out, out + size); a and b are the operands' first values, ia and ib where their
 broadcast index maps start in ``index``, slot the time register leaves read (0 is t; a time
-warp fills another), p where the leaf's parameters start in ``params``."""
+warp fills another), p where the leaf's parameters start in ``params`` (a float array
+that ends with the offsets)."""
 from __future__ import annotations
 
 import math
