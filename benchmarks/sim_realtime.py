@@ -95,6 +95,135 @@ def run_world_alone(data: dict) -> tuple[float, float, float]:
         return frames * period, time.perf_counter() - t0, time.process_time() - c0
 
 
+def record_traffic(data: dict) -> list[tuple]:
+    """One real run through the runner, its simulator-facing calls in order: every frame
+    read, every other world advance, every sim:// port call with what it returned."""
+    from mitotiani_sim.session import _SimSource
+    from mitotiani_sim.urlhandler import protocol_sim
+    from mitotiani_sim.world import World
+    events: list[tuple] = []
+    inside = [False]
+    orig = (_SimSource.read, World.advance, protocol_sim.Serial.read, protocol_sim.Serial.write,
+            protocol_sim.Serial.in_waiting, protocol_sim.Serial.reset_input_buffer)
+
+    def frame(self):
+        events.append(("frame",))
+        inside[0] = True
+        try:
+            return orig[0](self)
+        finally:
+            inside[0] = False
+
+    def advance(self, dt):
+        if not inside[0]:
+            events.append(("advance", dt))
+        return orig[1](self, dt)
+
+    def read(self, size=1):
+        got = orig[2](self, size)
+        events.append(("read", self._port, size, got))
+        return got
+
+    def write(self, b):
+        events.append(("write", self._port, bytes(b)))
+        return orig[3](self, b)
+
+    def waiting(self):
+        events.append(("wait", self._port))
+        return orig[4].fget(self)
+
+    def reset_input(self):
+        events.append(("reset", self._port))
+        return orig[5](self)
+
+    _SimSource.read, World.advance = frame, advance
+    protocol_sim.Serial.read, protocol_sim.Serial.write = read, write
+    protocol_sim.Serial.in_waiting, protocol_sim.Serial.reset_input_buffer = property(waiting), reset_input
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            run_host(data, Path(tmp))
+    finally:
+        (_SimSource.read, World.advance, protocol_sim.Serial.read, protocol_sim.Serial.write,
+         protocol_sim.Serial.in_waiting, protocol_sim.Serial.reset_input_buffer) = orig
+    return events
+
+
+def replay_traffic(data: dict, events: list[tuple]) -> tuple[dict, int, float, bool]:
+    """The simulator's own cost in a real run: its recorded calls replayed without the host
+    (same seed, so the same bytes come back). ({part: seconds}, frames, simulated s,
+    identical?); the
+    parts: the world advancing (its plant step apart), the fast camera, the ports."""
+    import serial
+    from mitotiani_sim.session import open_sim_parts
+    cfg = parse_config(data, "benchmark")
+    parts = open_sim_parts(cfg, random_starts(cfg))
+    world, source, clock = parts.world, parts.source, time.perf_counter
+    spent = dict.fromkeys(("world: firmware + links", "world: plant step", "camera (fast poses)",
+                           "sim:// ports"), 0.0)
+    inner_advance, inner_step = world.advance, world._step_plant
+
+    def advance(dt):
+        t0 = clock()
+        inner_advance(dt)
+        spent["world: firmware + links"] += clock() - t0
+
+    def step():
+        t0 = clock()
+        inner_step()
+        spent["world: plant step"] += clock() - t0
+
+    world.advance, world._step_plant = advance, step
+    ports = {}
+    same, frames = True, 0
+    try:
+        for e in events:
+            kind = e[0]
+            if kind == "frame":
+                frames += 1
+                before = spent["world: firmware + links"]
+                t0 = clock()
+                source.read()
+                spent["camera (fast poses)"] += clock() - t0 - (spent["world: firmware + links"] - before)
+            elif kind == "advance":
+                advance(e[1])
+            else:
+                port = ports.get(e[1])
+                if port is None:
+                    port = ports[e[1]] = serial.serial_for_url(e[1], timeout=0)
+                t0 = clock()
+                if kind == "read":
+                    same &= port.read(e[2]) == e[3]
+                elif kind == "write":
+                    port.write(e[2])
+                elif kind == "wait":
+                    same &= port.in_waiting >= 0
+                else:
+                    port.reset_input_buffer()
+                spent["sim:// ports"] += clock() - t0
+        sim_s = world.now()
+    finally:
+        for port in ports.values():
+            port.close()
+        world.close()
+    spent["world: firmware + links"] -= spent["world: plant step"]
+    return spent, frames, sim_s, same
+
+
+def print_breakdown(data: dict, repeat: int) -> None:
+    """Per camera frame, where the simulator's time goes in a real run (best of `repeat`)."""
+    events = record_traffic(data)
+    runs = [replay_traffic(data, events) for _ in range(repeat)]
+    spent, frames, sim_s, _ = min(runs, key=lambda r: sum(r[0].values()))
+    total = sum(spent.values())
+    print(f"\nsimulator's own time per camera frame in a real paper fast run "
+          f"(its calls recorded, then replayed without the host; best of {repeat}; "
+          f"replies {'identical' if all(r[3] for r in runs) else 'DIFFERENT'}):")
+    for part, sec in spent.items():
+        print(f"  {part:28s} {sec / frames * 1e6:7.1f} us")
+    print(f"  {'total':28s} {total / frames * 1e6:7.1f} us "
+          f"({frames} frames, {sim_s:.1f} s simulated: {sim_s / total:.0f}x real time)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per case")
@@ -123,6 +252,7 @@ def main() -> None:
             print(f"{name:30s} {sim_s:6.1f} {wall:7.2f} {rtf:7.1f}x {target:6.0f}x "
                   f"{w_rtf:15.1f}x {share * 100:9.0f}% {connect:9.2f} {cpu_rtf:7.1f}x "
                   f"{w_cpu_rtf:12.1f}x  {verdict}")
+    print_breakdown(paper("fast", s), args.repeat)
 
 
 if __name__ == "__main__":

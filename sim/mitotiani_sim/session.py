@@ -17,6 +17,8 @@ importing it.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
 
 import cv2
@@ -166,7 +168,21 @@ def _named(world: World):
     return drain
 
 
-def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
+@dataclass
+class SimParts:
+    """What the simulator builds for a run before any host code touches it: the world,
+    the lockstep frame source, and the host's observer (and projector) of its frames."""
+
+    world: World
+    source: _SimSource
+    observe: Callable
+    project: Callable | None
+    builds: list | None
+
+
+def open_sim_parts(run: ExperimentConfig, starts: np.ndarray) -> SimParts:
+    """The world and its camera for a run (open_sim_session adds the host's links);
+    the world is closed again if the camera cannot be built."""
     descs = {r.description for r in run.robots}
     if len(descs) > 1:
         raise ConfigError("robots", "the simulator runs one robot description for all "
@@ -189,7 +205,6 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
                       contacts=_contacts(run, robot))
     except ValueError as exc:
         raise ConfigError("simulation.backend", str(exc), run.source) from exc
-    links = None
     try:
         renderer = project = parallax = None
         camera = CameraModel.from_config({"width": run.camera.width, "height": run.camera.height})
@@ -209,6 +224,18 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
                 parallax = partial(camera.seen_on_plane, true_z=heights, plane_z=robot.geometry.height_m)
         source = _SimSource(run, world, renderer, parallax=parallax,
                             markers=None if builds is None else marker_offsets(builds))
+    except Exception:
+        world.close()
+        raise
+    return SimParts(world, source, observe, project, builds)
+
+
+def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
+    parts = open_sim_parts(run, starts)
+    world, source, observe, project, builds = \
+        parts.world, parts.source, parts.observe, parts.project, parts.builds
+    links = None
+    try:
         step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731
         links = LinkManager(run.robots, clock=world.now)
         links.connect_all(step=step)
