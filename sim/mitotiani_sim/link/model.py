@@ -76,6 +76,9 @@ class Channel:
         self._line_free = 0.0          # when the sender's UART has sent its last queued byte
         self._last_arrival = 0.0
         self._queue: deque = deque()
+        # When the first queued byte arrives (inf: none queued), kept up to date by send and
+        # receive: the world asks every link every control period.
+        self.next_arrival_s = math.inf
         # Latencies drawn LATENCY_BLOCK at a time: the same values, in the same order, as
         # one draw per write, as long as nothing else draws from this generator (lossless
         # links); a lossy link interleaves its loss draws and so draws one at a time.
@@ -115,6 +118,8 @@ class Channel:
         floor = self._last_arrival
         last = base + (n - 1) * bt
         self._last_arrival = last if last > floor else floor
+        if not self._queue:
+            self.next_arrival_s = base if base > floor else floor
         self._queue.append((base, bt, floor, None, data if type(data) is bytes else bytes(data)))
 
     def _send_lossy(self, data: bytes, n: int, t: float) -> None:
@@ -150,19 +155,25 @@ class Channel:
         last_index = (n - 1) if index is None else int(index[-1])
         self._last_arrival = max(base + last_index * bt, floor)
         self._queue.append((base, bt, floor, index, bytes(data)))
+        if len(self._queue) == 1:
+            self._update_next()
 
     def next_arrival(self) -> float:
         """Simulated time of the next byte to arrive (inf when none is on its way)."""
+        return self.next_arrival_s
+
+    def _update_next(self) -> None:
         if not self._queue:
-            return math.inf
+            self.next_arrival_s = math.inf
+            return
         base, bt, floor, index, _ = self._queue[0]
-        return max(base + (0 if index is None else int(index[0])) * bt, floor)
+        self.next_arrival_s = max(base + (0 if index is None else int(index[0])) * bt, floor)
 
     def receive(self, t: float) -> bytes:
         """Every byte that has arrived by simulated time t (and not been received yet)."""
-        q = self._queue
-        if not q:
+        if self.next_arrival_s > t:      # also when nothing is queued
             return b""
+        q = self._queue
         out = []
         while q:
             base, bt, floor, index, data = q[0]
@@ -182,6 +193,7 @@ class Channel:
             break
         if not out:
             return b""
+        self._update_next()
         got = b"".join(out)
         self.stats.delivered += len(got)
         return got
