@@ -6,7 +6,8 @@ PWM outputs only change at its ticks, so the plant over the coming period is ful
 once the tick has run: the world integrates it at once (exactly, in ~1 ms sub-steps), hands
 the period's encoder edges to the firmware at the next tick, and reads poses at any time in
 between by interpolating the sub-step path. That is one (compiled) plant step for all
-robots and three C calls per robot per period, whatever step advance() is given.
+robots and one C call for the whole fleet per period (sil; robot by robot for pil),
+whatever step advance() is given.
 
 Lockstep (default): time moves only in advance(), as fast as the machine allows, and a run
 is a pure function of its seed. Real-time: advance() also sleeps so that simulated time
@@ -19,7 +20,6 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 from collections.abc import Sequence
 
@@ -28,6 +28,7 @@ import numpy as np
 from mitotiani.robot import RobotDescription, load_robot
 
 from . import backends
+from .backends.fleet_run import FleetRun
 from .contacts import Contacts
 from .fleet import RobotBuild
 from .link import Link, LinkConfig
@@ -51,39 +52,32 @@ class RobotStats:
 
 
 class _Robot:
-    """One robot as the period loop drives it: its link ends, and its firmware's three
-    per-period calls in the C ABI's shape, bound once. A backend whose c_abi() gives its raw
-    functions (sil) is called straight through them, every Python-level call counting on
-    the hot path; any other backend (pil) through its methods, adapted to that shape."""
+    """One robot as the period loop drives it robot by robot (a backend without the fleet
+    call: pil): its link ends, and its firmware's three per-period calls in the fleet
+    call's shape (clock, edge address, edge count), adapted to its methods."""
 
-    __slots__ = ("down", "up", "fw", "raw", "advance", "outputs", "read", "ticks", "rx_lost")
+    __slots__ = ("down", "up", "fw", "advance", "outputs", "read", "ticks", "rx_lost")
 
     def __init__(self, link, fw, duty: np.ndarray, i: int):
         self.down, self.up, self.fw = link.to_robot, link.to_host, fw
         self.ticks = self.rx_lost = 0
-        abi = fw.c_abi() if hasattr(fw, "c_abi") else None
-        self.raw = abi is not None
-        if self.raw:
-            h, advance, outputs, read, rx, cap = abi
-            duty_at = duty.ctypes.data + duty.strides[0] * i
-            self.advance = partial(advance, h)     # (clock, edge address, count), never read at count 0
-            self.outputs = partial(outputs, h, duty_at, duty_at + 4)
 
-            def read_raw() -> bytes:
-                got = read(h, rx, cap)
-                if not got:
-                    return b""
-                return ctypes.string_at(rx, got) + (fw.uart_read() if got == cap else b"")
-            self.read = read_raw
-        else:
-            def advance_method(clock: int, edges_at: int, count: int) -> int:
-                edges = np.frombuffer((ctypes.c_char * (8 * count)).from_address(edges_at),
-                                      EDGE_DTYPE) if count else NO_EDGES
-                return fw.advance(clock, edges)
+        def advance(clock: int, edges_at: int, count: int) -> int:
+            edges = np.frombuffer((ctypes.c_char * (8 * count)).from_address(edges_at),
+                                  EDGE_DTYPE) if count else NO_EDGES
+            return fw.advance(clock, edges)
 
-            def outputs_method() -> None:
-                duty[i] = fw.outputs()
-            self.advance, self.outputs, self.read = advance_method, outputs_method, fw.uart_read
+        def outputs() -> None:
+            duty[i] = fw.outputs()
+        self.advance, self.outputs, self.read = advance, outputs, fw.uart_read
+
+
+def _fleet_run(fws: list, duty: np.ndarray, edge_starts: np.ndarray) -> FleetRun | None:
+    """The fleet call for these backends, when all of them offer the same one (sil)."""
+    abis = [fw.fleet_abi() if hasattr(fw, "fleet_abi") else None for fw in fws]
+    if any(a is None for a in abis) or len({id(a[1]) for a in abis}) != 1:
+        return None
+    return FleetRun([a[0] for a in abis], abis[0][1], duty, edge_starts, lambda i: fws[i].uart_read())
 
 
 class World:
@@ -108,7 +102,7 @@ class World:
         25-40 ms latency, no loss). slip: wheel slip for all. seed: every random draw.
         parallel: advance the robots' firmware from a thread pool (one thread per core);
         None (default) turns it on for two or more robots of a backend that releases the
-        GIL and has no raw C ABI for the serial loop (pil). Results do not depend on it.
+        GIL and has no fleet call (pil). Results do not depend on it.
         builds: each robot as built (mitotiani_sim.fleet), for the plant only: the firmware
         keeps the description (default: every robot built exactly as described).
         contacts: keeps the bodies from overlapping (contacts.py), and the tyres it makes
@@ -162,19 +156,21 @@ class World:
             register(end)
         self._duty = np.zeros((n, 2), dtype=np.float32)      # written in place by the firmware
         self._robots = [_Robot(lk, fw, self._duty, i) for i, (lk, fw) in enumerate(zip(self.links, self.backends))]
+        self._downs = [lk.to_robot for lk in self.links]
+        self._ups = [lk.to_host for lk in self.links]
+        self._fleet = _fleet_run(self.backends, self._duty, self.plant.edge_starts)
         self._reset_at: np.ndarray | None = None  # world µs of each firmware's reset, once there was one
-        self._robot_starts = np.arange(n + 1)
         self._pending_resets: set[int] = set()
         self._t_us = 0
         self._next_tick = 0
         self._wall0: float | None = None
         self._pool = self._groups = None
         if parallel is None:
-            parallel = n >= 2 and (os.cpu_count() or 1) >= 2 and all(
-                getattr(r.fw, "releases_gil", False) and not r.raw for r in self._robots)
+            parallel = n >= 2 and (os.cpu_count() or 1) >= 2 and self._fleet is None and all(
+                getattr(r.fw, "releases_gil", False) for r in self._robots)
         if parallel:
             workers = max(1, min(n, os.cpu_count() or 1))
-            self._groups = [g.tolist() for g in np.array_split(np.arange(n), workers)]
+            self._groups = [g.tolist() for g in np.array_split(np.arange(n), workers) if len(g)]
             self._pool = ThreadPoolExecutor(workers, thread_name_prefix="mitotiani-fw")
         self._step_plant()
 
@@ -220,16 +216,41 @@ class World:
         to now with the last period's edges, its duties and transmitted bytes out; then the
         plant over the next period. Robots share nothing, so the firmware of different robots
         may run in the pool (or not) with the same result."""
-        t = self._t_us
-        ts = t * 1e-6
+        ts = self._t_us * 1e-6
+        if self._fleet is not None:
+            self._run_fleet(ts)
+        else:
+            self._run_robots(ts)
+        if self._pending_resets:
+            self._apply_resets()
+        self._step_plant()
+
+    def _run_fleet(self, ts: float) -> None:
+        """One foreign call for every robot (or one per thread's share of them)."""
+        fleet = self._fleet
+        for i, down in enumerate(self._downs):
+            if down.next_arrival_s <= ts:
+                fleet.deliver(i, down.receive(ts))
+        if self._reset_at is None:
+            fleet.clock.fill(self._t_us & U32)
+        else:
+            np.bitwise_and(self._t_us - self._reset_at, U32, out=fleet.clock, casting="unsafe")
+        if self._pool is None:
+            sent = fleet.run()
+        else:                   # waits, and re-raises
+            sent = sum(self._pool.map(lambda g: fleet.run(g[0], len(g)), self._groups))
+        for i, data in fleet.collect(sent):
+            self._ups[i].send(data, ts)
+
+    def _run_robots(self, ts: float) -> None:
         robots = self._robots
         for r in robots:
             down = r.down
-            if down._queue and down.next_arrival() <= ts:
+            if down.next_arrival_s <= ts:
                 data = down.receive(ts)
                 # What the MCU's receive buffer cannot take is lost, as on the MCU.
                 r.rx_lost += len(data) - r.fw.uart_write(data)
-        clocks = self._firmware_clocks(t)
+        clocks = self._firmware_clocks(self._t_us)
         bounds, edges_at = self._bounds, self._edges_at
 
         def advance(group) -> None:
@@ -247,9 +268,6 @@ class World:
             out = r.read()
             if out:
                 r.up.send(out, ts)
-        if self._pending_resets:
-            self._apply_resets()
-        self._step_plant()
 
     def _firmware_clocks(self, t_us: int) -> list[int]:
         """Each firmware's clock at world time t_us: µs since its last reset."""
@@ -268,8 +286,11 @@ class World:
         if self._reset_at is not None and len(edges):
             edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
         self._edges = edges            # kept alive while the firmware reads it by address
-        self._edges_at = self.plant.edges_address
-        self._bounds = robot.searchsorted(self._robot_starts).tolist()   # robot i: [i] .. [i + 1]
+        if self._fleet is not None:
+            self._fleet.edges_at = self.plant.edges_address
+        else:
+            self._edges_at = self.plant.edges_address
+            self._bounds = self.plant.edge_starts.tolist()   # robot i: [i] .. [i + 1]
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:
@@ -311,9 +332,10 @@ class World:
         return f"sim://{self.names[i]}"
 
     def stats(self, i: int) -> RobotStats:
-        lk = self.links[i]
+        lk, f = self.links[i], self._fleet
         r = self._robots[i]
-        return RobotStats(self.names[i], r.ticks, lk.to_robot.stats, lk.to_host.stats, r.rx_lost)
+        ticks, lost = (r.ticks, r.rx_lost) if f is None else (int(f.ticks[i]), f.rx_lost[i])
+        return RobotStats(self.names[i], ticks, lk.to_robot.stats, lk.to_host.stats, lost)
 
     # ---- life cycle --------------------------------------------------------------------
     def close(self) -> None:
@@ -322,8 +344,7 @@ class World:
             self._pool = None
         for end in self._ends:
             unregister(end)
-        for r in self._robots:         # their raw calls hold the firmware handles closed below
-            r.advance = r.outputs = r.read = None
+        self._fleet = None             # its jobs hold the firmware handles closed below
         for fw in self.backends:
             fw.close()
         self.backends = []

@@ -2,6 +2,7 @@
 // scheduler slot (control at 100 Hz, telemetry), applying the edges that fall before
 // each slot straight to the decoders, so its cost is O(edges + slots), not O(time).
 #include "mitotiani_sil.h"
+#include "mitotiani_sil_fleet.h"
 
 #include <new>
 
@@ -96,6 +97,23 @@ uint32_t mt_sil_uart_read(mt_sil* s, uint8_t* out, uint32_t cap) {
   uint32_t n = 0;
   while (n < cap && s->hal.tx.pop(out[n])) ++n;
   return n;
+}
+
+uint32_t mt_sil_run(const mt_sil_fleet* f, const mt_sil_edge* edges, const intptr_t* edge_starts,
+                    uint32_t first, uint32_t count) {
+  if (!f) return 0;
+  uint32_t sent = 0;
+  for (uint32_t i = first; i < first + count; ++i) {
+    mt_sil* s = f->robots[i];
+    f->tx_len[i] = 0;
+    if (!s) continue;
+    if (f->rx_len[i]) f->rx_len[i] = mt_sil_uart_write(s, f->rx[i], f->rx_len[i]);
+    const intptr_t e0 = edges ? edge_starts[i] : 0, e1 = edges ? edge_starts[i + 1] : 0;
+    f->ticks[i] += mt_sil_advance(s, f->t_us[i], edges ? edges + e0 : nullptr, static_cast<uint32_t>(e1 - e0));
+    mt_sil_outputs(s, f->duty + 2 * i, f->duty + 2 * i + 1);
+    sent += f->tx_len[i] = mt_sil_uart_read(s, f->tx + static_cast<uintptr_t>(f->tx_cap) * i, f->tx_cap);
+  }
+  return sent;
 }
 
 }  // extern "C"

@@ -1,8 +1,8 @@
 """The ctypes plumbing shared by every firmware backend behind the mitotiani_sil.h C ABI
 (`mt_sil_*` for the SIL library, `mt_pil_*` for the PIL harness): loading and typing the
-library once per path, the per-robot handle, and the cheap calls the world makes three
-times per robot per control period (argument types are plain integers/pointers, the edge
-array is passed by address, the outputs and the UART receive buffer are preallocated)."""
+library once per path, the per-robot handle, and the cheap calls the world makes robot by
+robot when the library has no fleet call (argument types are plain integers/pointers, the
+edge array is passed by address, the outputs and the UART receive buffer are preallocated)."""
 from __future__ import annotations
 
 import ctypes
@@ -95,12 +95,6 @@ class CtypesBackend:
     def outputs_into(self, address: int) -> None:
         """Write (left, right) as two float32 at `address` (the world's duty array)."""
         self._outputs(self._h, address, address + 4)
-
-    def c_abi(self) -> tuple | None:
-        """(handle, advance, outputs, uart_read, rx address, rx capacity): the raw ABI calls,
-        for the world's per-period loop where every Python-level call counts; None when
-        advance() does more than the raw call and must not be bypassed."""
-        return self._h, self._advance, self._outputs, self._read, self._rx_addr, UART_CAP
 
     def uart_write(self, data: bytes) -> int:
         return self._write(self._h, bytes(data), len(data)) if data else 0

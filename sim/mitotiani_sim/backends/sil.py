@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from . import register
+from .fleet_run import RUN_SIGNATURE
 from .ctypes_backend import COMMON_SIGNATURES, AbiMismatch, CtypesBackend, key_bytes, load_library
 
 ABI_VERSION = 1
@@ -20,10 +21,14 @@ def _load(path: str | os.PathLike) -> ctypes.CDLL:
         raise FileNotFoundError(f"SIL library {key} does not exist; build it with "
                                 "mitotiani.firmware.build.build_sil()")
     try:
-        return load_library(key, "mt_sil_", SIGNATURES, ABI_VERSION)
+        lib = load_library(key, "mt_sil_", SIGNATURES, ABI_VERSION)
     except AbiMismatch as exc:
         raise RuntimeError(f"SIL library {key} has ABI version {exc.args[0]}, this simulator "
                            f"speaks {ABI_VERSION}: rebuild the library or update mitotiani_sim") from None
+    run = getattr(lib, "mt_sil_run", None)      # the fleet call (mitotiani_sil_fleet.h)
+    if run is not None:
+        run.restype, run.argtypes = RUN_SIGNATURE
+    return lib
 
 
 def default_library() -> Path:
@@ -52,6 +57,12 @@ class SilBackend(CtypesBackend):
         if not handle:
             raise RuntimeError(f"mt_sil_create({robot_id}) failed in {self.library}")
         self._bind(handle)
+
+    def fleet_abi(self) -> tuple | None:
+        """(handle, mt_sil_run) for the world's one call per period for all its robots
+        (backends/fleet_run.py); None when the library predates the fleet call."""
+        run = getattr(self._lib, "mt_sil_run", None)
+        return None if run is None else (self._h, run)
 
 
 register("sil", SilBackend)

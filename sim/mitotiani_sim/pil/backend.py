@@ -161,9 +161,6 @@ class PilBackend(CtypesBackend):
                                   f"running {self.elf}; disassemble with avr-objdump -d to see where")
         return ticks
 
-    def c_abi(self) -> None:
-        return None       # advance() checks the core after every call: never bypass it
-
     def reset(self) -> None:
         super().reset()
         self._set_probe()

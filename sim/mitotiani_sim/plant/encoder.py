@@ -42,6 +42,7 @@ def edges_between(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: i
     angles = np.ascontiguousarray(angles, dtype=np.float64)
     if phase is None:
         phase = np.zeros(angles.shape[1], dtype=np.int64)
+    starts = np.empty(angles.shape[1] // int(wheels_per_robot) + 1, dtype=np.intp)
     rows, robot, _ = kernel.edges(angles, counts_per_rev / (2 * np.pi), int(t0_us), float(h_us),
-                               np.asarray(phase, dtype=np.int64), int(wheels_per_robot))
+                                  np.asarray(phase, dtype=np.int64), int(wheels_per_robot), starts)
     return rows.view(EDGE_DTYPE).reshape(-1), robot

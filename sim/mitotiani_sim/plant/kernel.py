@@ -94,12 +94,13 @@ def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
 
 
 @compiled
-def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
+def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot, starts):
     """One edge per count boundary (floor(angle x scale)) crossed between the samples of
     angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation. Returns
     uint32 (m, 2) rows [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot then
     time (ties: lower wheel first), each edge's robot, and the rows' address (for the
-    firmware's C calls: numpy takes microseconds to tell it); the A/B levels are those of
+    firmware's C calls: numpy takes microseconds to tell it); starts (n + 1,) gets where
+    each robot's rows start and the last one's end. The A/B levels are those of
     count - phase[wheel]."""
     k_steps, nw = angles.shape[0] - 1, angles.shape[1]
     total = 0
@@ -114,7 +115,7 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
     end = np.empty(wheels_per_robot, dtype=np.intp)
     m = 0
     for r in range(nw // wheels_per_robot):
-        start = m
+        start = starts[r] = m
         for side in range(wheels_per_robot):
             w = wheels_per_robot * r + side
             head[side] = m
@@ -142,15 +143,16 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
             out[k, 0] = np.uint32((t0_us + int(tmp_t[src])) & 0xFFFFFFFF)
             out[k, 1] = tmp_v[src]
             robot_of[k] = r
+    starts[nw // wheels_per_robot] = m
     return out, robot_of, out.ctypes.data
 
 
 @compiled
 def period(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps,
            pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
-           path, states):
+           path, states, starts):
     """One plant period for all robots (two wheels each): motors, then bodies, then the
     encoder edges of the period, as `edges` returns them."""
     motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states)
     bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path)
-    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2)
+    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2, starts)

@@ -88,6 +88,7 @@ class Plant:
         self._constants: dict[tuple[int, int], tuple] = {}
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
         self.edges_address = 0                # of the last step's edges, for C callers
+        self.edge_starts = np.zeros(self.n + 1, dtype=np.intp)   # robot i's: [i] .. [i + 1], in place
 
     def wheel_speeds(self) -> np.ndarray:
         """True wheel speeds [rad/s] at the wheel (after the gearbox), shape (n, 2)."""
@@ -165,7 +166,7 @@ class Plant:
             self.x, duty, emf, self.internal_ohm, phi, gam, decay1, r_ohm, coulomb, k_over_r,
             self.load, k,
             self.pose, travel, noise, half_base_inv, scale,
-            int(t0_us), h_us, self._phase, path, states)
+            int(t0_us), h_us, self._phase, path, states, self.edge_starts)
         self._path = (path, states)    # overwritten by the next step of this length: only
         return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
 

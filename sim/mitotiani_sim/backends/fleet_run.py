@@ -1,0 +1,90 @@
+"""The SIL library's fleet call (firmware/targets/sil/mitotiani_sil_fleet.h) as the world
+drives it: the fleet's arrays (robot handles, clocks, received bytes, duties, transmit
+buffers, tick counts) allocated once as numpy arrays that an `mt_sil_fleet` points into,
+then one foreign call per period for every robot (or one per thread's share of them)."""
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from .ctypes_backend import UART_CAP
+
+_vp = ctypes.c_void_p
+
+
+class MtSilFleet(ctypes.Structure):
+    _fields_ = [("robots", _vp), ("t_us", _vp), ("rx", _vp), ("rx_len", _vp), ("duty", _vp),
+                ("tx", _vp), ("tx_len", _vp), ("ticks", _vp), ("tx_cap", ctypes.c_uint32)]
+
+
+RUN_SIGNATURE = (ctypes.c_uint32, [_vp, _vp, _vp, ctypes.c_uint32, ctypes.c_uint32])
+
+
+class FleetRun:
+    """handles: each robot's mt_sil; run: the library's mt_sil_run; duty: the world's
+    (n, 2) float32 duties, written in place; edge_starts: (n + 1,) intp, where robot i's
+    edges start, updated in place by the plant; uart_read(i): what robot i transmitted
+    beyond its transmit buffer."""
+
+    def __init__(self, handles: Sequence[int], run: Callable, duty: np.ndarray,
+                 edge_starts: np.ndarray, uart_read: Callable[[int], bytes]):
+        n = self.n = len(handles)
+        if duty.shape != (n, 2) or duty.dtype != np.float32 or not duty.flags.c_contiguous:
+            raise ValueError(f"the fleet call writes (n, 2) contiguous float32 duties, got "
+                             f"{duty.dtype} {duty.shape}")
+        if edge_starts.shape != (n + 1,) or edge_starts.dtype != np.intp or not edge_starts.flags.c_contiguous:
+            raise ValueError(f"the fleet call reads (n + 1,) contiguous intp edge starts, got "
+                             f"{edge_starts.dtype} {edge_starts.shape}")
+        self._run, self._uart_read = run, uart_read
+        self._robots = np.array(handles, np.uintp)
+        self.clock = np.zeros(n, np.uint32)          # set before each run
+        self._rx = [ctypes.create_string_buffer(0) for _ in range(n)]
+        self._rx_at = np.array([ctypes.addressof(b) for b in self._rx], np.uintp)
+        self._rx_len = np.zeros(n, np.uint32)
+        self._duty = duty
+        self._tx = np.zeros((n, UART_CAP), np.uint8)
+        self._tx_len = np.zeros(n, np.uint32)
+        self.ticks = np.zeros(n, np.uint64)
+        self.rx_lost = [0] * n
+        self._arrays = MtSilFleet(*(a.ctypes.data for a in (
+            self._robots, self.clock, self._rx_at, self._rx_len, duty, self._tx, self._tx_len,
+            self.ticks)), UART_CAP)
+        self._fleet = ctypes.addressof(self._arrays)
+        self._delivered: list[tuple[int, int]] = []
+        self._starts = edge_starts
+        self._starts_at, self.edges_at = edge_starts.ctypes.data, None
+
+    def deliver(self, i: int, data: bytes) -> None:
+        """Bytes arriving at robot i's UART at the start of the next run."""
+        if len(self._rx[i]) < len(data):
+            self._rx[i] = ctypes.create_string_buffer(len(data))
+            self._rx_at[i] = ctypes.addressof(self._rx[i])
+        ctypes.memmove(self._rx[i], data, len(data))
+        self._rx_len[i] = len(data)
+        self._delivered.append((i, len(data)))
+
+    def run(self, first: int = 0, count: int | None = None) -> int:
+        """Robots [first, first + count) (default: all; threads may run disjoint shares),
+        with the edges at address edges_at (kept alive by the caller). Returns how many
+        bytes they transmitted."""
+        return self._run(self._fleet, self.edges_at, self._starts_at, first,
+                         self.n - first if count is None else count)
+
+    def collect(self, sent: int) -> list[tuple[int, bytes]]:
+        """After the runs (sent: the bytes they transmitted): count the bytes the receive
+        buffers refused, and give (robot, bytes it sent) for every robot that sent any."""
+        if self._delivered:
+            for i, n in self._delivered:
+                self.rx_lost[i] += n - int(self._rx_len[i])
+                self._rx_len[i] = 0
+            self._delivered.clear()
+        if not sent:
+            return []
+        out = []
+        for i in np.flatnonzero(self._tx_len).tolist():
+            n = int(self._tx_len[i])
+            data = self._tx[i, :n].tobytes()
+            out.append((i, data + self._uart_read(i) if n == UART_CAP else data))
+        return out
