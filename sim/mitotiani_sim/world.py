@@ -276,21 +276,21 @@ class World:
         return ((t_us - self._reset_at) & U32).tolist()
 
     def _step_plant(self) -> None:
-        t0 = self._t_us
-        edges, robot = self.plant.step(self._duty, t0, self.period_us)
+        t0, plant = self._t_us, self.plant
+        m = plant.period(self._duty, t0, self.period_us)
         if self.contacts is not None:       # bodies cannot overlap: correct the period's path
-            moved = self.contacts.resolve(self.plant.path, self.plant.pose, t0 * 1e-6)
+            moved = self.contacts.resolve(plant.path, plant.pose, t0 * 1e-6)
             if moved is not None or self._held:   # ... and load the motors of the tyres that slid
-                self.plant.hold(*(moved or (NO_ROBOTS, NO_SHIFT)), self.period_us * 1e-6)
+                plant.hold(*(moved or (NO_ROBOTS, NO_SHIFT)), self.period_us * 1e-6)
                 self._held = moved is not None
-        if self._reset_at is not None and len(edges):
-            edges["t_us"] -= self._reset_at[robot].astype(np.uint32)   # to each firmware's clock
-        self._edges = edges            # kept alive while the firmware reads it by address
+        if self._reset_at is not None and m:     # to each firmware's clock
+            plant.edge_rows[:, 0] -= self._reset_at[plant.edge_robots].astype(np.uint32)
+        # The edges stay in the plant's buffers, where the firmware reads them by address.
         if self._fleet is not None:
-            self._fleet.edges_at = self.plant.edges_address
+            self._fleet.edges_at = plant.edges_address
         else:
-            self._edges_at = self.plant.edges_address
-            self._bounds = self.plant.edge_starts.tolist()   # robot i: [i] .. [i + 1]
+            self._edges_at = plant.edges_address
+            self._bounds = plant.edge_starts.tolist()   # robot i: [i] .. [i + 1]
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:

@@ -62,3 +62,25 @@ def test_forward_rotation_counts_up_with_a_leading():
     angles = np.array([[0.0], [2 * np.pi / CPR * 4.5]])
     edges, _ = edges_between(angles, 0, 1000.0, CPR, wheels_per_robot=1)
     assert list(edges["ab"]) == [0b01, 0b11, 0b10, 0b00]
+
+
+def test_a_period_with_more_edges_than_ever_gets_them_all(robot):
+    """The plant keeps its edge buffers between periods and grows them when a period has
+    more edges than they hold: the edges are still exactly those of its shaft path, and
+    the buffers' address (the firmware's) moves with them."""
+    plant = Plant(robot, np.zeros((2, 3)))
+    full = np.array([[1.0, -1.0], [0.7, 1.0]])
+    for j in range(30):                                  # up to speed, in 10 ms periods
+        plant.step(full, j * 10_000, 10_000)
+    before = plant.edges_address
+    t0 = 300_000
+    edges, robot_of = plant.step(full, t0, 400_000)     # 40x as long: far more edges
+    angles, steps = plant._path[1][:, :, 2], plant._last[2]
+    want, want_robot = edges_between(angles, t0, 400_000 / steps, robot.encoder.counts_per_motor_rev,
+                                     phase=plant._phase)
+    assert len(edges) > 64 * 2 * 4
+    np.testing.assert_array_equal(edges, want)
+    np.testing.assert_array_equal(robot_of, want_robot)
+    assert plant.edges_address != before
+    np.testing.assert_array_equal(plant.edge_rows, edges.view(np.uint32).reshape(-1, 2))
+    assert plant.edge_starts.tolist() == [0, int((want_robot == 0).sum()), len(want)]

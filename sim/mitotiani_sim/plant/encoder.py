@@ -43,6 +43,9 @@ def edges_between(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: i
     if phase is None:
         phase = np.zeros(angles.shape[1], dtype=np.int64)
     starts = np.empty(angles.shape[1] // int(wheels_per_robot) + 1, dtype=np.intp)
-    rows, robot, _ = kernel.edges(angles, counts_per_rev / (2 * np.pi), int(t0_us), float(h_us),
-                                  np.asarray(phase, dtype=np.int64), int(wheels_per_robot), starts)
+    args = (angles, counts_per_rev / (2 * np.pi), int(t0_us), float(h_us),
+            np.asarray(phase, dtype=np.int64), int(wheels_per_robot), starts)
+    m = kernel.edges(*args, np.empty((0, 2), np.uint32), np.empty(0, np.intp))   # counts them
+    rows, robot = np.empty((m, 2), np.uint32), np.empty(m, np.intp)
+    kernel.edges(*args, rows, robot)
     return rows.view(EDGE_DTYPE).reshape(-1), robot

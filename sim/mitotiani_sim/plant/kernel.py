@@ -94,21 +94,22 @@ def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
 
 
 @compiled
-def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot, starts):
+def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot, starts, out, robot_of):
     """One edge per count boundary (floor(angle x scale)) crossed between the samples of
-    angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation. Returns
-    uint32 (m, 2) rows [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot then
-    time (ties: lower wheel first), each edge's robot, and the rows' address (for the
-    firmware's C calls: numpy takes microseconds to tell it); starts (n + 1,) gets where
-    each robot's rows start and the last one's end. The A/B levels are those of
-    count - phase[wheel]."""
+    angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation, written
+    as uint32 rows out[:m] = [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot
+    then time (ties: lower wheel first), robot_of[:m] each edge's robot, starts (n + 1,)
+    where each robot's rows start and the last one's end. The A/B levels are those of
+    count - phase[wheel]. Returns m; when out (or robot_of) has fewer rows than m, nothing
+    is written: call again with room for m. (Buffers the caller keeps: numpy takes
+    microseconds to box a new array or to tell its address.)"""
     k_steps, nw = angles.shape[0] - 1, angles.shape[1]
     total = 0
     for w in range(nw):
         for j in range(k_steps):
             total += abs(int(math.floor(angles[j + 1, w] * scale)) - int(math.floor(angles[j, w] * scale)))
-    out = np.empty((total, 2), dtype=np.uint32)
-    robot_of = np.empty(total, dtype=np.intp)
+    if total > out.shape[0] or total > robot_of.shape[0]:
+        return total
     tmp_t = np.empty(total)
     tmp_v = np.empty(total, dtype=np.uint32)
     head = np.empty(wheels_per_robot, dtype=np.intp)
@@ -144,15 +145,16 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot, starts):
             out[k, 1] = tmp_v[src]
             robot_of[k] = r
     starts[nw // wheels_per_robot] = m
-    return out, robot_of, out.ctypes.data
+    return m
 
 
 @compiled
 def period(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps,
            pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
-           path, states, starts):
+           path, states, starts, out, robot_of):
     """One plant period for all robots (two wheels each): motors, then bodies, then the
-    encoder edges of the period, as `edges` returns them."""
+    encoder edges of the period, as `edges` writes and returns them (when out is too
+    small, call `edges` again on states[:, :, 2] with room)."""
     motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states)
     bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path)
-    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2, starts)
+    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2, starts, out, robot_of)

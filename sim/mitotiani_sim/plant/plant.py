@@ -87,7 +87,8 @@ class Plant:
         self._path = None                     # its (poses (K+1, n, 3), wheel states (K+1, 2n, 3))
         self._constants: dict[tuple[int, int], tuple] = {}
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
-        self.edges_address = 0                # of the last step's edges, for C callers
+        self._m = 0                           # edges of the last step, in the buffers:
+        self._edge_buffers(64 * self.n)       # grown when a period has more
         self.edge_starts = np.zeros(self.n + 1, dtype=np.intp)   # robot i's: [i] .. [i + 1], in place
 
     def wheel_speeds(self) -> np.ndarray:
@@ -145,6 +146,13 @@ class Plant:
     def step(self, duty: np.ndarray, t0_us: int, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
         """Advance dt_us microseconds from t0_us (µs on the firmware clocks) with signed
         duties (n, 2) held constant. Returns (edges, robot_of_each_edge), see encoder."""
+        m = self.period(duty, t0_us, dt_us)
+        return self._rows[:m].copy().view(EDGE_DTYPE).reshape(-1), self._robot_of[:m].copy()
+
+    def period(self, duty: np.ndarray, t0_us: int, dt_us: int) -> int:
+        """step() for the world's period loop: the edges stay in the plant's buffers until
+        the next period (edge_rows, edge_robots, edge_starts; edges_address for C callers).
+        Returns how many there are."""
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
         k = max(1, math.ceil(dt_us / self.substep_us))
@@ -162,13 +170,34 @@ class Plant:
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         self._last = (t0_us, t0_us + dt_us, k)
-        rows, robot, self.edges_address = kernel.period(
+        t0 = int(t0_us)
+        m = kernel.period(
             self.x, duty, emf, self.internal_ohm, phi, gam, decay1, r_ohm, coulomb, k_over_r,
             self.load, k,
             self.pose, travel, noise, half_base_inv, scale,
-            int(t0_us), h_us, self._phase, path, states, self.edge_starts)
+            t0, h_us, self._phase, path, states, self.edge_starts, self._rows, self._robot_of)
+        if m > len(self._rows):       # more edges than ever: room for them, then write them
+            self._edge_buffers(max(m, 2 * len(self._rows)))
+            kernel.edges(states[:, :, 2], scale, t0, h_us, self._phase, 2, self.edge_starts,
+                         self._rows, self._robot_of)
+        self._m = m
         self._path = (path, states)    # overwritten by the next step of this length: only
-        return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
+        return m                       # the last step is looked inside
+
+    def _edge_buffers(self, rows: int) -> None:
+        self._rows = np.empty((rows, 2), np.uint32)
+        self._robot_of = np.empty(rows, np.intp)
+        self.edges_address = self._rows.ctypes.data
+
+    @property
+    def edge_rows(self) -> np.ndarray:
+        """The last period's edges as uint32 rows [t_us, wheel | ab << 8] (a view)."""
+        return self._rows[:self._m]
+
+    @property
+    def edge_robots(self) -> np.ndarray:
+        """The robot of each of the last period's edges (a view)."""
+        return self._robot_of[:self._m]
 
     @property
     def traction_limit(self) -> np.ndarray:
