@@ -19,7 +19,6 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 
 import cv2
 import numpy as np
@@ -126,8 +125,10 @@ class _SimSource:
         t, truth, hidden = self._exposed.popleft()
         if self.renderer is None:
             poses = truth + self.draws.normal() * self.noise
-            poses[:, 2] = np.angle(np.exp(1j * poses[:, 2]))
-            poses[hidden] = np.nan
+            z = np.exp(1j * poses[:, 2])
+            poses[:, 2] = np.arctan2(z.imag, z.real)      # np.angle(z), without its checks
+            if hidden is not self._none_hidden:
+                poses[hidden] = np.nan
             return t, poses, now
         covers = [self._cover(truth[i]) for i in np.flatnonzero(hidden)]
         return Frame(t, self.renderer.render(truth, self.ids, occluders=covers), delivered_s=now)
@@ -221,7 +222,7 @@ def open_sim_parts(run: ExperimentConfig, starts: np.ndarray) -> SimParts:
         else:
             observe = _fast_observer(config_placements(run))
             if heights is not None:     # the perspective error the rendered camera shows
-                parallax = partial(camera.seen_on_plane, true_z=heights, plane_z=robot.geometry.height_m)
+                parallax = camera.plane_projector(heights, robot.geometry.height_m)
         source = _SimSource(run, world, renderer, parallax=parallax,
                             markers=None if builds is None else marker_offsets(builds))
     except Exception:

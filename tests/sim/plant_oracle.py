@@ -17,8 +17,9 @@ from mitotiani_sim.plant import EDGE_DTYPE, GRAY, MotorModel, Slip, counts
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+    """Wrap to (-pi, pi]: pi - mod(pi - angle, 2 pi), whose -pi (a rounding) is pi."""
+    out = np.pi - np.mod(np.pi - angle, 2 * np.pi)
+    return np.where(out <= -np.pi, np.pi, out)
 
 
 @lru_cache(maxsize=64)

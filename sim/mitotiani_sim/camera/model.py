@@ -6,7 +6,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 from typing import Any
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import cv2
 import numpy as np
@@ -115,9 +115,18 @@ class CameraModel:
         (n, 2) that really are at heights true_z (n,): where the ray from the camera centre
         through each meets that plane (exact for a pinhole camera, whatever its tilt;
         the lens moves both alike)."""
+        return self.plane_projector(true_z, plane_z)(xy)
+
+    def plane_projector(self, true_z: np.ndarray, plane_z: float) -> Callable[[np.ndarray], np.ndarray]:
+        """seen_on_plane for fixed heights, its constants worked out once (the fast camera
+        asks every frame)."""
         c = self.position
-        f = (c[2] - plane_z) / (c[2] - np.asarray(true_z, dtype=np.float64))
-        return c[:2] + (np.asarray(xy) - c[:2]) * f[:, None]
+        f = ((c[2] - plane_z) / (c[2] - np.asarray(true_z, dtype=np.float64)))[:, None]
+        c2 = c[:2]
+
+        def project(xy: np.ndarray) -> np.ndarray:
+            return c2 + (np.asarray(xy) - c2) * f
+        return project
 
     def project(self, points_world: np.ndarray) -> np.ndarray:
         """World points (n, 3) -> distorted pixel coordinates (n, 2)."""

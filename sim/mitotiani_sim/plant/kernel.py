@@ -18,6 +18,25 @@ GRAY = (0, 1, 3, 2)
 
 
 @compiled
+def wrap_angle(a):
+    """One angle to (-pi, pi], as mitotiani.vision.track.wrap does an array (Python's float
+    % is numpy's mod, bit for bit): the -pi that rounding can give is moved to pi."""
+    out = math.pi - ((math.pi - a) % (2.0 * math.pi))
+    return math.pi if out <= -math.pi else out
+
+
+@compiled
+def pose_between(path, j, f, out):
+    """out (n, 3): the poses a fraction f of the way from sub-step j of path (K+1, n, 3) to
+    j + 1, the heading turned the short way round."""
+    for r in range(path.shape[1]):
+        for c in range(2):
+            out[r, c] = path[j, r, c] + f * (path[j + 1, r, c] - path[j, r, c])
+        th = path[j, r, 2]
+        out[r, 2] = wrap_angle(th + f * wrap_angle(path[j + 1, r, 2] - th))
+
+
+@compiled
 def motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states):
     """Advance every wheel's [current, shaft speed, shaft angle] (x (nw, 3), in place) by
     k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times its
@@ -90,7 +109,7 @@ def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
             th += 2.0 * half
             path[j + 1, r, 0], path[j + 1, r, 1], path[j + 1, r, 2] = px, py, th
         pose[r, 0], pose[r, 1] = px, py
-        pose[r, 2] = math.pi - ((math.pi - th) % (2.0 * math.pi))
+        pose[r, 2] = wrap_angle(th)
 
 
 @compiled

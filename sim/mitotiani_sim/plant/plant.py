@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from mitotiani.robot import RobotDescription
+from mitotiani.vision.track import wrap   # noqa: F401  (the package's angle wrap)
 
 from . import kernel, traction
 from .encoder import EDGE_DTYPE, counts
@@ -22,11 +23,6 @@ if TYPE_CHECKING:
     from ..fleet import RobotBuild
 
 _DUTY_TYPES = (np.float32, np.float64)
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
 
 
 @dataclass(frozen=True)
@@ -125,11 +121,8 @@ class Plant:
         return j, (t_us - t0 - j * h) / h
 
     def _pose_between(self, j: int, f: float) -> np.ndarray:
-        path = self._path[0]
-        p0, p1 = path[j], path[j + 1]
-        d = p1 - p0
-        pose = p0 + f * d
-        pose[:, 2] = wrap(p0[:, 2] + f * wrap(d[:, 2]))
+        pose = np.empty((self.n, 3))
+        kernel.pose_between(self._path[0], j, f, pose)
         return pose
 
     @property
