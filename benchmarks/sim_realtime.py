@@ -210,15 +210,17 @@ def replay_traffic(data: dict, events: list[tuple]) -> tuple[dict, int, float, b
 
 
 def print_breakdown(data: dict, repeat: int) -> None:
-    """Per camera frame, where the simulator's time goes in a real run (best of `repeat`)."""
+    """Per camera frame, where the simulator's time goes in a real run (each part's best
+    of `repeat` replays: other processes only ever slow a part down)."""
     events = record_traffic(data)
     runs = [replay_traffic(data, events) for _ in range(repeat)]
-    spent, frames, sim_s, _ = min(runs, key=lambda r: sum(r[0].values()))
-    total = sum(spent.values())
+    _, frames, sim_s, _ = runs[0]
+    best = {part: min(r[0][part] for r in runs) for part in runs[0][0]}
+    total = sum(best.values())
     print(f"\nsimulator's own time per camera frame in a real paper fast run "
-          f"(its calls recorded, then replayed without the host; best of {repeat}; "
+          f"(its calls recorded, then replayed without the host; each part's best of {repeat}; "
           f"replies {'identical' if all(r[3] for r in runs) else 'DIFFERENT'}):")
-    for part, sec in spent.items():
+    for part, sec in best.items():
         print(f"  {part:28s} {sec / frames * 1e6:7.1f} us")
     print(f"  {'total':28s} {total / frames * 1e6:7.1f} us "
           f"({frames} frames, {sim_s:.1f} s simulated: {sim_s / total:.0f}x real time)")

@@ -52,18 +52,21 @@ class FleetRun:
             self._robots, self.clock, self._rx_at, self._rx_len, duty, self._tx, self._tx_len,
             self.ticks)), UART_CAP)
         self._fleet = ctypes.addressof(self._arrays)
+        # Python ints in and out without numpy scalars (a few per period).
+        self._rx_lens, self._tx_lens = memoryview(self._rx_len), memoryview(self._tx_len)
         self._delivered: list[tuple[int, int]] = []
         self._starts = edge_starts
         self._starts_at, self.edges_at = edge_starts.ctypes.data, None
 
     def deliver(self, i: int, data: bytes) -> None:
         """Bytes arriving at robot i's UART at the start of the next run."""
-        if len(self._rx[i]) < len(data):
-            self._rx[i] = ctypes.create_string_buffer(len(data))
+        n = len(data)
+        if len(self._rx[i]) < n:       # room for twice as many, so that this is rare
+            self._rx[i] = ctypes.create_string_buffer(max(2 * n, 64))
             self._rx_at[i] = ctypes.addressof(self._rx[i])
-        ctypes.memmove(self._rx[i], data, len(data))
-        self._rx_len[i] = len(data)
-        self._delivered.append((i, len(data)))
+        ctypes.memmove(self._rx[i], data, n)
+        self._rx_lens[i] = n
+        self._delivered.append((i, n))
 
     def run(self, first: int = 0, count: int | None = None) -> int:
         """Robots [first, first + count) (default: all; threads may run disjoint shares),
@@ -76,15 +79,16 @@ class FleetRun:
         """After the runs (sent: the bytes they transmitted): count the bytes the receive
         buffers refused, and give (robot, bytes it sent) for every robot that sent any."""
         if self._delivered:
+            lens = self._rx_lens
             for i, n in self._delivered:
-                self.rx_lost[i] += n - int(self._rx_len[i])
-                self._rx_len[i] = 0
+                self.rx_lost[i] += n - lens[i]
+                lens[i] = 0
             self._delivered.clear()
         if not sent:
             return []
         out = []
         for i in np.flatnonzero(self._tx_len).tolist():
-            n = int(self._tx_len[i])
+            n = self._tx_lens[i]
             data = self._tx[i, :n].tobytes()
             out.append((i, data + self._uart_read(i) if n == UART_CAP else data))
         return out

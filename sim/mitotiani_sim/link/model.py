@@ -174,7 +174,8 @@ class Channel:
         if self.next_arrival_s > t:      # also when nothing is queued
             return b""
         q = self._queue
-        out = []
+        got = None                        # one write, as a rule: no list, no join
+        more = []
         while q:
             base, bt, floor, index, data = q[0]
             if floor > t or base > t:
@@ -182,19 +183,30 @@ class Channel:
             # kept bytes with base + idx * bt <= t have arrived
             reach = (t - base) / bt
             k = min(len(data), int(reach) + 1) if index is None else int(np.searchsorted(index, reach, side="right"))
-            if k >= len(data):
-                out.append(data)
+            whole = k >= len(data)
+            if whole:
                 q.popleft()
-                continue
-            if k:
-                out.append(data[:k])
+            elif k:
                 rest = None if index is None else index[k:]
                 q[0] = (base + (k * bt if index is None else 0.0), bt, floor, rest, data[k:])
-            break
-        if not out:
+                data = data[:k]
+            else:
+                break
+            if got is None:
+                got = data
+            else:
+                more.append(data)
+            if not whole:
+                break
+        if got is None:
             return b""
-        self._update_next()
-        got = b"".join(out)
+        if more:
+            got = b"".join([got, *more])
+        if q:
+            base, bt, floor, index, _ = q[0]
+            self.next_arrival_s = max(base + (0 if index is None else int(index[0])) * bt, floor)
+        else:
+            self.next_arrival_s = math.inf
         self.stats.delivered += len(got)
         return got
 
