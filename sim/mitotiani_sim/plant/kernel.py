@@ -168,12 +168,16 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot, starts, out, robo
 
 
 @compiled
-def period(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps,
-           pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
+def period(x, duty, phi, gam, wheel_c, robot_c, load, pose, noise, scale, t0_us, h_us, phase,
            path, states, starts, out, robot_of):
-    """One plant period for all robots (two wheels each): motors, then bodies, then the
-    encoder edges of the period, as `edges` writes and returns them (when out is too
-    small, call `edges` again on states[:, :, 2] with room)."""
-    motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states)
-    bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path)
+    """One plant period of noise.shape[0] sub-steps for all robots (two wheels each):
+    motors, then bodies, then the encoder edges of the period, as `edges` writes and
+    returns them (when out is too small, call `edges` again on states[:, :, 2] with room).
+    The fixed arguments come packed, few arguments being a cheaper call: wheel_c (5, nw)
+    rows decay1, r_ohm, coulomb, k_over_r, travel_scale; robot_c (3, n) rows emf, r_int,
+    half_base_inv."""
+    k_steps = noise.shape[0]
+    motors(x, duty, robot_c[0], robot_c[1], phi, gam, wheel_c[0], wheel_c[1], wheel_c[2], wheel_c[3],
+           load, k_steps, states)
+    bodies(states, pose, wheel_c[4], noise, robot_c[2], k_steps, path)
     return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2, starts, out, robot_of)

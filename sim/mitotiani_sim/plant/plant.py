@@ -81,7 +81,7 @@ class Plant:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._last = None                     # (t0_us, t1_us, sub-steps) of the last step
         self._path = None                     # its (poses (K+1, n, 3), wheel states (K+1, 2n, 3))
-        self._constants: dict[tuple[int, int], tuple] = {}
+        self._constants: dict[int, tuple] = {}     # per period length
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
         self._m = 0                           # edges of the last step, in the buffers:
         self._edge_buffers(64 * self.n)       # grown when a period has more
@@ -148,27 +148,24 @@ class Plant:
         Returns how many there are."""
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
-        k = max(1, math.ceil(dt_us / self.substep_us))
+        # Everything but the duties and the noise is fixed for a period length: built once,
+        # so that a period costs the compiled loop plus a handful of Python operations.
+        c = self._constants.get(dt_us)
+        if c is None:
+            k = max(1, math.ceil(dt_us / self.substep_us))
+            c = self._constants[dt_us] = (k, *self._period_constants(dt_us, k))
+        k, phi, gam, wheel_c, robot_c, scale, h_us, ones, path, states = c
         # The world's float32 duties go in as they are (widening them is exact, in the loop).
         duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype in _DUTY_TYPES \
             else np.asarray(duty, dtype=float).ravel()
-        # Everything but the duties and the noise is fixed for a (dt_us, k): built once, so
-        # that a period costs the compiled loop plus a handful of Python operations.
-        c = self._constants.get((dt_us, k))
-        if c is None:
-            c = self._constants[(dt_us, k)] = self._period_constants(dt_us, k)
-        phi, gam, decay1, r_ohm, coulomb, k_over_r, travel, half_base_inv, scale, h_us, \
-            emf, ones, path, states = c
         noise = ones
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         self._last = (t0_us, t0_us + dt_us, k)
         t0 = int(t0_us)
-        m = kernel.period(
-            self.x, duty, emf, self.internal_ohm, phi, gam, decay1, r_ohm, coulomb, k_over_r,
-            self.load, k,
-            self.pose, travel, noise, half_base_inv, scale,
-            t0, h_us, self._phase, path, states, self.edge_starts, self._rows, self._robot_of)
+        m = kernel.period(self.x, duty, phi, gam, wheel_c, robot_c, self.load, self.pose, noise,
+                          scale, t0, h_us, self._phase, path, states, self.edge_starts,
+                          self._rows, self._robot_of)
         if m > len(self._rows):       # more edges than ever: room for them, then write them
             self._edge_buffers(max(m, 2 * len(self._rows)))
             kernel.edges(states[:, :, 2], scale, t0, h_us, self._phase, 2, self.edge_starts,
@@ -248,10 +245,11 @@ class Plant:
             n_load = traction.wheel_load_n(self.robot)
             coulomb = coulomb + traction.at_shaft(np.array(c_rr) * n_load * np.array(radii),
                                                   self.model.gear_ratio, np.array(effs))
-        return (phi, gam, np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),
-                coulomb, per_wheel(lambda m: m.k / m.resistance_ohm),
-                np.array([r / self.robot.encoder.gear_ratio * self.slip.scale for r in radii]),
-                np.array([0.5 / b for b in bases]),
-                self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k,
-                per_wheel(lambda m: m.battery_v)[0::2],      # one pack per robot
-                np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)), np.empty((k + 1, 2 * self.n, 3)))
+        wheel_c = np.stack([np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),
+                            coulomb, per_wheel(lambda m: m.k / m.resistance_ohm),
+                            np.array([r / self.robot.encoder.gear_ratio * self.slip.scale for r in radii])])
+        robot_c = np.stack([per_wheel(lambda m: m.battery_v)[0::2],      # one pack per robot
+                            self.internal_ohm, np.array([0.5 / b for b in bases])])
+        return (phi, gam, wheel_c, robot_c, self.robot.encoder.counts_per_motor_rev / (2 * np.pi),
+                dt_us / k, np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)),
+                np.empty((k + 1, 2 * self.n, 3)))
