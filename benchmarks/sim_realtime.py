@@ -160,11 +160,11 @@ def replay_traffic(data: dict, events: list[tuple]) -> tuple[dict, int, float, b
     world, source, clock = parts.world, parts.source, time.perf_counter
     spent = dict.fromkeys(("world: firmware + links", "world: plant step", "camera (fast poses)",
                            "sim:// ports"), 0.0)
-    inner_advance, inner_step = world.advance, world._step_plant
+    inner_advance, inner_step = world.advance_until, world._step_plant
 
-    def advance(dt):
+    def advance_until(t_us):
         t0 = clock()
-        inner_advance(dt)
+        inner_advance(t_us)
         spent["world: firmware + links"] += clock() - t0
 
     def step():
@@ -172,7 +172,7 @@ def replay_traffic(data: dict, events: list[tuple]) -> tuple[dict, int, float, b
         inner_step()
         spent["world: plant step"] += clock() - t0
 
-    world.advance, world._step_plant = advance, step
+    world.advance_until, world._step_plant = advance_until, step
     ports = {}
     same, frames = True, 0
     try:
@@ -185,7 +185,7 @@ def replay_traffic(data: dict, events: list[tuple]) -> tuple[dict, int, float, b
                 source.read()
                 spent["camera (fast poses)"] += clock() - t0 - (spent["world: firmware + links"] - before)
             elif kind == "advance":
-                advance(e[1])
+                world.advance(e[1])
             else:
                 port = ports.get(e[1])
                 if port is None:

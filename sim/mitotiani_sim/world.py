@@ -192,16 +192,21 @@ class World:
         """Step everything by dt simulated seconds (rounded to whole µs)."""
         if not dt >= 0:
             raise ValueError(f"advance() needs dt >= 0 seconds, got {dt!r}")
+        self.advance_until(self._t_us + int(round(dt * 1e6)))
+
+    def advance_until(self, t_us: int) -> None:
+        """Step everything to world time t_us (µs since the start; not before now)."""
         if self.closed:
             raise RuntimeError("this world is closed")
-        target = self._t_us + int(round(dt * 1e6))
+        if t_us < self._t_us:
+            raise ValueError(f"advance_until() cannot go back in time: {t_us} µs is before now ({self._t_us} µs)")
         if self.realtime and self._wall0 is None:
             self._wall0 = time.monotonic() - self.now() / self.rate   # pacing starts now
         with self.lock:
-            while self._next_tick <= target:
+            while self._next_tick <= t_us:
                 self._t_us = self._next_tick
                 self._tick()
-            self._t_us = target
+            self._t_us = t_us
         if self.realtime:
             self._pace()
 

@@ -53,6 +53,21 @@ def test_advance_rejects_negative_time_and_a_closed_world(robot):
 
 
 @settings(max_examples=10, deadline=None)
+@given(steps=st.lists(st.integers(0, 70_000), min_size=1, max_size=12))
+def test_advance_until_a_world_time_is_advance_by_the_difference(robot, steps):
+    """Stepping to world times in µs (the camera's clock) gives the run advance() gives."""
+    with World([[0, 0, 0.5]], robot=robot, names=["by_dt"], seed=4) as a, \
+            World([[0, 0, 0.5]], robot=robot, names=["by_t"], seed=4) as b:
+        for d_us in steps:
+            a.advance(d_us * 1e-6)
+            b.advance_until(b.t_us + d_us)
+            assert a.t_us == b.t_us
+            np.testing.assert_array_equal(a.poses(), b.poses())
+        with pytest.raises(ValueError, match="back in time"):
+            b.advance_until(b.t_us - 1)
+
+
+@settings(max_examples=10, deadline=None)
 @given(scale=st.floats(0.5, 1.0))
 def test_slip_scale_shortens_the_ground_travel(robot, scale):
     def distance(slip):

@@ -45,6 +45,7 @@ class FleetRun:
         self._rx_len = np.zeros(n, np.uint32)
         self._duty = duty
         self._tx = np.zeros((n, UART_CAP), np.uint8)
+        self._tx_at = [self._tx.ctypes.data + UART_CAP * i for i in range(n)]
         self._tx_len = np.zeros(n, np.uint32)
         self.ticks = np.zeros(n, np.uint64)
         self.rx_lost = [0] * n
@@ -87,8 +88,8 @@ class FleetRun:
         if not sent:
             return []
         out = []
-        for i in np.flatnonzero(self._tx_len).tolist():
-            n = self._tx_lens[i]
-            data = self._tx[i, :n].tobytes()
-            out.append((i, data + self._uart_read(i) if n == UART_CAP else data))
+        for i, n in enumerate(self._tx_lens.tolist()):
+            if n:
+                data = ctypes.string_at(self._tx_at[i], n)
+                out.append((i, data + self._uart_read(i) if n == UART_CAP else data))
         return out

@@ -85,20 +85,16 @@ class Channel:
         self._latencies: list[float] = []
         self._lossless = not (config.outages or config.drop_prob or config.corrupt_prob)
         self._bt = config.byte_time_s
+        self.send = self._send_lossless if self._lossless else self._send_lossy
 
     def backlog_s(self, t: float) -> float:
         """How long bytes written at t would wait for the sender's UART (baud limit)."""
         return max(0.0, self._line_free - t)
 
     def send(self, data: bytes, t: float) -> None:
-        """Queue bytes written at simulated time t."""
-        n = len(data)
-        if n == 0:
-            return
-        if self._lossless:
-            self._send_lossless(data, n, t)
-        else:
-            self._send_lossy(data, n, t)
+        """Queue bytes written at simulated time t. (Each channel binds the one of
+        _send_lossless, _send_lossy its config needs as `send`: a call less per write.)"""
+        (self._send_lossless if self._lossless else self._send_lossy)(data, t)
 
     def _latency(self) -> float:
         if not self._latencies:
@@ -107,8 +103,11 @@ class Channel:
             self._latencies = block[::-1].tolist()       # pop() from the end = draw order
         return self._latencies.pop()
 
-    def _send_lossless(self, data: bytes, n: int, t: float) -> None:
+    def _send_lossless(self, data: bytes, t: float) -> None:
         """The usual case, on the hot path of every write: plain float arithmetic."""
+        n = len(data)
+        if n == 0:
+            return
         bt = self._bt
         self.stats.sent += n
         line_free = self._line_free
@@ -122,7 +121,10 @@ class Channel:
             self.next_arrival_s = base if base > floor else floor
         self._queue.append((base, bt, floor, None, data if type(data) is bytes else bytes(data)))
 
-    def _send_lossy(self, data: bytes, n: int, t: float) -> None:
+    def _send_lossy(self, data: bytes, t: float) -> None:
+        n = len(data)
+        if n == 0:
+            return
         cfg = self.config
         bt = cfg.byte_time_s
         self.stats.sent += n
