@@ -292,6 +292,8 @@ class World:
             plant.edge_rows[:, 0] -= self._reset_at[plant.edge_robots].astype(np.uint32)
         # The edges stay in the plant's buffers, where the firmware reads them by address.
         if self._fleet is not None:
+            if plant.edge_starts is not self._fleet.edge_starts:   # a plant put in its place
+                self._fleet.set_edge_starts(plant.edge_starts)
             self._fleet.edges_at = plant.edges_address
         else:
             self._edges_at = plant.edges_address

@@ -261,7 +261,7 @@ def numpy_edges(angles: np.ndarray, t0_us: int, h_us: float, counts_per_rev: int
 class OraclePlant:
     """The numpy plant with the interface of mitotiani_sim.plant.Plant that the tests use:
     step, pose, x, wheel_speeds, wheel_angles, state_at, pose_at (and what the world uses:
-    rezero_encoders, edges_address)."""
+    rezero_encoders, period with edge_rows, edge_robots, edge_starts, edges_address)."""
 
     def __init__(self, robot, initial_poses, slip: Slip = Slip(), substep_s: float = 1e-3,
                  rng: np.random.Generator | None = None, internal_ohm: np.ndarray | None = None):
@@ -315,6 +315,15 @@ class OraclePlant:
         edges, robot = numpy_edges(angles, t0_us, dt_us / k, self.robot.encoder.counts_per_motor_rev, phase=self._phase)
         self.edges_address = edges.ctypes.data
         return edges, robot
+
+    def period(self, duty, t0_us: int, dt_us: int) -> int:
+        edges, robot = self.step(duty, t0_us, dt_us)
+        self._edges = np.ascontiguousarray(edges)             # the firmware reads it by address
+        self.edges_address = self._edges.ctypes.data
+        self.edge_rows = self._edges.view(np.uint32).reshape(-1, 2)
+        self.edge_robots = robot
+        self.edge_starts = np.searchsorted(robot, np.arange(self.n + 1)).astype(np.intp)
+        return len(edges)
 
     def state_at(self, t_us: float):
         if self._last is None or t_us >= self._last[1]:

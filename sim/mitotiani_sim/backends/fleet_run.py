@@ -34,9 +34,6 @@ class FleetRun:
         if duty.shape != (n, 2) or duty.dtype != np.float32 or not duty.flags.c_contiguous:
             raise ValueError(f"the fleet call writes (n, 2) contiguous float32 duties, got "
                              f"{duty.dtype} {duty.shape}")
-        if edge_starts.shape != (n + 1,) or edge_starts.dtype != np.intp or not edge_starts.flags.c_contiguous:
-            raise ValueError(f"the fleet call reads (n + 1,) contiguous intp edge starts, got "
-                             f"{edge_starts.dtype} {edge_starts.shape}")
         self._run, self._uart_read = run, uart_read
         self._robots = np.array(handles, np.uintp)
         self.clock = np.zeros(n, np.uint32)          # set before each run
@@ -56,8 +53,8 @@ class FleetRun:
         # Python ints in and out without numpy scalars (a few per period).
         self._rx_lens, self._tx_lens = memoryview(self._rx_len), memoryview(self._tx_len)
         self._delivered: list[tuple[int, int]] = []
-        self._starts = edge_starts
-        self._starts_at, self.edges_at = edge_starts.ctypes.data, None
+        self.edges_at = None
+        self.set_edge_starts(edge_starts)
 
     def deliver(self, i: int, data: bytes) -> None:
         """Bytes arriving at robot i's UART at the start of the next run."""
@@ -68,6 +65,14 @@ class FleetRun:
         ctypes.memmove(self._rx[i], data, n)
         self._rx_lens[i] = n
         self._delivered.append((i, n))
+
+    def set_edge_starts(self, edge_starts: np.ndarray) -> None:
+        """Where robot i's edges start ((n + 1,) intp, read in place at every run)."""
+        n = self.n
+        if edge_starts.shape != (n + 1,) or edge_starts.dtype != np.intp or not edge_starts.flags.c_contiguous:
+            raise ValueError(f"the fleet call reads (n + 1,) contiguous intp edge starts, got "
+                             f"{edge_starts.dtype} {edge_starts.shape}")
+        self.edge_starts, self._starts_at = edge_starts, edge_starts.ctypes.data
 
     def run(self, first: int = 0, count: int | None = None) -> int:
         """Robots [first, first + count) (default: all; threads may run disjoint shares),
