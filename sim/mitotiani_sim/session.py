@@ -17,7 +17,8 @@ importing it.
 from __future__ import annotations
 
 from collections import deque
-from functools import partial
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -124,8 +125,10 @@ class _SimSource:
         t, truth, hidden = self._exposed.popleft()
         if self.renderer is None:
             poses = truth + self.draws.normal() * self.noise
-            poses[:, 2] = np.angle(np.exp(1j * poses[:, 2]))
-            poses[hidden] = np.nan
+            z = np.exp(1j * poses[:, 2])
+            poses[:, 2] = np.arctan2(z.imag, z.real)      # np.angle(z), without its checks
+            if hidden is not self._none_hidden:
+                poses[hidden] = np.nan
             return t, poses, now
         covers = [self._cover(truth[i]) for i in np.flatnonzero(hidden)]
         return Frame(t, self.renderer.render(truth, self.ids, occluders=covers), delivered_s=now)
@@ -166,7 +169,21 @@ def _named(world: World):
     return drain
 
 
-def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
+@dataclass
+class SimParts:
+    """What the simulator builds for a run before any host code touches it: the world,
+    the lockstep frame source, and the host's observer (and projector) of its frames."""
+
+    world: World
+    source: _SimSource
+    observe: Callable
+    project: Callable | None
+    builds: list | None
+
+
+def open_sim_parts(run: ExperimentConfig, starts: np.ndarray) -> SimParts:
+    """The world and its camera for a run (open_sim_session adds the host's links);
+    the world is closed again if the camera cannot be built."""
     descs = {r.description for r in run.robots}
     if len(descs) > 1:
         raise ConfigError("robots", "the simulator runs one robot description for all "
@@ -189,7 +206,6 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
                       contacts=_contacts(run, robot))
     except ValueError as exc:
         raise ConfigError("simulation.backend", str(exc), run.source) from exc
-    links = None
     try:
         renderer = project = parallax = None
         camera = CameraModel.from_config({"width": run.camera.width, "height": run.camera.height})
@@ -206,9 +222,21 @@ def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
         else:
             observe = _fast_observer(config_placements(run))
             if heights is not None:     # the perspective error the rendered camera shows
-                parallax = partial(camera.seen_on_plane, true_z=heights, plane_z=robot.geometry.height_m)
+                parallax = camera.plane_projector(heights, robot.geometry.height_m)
         source = _SimSource(run, world, renderer, parallax=parallax,
                             markers=None if builds is None else marker_offsets(builds))
+    except Exception:
+        world.close()
+        raise
+    return SimParts(world, source, observe, project, builds)
+
+
+def open_sim_session(run: ExperimentConfig, starts: np.ndarray) -> Session:
+    parts = open_sim_parts(run, starts)
+    world, source, observe, project, builds = \
+        parts.world, parts.source, parts.observe, parts.project, parts.builds
+    links = None
+    try:
         step = lambda: world.advance(CONNECT_STEP_S)  # noqa: E731
         links = LinkManager(run.robots, clock=world.now)
         links.connect_all(step=step)

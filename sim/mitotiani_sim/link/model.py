@@ -76,26 +76,25 @@ class Channel:
         self._line_free = 0.0          # when the sender's UART has sent its last queued byte
         self._last_arrival = 0.0
         self._queue: deque = deque()
+        # When the first queued byte arrives (inf: none queued), kept up to date by send and
+        # receive: the world asks every link every control period.
+        self.next_arrival_s = math.inf
         # Latencies drawn LATENCY_BLOCK at a time: the same values, in the same order, as
         # one draw per write, as long as nothing else draws from this generator (lossless
         # links); a lossy link interleaves its loss draws and so draws one at a time.
         self._latencies: list[float] = []
         self._lossless = not (config.outages or config.drop_prob or config.corrupt_prob)
         self._bt = config.byte_time_s
+        self.send = self._send_lossless if self._lossless else self._send_lossy
 
     def backlog_s(self, t: float) -> float:
         """How long bytes written at t would wait for the sender's UART (baud limit)."""
         return max(0.0, self._line_free - t)
 
     def send(self, data: bytes, t: float) -> None:
-        """Queue bytes written at simulated time t."""
-        n = len(data)
-        if n == 0:
-            return
-        if self._lossless:
-            self._send_lossless(data, n, t)
-        else:
-            self._send_lossy(data, n, t)
+        """Queue bytes written at simulated time t. (Each channel binds the one of
+        _send_lossless, _send_lossy its config needs as `send`: a call less per write.)"""
+        (self._send_lossless if self._lossless else self._send_lossy)(data, t)
 
     def _latency(self) -> float:
         if not self._latencies:
@@ -104,8 +103,11 @@ class Channel:
             self._latencies = block[::-1].tolist()       # pop() from the end = draw order
         return self._latencies.pop()
 
-    def _send_lossless(self, data: bytes, n: int, t: float) -> None:
+    def _send_lossless(self, data: bytes, t: float) -> None:
         """The usual case, on the hot path of every write: plain float arithmetic."""
+        n = len(data)
+        if n == 0:
+            return
         bt = self._bt
         self.stats.sent += n
         line_free = self._line_free
@@ -115,9 +117,14 @@ class Channel:
         floor = self._last_arrival
         last = base + (n - 1) * bt
         self._last_arrival = last if last > floor else floor
+        if not self._queue:
+            self.next_arrival_s = base if base > floor else floor
         self._queue.append((base, bt, floor, None, data if type(data) is bytes else bytes(data)))
 
-    def _send_lossy(self, data: bytes, n: int, t: float) -> None:
+    def _send_lossy(self, data: bytes, t: float) -> None:
+        n = len(data)
+        if n == 0:
+            return
         cfg = self.config
         bt = cfg.byte_time_s
         self.stats.sent += n
@@ -150,20 +157,27 @@ class Channel:
         last_index = (n - 1) if index is None else int(index[-1])
         self._last_arrival = max(base + last_index * bt, floor)
         self._queue.append((base, bt, floor, index, bytes(data)))
+        if len(self._queue) == 1:
+            self._update_next()
 
     def next_arrival(self) -> float:
         """Simulated time of the next byte to arrive (inf when none is on its way)."""
+        return self.next_arrival_s
+
+    def _update_next(self) -> None:
         if not self._queue:
-            return math.inf
+            self.next_arrival_s = math.inf
+            return
         base, bt, floor, index, _ = self._queue[0]
-        return max(base + (0 if index is None else int(index[0])) * bt, floor)
+        self.next_arrival_s = max(base + (0 if index is None else int(index[0])) * bt, floor)
 
     def receive(self, t: float) -> bytes:
         """Every byte that has arrived by simulated time t (and not been received yet)."""
-        q = self._queue
-        if not q:
+        if self.next_arrival_s > t:      # also when nothing is queued
             return b""
-        out = []
+        q = self._queue
+        got = None                        # one write, as a rule: no list, no join
+        more = []
         while q:
             base, bt, floor, index, data = q[0]
             if floor > t or base > t:
@@ -171,18 +185,30 @@ class Channel:
             # kept bytes with base + idx * bt <= t have arrived
             reach = (t - base) / bt
             k = min(len(data), int(reach) + 1) if index is None else int(np.searchsorted(index, reach, side="right"))
-            if k >= len(data):
-                out.append(data)
+            whole = k >= len(data)
+            if whole:
                 q.popleft()
-                continue
-            if k:
-                out.append(data[:k])
+            elif k:
                 rest = None if index is None else index[k:]
                 q[0] = (base + (k * bt if index is None else 0.0), bt, floor, rest, data[k:])
-            break
-        if not out:
+                data = data[:k]
+            else:
+                break
+            if got is None:
+                got = data
+            else:
+                more.append(data)
+            if not whole:
+                break
+        if got is None:
             return b""
-        got = b"".join(out)
+        if more:
+            got = b"".join([got, *more])
+        if q:
+            base, bt, floor, index, _ = q[0]
+            self.next_arrival_s = max(base + (0 if index is None else int(index[0])) * bt, floor)
+        else:
+            self.next_arrival_s = math.inf
         self.stats.delivered += len(got)
         return got
 

@@ -18,6 +18,25 @@ GRAY = (0, 1, 3, 2)
 
 
 @compiled
+def wrap_angle(a):
+    """One angle to (-pi, pi], as mitotiani.vision.track.wrap does an array (Python's float
+    % is numpy's mod, bit for bit): the -pi that rounding can give is moved to pi."""
+    out = math.pi - ((math.pi - a) % (2.0 * math.pi))
+    return math.pi if out <= -math.pi else out
+
+
+@compiled
+def pose_between(path, j, f, out):
+    """out (n, 3): the poses a fraction f of the way from sub-step j of path (K+1, n, 3) to
+    j + 1, the heading turned the short way round."""
+    for r in range(path.shape[1]):
+        for c in range(2):
+            out[r, c] = path[j, r, c] + f * (path[j + 1, r, c] - path[j, r, c])
+        th = path[j, r, 2]
+        out[r, 2] = wrap_angle(th + f * wrap_angle(path[j + 1, r, 2] - th))
+
+
+@compiled
 def motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states):
     """Advance every wheel's [current, shaft speed, shaft angle] (x (nw, 3), in place) by
     k_steps exact zero-order-hold sub-steps at its duty (nw,) clipped to [-1, 1] times its
@@ -90,31 +109,33 @@ def bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path):
             th += 2.0 * half
             path[j + 1, r, 0], path[j + 1, r, 1], path[j + 1, r, 2] = px, py, th
         pose[r, 0], pose[r, 1] = px, py
-        pose[r, 2] = math.pi - ((math.pi - th) % (2.0 * math.pi))
+        pose[r, 2] = wrap_angle(th)
 
 
 @compiled
-def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
+def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot, starts, out, robot_of):
     """One edge per count boundary (floor(angle x scale)) crossed between the samples of
-    angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation. Returns
-    uint32 (m, 2) rows [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot then
-    time (ties: lower wheel first), each edge's robot, and the rows' address (for the
-    firmware's C calls: numpy takes microseconds to tell it); the A/B levels are those of
-    count - phase[wheel]."""
+    angles (K+1, nw), taken every h_us from t0_us, timed by linear interpolation, written
+    as uint32 rows out[:m] = [t_us, wheel | ab << 8] (mt_sil_edge's layout) sorted by robot
+    then time (ties: lower wheel first), robot_of[:m] each edge's robot, starts (n + 1,)
+    where each robot's rows start and the last one's end. The A/B levels are those of
+    count - phase[wheel]. Returns m; when out (or robot_of) has fewer rows than m, nothing
+    is written: call again with room for m. (Buffers the caller keeps: numpy takes
+    microseconds to box a new array or to tell its address.)"""
     k_steps, nw = angles.shape[0] - 1, angles.shape[1]
     total = 0
     for w in range(nw):
         for j in range(k_steps):
             total += abs(int(math.floor(angles[j + 1, w] * scale)) - int(math.floor(angles[j, w] * scale)))
-    out = np.empty((total, 2), dtype=np.uint32)
-    robot_of = np.empty(total, dtype=np.intp)
+    if total > out.shape[0] or total > robot_of.shape[0]:
+        return total
     tmp_t = np.empty(total)
     tmp_v = np.empty(total, dtype=np.uint32)
     head = np.empty(wheels_per_robot, dtype=np.intp)
     end = np.empty(wheels_per_robot, dtype=np.intp)
     m = 0
     for r in range(nw // wheels_per_robot):
-        start = m
+        start = starts[r] = m
         for side in range(wheels_per_robot):
             w = wheels_per_robot * r + side
             head[side] = m
@@ -142,15 +163,21 @@ def edges(angles, scale, t0_us, h_us, phase, wheels_per_robot):
             out[k, 0] = np.uint32((t0_us + int(tmp_t[src])) & 0xFFFFFFFF)
             out[k, 1] = tmp_v[src]
             robot_of[k] = r
-    return out, robot_of, out.ctypes.data
+    starts[nw // wheels_per_robot] = m
+    return m
 
 
 @compiled
-def period(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps,
-           pose, travel_scale, noise, half_base_inv, scale, t0_us, h_us, phase,
-           path, states):
-    """One plant period for all robots (two wheels each): motors, then bodies, then the
-    encoder edges of the period, as `edges` returns them."""
-    motors(x, duty, emf, r_int, phi, gam, decay1, r_ohm, coulomb, k_over_r, load, k_steps, states)
-    bodies(states, pose, travel_scale, noise, half_base_inv, k_steps, path)
-    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2)
+def period(x, duty, phi, gam, wheel_c, robot_c, load, pose, noise, scale, t0_us, h_us, phase,
+           path, states, starts, out, robot_of):
+    """One plant period of noise.shape[0] sub-steps for all robots (two wheels each):
+    motors, then bodies, then the encoder edges of the period, as `edges` writes and
+    returns them (when out is too small, call `edges` again on states[:, :, 2] with room).
+    The fixed arguments come packed, few arguments being a cheaper call: wheel_c (5, nw)
+    rows decay1, r_ohm, coulomb, k_over_r, travel_scale; robot_c (3, n) rows emf, r_int,
+    half_base_inv."""
+    k_steps = noise.shape[0]
+    motors(x, duty, robot_c[0], robot_c[1], phi, gam, wheel_c[0], wheel_c[1], wheel_c[2], wheel_c[3],
+           load, k_steps, states)
+    bodies(states, pose, wheel_c[4], noise, robot_c[2], k_steps, path)
+    return edges(states[:, :, 2], scale, t0_us, h_us, phase, 2, starts, out, robot_of)

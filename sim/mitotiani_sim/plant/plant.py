@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from mitotiani.robot import RobotDescription
+from mitotiani.vision.track import wrap   # noqa: F401  (the package's angle wrap)
 
 from . import kernel, traction
 from .encoder import EDGE_DTYPE, counts
@@ -22,11 +23,6 @@ if TYPE_CHECKING:
     from ..fleet import RobotBuild
 
 _DUTY_TYPES = (np.float32, np.float64)
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
 
 
 @dataclass(frozen=True)
@@ -85,9 +81,11 @@ class Plant:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._last = None                     # (t0_us, t1_us, sub-steps) of the last step
         self._path = None                     # its (poses (K+1, n, 3), wheel states (K+1, 2n, 3))
-        self._constants: dict[tuple[int, int], tuple] = {}
+        self._constants: dict[int, tuple] = {}     # per period length
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
-        self.edges_address = 0                # of the last step's edges, for C callers
+        self._m = 0                           # edges of the last step, in the buffers:
+        self._edge_buffers(64 * self.n)       # grown when a period has more
+        self.edge_starts = np.zeros(self.n + 1, dtype=np.intp)   # robot i's: [i] .. [i + 1], in place
 
     def wheel_speeds(self) -> np.ndarray:
         """True wheel speeds [rad/s] at the wheel (after the gearbox), shape (n, 2)."""
@@ -123,11 +121,8 @@ class Plant:
         return j, (t_us - t0 - j * h) / h
 
     def _pose_between(self, j: int, f: float) -> np.ndarray:
-        path = self._path[0]
-        p0, p1 = path[j], path[j + 1]
-        d = p1 - p0
-        pose = p0 + f * d
-        pose[:, 2] = wrap(p0[:, 2] + f * wrap(d[:, 2]))
+        pose = np.empty((self.n, 3))
+        kernel.pose_between(self._path[0], j, f, pose)
         return pose
 
     @property
@@ -144,30 +139,55 @@ class Plant:
     def step(self, duty: np.ndarray, t0_us: int, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
         """Advance dt_us microseconds from t0_us (µs on the firmware clocks) with signed
         duties (n, 2) held constant. Returns (edges, robot_of_each_edge), see encoder."""
+        m = self.period(duty, t0_us, dt_us)
+        return self._rows[:m].copy().view(EDGE_DTYPE).reshape(-1), self._robot_of[:m].copy()
+
+    def period(self, duty: np.ndarray, t0_us: int, dt_us: int) -> int:
+        """step() for the world's period loop: the edges stay in the plant's buffers until
+        the next period (edge_rows, edge_robots, edge_starts; edges_address for C callers).
+        Returns how many there are."""
         if dt_us <= 0:
             raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
-        k = max(1, math.ceil(dt_us / self.substep_us))
+        # Everything but the duties and the noise is fixed for a period length: built once,
+        # so that a period costs the compiled loop plus a handful of Python operations.
+        c = self._constants.get(dt_us)
+        if c is None:
+            k = max(1, math.ceil(dt_us / self.substep_us))
+            c = self._constants[dt_us] = (k, *self._period_constants(dt_us, k))
+        k, phi, gam, wheel_c, robot_c, scale, h_us, ones, path, states = c
         # The world's float32 duties go in as they are (widening them is exact, in the loop).
         duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype in _DUTY_TYPES \
             else np.asarray(duty, dtype=float).ravel()
-        # Everything but the duties and the noise is fixed for a (dt_us, k): built once, so
-        # that a period costs the compiled loop plus a handful of Python operations.
-        c = self._constants.get((dt_us, k))
-        if c is None:
-            c = self._constants[(dt_us, k)] = self._period_constants(dt_us, k)
-        phi, gam, decay1, r_ohm, coulomb, k_over_r, travel, half_base_inv, scale, h_us, \
-            emf, ones, path, states = c
         noise = ones
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
         self._last = (t0_us, t0_us + dt_us, k)
-        rows, robot, self.edges_address = kernel.period(
-            self.x, duty, emf, self.internal_ohm, phi, gam, decay1, r_ohm, coulomb, k_over_r,
-            self.load, k,
-            self.pose, travel, noise, half_base_inv, scale,
-            int(t0_us), h_us, self._phase, path, states)
+        t0 = int(t0_us)
+        m = kernel.period(self.x, duty, phi, gam, wheel_c, robot_c, self.load, self.pose, noise,
+                          scale, t0, h_us, self._phase, path, states, self.edge_starts,
+                          self._rows, self._robot_of)
+        if m > len(self._rows):       # more edges than ever: room for them, then write them
+            self._edge_buffers(max(m, 2 * len(self._rows)))
+            kernel.edges(states[:, :, 2], scale, t0, h_us, self._phase, 2, self.edge_starts,
+                         self._rows, self._robot_of)
+        self._m = m
         self._path = (path, states)    # overwritten by the next step of this length: only
-        return rows.view(EDGE_DTYPE).reshape(-1), robot   # the last step is looked inside
+        return m                       # the last step is looked inside
+
+    def _edge_buffers(self, rows: int) -> None:
+        self._rows = np.empty((rows, 2), np.uint32)
+        self._robot_of = np.empty(rows, np.intp)
+        self.edges_address = self._rows.ctypes.data
+
+    @property
+    def edge_rows(self) -> np.ndarray:
+        """The last period's edges as uint32 rows [t_us, wheel | ab << 8] (a view)."""
+        return self._rows[:self._m]
+
+    @property
+    def edge_robots(self) -> np.ndarray:
+        """The robot of each of the last period's edges (a view)."""
+        return self._robot_of[:self._m]
 
     @property
     def traction_limit(self) -> np.ndarray:
@@ -225,10 +245,11 @@ class Plant:
             n_load = traction.wheel_load_n(self.robot)
             coulomb = coulomb + traction.at_shaft(np.array(c_rr) * n_load * np.array(radii),
                                                   self.model.gear_ratio, np.array(effs))
-        return (phi, gam, np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),
-                coulomb, per_wheel(lambda m: m.k / m.resistance_ohm),
-                np.array([r / self.robot.encoder.gear_ratio * self.slip.scale for r in radii]),
-                np.array([0.5 / b for b in bases]),
-                self.robot.encoder.counts_per_motor_rev / (2 * np.pi), dt_us / k,
-                per_wheel(lambda m: m.battery_v)[0::2],      # one pack per robot
-                np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)), np.empty((k + 1, 2 * self.n, 3)))
+        wheel_c = np.stack([np.array([s[2] for s in steps]), per_wheel(lambda m: m.resistance_ohm),
+                            coulomb, per_wheel(lambda m: m.k / m.resistance_ohm),
+                            np.array([r / self.robot.encoder.gear_ratio * self.slip.scale for r in radii])])
+        robot_c = np.stack([per_wheel(lambda m: m.battery_v)[0::2],      # one pack per robot
+                            self.internal_ohm, np.array([0.5 / b for b in bases])])
+        return (phi, gam, wheel_c, robot_c, self.robot.encoder.counts_per_motor_rev / (2 * np.pi),
+                dt_us / k, np.ones((k, 2 * self.n)), np.empty((k + 1, self.n, 3)),
+                np.empty((k + 1, 2 * self.n, 3)))
