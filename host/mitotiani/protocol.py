@@ -400,6 +400,17 @@ def _encode_setpoint(m: Setpoint) -> bytes:
     )
 
 
+_SETPOINT_SIGNED = struct.Struct("<hh")
+
+
+def _signed_setpoint(m: Setpoint) -> bytes:
+    (left, right, _) = m
+    return _SETPOINT_SIGNED.pack(
+        _rt.fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
+        _rt.fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
+    )
+
+
 def _frame_setpoint(d, _unpack=_SETPOINT_FRAME.unpack_from) -> Frame:
     seq, v0, v1, v2 = _unpack(d)
     return _new(Frame, (seq, _new(Setpoint, (v0 / 1000, v1 / 1000, v2))))
@@ -429,6 +440,23 @@ def _encode_config(m: Config) -> bytes:
         _rt.integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
         _rt.integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
         _rt.integer(mac, 0, 4294967295, "config.mac", "1"),
+    )
+
+
+_CONFIG_SIGNED = struct.Struct("<ffffHHHB")
+
+
+def _signed_config(m: Config) -> bytes:
+    (kp, ki, kd, kff, max_wheel_speed, max_wheel_accel, watchdog_ms, telemetry_hz, _) = m
+    return _CONFIG_SIGNED.pack(
+        _rt.real(kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
+        _rt.real(ki, 0.0, 100.0, "config.ki", "1/rad"),
+        _rt.real(kd, 0.0, 1.0, "config.kd", "s/rad"),
+        _rt.real(kff, 0.0, 1.0, "config.kff", "1/(rad/s)"),
+        _rt.fixed(max_wheel_speed, 1000, 0.001, 0.1, 32.0, "config.max_wheel_speed", "rad/s"),
+        _rt.fixed(max_wheel_accel, 10, 0.1, 1.0, 2000.0, "config.max_wheel_accel", "rad/s^2"),
+        _rt.integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
+        _rt.integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
     )
 
 
@@ -528,13 +556,15 @@ def _frame_pong(d, _unpack=_PONG_FRAME.unpack_from) -> Frame:
 _ENCODERS = {Hello: _encode_hello, Identity: _encode_identity, Setpoint: _encode_setpoint,
     Stop: _encode_stop, Config: _encode_config, ConfigReply: _encode_config_reply,
     Telemetry: _encode_telemetry, Ping: _encode_ping, Pong: _encode_pong}
+# authenticated message -> its payload packer without the mac (encode_signed)
+_SIGNED = {Setpoint: _signed_setpoint, Config: _signed_config}
 # message id -> (Frame builder from a decoded frame, payload size)
 _DECODERS = {1: (_frame_hello, 4), 2: (_frame_identity, 14), 3: (_frame_setpoint, 8),
     4: (_frame_stop, 0), 5: (_frame_config, 27), 6: (_frame_config_reply, 2),
     7: (_frame_telemetry, 41), 8: (_frame_ping, 4), 9: (_frame_pong, 8)}
 
 
-_CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS)
+_CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS, _SIGNED)
 encode = _CODEC.encode
 encode_signed = _CODEC.encode_signed
 decode_frame = _CODEC.decode_frame

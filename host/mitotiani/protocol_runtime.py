@@ -174,11 +174,12 @@ def _type_error(where: str, value, expected: str) -> EncodeError:
 
 
 _F32 = struct.Struct("<f")
+_f32_pack, _f32_unpack = _F32.pack, _F32.unpack
 
 
 def f32(x: float) -> float:
     """x rounded to the nearest IEEE-754 binary32 value (what a C++ float holds)."""
-    return _F32.unpack(_F32.pack(x))[0]
+    return _f32_unpack(_f32_pack(x))[0]
 
 
 def real(value, lo, hi, where, unit) -> float:
@@ -197,8 +198,12 @@ def fixed(value, inv, scale, lo, hi, where, unit) -> int:
     value rounded to float32, times 1/scale (`inv`, else divided by scale) in float32, then
     rounded half away from zero. (A float32 product is exact in a double, and so is
     x + 0.5 below, so the rounding is exact.)"""
-    value = real(value, lo, hi, where, unit)
-    x = f32(f32(value) * inv) if inv else f32(f32(value) / f32(scale))
+    if value.__class__ is not float or not lo <= value <= hi:   # a float in range: as it is
+        value = real(value, lo, hi, where, unit)
+    if inv:   # every setpoint takes this line: f32() written out saves two calls
+        x = _f32_unpack(_f32_pack(_f32_unpack(_f32_pack(value))[0] * inv))[0]
+    else:
+        x = f32(f32(value) / f32(scale))
     return int(x + 0.5) if x >= 0 else -int(0.5 - x)
 
 
@@ -257,13 +262,16 @@ class Codec:
     """One schema's frames: encode(), decode_frame() and the verdict on one frame.
 
     `encoders` maps each message type to its payload packer; `decoders` maps each message id
-    to (builder, payload size)."""
+    to (builder, payload size); `signed` maps each authenticated message type to the packer
+    of its payload before the mac."""
 
     def __init__(self, version: int, max_encoded_size: int, encoders: dict[type, Callable[[tuple], bytes]],
-                 decoders: dict[int, tuple[Builder, int]]):
+                 decoders: dict[int, tuple[Builder, int]],
+                 signed: dict[type, Callable[[tuple], bytes]] | None = None):
         self.version = version
         self.max_encoded_size = max_encoded_size
         self._encoders = encoders
+        self._signed = signed or {}
         self._version_byte = version << 4  # the reserved flags nibble at 0
         # indexed by a frame's id byte: (frame size, builder) or None for an unknown id
         self.by_id: list[tuple[int, Builder] | None] = [None] * 256
@@ -278,14 +286,17 @@ class Codec:
     def encode_signed(self, msg, seq: int, mac_of: Callable[[int, int, bytes], int]) -> bytes:
         """The wire frame of an authenticated `msg` (its last field is the u32 `mac`) with
         the mac set to mac_of(id, seq, payload before the mac): the payload is packed once,
-        not once to be signed and again to be sent."""
-        payload = self._payload(msg)[:-_MAC_SIZE]   # first: it names what is not a message
-        if not msg.AUTHENTICATED:
+        not once to be signed and again to be sent. The mac `msg` holds is not read."""
+        packer = self._signed.get(msg.__class__)
+        if packer is None:
+            self._payload(msg)        # first: it names what is not a message
             raise EncodeError(f"{type(msg).__name__} has no mac to sign: only authenticated "
                               f"messages are (send it with encode)")
+        payload = packer(msg)
         if seq.__class__ is not int or not 0 <= seq <= 255:
             seq = integer(seq, 0, 255, "seq", "(u8 sequence number)")
-        return self._frame(msg.MSG_ID, seq, payload + _MAC.pack(mac_of(msg.MSG_ID, seq, payload)))
+        msg_id = msg.MSG_ID
+        return self._frame(msg_id, seq, payload + _MAC.pack(mac_of(msg_id, seq, payload)))
 
     def _payload(self, msg) -> bytes:
         try:

@@ -3,8 +3,9 @@
 What does not depend on the schema (frame layout, CRC, COBS, fixed-point rounding, the
 message base class, the stream decoder) is the hand-written mitotiani.protocol_runtime, which
 the generated module imports and re-exports, so linters and type checkers see it. Generated
-here: constants, flags and enums, one message class and one packer and builder per message,
-and the Codec that ties them to the runtime.
+here: constants, flags and enums, one message class and one packer and builder per message
+(and, for an authenticated message, a packer of its payload before the mac), and the
+Codec that ties them to the runtime.
 """
 from __future__ import annotations
 
@@ -45,7 +46,7 @@ _new = tuple.__new__
 
 _TAIL = '''
 
-_CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS)
+_CODEC = _rt.Codec(PROTOCOL_VERSION, MAX_ENCODED_SIZE, _ENCODERS, _DECODERS, _SIGNED)
 encode = _CODEC.encode
 encode_signed = _CODEC.encode_signed
 decode_frame = _CODEC.decode_frame
@@ -171,6 +172,18 @@ def _emit_codecs(schema: Schema) -> list[str]:
             out += [f"    return {const}.pack("]
             out += [f"        {_encode_expr(m, f)}," for f in m.fields]
             out.append("    )")
+            if m.authenticated:     # the payload before the mac, which encode_signed appends
+                signed = m.fields[:-1]
+                if signed:
+                    out += ["", "", f'{const}_SIGNED = struct.Struct("<{"".join(f.code for f in signed)}")']
+                out += ["", "", f"def _signed_{m.name}(m: {m.class_name}) -> bytes:"]
+                if signed:
+                    out += _call_lines("    (", [f.name for f in signed], ", _) = m", "     ")
+                    out += [f"    return {const}_SIGNED.pack("]
+                    out += [f"        {_encode_expr(m, f)}," for f in signed]
+                    out.append("    )")
+                else:
+                    out.append('    return b""')
             values = ", ".join(f"v{i}" for i in range(len(m.fields)))
             converted = [_decode_expr(f, i, schema) for i, f in enumerate(m.fields)]
             out += ["", "",
@@ -201,6 +214,9 @@ def emit_python(schema: Schema) -> str:
     lines += _emit_codecs(schema)
     lines += ["", ""]
     lines += _call_lines("_ENCODERS = {", [f"{m.class_name}: _encode_{m.name}" for m in schema.messages], "}", "    ")
+    lines.append("# authenticated message -> its payload packer without the mac (encode_signed)")
+    lines += _call_lines("_SIGNED = {", [f"{m.class_name}: _signed_{m.name}" for m in schema.messages
+                                         if m.authenticated], "}", "    ")
     lines.append("# message id -> (Frame builder from a decoded frame, payload size)")
     lines += _call_lines("_DECODERS = {", [f"{m.id}: (_frame_{m.name}, {m.payload_size})" for m in schema.messages],
                          "}", "    ")

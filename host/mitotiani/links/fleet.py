@@ -27,6 +27,7 @@ log = logging.getLogger(__name__)
 _WHEELS = protocol.Setpoint.FIELDS[:2]  # left, right (then the mac the link writes)
 _SETPOINT_LO = np.array([f.min for f in _WHEELS])
 _SETPOINT_HI = np.array([f.max for f in _WHEELS])
+(_LEFT_LO, _RIGHT_LO), (_LEFT_HI, _RIGHT_HI) = _SETPOINT_LO.tolist(), _SETPOINT_HI.tolist()
 
 
 class RobotLike(Protocol):
@@ -210,15 +211,14 @@ class LinkManager:
         w = np.asarray(wheels, dtype=float)
         if w.shape != (len(self.links), 2):
             raise ValueError(f"wheel speeds must have shape ({len(self.links)}, 2), got {w.shape}")
-        # One check for the usual case (NaN fails both comparisons); the reasons after.
-        if not ((w >= _SETPOINT_LO) & (w <= _SETPOINT_HI)).all():
-            self._refuse(w)
-        seqs = [-1] * len(self.links)
-        for i, (link, (left, right)) in enumerate(zip(self.links, w.tolist())):
-            seq = link.send_setpoint(left, right)
-            if seq is not None:
-                seqs[i] = seq
-        return np.array(seqs, dtype=int)
+        rows = w.tolist()
+        # One pass for the usual case (NaN fails every comparison), as floats: a handful of
+        # numpy calls on a small array cost more; the reasons after.
+        for left, right in rows:
+            if not (_LEFT_LO <= left <= _LEFT_HI and _RIGHT_LO <= right <= _RIGHT_HI):
+                self._refuse(w)
+        seqs = [link.send_setpoint(left, right) for link, (left, right) in zip(self.links, rows)]
+        return np.array([-1 if seq is None else seq for seq in seqs], dtype=int)
 
     def _refuse(self, w: np.ndarray) -> None:
         """Raise the error naming the robots whose setpoints cannot be sent."""

@@ -12,11 +12,14 @@ from mitotiani import protocol
 KEY_SIZE = 16
 # The key of a robot nobody gave one: mt_sil_create's and the AVR image's .eeprom default.
 TEST_KEY = bytes(range(KEY_SIZE))
-_MAC = struct.Struct("<I")
+_COUNTER_ID = struct.Struct("<IB")
+
+
+_siphash = siphash24.siphash24
 
 
 def _sip(key: bytes, data: bytes) -> bytes:
-    return siphash24.siphash24(data, key=key).digest()
+    return _siphash(data, key=key).digest()
 
 
 def session_key(key: bytes, fingerprint: int, robot_id: int, session: int) -> bytes:
@@ -29,7 +32,8 @@ def session_key(key: bytes, fingerprint: int, robot_id: int, session: int) -> by
 
 def tag(skey: bytes, counter: int, msg_id: int, payload: bytes) -> int:
     """The 32-bit MAC of one frame: SipHash-2-4 over counter u32, id u8, payload without mac."""
-    return _MAC.unpack_from(_sip(skey, struct.pack("<IB", counter, msg_id) + payload))[0]
+    # intdigest: the digest's little-endian integer; its low 32 bits are its first 4 bytes
+    return _siphash(_COUNTER_ID.pack(counter, msg_id) + payload, key=skey).intdigest() & 0xFFFFFFFF
 
 
 class FrameSigner:

@@ -87,7 +87,10 @@ def read_available(port: serial.SerialBase, blocking: bool) -> bytes:
             finally:
                 port.timeout = block
         return data
-    chunks = []
+    data = port.read(4096)
+    if len(data) < 4096:        # the usual poll: all of it in one read
+        return data
+    chunks = [data]
     while True:
         data = port.read(4096)
         if data:

@@ -38,6 +38,7 @@ _HOST_TO_ROBOT = (protocol.Hello, protocol.Setpoint, protocol.Stop, protocol.Con
 _HANDSHAKE_DONE = int(protocol.Status.HANDSHAKE_DONE)
 _REASON_KEYS = {reason: reason.name.lower() for reason in protocol.Reject}
 _Setpoint = protocol.Setpoint
+_Telemetry = protocol.Telemetry
 _encode = protocol.encode
 # Looking up an Enum member on its class costs ~0.3 µs on Python 3.11; the per-frame paths
 # (poll, send, telemetry) compare against these instead.
@@ -461,17 +462,16 @@ class RobotLink:
 
     def _step(self, blocking: bool) -> int:
         with self._lock:
-            open_now = self._open_due(self.clock())
+            open_now = self.state in _OPENING and self._open_due(self.clock())
             if open_now and self._port is not None:   # kept through a silence
                 self._hello_on_open_port()
                 open_now = False
+            if not open_now:          # the usual step: one hold of the lock up to the read
+                port = self._port_after_write_error()
         if open_now:
             self._try_open()
-        with self._lock:
-            if self._write_error is not None and self._port is not None:
-                err, self._write_error = self._write_error, None
-                self._fail(f"write failed on {self.url}: {err}", err, retry=self._ever_ready)
-            port = self._port
+            with self._lock:
+                port = self._port_after_write_error()
         if port is None:
             return 0
         try:
@@ -498,6 +498,13 @@ class RobotLink:
             if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
         return len(frames)
+
+    def _port_after_write_error(self) -> serial.SerialBase | None:
+        """Under the lock: a failed write is a drop (the port is closed); the port after it."""
+        if self._write_error is not None and self._port is not None:
+            err, self._write_error = self._write_error, None
+            self._fail(f"write failed on {self.url}: {err}", err, retry=self._ever_ready)
+        return self._port
 
     def _update_rejected(self) -> None:
         rejected = self._decoder.rejected
@@ -541,19 +548,22 @@ class RobotLink:
                 self._config_unanswered(now)
 
     def _handle(self, seq: int, msg: object, now: float) -> None:
-        if isinstance(msg, _HOST_TO_ROBOT):
+        # most frames: one identity test, not the isinstance chain
+        telemetry = msg.__class__ is _Telemetry or isinstance(msg, _Telemetry)
+        if not telemetry and isinstance(msg, _HOST_TO_ROBOT):
             self.counters.unexpected_messages += 1
             return
-        if self._last_rx_seq is not None:
-            gap = (seq - self._last_rx_seq - 1) % SEQ_MOD
+        last = self._last_rx_seq
+        if last is not None:
+            gap = (seq - last - 1) % SEQ_MOD
             if gap < SEQ_MOD // 2:  # a larger jump is a reorder or a reset, not a loss
                 self.counters.rx_frames_missing += gap
         self._last_rx_seq = seq
         self._last_rx_s = now
-        if isinstance(msg, protocol.Identity):
-            self._on_identity(msg, now)
-        elif isinstance(msg, protocol.Telemetry):
+        if telemetry:
             self._on_telemetry(msg, now)
+        elif isinstance(msg, protocol.Identity):
+            self._on_identity(msg, now)
         elif isinstance(msg, protocol.Pong):
             t0 = self._pings.pop(int(msg.token), None)
             if t0 is not None:
