@@ -296,7 +296,7 @@ class Codec:
         if seq.__class__ is not int or not 0 <= seq <= 255:
             seq = integer(seq, 0, 255, "seq", "(u8 sequence number)")
         msg_id = msg.MSG_ID
-        return self._frame(msg_id, seq, payload + _MAC.pack(mac_of(msg_id, seq, payload)))
+        return self._wire(msg_id, seq, payload + _MAC.pack(mac_of(msg_id, seq, payload)))
 
     def _payload(self, msg) -> bytes:
         try:
@@ -309,6 +309,10 @@ class Codec:
     def _frame(self, msg_id: int, seq: int, payload: bytes) -> bytes:
         if seq.__class__ is not int or not 0 <= seq <= 255:
             seq = integer(seq, 0, 255, "seq", "(u8 sequence number)")
+        return self._wire(msg_id, seq, payload)
+
+    def _wire(self, msg_id: int, seq: int, payload: bytes) -> bytes:
+        """The frame of a checked seq: header, payload, CRC, in COBS with its delimiter."""
         body = bytes((self._version_byte, msg_id, seq)) + payload
         return _cobs.encode(body + _CRC.pack(_crc_hqx(body, 0xFFFF))) + b"\0"
 

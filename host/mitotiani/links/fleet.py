@@ -107,7 +107,10 @@ class LinkManager:
     # -------------------------------------------------------------- driving
     def poll(self) -> int:
         """Lockstep: read every link once, non-blocking."""
-        return sum(link.poll() for link in self.links)
+        frames = 0
+        for link in self.links:
+            frames += link.poll()
+        return frames
 
     def _wait_all(self, done: Callable[[RobotLink], bool], timeout_s: float,
                   step: Callable[[], object] | None) -> None:

@@ -30,8 +30,9 @@ def session_key(key: bytes, fingerprint: int, robot_id: int, session: int) -> by
     return _sip(key, ctx + b"\0") + _sip(key, ctx + b"\1")
 
 
-def tag(skey: bytes, counter: int, msg_id: int, payload: bytes) -> int:
-    """The 32-bit MAC of one frame: SipHash-2-4 over counter u32, id u8, payload without mac."""
+def tag(skey: bytes, counter: int, msg_id: int, payload) -> int:
+    """The 32-bit MAC of one frame: SipHash-2-4 over counter u32, id u8, payload without mac
+    (bytes-like)."""
     # intdigest: the digest's little-endian integer; its low 32 bits are its first 4 bytes
     return _siphash(_COUNTER_ID.pack(counter, msg_id) + payload, key=skey).intdigest() & 0xFFFFFFFF
 
@@ -63,4 +64,4 @@ class FrameSigner:
         if counter <= self.counter:
             counter += 0x100
         self.counter = counter
-        return tag(self._skey, counter, msg_id, bytes(payload))
+        return tag(self._skey, counter, msg_id, payload)

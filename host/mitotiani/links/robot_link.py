@@ -39,7 +39,7 @@ _HANDSHAKE_DONE = int(protocol.Status.HANDSHAKE_DONE)
 _REASON_KEYS = {reason: reason.name.lower() for reason in protocol.Reject}
 _Setpoint = protocol.Setpoint
 _Telemetry = protocol.Telemetry
-_encode = protocol.encode
+_encode, _encode_signed = protocol.encode, protocol.encode_signed
 # Looking up an Enum member on its class costs ~0.3 µs on Python 3.11; the per-frame paths
 # (poll, send, telemetry) compare against these instead.
 _READY, _HANDSHAKING = LinkState.READY, LinkState.HANDSHAKING
@@ -303,7 +303,7 @@ class RobotLink:
         message under this session's key (links/frame_auth.py), then the wire bytes."""
         seq = self._next_seq()
         if msg.AUTHENTICATED and self._signer is not None:
-            return seq, self._signer.encode(msg, seq)
+            return seq, _encode_signed(msg, seq, self._signer.mac)   # FrameSigner.encode's
         return seq, _encode(msg, seq)
 
     def _next_seq(self) -> int:

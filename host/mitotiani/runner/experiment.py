@@ -17,12 +17,14 @@ gets a stop frame at once and zero setpoints until it is resumed.
 """
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 from collections.abc import Callable
 
 import numpy as np
 
+from mitotiani import protocol
 from mitotiani.control.membership import Membership
 from mitotiani.control.ddr import DdrGeometry, unicycle_from_wheels
 from mitotiani.control.step import ControlStep
@@ -89,8 +91,20 @@ _NO_TELEMETRY = (float("nan"),) * 4
 _C = {name: i for i, name in enumerate(COLUMNS)}
 _LINKS0 = _C[_LINK_COLUMNS[0]]
 assert COLUMNS[_LINKS0:_LINKS0 + len(_LINK_COLUMNS)] == _LINK_COLUMNS
-assert all(_C[b] == _C[a] + 1 for a, b in (("xd", "yd"), ("vxd", "vyd"), ("x", "y"),
-                                            ("ex", "ey"), ("ux", "uy"), ("wl_cmd", "wr_cmd")))
+_PAIRS = (("xd", "yd"), ("vxd", "vyd"), ("x", "y"), ("ex", "ey"), ("ux", "uy"), ("wl_cmd", "wr_cmd"))
+assert all(_C[b] == _C[a] + 1 for a, b in _PAIRS)
+
+
+class _TableViews:
+    """Views of a frame's (n, len(COLUMNS)) table by block, made once: filling a view costs
+    less than indexing the table each frame."""
+
+    def __init__(self, table: np.ndarray):
+        for name in ("t", "stage", "theta", "seen", "err", "stopped"):
+            setattr(self, name, table[:, _C[name]])
+        for a, b in _PAIRS:
+            setattr(self, a.removesuffix("_cmd"), table[:, _C[a]:_C[b] + 1])
+        self.links = table[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)]
 
 
 class _Command:
@@ -106,17 +120,21 @@ class _Command:
         self.meas = xi                 # the measured point as logged: NaN where not seen
 
 
+# speed_left, speed_right, status, last_setpoint_seq of a telemetry message in one C call
+_TELEMETRY_COLUMNS = operator.itemgetter(*(protocol.Telemetry._fields.index(f) for f in (
+    "speed_left", "speed_right", "status", "last_setpoint_seq")))
+
+
 def _link_table(links: LinkManager) -> np.ndarray:
     """The link columns of the log, (n, len(_LINK_COLUMNS))."""
     rows = []
-    ready = LinkState.READY
+    ready, nan = LinkState.READY, float("nan")
     for link in links.links:
         tm, c, echo = link.telemetry, link.counters, link.rtt.echo
         rows.append((
-            1.0 if link.state == ready else 0.0,
-            *((tm.speed_left, tm.speed_right, int(tm.status), tm.last_setpoint_seq)
-              if tm else _NO_TELEMETRY),
-            echo[-1] * 1000.0 if echo else float("nan"),
+            link.state is ready,
+            *(_TELEMETRY_COLUMNS(tm) if tm else _NO_TELEMETRY),
+            echo[-1] * 1000.0 if echo else nan,
             c.setpoints_sent, c.telemetry_received, sum(c.rejected.values()), c.drops,
             c.reconnects))
     return np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
@@ -165,6 +183,8 @@ class Experiment:
         self.names = [r.name for r in cfg.robots]
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
         self.membership = Membership(cfg.n)
+        self._row = np.empty((cfg.n, len(COLUMNS)))   # the frame's log table
+        self._views = _TableViews(self._row)
         self.safety = None
         if cfg.safety.enabled:          # imported only then: a run without it needs no QP solver
             from mitotiani.control.safety import SafetyFilter
@@ -226,8 +246,8 @@ class Experiment:
         row = self._record(t, cmd)
         if self.on_frame is not None:
             self.on_frame(t, observation, cmd.xi_d, cmd.meas)
-        if self.live is not None:
-            self.live.frame(t, row, self.links)
+        if self.live is not None:     # its own copy: the table is written over next frame
+            self.live.frame(t, row.copy(), self.links)
 
     def _observe(self, stamp: float, observation: Any, now: float) -> tuple[np.ndarray, np.ndarray]:
         """Poses (n, 3) predicted to the control time, and which robots were seen."""
@@ -316,20 +336,20 @@ class Experiment:
             e = np.where(seen[:, None], cmd.xi - cmd.xi_d, np.nan)
             cmd.meas = np.where(seen[:, None], cmd.xi, np.nan)
             theta = np.where(seen, cmd.pose[:, 2], np.nan)
-        row = np.empty((len(cmd.seen), len(COLUMNS)))
-        row[:, _C["t"]] = t
-        row[:, _C["stage"]] = STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE
-        row[:, _C["xd"]:_C["yd"] + 1] = cmd.xi_d
-        row[:, _C["vxd"]:_C["vyd"] + 1] = cmd.xi_d_dot
-        row[:, _C["x"]:_C["y"] + 1] = cmd.meas
-        row[:, _C["theta"]] = theta
-        row[:, _C["seen"]] = cmd.seen
-        row[:, _C["ex"]:_C["ey"] + 1] = e
-        row[:, _C["err"]] = np.hypot(e[:, 0], e[:, 1])
-        row[:, _C["ux"]:_C["uy"] + 1] = cmd.u
-        row[:, _C["wl_cmd"]:_C["wr_cmd"] + 1] = cmd.wheels
-        row[:, _C["stopped"]] = cmd.stopped
-        row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)] = _link_table(self.links)
+        row, v = self._row, self._views      # written over every frame: the log copies it
+        v.t[...] = t
+        v.stage[...] = STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE
+        v.xd[...] = cmd.xi_d
+        v.vxd[...] = cmd.xi_d_dot
+        v.x[...] = cmd.meas
+        v.theta[...] = theta
+        v.seen[...] = cmd.seen
+        v.ex[...] = e
+        v.err[...] = np.hypot(e[:, 0], e[:, 1])
+        v.ux[...] = cmd.u
+        v.wl[...] = cmd.wheels
+        v.stopped[...] = cmd.stopped
+        v.links[...] = _link_table(self.links)
         self.log.frame_table(row)
         return row
 

@@ -36,6 +36,7 @@ COLUMNS = (
 )
 STAGE_CONVERGE, STAGE_TRACK = 0, 1
 _INDEX = {c: i for i, c in enumerate(COLUMNS)}
+_ROBOT = _INDEX["robot"]
 
 
 def versions() -> dict[str, Any]:
@@ -83,6 +84,7 @@ class RunLog:
         self._records = RecordWriter(self.records_path, COLUMNS)
         self._events = open(self.events_path, "w")
         self.rows = 0
+        self._robots = np.arange(0)       # the robot column, kept while n stays
 
     def write_meta(self, meta: dict[str, Any]) -> None:
         self.meta_path.write_text(json.dumps(meta, indent=2, sort_keys=True, default=str) + "\n")
@@ -96,9 +98,12 @@ class RunLog:
         self.frame_table(table)
 
     def frame_table(self, table: np.ndarray) -> None:
-        """One camera frame as an (n, len(COLUMNS)) array in COLUMNS order (robot filled in)."""
+        """One camera frame as an (n, len(COLUMNS)) array in COLUMNS order (robot filled in),
+        written before it returns: the caller may fill the same array for the next frame."""
         n = len(table)
-        table[:, _INDEX["robot"]] = np.arange(n)
+        if len(self._robots) != n:
+            self._robots = np.arange(n)
+        table[:, _ROBOT] = self._robots
         self._records.write(table)
         self.rows += n
 
