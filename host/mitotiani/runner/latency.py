@@ -8,11 +8,7 @@ unicycle model (eq. 10), in the spirit of a Smith predictor: unlike a filter's v
 it knows about a turn the moment it was commanded."""
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
-
-from mitotiani.vision.track import wrap
 
 
 class ForwardPredictor:
@@ -22,48 +18,52 @@ class ForwardPredictor:
     def __init__(self, n: int, enabled: bool = True, command_delay_s: float = 0.0,
                  history_s: float = 2.0):
         self.enabled, self.delay, self.history_s = enabled, float(command_delay_s), history_s
-        zero = np.zeros(n)
-        self._zero = (zero, zero, zero)
-        # (t, v, omega, omega / 2): the half rate is the midpoint's, kept with the command
-        self._sent: deque[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = deque()
+        self.n = n
+        if enabled:
+            from mitotiani.runner import latency_kernel  # numba: compiled (or cached) on first use
+            self._predict = latency_kernel.predict
+        # The commands sent, oldest first: rows [start, stop) of (time in effect, v, omega),
+        # in arrays the compiled loop reads as they are.
+        self._times, self._v, self._w = np.empty(64), np.empty((64, n)), np.empty((64, n))
+        self._start = self._stop = 0
 
     def commanded(self, t: float, v: np.ndarray, omega: np.ndarray) -> None:
         """Record the unicycle speeds (n,) sent at time t (after saturation)."""
-        w = np.array(omega, float)
-        self._sent.append((t + self.delay, np.array(v, float), w, 0.5 * w))
+        if self._stop == len(self._times):
+            self._make_room()
+        k = self._stop
+        self._times[k] = t + self.delay
+        self._v[k], self._w[k] = v, omega
+        self._stop = k + 1
         # Keep one command older than the horizon: it is the one in effect at its start.
-        while len(self._sent) > 1 and self._sent[1][0] < t - self.history_s:
-            self._sent.popleft()
+        horizon, times = t - self.history_s, self._times
+        while self._stop - self._start > 1 and times[self._start + 1] < horizon:
+            self._start += 1
 
-    def _in_effect(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # The latest command at or before t, searched from the newest: t is within a
-        # latency of now, the history holds seconds of commands (in time order).
-        for t_eff, v_k, w_k, half_w in reversed(self._sent):
-            if t_eff <= t:
-                return v_k, w_k, half_w
-        return self._zero   # before the first command the robots stand still
+    def _make_room(self) -> None:
+        """Move the kept commands to the front, or double the arrays when they fill them."""
+        start, stop = self._start, self._stop
+        if start == 0:
+            size = 2 * len(self._times)
+            self._times = np.resize(self._times, size)
+            self._v = np.resize(self._v, (size, self.n))
+            self._w = np.resize(self._w, (size, self.n))
+            return
+        count = stop - start
+        for a in (self._times, self._v, self._w):
+            a[:count] = a[start:stop]
+        self._start, self._stop = 0, count
 
     def __call__(self, stamp: float, pose: np.ndarray, seen: np.ndarray,
                  now: float) -> np.ndarray:
-        """Poses (n, 3) at `now` from poses (n, 3) captured at `stamp`."""
+        """Poses (n, 3) at `now` from poses (n, 3) captured at `stamp`: the commands sent
+        over that interval replayed through the unicycle model (latency_kernel.predict)."""
         if not self.enabled or not now > stamp:
             return pose
-        cuts = []                            # command times inside (stamp, now), in order
-        for t, *_ in reversed(self._sent):
-            if t <= stamp:
-                break
-            if t < now:
-                cuts.append(t)
-        cuts.reverse()
-        out = pose.copy()
-        x, y, th = out[:, 0], out[:, 1], pose[:, 2]     # x, y: views, moved in place
-        for a, b in zip([stamp, *cuts], [*cuts, now]):
-            v, w, half_w = self._in_effect(a)
-            dt = b - a
-            mid = th + half_w * dt           # midpoint heading: exact to second order
-            step = v * dt
-            x += step * np.cos(mid)
-            y += step * np.sin(mid)
-            th = th + w * dt
-        out[:, 2] = wrap(th)
+        pose = np.asarray(pose, dtype=np.float64)
+        if pose.shape != (self.n, 3):      # the compiled loop does not check its bounds
+            raise ValueError(f"poses must have shape ({self.n}, 3), got {pose.shape}")
+        out = np.empty((self.n, 3))
+        self._predict(float(stamp), float(now), pose, self._times, self._v, self._w,
+                      self._start, self._stop, out)
         return out
