@@ -134,3 +134,32 @@ def test_status_shows_the_robots_own_receive_rejects_by_reason(clock):
     row = format_status_table([s]).splitlines()[1]
     assert "bad_crc=4,unknown_id=2" in row and " 9 " in row
     link.close()
+
+
+def _in_range(w: np.ndarray) -> bool:
+    """The schema's range check as numpy spells it (NaN fails both comparisons)."""
+    lo = np.array([f.min for f in protocol.Setpoint.FIELDS[:2]])
+    hi = np.array([f.max for f in protocol.Setpoint.FIELDS[:2]])
+    return bool(((w >= lo) & (w <= hi)).all())
+
+
+any_wheels = st.integers(1, 5).flatmap(lambda n: arrays(float, (n, 2), elements=st.one_of(
+    st.floats(-40.0, 40.0), st.sampled_from([-32.0, 32.0, np.nextafter(32.0, 33.0),
+                                             np.nextafter(-32.0, -33.0), -0.0]),
+    st.floats(allow_nan=True, allow_infinity=True))))
+
+
+@settings(max_examples=200, deadline=None)
+@given(wheels=any_wheels)
+def test_a_row_out_of_range_refuses_the_whole_call_before_anything_moves(wheels):
+    # Links never opened: a row in range reaches each link (not ready: not sent, counted);
+    # a refused call reaches none.
+    fleet = LinkManager([RobotEntry(f"r{i}", f"/dev/nope{i}", None, DESC)
+                         for i in range(len(wheels))], settings=FAST)
+    if _in_range(wheels):
+        assert fleet.send_wheel_speeds(wheels).tolist() == [-1] * len(wheels)
+        assert [l.counters.setpoints_not_ready for l in fleet.links] == [1] * len(wheels)
+    else:
+        with pytest.raises(ValueError, match="robot"):
+            fleet.send_wheel_speeds(wheels)
+        assert [l.counters.setpoints_not_ready for l in fleet.links] == [0] * len(wheels)

@@ -260,7 +260,8 @@ class LinkManager:
 
     # -------------------------------------------------------------- reporting
     def ready_mask(self) -> np.ndarray:
-        return np.array([l.state == LinkState.READY for l in self.links])
+        ready = LinkState.READY
+        return np.array([l.state is ready for l in self.links], bool)
 
     def status(self) -> list[LinkStatus]:
         return [LinkStatus.of(l) for l in self.links]

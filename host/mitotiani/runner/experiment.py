@@ -125,8 +125,8 @@ _TELEMETRY_COLUMNS = operator.itemgetter(*(protocol.Telemetry._fields.index(f) f
     "speed_left", "speed_right", "status", "last_setpoint_seq")))
 
 
-def _link_table(links: LinkManager) -> np.ndarray:
-    """The link columns of the log, (n, len(_LINK_COLUMNS))."""
+def _link_table(links: LinkManager) -> list[tuple]:
+    """The link columns of the log, n rows of len(_LINK_COLUMNS)."""
     rows = []
     ready, nan = LinkState.READY, float("nan")
     for link in links.links:
@@ -137,7 +137,7 @@ def _link_table(links: LinkManager) -> np.ndarray:
             echo[-1] * 1000.0 if echo else nan,
             c.setpoints_sent, c.telemetry_received, sum(c.rejected.values()), c.drops,
             c.reconnects))
-    return np.array(rows, float).reshape(-1, len(_LINK_COLUMNS))
+    return rows
 
 
 def unpack_frame(item: Any) -> tuple[float, Any, float]:
@@ -349,7 +349,7 @@ class Experiment:
         v.ux[...] = cmd.u
         v.wl[...] = cmd.wheels
         v.stopped[...] = cmd.stopped
-        v.links[...] = _link_table(self.links)
+        v.links[...] = _link_table(self.links)     # the rows converted as they are copied
         self.log.frame_table(row)
         return row
 
