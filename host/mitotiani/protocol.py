@@ -387,19 +387,7 @@ def _frame_identity(d, _unpack=_IDENTITY_FRAME.unpack_from) -> Frame:
     return _new(Frame, (seq, _new(Identity, (v0, v1, v2, v3, v4, v5, v6, v7))))
 
 
-_SETPOINT = struct.Struct("<hhI")
 _SETPOINT_FRAME = struct.Struct("<2xBhhI")  # seq and payload of a decoded frame
-
-
-def _encode_setpoint(m: Setpoint) -> bytes:
-    (left, right, mac) = m
-    return _SETPOINT.pack(
-        _rt.fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
-        _rt.fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
-        _rt.integer(mac, 0, 4294967295, "setpoint.mac", "1"),
-    )
-
-
 _SETPOINT_SIGNED = struct.Struct("<hh")
 
 
@@ -409,6 +397,10 @@ def _signed_setpoint(m: Setpoint) -> bytes:
         _rt.fixed(left, 1000, 0.001, -32.0, 32.0, "setpoint.left", "rad/s"),
         _rt.fixed(right, 1000, 0.001, -32.0, 32.0, "setpoint.right", "rad/s"),
     )
+
+
+def _encode_setpoint(m: Setpoint) -> bytes:
+    return _signed_setpoint(m) + _rt.pack_mac(_rt.integer(m[-1], 0, 4294967295, "setpoint.mac", "1"))
 
 
 def _frame_setpoint(d, _unpack=_SETPOINT_FRAME.unpack_from) -> Frame:
@@ -424,25 +416,7 @@ def _frame_stop(d) -> Frame:
     return _new(Frame, (d[2], Stop()))
 
 
-_CONFIG = struct.Struct("<ffffHHHBI")
 _CONFIG_FRAME = struct.Struct("<2xBffffHHHBI")  # seq and payload of a decoded frame
-
-
-def _encode_config(m: Config) -> bytes:
-    (kp, ki, kd, kff, max_wheel_speed, max_wheel_accel, watchdog_ms, telemetry_hz, mac) = m
-    return _CONFIG.pack(
-        _rt.real(kp, 0.0, 10.0, "config.kp", "1/(rad/s)"),
-        _rt.real(ki, 0.0, 100.0, "config.ki", "1/rad"),
-        _rt.real(kd, 0.0, 1.0, "config.kd", "s/rad"),
-        _rt.real(kff, 0.0, 1.0, "config.kff", "1/(rad/s)"),
-        _rt.fixed(max_wheel_speed, 1000, 0.001, 0.1, 32.0, "config.max_wheel_speed", "rad/s"),
-        _rt.fixed(max_wheel_accel, 10, 0.1, 1.0, 2000.0, "config.max_wheel_accel", "rad/s^2"),
-        _rt.integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
-        _rt.integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
-        _rt.integer(mac, 0, 4294967295, "config.mac", "1"),
-    )
-
-
 _CONFIG_SIGNED = struct.Struct("<ffffHHHB")
 
 
@@ -458,6 +432,10 @@ def _signed_config(m: Config) -> bytes:
         _rt.integer(watchdog_ms, 50, 5000, "config.watchdog_ms", "ms"),
         _rt.integer(telemetry_hz, 0, 50, "config.telemetry_hz", "Hz"),
     )
+
+
+def _encode_config(m: Config) -> bytes:
+    return _signed_config(m) + _rt.pack_mac(_rt.integer(m[-1], 0, 4294967295, "config.mac", "1"))
 
 
 def _frame_config(d, _unpack=_CONFIG_FRAME.unpack_from) -> Frame:

@@ -223,6 +223,7 @@ def integer(value, lo, hi, where, unit) -> int:
 _CRC = struct.Struct("<H")
 _MAC = struct.Struct("<I")  # an authenticated message's last field
 _MAC_SIZE = _MAC.size
+pack_mac = _MAC.pack  # an authenticated message's encoder: its payload before the mac, then this
 _crc_hqx = binascii.crc_hqx
 _cobs_decode = _cobs.decode
 _DecodeError = _cobs.DecodeError

@@ -117,15 +117,17 @@ def _emit_message_class(m: Message, schema: Schema) -> list[str]:
     return out
 
 
-def _encode_expr(m: Message, f: Field) -> str:
+def _encode_expr(m: Message, f: Field, value: str | None = None) -> str:
+    """The checked wire value of field f, read from `value` (default: a local of its name)."""
     where = f'"{m.name}.{f.name}"'
     unit = f'"{f.unit}"'
+    value = value or f.name
     if f.scale is not None:
-        return (f"_rt.fixed({f.name}, {f.inverse_scale or 0}, {f.scale!r}, {_pyrepr(f.lo)}, "
+        return (f"_rt.fixed({value}, {f.inverse_scale or 0}, {f.scale!r}, {_pyrepr(f.lo)}, "
                 f"{_pyrepr(f.hi)}, {where}, {unit})")
     if f.type == "f32":
-        return f"_rt.real({f.name}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
-    return f"_rt.integer({f.name}, {f.lo}, {f.hi}, {where}, {unit})"
+        return f"_rt.real({value}, {_pyrepr(f.lo)}, {_pyrepr(f.hi)}, {where}, {unit})"
+    return f"_rt.integer({value}, {f.lo}, {f.hi}, {where}, {unit})"
 
 
 def _call_lines(head: str, items: list[str], tail: str, indent: str, width: int = 100) -> list[str]:
@@ -165,17 +167,13 @@ def _emit_codecs(schema: Schema) -> list[str]:
         out += ["", ""]
         if m.fields:
             names = [f.name for f in m.fields]
-            out += [f'{const} = struct.Struct("{m.struct_format}")',
-                    f'{const}_FRAME = struct.Struct("<2xB{m.struct_format[1:]}")  # seq and payload of a decoded frame',
-                    "", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:"]
-            out += _call_lines("    (", names, f"{',' if len(names) == 1 else ''}) = m", "     ")
-            out += [f"    return {const}.pack("]
-            out += [f"        {_encode_expr(m, f)}," for f in m.fields]
-            out.append("    )")
-            if m.authenticated:     # the payload before the mac, which encode_signed appends
-                signed = m.fields[:-1]
+            frame = f'{const}_FRAME = struct.Struct("<2xB{m.struct_format[1:]}")  # seq and payload of a decoded frame'
+            if m.authenticated:
+                # The payload before the mac (what encode_signed signs), then the mac after it.
+                signed, mac = m.fields[:-1], m.fields[-1]
+                out.append(frame)
                 if signed:
-                    out += ["", "", f'{const}_SIGNED = struct.Struct("<{"".join(f.code for f in signed)}")']
+                    out.append(f'{const}_SIGNED = struct.Struct("<{"".join(f.code for f in signed)}")')
                 out += ["", "", f"def _signed_{m.name}(m: {m.class_name}) -> bytes:"]
                 if signed:
                     out += _call_lines("    (", [f.name for f in signed], ", _) = m", "     ")
@@ -184,6 +182,15 @@ def _emit_codecs(schema: Schema) -> list[str]:
                     out.append("    )")
                 else:
                     out.append('    return b""')
+                out += ["", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:",
+                        f"    return _signed_{m.name}(m) + _rt.pack_mac({_encode_expr(m, mac, 'm[-1]')})"]
+            else:
+                out += [f'{const} = struct.Struct("{m.struct_format}")', frame,
+                        "", "", f"def _encode_{m.name}(m: {m.class_name}) -> bytes:"]
+                out += _call_lines("    (", names, f"{',' if len(names) == 1 else ''}) = m", "     ")
+                out += [f"    return {const}.pack("]
+                out += [f"        {_encode_expr(m, f)}," for f in m.fields]
+                out.append("    )")
             values = ", ".join(f"v{i}" for i in range(len(m.fields)))
             converted = [_decode_expr(f, i, schema) for i, f in enumerate(m.fields)]
             out += ["", "",
