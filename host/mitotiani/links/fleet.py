@@ -27,6 +27,7 @@ log = logging.getLogger(__name__)
 _WHEELS = protocol.Setpoint.FIELDS[:2]  # left, right (then the mac the link writes)
 _SETPOINT_LO = np.array([f.min for f in _WHEELS])
 _SETPOINT_HI = np.array([f.max for f in _WHEELS])
+(_LEFT_LO, _RIGHT_LO), (_LEFT_HI, _RIGHT_HI) = _SETPOINT_LO.tolist(), _SETPOINT_HI.tolist()
 
 
 class RobotLike(Protocol):
@@ -106,7 +107,10 @@ class LinkManager:
     # -------------------------------------------------------------- driving
     def poll(self) -> int:
         """Lockstep: read every link once, non-blocking."""
-        return sum(link.poll() for link in self.links)
+        frames = 0
+        for link in self.links:
+            frames += link.poll()
+        return frames
 
     def _wait_all(self, done: Callable[[RobotLink], bool], timeout_s: float,
                   step: Callable[[], object] | None) -> None:
@@ -210,15 +214,14 @@ class LinkManager:
         w = np.asarray(wheels, dtype=float)
         if w.shape != (len(self.links), 2):
             raise ValueError(f"wheel speeds must have shape ({len(self.links)}, 2), got {w.shape}")
-        # One check for the usual case (NaN fails both comparisons); the reasons after.
-        if not ((w >= _SETPOINT_LO) & (w <= _SETPOINT_HI)).all():
-            self._refuse(w)
-        seqs = [-1] * len(self.links)
-        for i, (link, (left, right)) in enumerate(zip(self.links, w.tolist())):
-            seq = link.send_setpoint(left, right)
-            if seq is not None:
-                seqs[i] = seq
-        return np.array(seqs, dtype=int)
+        rows = w.tolist()
+        # One pass for the usual case (NaN fails every comparison), as floats: a handful of
+        # numpy calls on a small array cost more; the reasons after.
+        for left, right in rows:
+            if not (_LEFT_LO <= left <= _LEFT_HI and _RIGHT_LO <= right <= _RIGHT_HI):
+                self._refuse(w)
+        seqs = [link.send_setpoint(left, right) for link, (left, right) in zip(self.links, rows)]
+        return np.array([-1 if seq is None else seq for seq in seqs], dtype=int)
 
     def _refuse(self, w: np.ndarray) -> None:
         """Raise the error naming the robots whose setpoints cannot be sent."""
@@ -257,7 +260,8 @@ class LinkManager:
 
     # -------------------------------------------------------------- reporting
     def ready_mask(self) -> np.ndarray:
-        return np.array([l.state == LinkState.READY for l in self.links])
+        ready = LinkState.READY
+        return np.array([l.state is ready for l in self.links], bool)
 
     def status(self) -> list[LinkStatus]:
         return [LinkStatus.of(l) for l in self.links]
