@@ -65,18 +65,29 @@ def test_a_certificate_is_believed_only_when_the_rows_are_infeasible(k, m, seed,
         assert not feasible(A, lower, upper)
 
 
+def group_rows(row_group, group, g):
+    """The rows of group g, and the rows without entries (they bind every group)."""
+    return (row_group == g) | ~np.isin(row_group, group)
+
+
 @settings(max_examples=100, deadline=None)
 @given(st.integers(1, 5), st.integers(1, 12), st.integers(0, 2**31 - 1))
 def test_the_qp_is_feasible_exactly_when_highs_says_so(k, m, seed):
-    """solve_qp's verdict (early ones included) is the LP's; its answer keeps the rows."""
+    """solve_qp's verdict (early ones included) is the LP's, group by group; its answer
+    keeps the rows of the groups it calls feasible."""
     rng = np.random.default_rng(seed)
     A, lower, upper, jac = random_problem(rng, k, m)
-    x, ok = safety_qp.solve_qp(rng.normal(0, 1, 2 * k), A, [(lower, upper)],
-                               np.zeros(2 * k), jac)
-    assert ok == feasible(A, lower, upper)
-    if ok:
-        ax = A @ x
-        assert (ax <= upper + 1e-5).all() and (ax >= lower - 1e-5).all()
+    x, stage = safety_qp.solve_qp(rng.normal(0, 1, 2 * k), A, [(lower, upper)],
+                                  np.zeros(2 * k), jac)
+    group, row_group = safety_qp.groups(A)
+    ax = A @ x
+    for g in np.unique(group):
+        rows, cols = group_rows(row_group, group, g), np.repeat(group == g, 2)
+        ok = feasible(A[rows][:, cols], lower[rows], upper[rows])
+        assert (stage[group == g] == 0).all() == ok
+        if ok:
+            assert (ax[rows] <= upper[rows] + 1e-5).all()
+            assert (ax[rows] >= lower[rows] - 1e-5).all()
 
 
 MARGIN = 1e-3      # OSQP's tolerance: a problem infeasible by less is neither here nor there
@@ -84,21 +95,72 @@ TOL = 1e-6
 
 
 def exact_qp(target, A, bounds, x0, jac, seen: dict):
-    """The filter's two problems in its order: the first that HiGHS finds feasible,
-    solved by OSQP's public setup at tight tolerances from scratch (no early verdicts, no
-    reuse of the setup); notes it in `seen`, and a problem it passes over that HiGHS
-    finds feasible once its rows are loosened by MARGIN."""
-    for lower, upper in bounds:
-        if not feasible(A, lower, upper):
-            seen["marginal"] |= feasible(A, lower - MARGIN, upper + MARGIN)
-            continue
-        s = osqp.OSQP(algebra="builtin")
-        s.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
-                verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=200000)
-        x = s.solve(raise_error=False).x
-        seen["problem"] = (target, A, lower, upper, x)
-        return x, True
-    return x0, False
+    """The filter's problems group by group, each in the filter's order: the first that
+    HiGHS finds feasible for the group, solved by OSQP's public setup at tight tolerances
+    from scratch (no early verdicts, no reuse of the setup); x and the stage per robot,
+    as solve_qp returns them. Notes in `seen` each group's problem, and a problem it
+    passes over that HiGHS finds feasible once its rows are loosened by MARGIN. The
+    groups are the connected components of A's rows over the robots."""
+    group, row_group = safety_qp.groups(A)
+    x, stage = np.asarray(x0, float).copy(), np.full(len(group), len(bounds))
+    seen.setdefault("problems", [])
+    for g in np.unique(group):
+        rows, cols = group_rows(row_group, group, g), np.repeat(group == g, 2)
+        sub = A[rows][:, cols].tocsc()
+        for s, (lower, upper) in enumerate(bounds):
+            lo, up = lower[rows], upper[rows]
+            if not feasible(sub, lo, up):
+                seen["marginal"] |= feasible(sub, lo - MARGIN, up + MARGIN)
+                continue
+            solver = osqp.OSQP(algebra="builtin")
+            solver.setup(sp.identity(sub.shape[1], format="csc"), -target[cols], sub, lo, up,
+                         verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True,
+                         max_iter=200000)
+            x[cols] = solver.solve(raise_error=False).x
+            stage[group == g] = s
+            seen["problems"].append((rows, cols, lower, upper))
+            break
+    return x, stage
+
+
+def several_groups(rng, sizes: list[int], m: int):
+    """Separate random problems (random_problem) as one: a block per group, the barrier
+    rows first and the wheel rows last, as the filter lays them out; with a relaxed copy of
+    the bounds (each barrier row's bounds widened to take 0, the filter's fallback)."""
+    blocks = [random_problem(rng, k, m) for k in sizes]
+    mb = [len(lo) - 2 * k for (_, lo, _, _), k in zip(blocks, sizes)]
+    barrier = sp.block_diag([A[:b] for (A, *_), b in zip(blocks, mb)])
+    wheel = sp.block_diag([A[b:] for (A, *_), b in zip(blocks, mb)])
+    A = sp.vstack([barrier, wheel], format="csc")
+    part = lambda i, f: np.concatenate([f(blk[i], b) for blk, b in zip(blocks, mb)])  # noqa: E731
+    lower = np.concatenate([part(1, lambda v, b: v[:b]), part(1, lambda v, b: v[b:])])
+    upper = np.concatenate([part(2, lambda v, b: v[:b]), part(2, lambda v, b: v[b:])])
+    nb = sum(mb)
+    relaxed = (np.where(np.arange(len(lower)) < nb, np.minimum(lower, 0.0), lower),
+               np.where(np.arange(len(upper)) < nb, np.maximum(upper, 0.0), upper))
+    return A, [(lower, upper), relaxed], np.concatenate([blk[3] for blk in blocks])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(1, 4), min_size=1, max_size=5), st.integers(1, 8),
+       st.integers(0, 2**31 - 1))
+def test_each_group_gets_its_own_answer(sizes, m, seed):
+    """Several separate problems in one QP: each group gets the stage (strict, "nothing
+    worse", none) an exact solver gives it alone and, where it has one, that stage's
+    answer (its rows kept, no higher cost), whatever the other groups get."""
+    rng = np.random.default_rng(seed)
+    A, bounds, jac = several_groups(rng, sizes, m)
+    target = rng.normal(0, 1, A.shape[1])
+    seen = {"marginal": False}
+    x_ref, stage_ref = exact_qp(target, A, bounds, np.zeros(A.shape[1]), jac, seen)
+    assume(not seen["marginal"])
+    x, stage = safety_qp.solve_qp(target, A, bounds, np.zeros(A.shape[1]), jac)
+    assert np.array_equal(stage, stage_ref)
+    ax = A @ x
+    for rows, cols, lower, upper in seen["problems"]:
+        assert (ax[rows] <= upper[rows] + TOL).all() and (ax[rows] >= lower[rows] - TOL).all()
+        assert ((x[cols] - target[cols]) ** 2).sum() \
+            <= ((x_ref[cols] - target[cols]) ** 2).sum() + TOL
 
 
 @settings(max_examples=40, deadline=None)
@@ -141,18 +203,29 @@ def test_the_filter_answers_what_an_exact_solver_answers(n, seed, frames, gamma)
     safety.solve_qp = recorded
     try:
         ours = f(pose, points(pose), command(pose))
-        safety.solve_qp = lambda *a: exact_qp(*a, seen)
+        def reference(target, A, bounds, x0, jac):
+            seen["problems"] = []
+            x, stage = exact_qp(target, A, bounds, x0, jac, seen)
+            seen.update(A=A, x=x, stage=stage, target=target)
+            return x, stage
+
+        safety.solve_qp = reference
         ref = g(pose, points(pose), command(pose))
     finally:
         safety.solve_qp = real
     assume(not seen["marginal"])
     assert ours.solved == ref.solved
-    if "problem" in seen:
+    if mine:
         # On degenerate problems (more rows active than a robot has coordinates) two
-        # solvers' answers can differ by up to their tolerance; what must hold is that ours
-        # keeps the same rows and costs no more.
-        target, A, lower, upper, x_ref = seen["problem"]
-        x = mine[-1][0]
+        # solvers' answers can differ by up to their tolerance; what must hold is that each
+        # group gets the exact solver's stage, and where it has an answer ours keeps the
+        # same rows and costs no more.
+        x, stage = mine[-1]
+        A, x_ref = seen["A"], seen["x"]
+        assert np.array_equal(stage, seen["stage"])
         ax = A @ x
-        assert (ax <= upper + TOL).all() and (ax >= lower - TOL).all()
-        assert ((x - target) ** 2).sum() <= ((x_ref - target) ** 2).sum() + TOL
+        for rows, cols, lower, upper in seen["problems"]:
+            assert (ax[rows] <= upper[rows] + TOL).all()
+            assert (ax[rows] >= lower[rows] - TOL).all()
+            assert ((x[cols] - seen["target"][cols]) ** 2).sum() \
+                <= ((x_ref[cols] - seen["target"][cols]) ** 2).sum() + TOL

@@ -30,8 +30,9 @@ def test_the_direct_setup_solves_what_the_public_one_solves(k: int, m: int, seed
     lower = np.concatenate([np.full(m, -np.inf), -np.ones(n)])
     upper = np.concatenate([rng.uniform(-0.5, 1.0, m), np.ones(n)])
     target = rng.normal(0, 2, n)
-    x, ok = safety_qp.solve_qp(target, A, [(lower, upper)], np.zeros(n),
-                               np.tile(np.eye(2), (k, 1, 1)))
+    x, stage = safety_qp.solve_qp(target, A, [(lower, upper)], np.zeros(n),
+                                  np.tile(np.eye(2), (k, 1, 1)))
+    ok = not stage.any()
     ref = osqp.OSQP(algebra="builtin")
     ref.setup(sp.identity(n, format="csc"), -target, A, lower, upper, verbose=False,
               eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=200000)

@@ -49,7 +49,7 @@ _ROW_TOL = 1e-9
 class FilterResult:
     u: np.ndarray              # (n, 2) the command to map to the wheels
     changed: np.ndarray        # (n,) bool: the filter changed this robot's command
-    solved: bool = True        # False: the QP failed, its robots were stopped
+    solved: bool = True        # False: a group's QP failed, its robots were stopped
 
     def detail(self, u_nom: np.ndarray, names: list[str]) -> dict:
         """What a "safety_filter" log event says about this frame."""
@@ -352,7 +352,8 @@ class SafetyFilter:
     def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi,
               x0: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
         """The QP over `robots` (pairs among them only): min ‖u − u_nom‖² subject to the
-        pair rows, the wall bounds and the wheel diamond. Robots of a QP that fails stop.
+        pair rows, the wall bounds and the wheel diamond, group by group; the robots of a
+        group that admits no command stop (False: some did).
         x0: the robots' executed nominal command (the warm start), if the caller has it."""
         k = len(robots)
         local = np.full(len(u_nom), -1)
@@ -400,12 +401,17 @@ class SafetyFilter:
         barrier = np.arange(len(lower)) < m + w
         relaxed = (np.where(barrier, np.minimum(lower, 0.0), lower),
                    np.where(barrier, np.maximum(upper, 0.0), upper))
-        x, ok = solve_qp(u_nom[robots].ravel(), A, [(lower, upper), relaxed], x0,
-                         self.rim_jacobian(pose[robots], robots))
+        # Each group of robots the rows link is its own problem: the strict rows where it
+        # admits a command, else "nothing worse", else its robots brake as hard as their
+        # wheels allow; the other groups keep their answers (safety_qp.solve_qp).
+        x, stage = solve_qp(u_nom[robots].ravel(), A, [(lower, upper), relaxed], x0,
+                            self.rim_jacobian(pose[robots], robots))
         out = u_nom.copy()
-        # Failed: every robot of the QP brakes as hard as its wheels allow.
-        out[robots] = x.reshape(k, 2) if ok else self.braking(pose[robots], robots)
-        return out, ok
+        out[robots] = x.reshape(k, 2)
+        failed = stage == 2
+        if failed.any():
+            out[robots[failed]] = self.braking(pose[robots[failed]], robots[failed])
+        return out, not failed.any()
 
 
 def _groups(pairs: np.ndarray, n: int, pair_bad: np.ndarray | None,

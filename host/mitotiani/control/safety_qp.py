@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 import osqp
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 # OSQP's infeasibility thresholds, loosest first: a verdict at one that its certificate
 # does not prove sends the iterations on at the next; at the last (OSQP's default) its
@@ -32,36 +33,43 @@ _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURA
 _INFEASIBLE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE
 _RESET = ("eps_abs", "eps_rel", "eps_prim_inf")     # what solving changes
 _CERT_TOL = 1e-9          # relative to the certificate's terms: far above rounding
+# A solve with groups on their later bounds ("nothing worse": many rows active at once)
+# takes fewer iterations at a larger rho (docs/safety.md, "When the QP is infeasible").
+_RHO_RELAXED = 10.0
 
 
 def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray, np.ndarray]],
-             x0: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, bool]:
-    """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper for the first (lower, upper) of `bounds`
-    that admits any x, warm-started at x0 (the executed nominal command: mostly feasible,
-    and the solution where no row binds); (x, False) if none does.
+             x0: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """min ½‖x − target‖² s.t. lower ≤ A x ≤ upper, group by group: the robots linked by
+    rows (groups()) are separate problems, and each gets the first (lower, upper) of
+    `bounds` that admits any x for it. Returns x and, per robot, the index of its group's
+    bounds (len(bounds): none admits any x; x is then x0 there, for the caller to brake).
+    Warm-started at x0 (the executed nominal command: mostly feasible, and the solution
+    where no row binds).
     The set of rows changes from frame to frame with the neighbours, so each frame sets
-    OSQP up anew (its update needs a fixed sparsity pattern); the bounds after the first
-    reuse that setup and its factorisation. Loose tolerances, then polishing: OSQP
-    guesses the active set and solves its KKT system exactly, so the answer is exact once
-    the guess is right; when polishing fails, the iterations go on at tighter tolerances.
+    OSQP up anew (its update needs a fixed sparsity pattern); every later solve reuses
+    that setup and its factorisation, only bounds change: a group moved on to its next
+    bounds gets them, the others keep theirs (a group with none left has its barrier rows
+    lifted, so it constrains nothing). Loose tolerances, then polishing: OSQP guesses the
+    active set and solves its KKT system exactly, so the answer is exact once the guess
+    is right; when polishing fails, the iterations go on at tighter tolerances.
     OSQP is let call a problem infeasible early (eps_prim_inf 0.1, not its default 1e-4)
-    and that verdict is kept only where its certificate proves it (infeasible());
-    otherwise the iterations go on from where they are at a tighter threshold, down to
-    OSQP's own."""
-    solver = None
-    for lower, upper in bounds:
-        if solver is None:
-            solver = _setup(_identity(len(target)), -target, A, lower, upper)
-        else:
-            inf = solver.constant("OSQP_INFTY")
-            solver._solver.update_data_vec(q=None, l=np.maximum(lower, -inf),
-                                           u=np.minimum(upper, inf))
-            solver.update_settings(**{k: _SETTINGS[k] for k in _RESET})
+    and that verdict is kept only where its certificate proves it (infeasible()), for
+    the groups it proves it for; otherwise the iterations go on from where they are at a
+    tighter threshold, down to OSQP's own, whose verdict moves every group on."""
+    k = len(target) // 2
+    group, row_group, stage = np.zeros(k, int), None, np.zeros(1, int)
+    lower, upper = bounds[0]
+    solver = _setup(_identity(len(target)), -target, A, lower, upper)
+    while True:
         solver.warm_start(x=x0, y=np.zeros(len(lower)))
         res = solver.solve(raise_error=False)
+        if res.info.status_val == _INFEASIBLE and row_group is None:
+            group, row_group = groups(A)
+            stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
         for tighter in _PRIM_INF[1:]:
-            if res.info.status_val != _INFEASIBLE or infeasible(A, lower, upper,
-                                                                res.prim_inf_cert, jac):
+            if res.info.status_val != _INFEASIBLE or infeasible_groups(
+                    A, lower, upper, res.prim_inf_cert, jac, group, row_group).any():
                 break
             solver.update_settings(eps_prim_inf=tighter)
             res = solver.solve(raise_error=False)   # on from its iterates
@@ -74,8 +82,52 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
             solver.warm_start(x=res.x, y=res.y)
             res = solver.solve(raise_error=False)
         if res.info.status_val in _SOLVED:
-            return res.x, True
-    return x0, False
+            return res.x, stage[group]
+        if row_group is None:
+            group, row_group = groups(A)
+            stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
+        # The groups the certificate proves infeasible move on; without such a proof
+        # (OSQP's own verdict unproven, or no verdict at all) every group does, as the
+        # whole problem did before it was split.
+        move = stage < 0
+        if res.info.status_val == _INFEASIBLE:
+            move = infeasible_groups(A, lower, upper, res.prim_inf_cert, jac, group, row_group)
+        robotless = np.ones(len(stage), bool)
+        robotless[group] = False        # rows without entries: they bind every group
+        if not move.any() or (move & robotless).any():
+            move = stage < len(bounds)
+        stage[move] += 1
+        if (stage[group] >= len(bounds)).all():
+            return x0, np.minimum(stage[group], len(bounds))
+        lower, upper = _bounds(bounds, np.minimum(stage[row_group], len(bounds)),
+                               A.shape[0] - A.shape[1])
+        inf = solver.constant("OSQP_INFTY")
+        solver._solver.update_data_vec(q=None, l=np.maximum(lower, -inf),
+                                       u=np.minimum(upper, inf))
+        solver.update_settings(**{key: _SETTINGS[key] for key in _RESET},
+                               rho=_RHO_RELAXED)
+
+
+def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
+    """The robots (pairs of columns) that A's rows link, as connected components: each
+    robot's group and each row's. The objective is a sum over robots, so the QP is one
+    separate problem per group."""
+    m, k = A.shape[0], A.shape[1] // 2
+    robot = np.repeat(np.arange(A.shape[1]) // 2, np.diff(A.indptr))     # of each entry
+    graph = sp.csr_matrix((np.ones(len(robot)), (robot, k + A.indices)), (k + m, k + m))
+    _, label = connected_components(graph, directed=False)
+    return label[:k], label[k:]
+
+
+def _bounds(bounds, row_stage: np.ndarray, mb: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's bounds at its group's stage; past the last, the barrier rows lifted and
+    the wheel rows (the last rows) those of the first stage."""
+    lifted = (np.where(np.arange(len(row_stage)) < mb, -np.inf, bounds[0][0]),
+              np.where(np.arange(len(row_stage)) < mb, np.inf, bounds[0][1]))
+    rows = np.arange(len(row_stage))
+    lower = np.stack([lo for lo, _ in bounds] + [lifted[0]])[row_stage, rows]
+    upper = np.stack([up for _, up in bounds] + [lifted[1]])[row_stage, rows]
+    return lower, upper
 
 
 def infeasible(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray, y: np.ndarray,
@@ -87,21 +139,39 @@ def infeasible(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray, y: np.nda
     rims (x_i = jac_i r_i) and each rim lies in an interval, so that least value is at the
     intervals' ends, term by term. Sound for any y (a y that proves nothing gives False):
     OSQP's δy certificate at a loose threshold, or a unit vector (one row alone)."""
+    k = A.shape[1] // 2
+    return bool(infeasible_groups(A, lower, upper, y, jac, np.zeros(k, int),
+                                  np.zeros(A.shape[0], int))[0])
+
+
+def infeasible_groups(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray,
+                      y: np.ndarray, jac: np.ndarray, group: np.ndarray,
+                      row_group: np.ndarray) -> np.ndarray:
+    """infeasible() for each group of robots (group (k,), row_group (m,): groups()) on
+    its own: y restricted to a group's rows is a certificate for that group alone, and
+    the whole test is the sum of the groups' (least − β), so a y that proves the whole
+    problem infeasible proves at least one group infeasible, the ones it names."""
     k2 = A.shape[1]
     mb = A.shape[0] - k2                     # the barrier rows; the wheel rows follow
+    n_groups = int(max(group.max(initial=0), row_group.max(initial=0))) + 1
+    if y is None:
+        return np.zeros(n_groups, bool)
+    y = np.nan_to_num(np.asarray(y, float))
     lo_b, up_b = lower[:mb], upper[:mb]
     y = np.where(np.isfinite(up_b), np.maximum(y[:mb], 0.0), 0.0) \
         + np.where(np.isfinite(lo_b), np.minimum(y[:mb], 0.0), 0.0)
     if not y.any():
-        return False
+        return np.zeros(n_groups, bool)
     bound = np.where(y > 0, up_b, 0.0) + np.where(y < 0, lo_b, 0.0)   # the rows' sides y takes
-    beta = y @ bound
     c = (A.T @ np.concatenate([y, np.zeros(k2)])).reshape(-1, 2)   # per robot, on (u_x, u_y)
     g = np.einsum("kij,ki->kj", jac, c).ravel()     # on the rims (r₊, r₋)
     w_lo, w_hi = lower[mb:], upper[mb:]
-    least = np.minimum(g * w_lo, g * w_hi).sum()
-    scale = np.abs(y) @ np.abs(bound) + np.abs(g) @ np.maximum(np.abs(w_lo), np.abs(w_hi))
-    return bool(least - beta > _CERT_TOL * scale)
+    rim_group = np.repeat(group, 2)
+    per = lambda w, at: np.bincount(at, w, n_groups)    # noqa: E731
+    margin = per(np.minimum(g * w_lo, g * w_hi), rim_group) - per(y * bound, row_group[:mb])
+    scale = per(np.abs(y * bound), row_group[:mb]) \
+        + per(np.abs(g) * np.maximum(np.abs(w_lo), np.abs(w_hi)), rim_group)
+    return margin > _CERT_TOL * scale
 
 
 @lru_cache(maxsize=8)
