@@ -72,6 +72,12 @@ def make(n: int, side_m: float, gamma: float, allowance: bool = False) -> Safety
 # gets the better one; and OSQP's own infeasibility threshold (the filter's early one is
 # sound only with its certificate check).
 BASE_SETTINGS = {k: v for k, v in safety_qp._SETTINGS.items() if k not in ("rho", "eps_prim_inf")}
+# Where the dense QP is slow (n = 1,000 with the allowance: 312 s of CPU for one frame's two
+# problems, its strict one infeasible, which OSQP's default threshold takes thousands of
+# iterations to say) each of its problems stops at this wall time: its time is then a lower
+# bound, printed with "≥", and the ratio one too.
+BASE_LIMIT_S = 10.0
+LIMITED: list[bool] = []        # per dense QP of the case: stopped at BASE_LIMIT_S
 
 
 def _qp_once(target, A, bounds, x0, jac=None):
@@ -79,15 +85,17 @@ def _qp_once(target, A, bounds, x0, jac=None):
     until one is solved (the filter's fallback order), without the filter's refinement
     when polishing fails: refined, the dense QP of n = 1,000 ran for many minutes (to the
     baseline's advantage: it is timed at the loose tolerance)."""
-    for lower, upper in bounds:
+    for stage, (lower, upper) in enumerate(bounds):
         solver = osqp.OSQP(algebra="builtin")
         solver.setup(sp.identity(len(target), format="csc"), -target, A, lower, upper,
-                     **BASE_SETTINGS)
+                     time_limit=BASE_LIMIT_S, **BASE_SETTINGS)
         solver.warm_start(x=x0)
         res = solver.solve(raise_error=False)
+        if res.info.status_val == osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED:
+            LIMITED.append(True)
         if res.info.status_val in safety_qp._SOLVED:
-            return res.x, True
-    return x0, False
+            return res.x, np.full(len(target) // 2, stage)
+    return x0, np.full(len(target) // 2, len(bounds))
 
 
 def dense(f: SafetyFilter, pose, point, u):
@@ -139,6 +147,7 @@ def main() -> None:
         # more where it is quick; our answer on the same frame, from the same wheel state.
         picks = [len(frames) // 2] if n > 200 else list(range(0, len(frames), 3))
         base, base_cpu, err, worse = [], [], -np.inf, -np.inf
+        LIMITED.clear()
         for k in picks:
             p, pt, u, rim, pv = frames[k]
             g = copy.deepcopy(f)
@@ -155,7 +164,8 @@ def main() -> None:
             ours_u = g(p, pt, u).u
             g.set_wheels(rim.copy())
             g._pv = pv.copy()
-            worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
+            if not LIMITED:     # a stopped dense QP has no answer to compare
+                worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
             point_ahead = pt + g.lead_s * g.point_velocity(p, rim)
             allp = np.column_stack(np.triu_indices(n, 1))
             d, h = g.pair_terms(point_ahead, allp)
@@ -163,12 +173,15 @@ def main() -> None:
             row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
             err = max(err, float((row - g.gamma * h + g.turn_allowance(p, d, allp)).max()))
         ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
+        at_least = "≥" if LIMITED else ""
         print(f"allowance {'on ' if allowance else 'off'}, γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "
               f"{ours * 1e3:7.2f} ms CPU ({statistics.median(times[1:]) * 1e3:.2f} ms wall), "
               f"median over {len(times) - 1} frames ({changed / len(times):.0f} robots "
-              f"changed per frame); dense QP {theirs * 1e3:8.1f} ms CPU "
-              f"({statistics.median(base) * 1e3:.1f} ms wall) over {len(base)} "
-              f"({n * (n - 1) // 2} pairs): {theirs / ours:6.1f}x; objective minus the dense "
+              f"changed per frame); dense QP {at_least}{theirs * 1e3:8.1f} ms CPU "
+              f"({at_least}{statistics.median(base) * 1e3:.1f} ms wall) over {len(base)} "
+              f"of the frames ({picks}; {n * (n - 1) // 2} pairs"
+              f"{f', stopped at its {BASE_LIMIT_S:g} s limit' if LIMITED else ''}): "
+              f"{at_least}{theirs / ours:6.1f}x; objective minus the dense "
               f"one {worse:+.1e} (m/s)², worst row over all pairs {err:+.1e}; target {TARGETS_S[n] * 1e3:g} ms: "
               f"{'met' if ours <= TARGETS_S[n] else 'MISSED'}", flush=True)
     print(f"load: {os.getloadavg()[0]:.2f} (1 min)")

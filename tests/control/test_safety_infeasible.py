@@ -196,8 +196,8 @@ def test_the_filter_answers_what_an_exact_solver_answers(n, seed, frames, gamma)
     g = copy.deepcopy(f)
     real, seen, mine = safety.solve_qp, {"marginal": False}, []
 
-    def recorded(*a):
-        mine.append(real(*a))
+    def recorded(*a, **kw):
+        mine.append(real(*a, **kw))
         return mine[-1]
 
     safety.solve_qp = recorded
