@@ -10,7 +10,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 from hypothesis import assume, given, settings, strategies as st
-from scipy.optimize import linprog
+from scipy.optimize import linprog, minimize
 
 from mitotiani.control import safety, safety_qp
 from mitotiani.control.ddr import DdrGeometry, unicycle_from_point_velocity
@@ -34,8 +34,14 @@ def feasible(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray) -> bool:
 
 def random_problem(rng, k: int, m: int):
     """m random barrier rows on k robots' commands, then each robot's two wheel rows
-    (rims = W x, W a random invertible 2×2) in random intervals: the filter's layout."""
-    W = rng.normal(0, 1, (k, 2, 2)) + 2.0 * np.eye(2)
+    (rims = W x, W a random invertible 2×2) in random intervals: the filter's layout.
+    W is a rotation times singular values in [0.5, 2], conditioned as the filter's rim
+    map is (a near-singular W asks for |x| in the hundreds, where OSQP's own
+    infeasibility threshold misjudges feasible problems, here and before)."""
+    angle = rng.uniform(-np.pi, np.pi, k)
+    rot = np.stack([np.stack([np.cos(angle), -np.sin(angle)], -1),
+                    np.stack([np.sin(angle), np.cos(angle)], -1)], 1)
+    W = rot * rng.uniform(0.5, 2.0, (k, 1, 2))
     rows = sp.random(m, 2 * k, density=0.5, random_state=rng, format="csr")
     A = sp.vstack([rows, sp.block_diag(list(W))], format="csc")
     lo = rng.uniform(-1.0, 0.5, 2 * k)
@@ -112,15 +118,30 @@ def exact_qp(target, A, bounds, x0, jac, seen: dict):
             if not feasible(sub, lo, up):
                 seen["marginal"] |= feasible(sub, lo - MARGIN, up + MARGIN)
                 continue
-            solver = osqp.OSQP(algebra="builtin")
-            solver.setup(sp.identity(sub.shape[1], format="csc"), -target[cols], sub, lo, up,
-                         verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True,
-                         max_iter=200000)
-            x[cols] = solver.solve(raise_error=False).x
+            x[cols] = tight_qp(target[cols], sub, lo, up)
             stage[group == g] = s
             seen["problems"].append((rows, cols, lower, upper))
             break
     return x, stage
+
+
+def tight_qp(target, A, lower, upper) -> np.ndarray:
+    """min ‖x − target‖² s.t. lower ≤ A x ≤ upper (feasible), from scratch: OSQP's public
+    setup at tight tolerances; where that stops short (degenerate problems can take it to
+    its iteration limit with rows off by 1e-2), SLSQP, an active-set method, from it."""
+    solver = osqp.OSQP(algebra="builtin")
+    solver.setup(sp.identity(A.shape[1], format="csc"), -target, A, lower, upper,
+                 verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=200000)
+    res = solver.solve(raise_error=False)
+    if res.info.status_val == osqp.SolverStatus.OSQP_SOLVED:
+        return res.x
+    A = A.toarray()
+    fu, fl = np.isfinite(upper), np.isfinite(lower)
+    rows = [{"type": "ineq", "fun": lambda x: upper[fu] - A[fu] @ x, "jac": lambda x: -A[fu]},
+            {"type": "ineq", "fun": lambda x: A[fl] @ x - lower[fl], "jac": lambda x: A[fl]}]
+    out = minimize(lambda x: ((x - target) ** 2).sum(), res.x, jac=lambda x: 2 * (x - target),
+                   constraints=rows, method="SLSQP", options={"ftol": 1e-14, "maxiter": 1000})
+    return out.x
 
 
 def several_groups(rng, sizes: list[int], m: int):

@@ -113,8 +113,10 @@ def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
     robot's group and each row's. The objective is a sum over robots, so the QP is one
     separate problem per group."""
     m, k = A.shape[0], A.shape[1] // 2
-    robot = np.repeat(np.arange(A.shape[1]) // 2, np.diff(A.indptr))     # of each entry
-    graph = sp.csr_matrix((np.ones(len(robot)), (robot, k + A.indices)), (k + m, k + m))
+    # Robot r's entries are its two columns', contiguous in CSC: a robot × row graph as it
+    # stands (the rows' nodes after the robots', with no entries of their own).
+    ptr = np.concatenate([A.indptr[::2], np.full(m, A.indptr[-1])])
+    graph = sp.csr_matrix((np.ones(len(A.indices)), k + A.indices, ptr), (k + m, k + m))
     _, label = connected_components(graph, directed=False)
     return label[:k], label[k:]
 
@@ -156,14 +158,18 @@ def infeasible_groups(A: sp.csc_matrix, lower: np.ndarray, upper: np.ndarray,
     n_groups = int(max(group.max(initial=0), row_group.max(initial=0))) + 1
     if y is None:
         return np.zeros(n_groups, bool)
-    y = np.nan_to_num(np.asarray(y, float))
+    y = np.asarray(y, float)
+    y = np.where(np.isfinite(y), y, 0.0)
     lo_b, up_b = lower[:mb], upper[:mb]
     y = np.where(np.isfinite(up_b), np.maximum(y[:mb], 0.0), 0.0) \
         + np.where(np.isfinite(lo_b), np.minimum(y[:mb], 0.0), 0.0)
     if not y.any():
         return np.zeros(n_groups, bool)
     bound = np.where(y > 0, up_b, 0.0) + np.where(y < 0, lo_b, 0.0)   # the rows' sides y takes
-    c = (A.T @ np.concatenate([y, np.zeros(k2)])).reshape(-1, 2)   # per robot, on (u_x, u_y)
+    # Aᵀy per robot on (u_x, u_y), from A's CSC arrays (y is 0 on the wheel rows)
+    col = np.repeat(np.arange(k2), np.diff(A.indptr))
+    c = np.bincount(col, A.data * np.concatenate([y, np.zeros(k2)])[A.indices],
+                    k2).reshape(-1, 2)
     g = np.einsum("kij,ki->kj", jac, c).ravel()     # on the rims (r₊, r₋)
     w_lo, w_hi = lower[mb:], upper[mb:]
     rim_group = np.repeat(group, 2)
