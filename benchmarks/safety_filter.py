@@ -182,7 +182,8 @@ def main() -> None:
               f"of the frames ({picks}; {n * (n - 1) // 2} pairs"
               f"{f', stopped at its {BASE_LIMIT_S:g} s limit' if LIMITED else ''}): "
               f"{at_least}{theirs / ours:6.1f}x; objective minus the dense "
-              f"one {worse:+.1e} (m/s)², worst row over all pairs {err:+.1e}; target {TARGETS_S[n] * 1e3:g} ms: "
+              f"one {'n/a' if LIMITED else f'{worse:+.1e}'} (m/s)², worst row over all pairs "
+              f"{err:+.1e}; target {TARGETS_S[n] * 1e3:g} ms: "
               f"{'met' if ours <= TARGETS_S[n] else 'MISSED'}", flush=True)
     print(f"load: {os.getloadavg()[0]:.2f} (1 min)")
 
