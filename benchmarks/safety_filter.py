@@ -12,8 +12,10 @@ one's answer, as in a run.
 Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
 set up anew each step through OSQP's own setup, same solver and settings (but OSQP's
 default rho, the better one for it), no refinement, same inputs and wheel state, measured
-in this run on some of the same frames; the two answers are compared (objective, and
-every pair's row at the filter's answer).
+in this run on some of the same frames (every third at n = 100, the middle one at
+n = 1,000, where one takes seconds), each of its problems stopped at BASE_LIMIT_S (then its
+time is a lower bound, "≥"); the two answers are compared (objective, and every pair's
+row at the filter's answer).
 Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 on one core (medians over the frames),
 with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs). Each
 step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
