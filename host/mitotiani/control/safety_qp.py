@@ -86,12 +86,19 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
         if row_group is None:
             group, row_group = groups(A)
             stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
-        # The groups the certificate proves infeasible move on; without such a proof
-        # (OSQP's own verdict unproven, or no verdict at all) every group does, as the
-        # whole problem did before it was split.
+        # The groups the certificate proves infeasible move on. Without such a proof
+        # (OSQP's own verdict unproven, or its iteration limit) those whose rows the last
+        # iterate misses by more than the solver's tolerance do: a group infeasible by
+        # more misses them at any x, and the groups apart converge on their own. Failing
+        # that, every group does, as the whole problem did before it was split.
         move = stage < 0
         if res.info.status_val == _INFEASIBLE:
             move = infeasible_groups(A, lower, upper, res.prim_inf_cert, jac, group, row_group)
+        if not move.any() and res.x is not None and np.isfinite(res.x).all():
+            ax = A @ res.x
+            miss = np.zeros(len(stage))
+            np.maximum.at(miss, row_group, np.maximum(ax - upper, lower - ax))
+            move = (miss > _SETTINGS["eps_abs"]) & (stage < len(bounds))
         robotless = np.ones(len(stage), bool)
         robotless[group] = False        # rows without entries: they bind every group
         if not move.any() or (move & robotless).any():
