@@ -326,10 +326,10 @@ class SafetyFilter:
         else:
             use = -2.0 * np.einsum("ij,ij->i", d, rel[keep]) > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
+            # (a group that failed brakes while the others keep their answers: the rows
+            # between them are checked as any others)
             u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], b[use], lo, hi,
                                u_exec[robots])
-            if not ok:
-                break
             row = -2.0 * np.einsum("ij,ij->i", d, u[pairs[:, 0]] - u[pairs[:, 1]])
             missed = ~use & (row > b + _ROW_TOL)
             if not missed.any():
