@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import placement_kernel as _kernel
 from .errors import VisionError
 from .track import wrap
 
@@ -58,28 +59,35 @@ class PlacementEstimate:
         return self.dx_m, self.dy_m, self.rotation_rad
 
 
+def _pairs(poses, placement, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (n, 3) as floats and their placements broadcast to them, shapes checked (the
+    compiled loops do not check their bounds)."""
+    p = np.asarray(poses, float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise VisionError(f"{what}: expected (n, 3) poses x, y, theta, got shape {p.shape}")
+    try:
+        d = np.broadcast_to(np.asarray(placement, float), p.shape)
+    except ValueError:
+        raise VisionError(f"{what}: placements of shape {np.shape(placement)} do not fit "
+                          f"{p.shape} poses; give one (dx, dy, rotation) row per pose") from None
+    return p, d
+
+
 def marker_poses_from_axles(axle: np.ndarray, placement: np.ndarray) -> np.ndarray:
     """Where each marker is (n, 3) for axle-centre poses (n, 3) and each row's placement
     (n, 3: dx, dy, rotation): the inverse of ``axle_poses``; the simulator's camera sees this."""
-    c, s = np.cos(axle[:, 2]), np.sin(axle[:, 2])
-    out = np.empty_like(axle)
-    out[:, 0] = axle[:, 0] + c * placement[:, 0] - s * placement[:, 1]
-    out[:, 1] = axle[:, 1] + s * placement[:, 0] + c * placement[:, 1]
-    out[:, 2] = wrap(axle[:, 2] + placement[:, 2])
+    axle, placement = _pairs(axle, placement, "marker poses")
+    out = np.empty(axle.shape)
+    _kernel.marker_poses(axle, placement, out)
     return out
 
 
 def axle_poses(marker_poses: np.ndarray, placement: np.ndarray) -> np.ndarray:
     """Axle-centre poses (n, 3) from marker poses (n, 3) and each row's placement
     (n, 3: dx, dy, rotation). NaN rows stay NaN; headings are wrapped to (-pi, pi]."""
-    m = np.asarray(marker_poses, float)
-    dx, dy, rot = np.asarray(placement, float).T
-    theta = m[:, 2] - rot
-    c, s = np.cos(theta), np.sin(theta)
-    out = np.empty_like(m)
-    out[:, 0] = m[:, 0] - c * dx + s * dy
-    out[:, 1] = m[:, 1] - s * dx - c * dy
-    out[:, 2] = wrap(theta)
+    marker_poses, placement = _pairs(marker_poses, placement, "axle poses")
+    out = np.empty(marker_poses.shape)
+    _kernel.axle_poses(marker_poses, placement, out)
     return out
 
 
