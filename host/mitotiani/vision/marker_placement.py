@@ -65,8 +65,11 @@ def _pairs(poses, placement, what: str) -> tuple[np.ndarray, np.ndarray]:
     p = np.asarray(poses, float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise VisionError(f"{what}: expected (n, 3) poses x, y, theta, got shape {p.shape}")
+    d = np.asarray(placement, float)
+    if d.shape == p.shape:      # the usual call: broadcast_to alone costs ~3 µs
+        return p, d
     try:
-        d = np.broadcast_to(np.asarray(placement, float), p.shape)
+        d = np.broadcast_to(d, p.shape)
     except ValueError:
         raise VisionError(f"{what}: placements of shape {np.shape(placement)} do not fit "
                           f"{p.shape} poses; give one (dx, dy, rotation) row per pose") from None
