@@ -160,6 +160,8 @@ class RobotLink:
         """Lockstep mode: read what has arrived, advance timers; never blocks. Frames decoded."""
         if self._thread is not None:
             raise RuntimeError(f"link {self.name}: poll() is for lockstep mode; this link has a reader thread")
+        if self.state is _READY and self._write_error is None:   # streaming: the usual poll
+            return self._poll_ready()
         return self._step(blocking=False)
 
     def refuse(self, error: LinkError) -> None:
@@ -221,10 +223,16 @@ class RobotLink:
         """Stream one wheel-speed setpoint; never waits. Returns its seq, or None when not ready."""
         msg = _Setpoint(float(left_rad_s), float(right_rad_s))
         with self._lock:
-            if self.state != _READY:
+            if self.state is not _READY:
                 self.counters.setpoints_not_ready += 1
                 return None
-            seq, frame = self._frame(msg)  # EncodeError (a ValueError) names the field
+            signer = self._signer
+            if signer is None:
+                seq, frame = self._frame(msg)
+            else:   # _frame's signed line without its calls: every setpoint takes it
+                seq = self._seq
+                self._seq = (seq + 1) % SEQ_MOD
+                frame = _encode_signed(msg, seq, signer.mac)  # EncodeError names the field
             self._setpoint_sent.sent(seq, self.clock())
             if self._write(frame):
                 self.counters.setpoints_sent += 1
@@ -498,6 +506,32 @@ class RobotLink:
             if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
         return len(frames)
+
+    def _poll_ready(self) -> int:
+        """_step(blocking=False) of a ready link with no failed write, in one hold of the lock:
+        nothing to open, and no reader thread to wake (lockstep has none)."""
+        with self._lock:
+            port = self._port
+            if port is None or self.state is not _READY:
+                return self._step(blocking=False)
+            try:
+                data = read_available(port, False)
+            except (serial.SerialException, OSError, AttributeError, TypeError) as exc:
+                self._fail(f"read failed on {self.url}: {exc}", exc, retry=self._ever_ready)
+                return 0
+            now = self.clock()
+            if not data:
+                if self._rejected_total < 0:
+                    self._update_rejected()
+                self._check_timers(now)
+                return 0
+            self._last_byte_s = now
+            frames = self._decoder.feed(data)
+            for frame in frames:
+                self._handle(frame.seq, frame.msg, now)
+            self._update_rejected()
+            self._check_timers(now)
+            return len(frames)
 
     def _port_after_write_error(self) -> serial.SerialBase | None:
         """Under the lock: a failed write is a drop (the port is closed); the port after it."""
