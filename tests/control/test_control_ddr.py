@@ -106,3 +106,21 @@ def test_unusable_geometry_is_refused(field, value):
     kwargs[field] = value
     with pytest.raises(ValueError, match=field):
         ddr.DdrGeometry(**kwargs)
+
+
+_speeds = st.one_of(st.floats(-40.0, 40.0), st.floats(allow_nan=True, allow_infinity=True))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 8).flatmap(lambda n: st.tuples(
+    st.lists(st.tuples(_speeds, _speeds), min_size=n, max_size=n),
+    st.lists(st.floats(1e-3, 0.1), min_size=n, max_size=n),
+    st.lists(st.floats(1e-2, 1.0), min_size=n, max_size=n))))
+def test_unicycle_of_wheel_rows_is_numpy_bit_for_bit(case):
+    rows, radius, base = case
+    w = np.array(rows, float).reshape(-1, 2)
+    with np.errstate(all="ignore"):
+        v, omega = ddr.unicycle_from_wheels(w[:, 0], w[:, 1], np.array(radius), np.array(base))
+    got_v, got_omega = ddr.unicycle_from_wheel_rows(rows, radius, base)
+    assert np.array(got_v).tobytes() == v.tobytes()
+    assert np.array(got_omega).tobytes() == omega.tobytes()

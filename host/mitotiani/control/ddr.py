@@ -94,6 +94,15 @@ def unicycle_from_wheels(w_left: np.ndarray, w_right: np.ndarray, wheel_radius: 
             wheel_radius * (w_right - w_left) / wheel_base)
 
 
+def unicycle_from_wheel_rows(rows: list, radius: list, base: list) -> tuple[list, list]:
+    """unicycle_from_wheels as Python floats, the same operations in the same order (so bit
+    for bit): (left, right) rows and per-robot radius and base; for the few robots of a
+    run loop, where numpy's per-call cost is most of the work."""
+    v = [0.5 * r * (left + right) for (left, right), r in zip(rows, radius)]
+    omega = [r * (right - left) / b for (left, right), r, b in zip(rows, radius, base)]
+    return v, omega
+
+
 def saturate_wheels(w_left: np.ndarray, w_right: np.ndarray,
                     limit: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Scale both wheels of each robot by the same factor k ≤ 1 so that neither exceeds

@@ -27,8 +27,8 @@ class ForwardPredictor:
         self._times, self._v, self._w = np.empty(64), np.empty((64, n)), np.empty((64, n))
         self._start = self._stop = 0
 
-    def commanded(self, t: float, v: np.ndarray, omega: np.ndarray) -> None:
-        """Record the unicycle speeds (n,) sent at time t (after saturation)."""
+    def commanded(self, t: float, v, omega) -> None:
+        """Record the unicycle speeds (n arrays or lists) sent at time t (after saturation)."""
         if self._stop == len(self._times):
             self._make_room()
         k = self._stop
