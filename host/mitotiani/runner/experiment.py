@@ -26,13 +26,13 @@ import numpy as np
 
 from mitotiani import protocol
 from mitotiani.control.membership import Membership
-from mitotiani.control.ddr import DdrGeometry, unicycle_from_wheels
+from mitotiani.control.ddr import DdrGeometry, unicycle_from_wheel_rows
 from mitotiani.control.step import ControlStep
 from mitotiani.links.fleet import LinkManager
 from mitotiani.links.state import LinkState
 from mitotiani.runner.build import build_controller, build_stages
 from mitotiani.runner.config import ExperimentConfig
-from mitotiani.runner import signals
+from mitotiani.runner import frame_kernel, signals
 from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.log import COLUMNS, STAGE_CONVERGE, STAGE_TRACK, RunLog
 
@@ -77,34 +77,25 @@ class _Wheels:
     predictor; the other way is the control step's (control/step.py)."""
 
     def __init__(self, geoms: list[DdrGeometry]):
-        self.radius = np.array([g.wheel_radius_m for g in geoms])
-        self.base = np.array([g.wheel_base_m for g in geoms])
+        self.radius = [float(g.wheel_radius_m) for g in geoms]
+        self.base = [float(g.wheel_base_m) for g in geoms]
 
-    def unicycle(self, w_l: np.ndarray, w_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return unicycle_from_wheels(w_l, w_r, self.radius, self.base)
+    def unicycle(self, wheels: np.ndarray) -> tuple[list, list]:
+        """(v, ω) of (n, 2) wheel speeds, as floats (numpy's own bits)."""
+        return unicycle_from_wheel_rows(wheels.tolist(), self.radius, self.base)
 
 
 _LINK_COLUMNS = ("link_ok", "speed_l", "speed_r", "status", "ack_seq", "rtt_ms",
                  "setpoints_sent", "telemetry_rx", "rx_rejected", "drops", "reconnects")
 _NO_TELEMETRY = (float("nan"),) * 4
-# Log columns by position: the frame's table is filled with slices, not one name at a time.
+# Log columns by position: the link block is one slice of the frame's table.
 _C = {name: i for i, name in enumerate(COLUMNS)}
 _LINKS0 = _C[_LINK_COLUMNS[0]]
 assert COLUMNS[_LINKS0:_LINKS0 + len(_LINK_COLUMNS)] == _LINK_COLUMNS
-_PAIRS = (("xd", "yd"), ("vxd", "vyd"), ("x", "y"), ("ex", "ey"), ("ux", "uy"), ("wl_cmd", "wr_cmd"))
-assert all(_C[b] == _C[a] + 1 for a, b in _PAIRS)
-
-
-class _TableViews:
-    """Views of a frame's (n, len(COLUMNS)) table by block, made once: filling a view costs
-    less than indexing the table each frame."""
-
-    def __init__(self, table: np.ndarray):
-        for name in ("t", "stage", "theta", "seen", "err", "stopped"):
-            setattr(self, name, table[:, _C[name]])
-        for a, b in _PAIRS:
-            setattr(self, a.removesuffix("_cmd"), table[:, _C[a]:_C[b] + 1])
-        self.links = table[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)]
+# The compiled fill (runner/frame_kernel.py) writes the columns before them by position.
+assert COLUMNS[:len(frame_kernel.COLUMNS)] == frame_kernel.COLUMNS
+assert COLUMNS[len(frame_kernel.COLUMNS)] == _LINK_COLUMNS[0]
+_fill_row = frame_kernel.fill
 
 
 class _Command:
@@ -184,7 +175,7 @@ class Experiment:
         self.predict = ForwardPredictor(cfg.n, cfg.camera.predict)
         self.membership = Membership(cfg.n)
         self._row = np.empty((cfg.n, len(COLUMNS)))   # the frame's log table
-        self._views = _TableViews(self._row)
+        self._links_view = self._row[:, _LINKS0:_LINKS0 + len(_LINK_COLUMNS)]
         self.safety = None
         if cfg.safety.enabled:          # imported only then: a run without it needs no QP solver
             from mitotiani.control.safety import SafetyFilter
@@ -324,32 +315,18 @@ class Experiment:
 
     def _send(self, now: float, cmd: _Command) -> None:
         """The wheel setpoints to the robots; the predictor learns what was commanded."""
-        self.predict.commanded(now, *self.mapper.unicycle(cmd.wheels[:, 0], cmd.wheels[:, 1]))
+        self.predict.commanded(now, *self.mapper.unicycle(cmd.wheels))
         self.links.send_wheel_speeds(cmd.wheels)
 
     def _record(self, t: float, cmd: _Command) -> np.ndarray:
         """The frame's log table (robot by index, NaN where not measured), written."""
-        if cmd.all_seen:
-            e, theta = cmd.xi - cmd.xi_d, cmd.pose[:, 2]
-        else:
-            seen = cmd.seen
-            e = np.where(seen[:, None], cmd.xi - cmd.xi_d, np.nan)
-            cmd.meas = np.where(seen[:, None], cmd.xi, np.nan)
-            theta = np.where(seen, cmd.pose[:, 2], np.nan)
-        row, v = self._row, self._views      # written over every frame: the log copies it
-        v.t[...] = t
-        v.stage[...] = STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE
-        v.xd[...] = cmd.xi_d
-        v.vxd[...] = cmd.xi_d_dot
-        v.x[...] = cmd.meas
-        v.theta[...] = theta
-        v.seen[...] = cmd.seen
-        v.ex[...] = e
-        v.err[...] = np.hypot(e[:, 0], e[:, 1])
-        v.ux[...] = cmd.u
-        v.wl[...] = cmd.wheels
-        v.stopped[...] = cmd.stopped
-        v.links[...] = _link_table(self.links)     # the rows converted as they are copied
+        if not cmd.all_seen:             # what on_frame is shown: NaN where not measured
+            cmd.meas = np.where(cmd.seen[:, None], cmd.xi, np.nan)
+        row = self._row                  # written over every frame: the log copies it
+        _fill_row(row, t, STAGE_TRACK if t >= self.cfg.converge_s else STAGE_CONVERGE,
+                  cmd.xi_d, cmd.xi_d_dot, cmd.xi, cmd.pose, cmd.seen, cmd.u, cmd.wheels,
+                  cmd.stopped)
+        self._links_view[...] = _link_table(self.links)   # converted as they are copied
         self.log.frame_table(row)
         return row
 
