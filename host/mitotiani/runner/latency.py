@@ -41,9 +41,10 @@ class ForwardPredictor:
             self._start += 1
 
     def _make_room(self) -> None:
-        """Move the kept commands to the front, or double the arrays when they fill them."""
+        """Move the kept commands to the front, or double the arrays when they fill more
+        than half of them (moving them would be due again within a few frames)."""
         start, stop = self._start, self._stop
-        if start == 0:
+        if 2 * (stop - start) > len(self._times):     # np.resize keeps rows where they are
             size = 2 * len(self._times)
             self._times = np.resize(self._times, size)
             self._v = np.resize(self._v, (size, self.n))
