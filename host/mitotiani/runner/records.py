@@ -42,14 +42,21 @@ class RecordWriter:
 
     def __init__(self, path: Path, columns: Sequence[str]):
         self.path, self.columns = Path(path), tuple(columns)
-        self._file = open(self.path, "wb")
-        self._file.write(header(self.columns))
-        self._file.flush()
+        # Unbuffered: each write goes to the OS in one call, with no buffer to copy or flush.
+        self._file = open(self.path, "wb", buffering=0)
+        self._write(header(self.columns))
 
     def write(self, rows: np.ndarray) -> None:
         """Rows (k, len(columns)) in one write call: a kill can only cut the last of them."""
-        self._file.write(np.ascontiguousarray(rows, dtype=DTYPE).data)
-        self._file.flush()
+        self._write(np.ascontiguousarray(rows, dtype=DTYPE).data)
+
+    def _write(self, data) -> None:
+        data = memoryview(data)
+        if not data.nbytes:          # no rows: nothing to write (and a cast would refuse)
+            return
+        data = data.cast("B")
+        while data:                  # a raw write may take part of it (a full disk raises)
+            data = data[self._file.write(data):]
 
     def close(self) -> None:
         self._file.close()
