@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from link_support import FAST, FakeClock
 from fake_robot_peer import MemoryRobotPort, ScriptedRobot
 from mitotiani.links import RobotLink
-from test_state_machine_fuzz import actions
+from test_state_machine_fuzz import act, actions
 
 
 class _FullMachine(RobotLink):
@@ -27,20 +27,7 @@ def _run(link_type, script):
     link.connect(step=lambda: clock.advance(0.01))
     polled = []
     for what, arg in script:
-        if what == "advance":
-            clock.advance(arg)
-        elif what == "setpoint":
-            link.send_setpoint(arg, -arg)
-        elif what == "vanish":
-            port.vanished = True
-        elif what == "return":
-            port.vanished = False
-        elif what == "mute":
-            robot.script.mute = arg
-        elif what == "reset":
-            robot.reset_uptime()
-        elif what == "noise":
-            port.inject(arg)
+        act(what, arg, clock, link, port, robot)
         polled.append((link.poll(), link.state))
     events = []
     while not link.events.empty():

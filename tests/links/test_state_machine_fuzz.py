@@ -28,6 +28,25 @@ actions = st.lists(st.one_of(
 ), max_size=60)
 
 
+def act(what: str, arg, clock: FakeClock, link: RobotLink, port: MemoryRobotPort,
+        robot: ScriptedRobot) -> None:
+    """One step of an `actions` script."""
+    if what == "advance":
+        clock.advance(arg)
+    elif what == "setpoint":
+        link.send_setpoint(arg, -arg)
+    elif what == "vanish":
+        port.vanished = True
+    elif what == "return":
+        port.vanished = False
+    elif what == "mute":
+        robot.script.mute = arg
+    elif what == "reset":
+        robot.reset_uptime()
+    elif what == "noise":
+        port.inject(arg)
+
+
 @settings(max_examples=200, deadline=None)
 @given(script=actions)
 def test_any_sequence_of_faults_keeps_the_link_consistent_and_it_recovers(script):
@@ -37,20 +56,7 @@ def test_any_sequence_of_faults_keeps_the_link_consistent_and_it_recovers(script
     link = RobotLink("mem://robot", clock=clock, settings=FAST, opener=port.opener)
     link.connect(step=lambda: clock.advance(0.01))
     for what, arg in script:
-        if what == "advance":
-            clock.advance(arg)
-        elif what == "setpoint":
-            link.send_setpoint(arg, -arg)
-        elif what == "vanish":
-            port.vanished = True
-        elif what == "return":
-            port.vanished = False
-        elif what == "mute":
-            robot.script.mute = arg
-        elif what == "reset":
-            robot.reset_uptime()
-        elif what == "noise":
-            port.inject(arg)
+        act(what, arg, clock, link, port, robot)
         link.poll()
         assert link.state in (S.READY, S.HANDSHAKING, S.LOST, S.RECONNECTING)
     # The robot comes back for good: within the backoff and handshake budget the link is ready.
