@@ -18,9 +18,11 @@ import threading
 import time
 from collections.abc import Callable
 
+import numpy as np
 import serial
 
 from mitotiani import protocol
+from mitotiani.links import setpoint_kernel
 from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
@@ -40,6 +42,11 @@ _REASON_KEYS = {reason: reason.name.lower() for reason in protocol.Reject}
 _Setpoint = protocol.Setpoint
 _Telemetry = protocol.Telemetry
 _encode, _encode_signed = protocol.encode, protocol.encode_signed
+# The compiled setpoint encoder's constants (version byte, id, 1/scale) and wheel range, or
+# None when the schema's setpoint is not the frame it builds (then Python encodes).
+_FAST, (_LO, _HI) = (setpoint_kernel.LAYOUT[:3], setpoint_kernel.LAYOUT[3:]) \
+    if setpoint_kernel.LAYOUT is not None else (None, (0.0, 0.0))
+_encode_setpoint = setpoint_kernel.encode
 # Looking up an Enum member on its class costs ~0.3 µs on Python 3.11; the per-frame paths
 # (poll, send, telemetry) compare against these instead.
 _READY, _HANDSHAKING = LinkState.READY, LinkState.HANDSHAKING
@@ -95,6 +102,7 @@ class RobotLink:
         self.rtt = RttStats(self.settings.rtt_window)
 
         self._port: serial.SerialBase | None = None
+        self._frame_buf = np.empty(setpoint_kernel.MAX_FRAME, np.uint8)   # a setpoint's frame
         self._decoder = protocol.StreamDecoder()
         self._rejected_before: dict[str, int] = {}
         self._rejected_total = -1             # decoder rejects already in counters.rejected
@@ -160,6 +168,8 @@ class RobotLink:
         """Lockstep mode: read what has arrived, advance timers; never blocks. Frames decoded."""
         if self._thread is not None:
             raise RuntimeError(f"link {self.name}: poll() is for lockstep mode; this link has a reader thread")
+        if self.state is _READY and self._write_error is None:   # streaming: the usual poll
+            return self._poll_ready()
         return self._step(blocking=False)
 
     def refuse(self, error: LinkError) -> None:
@@ -219,12 +229,25 @@ class RobotLink:
     # ------------------------------------------------------------------ sending
     def send_setpoint(self, left_rad_s: float, right_rad_s: float) -> int | None:
         """Stream one wheel-speed setpoint; never waits. Returns its seq, or None when not ready."""
-        msg = _Setpoint(float(left_rad_s), float(right_rad_s))
+        left, right = float(left_rad_s), float(right_rad_s)
         with self._lock:
-            if self.state != _READY:
+            if self.state is not _READY:
                 self.counters.setpoints_not_ready += 1
                 return None
-            seq, frame = self._frame(msg)  # EncodeError (a ValueError) names the field
+            signer = self._signer
+            if signer is None:
+                seq, frame = self._frame(_Setpoint(left, right))
+            else:   # _frame's signed line without its calls: every setpoint takes it
+                seq = self._seq
+                self._seq = (seq + 1) % SEQ_MOD
+                if _FAST is not None and _LO <= left <= _HI and _LO <= right <= _HI:
+                    # in range (NaN is not): the compiled encoder, the same bytes
+                    buf = self._frame_buf
+                    size = _encode_setpoint(left, right, seq, signer.next_counter(seq),
+                                            signer.k0, signer.k1, *_FAST, buf)
+                    frame = buf[:size].tobytes()
+                else:       # EncodeError (a ValueError) names the field
+                    frame = _encode_signed(_Setpoint(left, right), seq, signer.mac)
             self._setpoint_sent.sent(seq, self.clock())
             if self._write(frame):
                 self.counters.setpoints_sent += 1
@@ -498,6 +521,32 @@ class RobotLink:
             if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
         return len(frames)
+
+    def _poll_ready(self) -> int:
+        """_step(blocking=False) of a ready link with no failed write, in one hold of the lock:
+        nothing to open, and no reader thread to wake (lockstep has none)."""
+        with self._lock:
+            port = self._port
+            if port is None or self.state is not _READY:
+                return self._step(blocking=False)
+            try:
+                data = read_available(port, False)
+            except (serial.SerialException, OSError, AttributeError, TypeError) as exc:
+                self._fail(f"read failed on {self.url}: {exc}", exc, retry=self._ever_ready)
+                return 0
+            now = self.clock()
+            if not data:
+                if self._rejected_total < 0:
+                    self._update_rejected()
+                self._check_timers(now)
+                return 0
+            self._last_byte_s = now
+            frames = self._decoder.feed(data)
+            for frame in frames:
+                self._handle(frame.seq, frame.msg, now)
+            self._update_rejected()
+            self._check_timers(now)
+            return len(frames)
 
     def _port_after_write_error(self) -> serial.SerialBase | None:
         """Under the lock: a failed write is a drop (the port is closed); the port after it."""

@@ -27,8 +27,8 @@ class ForwardPredictor:
         self._times, self._v, self._w = np.empty(64), np.empty((64, n)), np.empty((64, n))
         self._start = self._stop = 0
 
-    def commanded(self, t: float, v: np.ndarray, omega: np.ndarray) -> None:
-        """Record the unicycle speeds (n,) sent at time t (after saturation)."""
+    def commanded(self, t: float, v, omega) -> None:
+        """Record the unicycle speeds (n arrays or lists) sent at time t (after saturation)."""
         if self._stop == len(self._times):
             self._make_room()
         k = self._stop
@@ -41,9 +41,10 @@ class ForwardPredictor:
             self._start += 1
 
     def _make_room(self) -> None:
-        """Move the kept commands to the front, or double the arrays when they fill them."""
+        """Move the kept commands to the front, or double the arrays when they fill more
+        than half of them (moving them would be due again within a few frames)."""
         start, stop = self._start, self._stop
-        if start == 0:
+        if 2 * (stop - start) > len(self._times):     # np.resize keeps rows where they are
             size = 2 * len(self._times)
             self._times = np.resize(self._times, size)
             self._v = np.resize(self._v, (size, self.n))
