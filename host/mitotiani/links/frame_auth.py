@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import struct
 
-import numpy as np
 import siphash24
 
 from mitotiani import protocol
@@ -44,8 +43,6 @@ class FrameSigner:
 
     def __init__(self, key: bytes, fingerprint: int, robot_id: int, session: int):
         self._skey = session_key(key, fingerprint, robot_id, session)
-        # the session key's little-endian halves, for the compiled setpoint encoder
-        self.k0, self.k1 = np.frombuffer(self._skey, "<u8")
         self.session = session
         self.counter = 0
 
@@ -63,12 +60,8 @@ class FrameSigner:
 
     def mac(self, msg_id: int, seq: int, payload: bytes) -> int:
         """The MAC of the next frame of this id and seq, its payload given without the mac."""
-        return tag(self._skey, self.next_counter(seq), msg_id, payload)
-
-    def next_counter(self, seq: int) -> int:
-        """The replay counter of the next frame with this seq (and now the last one used)."""
         counter = (self.counter & ~0xFF) | seq
         if counter <= self.counter:
             counter += 0x100
         self.counter = counter
-        return counter
+        return tag(self._skey, counter, msg_id, payload)

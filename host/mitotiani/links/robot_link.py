@@ -18,11 +18,9 @@ import threading
 import time
 from collections.abc import Callable
 
-import numpy as np
 import serial
 
 from mitotiani import protocol
-from mitotiani.links import setpoint_kernel
 from mitotiani.links.config_message import config_field_name
 from mitotiani.links.errors import (ConfigRejected, ConfigTimeout, FingerprintMismatch,
                                     HandshakeRefused, HandshakeTimeout, LinkError,
@@ -42,11 +40,6 @@ _REASON_KEYS = {reason: reason.name.lower() for reason in protocol.Reject}
 _Setpoint = protocol.Setpoint
 _Telemetry = protocol.Telemetry
 _encode, _encode_signed = protocol.encode, protocol.encode_signed
-# The compiled setpoint encoder's constants (version byte, id, 1/scale) and wheel range, or
-# None when the schema's setpoint is not the frame it builds (then Python encodes).
-_FAST, (_LO, _HI) = (setpoint_kernel.LAYOUT[:3], setpoint_kernel.LAYOUT[3:]) \
-    if setpoint_kernel.LAYOUT is not None else (None, (0.0, 0.0))
-_encode_setpoint = setpoint_kernel.encode
 # Looking up an Enum member on its class costs ~0.3 µs on Python 3.11; the per-frame paths
 # (poll, send, telemetry) compare against these instead.
 _READY, _HANDSHAKING = LinkState.READY, LinkState.HANDSHAKING
@@ -102,7 +95,6 @@ class RobotLink:
         self.rtt = RttStats(self.settings.rtt_window)
 
         self._port: serial.SerialBase | None = None
-        self._frame_buf = np.empty(setpoint_kernel.MAX_FRAME, np.uint8)   # a setpoint's frame
         self._decoder = protocol.StreamDecoder()
         self._rejected_before: dict[str, int] = {}
         self._rejected_total = -1             # decoder rejects already in counters.rejected
@@ -229,25 +221,18 @@ class RobotLink:
     # ------------------------------------------------------------------ sending
     def send_setpoint(self, left_rad_s: float, right_rad_s: float) -> int | None:
         """Stream one wheel-speed setpoint; never waits. Returns its seq, or None when not ready."""
-        left, right = float(left_rad_s), float(right_rad_s)
+        msg = _Setpoint(float(left_rad_s), float(right_rad_s))
         with self._lock:
             if self.state is not _READY:
                 self.counters.setpoints_not_ready += 1
                 return None
             signer = self._signer
             if signer is None:
-                seq, frame = self._frame(_Setpoint(left, right))
+                seq, frame = self._frame(msg)
             else:   # _frame's signed line without its calls: every setpoint takes it
                 seq = self._seq
                 self._seq = (seq + 1) % SEQ_MOD
-                if _FAST is not None and _LO <= left <= _HI and _LO <= right <= _HI:
-                    # in range (NaN is not): the compiled encoder, the same bytes
-                    buf = self._frame_buf
-                    size = _encode_setpoint(left, right, seq, signer.next_counter(seq),
-                                            signer.k0, signer.k1, *_FAST, buf)
-                    frame = buf[:size].tobytes()
-                else:       # EncodeError (a ValueError) names the field
-                    frame = _encode_signed(_Setpoint(left, right), seq, signer.mac)
+                frame = _encode_signed(msg, seq, signer.mac)  # EncodeError names the field
             self._setpoint_sent.sent(seq, self.clock())
             if self._write(frame):
                 self.counters.setpoints_sent += 1
