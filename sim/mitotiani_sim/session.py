@@ -30,9 +30,9 @@ from mitotiani.runner.real import localizer_observer, make_localizer, projector
 from mitotiani.runner.suite import Session
 from mitotiani.vision import CameraPose, Frame, Intrinsics, PlaneMapping
 from mitotiani.vision.marker_placement import axle_poses
-from mitotiani_sim.camera import CameraModel, Occluder, Renderer
+from mitotiani_sim.camera import CameraModel, Occluder, Renderer, fast
 from mitotiani_sim.fleet import (POSE_NOISE_STREAM, RobotStreams, draw_fleet, marker_heights,
-                                 marker_offsets, marker_poses)
+                                 marker_offsets)
 from mitotiani_sim.link import LinkConfig
 from mitotiani_sim.contacts import Contacts
 from mitotiani_sim.world import World
@@ -68,6 +68,10 @@ class _SimSource:
         all at it)."""
         self.run, self.world, self.renderer = run, world, renderer
         self.markers, self.parallax = markers, parallax
+        # The compiled camera's constants (camera/fast.py): no rows, nothing to apply.
+        self._offsets = fast.NO_OFFSETS if markers is None else np.ascontiguousarray(markers, float)
+        self._centre, self._factor = (fast.NO_CENTRE, fast.NO_FACTOR) if parallax is None else \
+            (parallax.centre, parallax.factor)
         self.period = 1.0 / run.camera.fps
         # On the world's whole-µs clock, so that captures and deliveries never drift apart.
         self._period_us = int(round(self.period * 1e6))
@@ -111,9 +115,8 @@ class _SimSource:
 
     def _seen(self, poses: np.ndarray) -> np.ndarray:
         """What the camera sees of the true poses: the markers, where they are glued."""
-        seen = poses.copy() if self.markers is None else marker_poses(poses, self.markers)
-        if self.parallax is not None:
-            seen[:, :2] = self.parallax(seen[:, :2])
+        seen = np.empty_like(poses)
+        fast.seen(poses, self._offsets, self._centre, self._factor, seen)
         return seen
 
     def read(self):
@@ -124,11 +127,8 @@ class _SimSource:
         now = self.world.now()
         t, truth, hidden = self._exposed.popleft()
         if self.renderer is None:
-            poses = truth + self.draws.normal() * self.noise
-            z = np.exp(1j * poses[:, 2])
-            poses[:, 2] = np.arctan2(z.imag, z.real)      # np.angle(z), without its checks
-            if hidden is not self._none_hidden:
-                poses[hidden] = np.nan
+            poses = np.empty_like(truth)
+            fast.noisy(truth, self.draws.normal(), self.noise, hidden, poses)
             return t, poses, now
         covers = [self._cover(truth[i]) for i in np.flatnonzero(hidden)]
         return Frame(t, self.renderer.render(truth, self.ids, occluders=covers), delivered_s=now)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 from typing import Any
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
 import cv2
 import numpy as np
@@ -27,6 +27,19 @@ DEFAULTS: dict[str, Any] = {
     "pitch_rad": -0.015,
     "yaw_rad": 0.006,
 }
+
+
+@dataclass(frozen=True)
+class PlaneProjector:
+    """xy (n, 2) -> centre + (xy - centre) * factor: where a localizer that puts every
+    point on one plane sees points at other heights (CameraModel.plane_projector); its
+    constants are read by the fast camera's compiled loop (camera/fast.py)."""
+
+    centre: np.ndarray          # (2,) the camera centre's xy
+    factor: np.ndarray          # (n,) per point
+
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        return self.centre + (np.asarray(xy) - self.centre) * self.factor[:, None]
 
 
 class CameraConfigError(ValueError):
@@ -117,16 +130,12 @@ class CameraModel:
         the lens moves both alike)."""
         return self.plane_projector(true_z, plane_z)(xy)
 
-    def plane_projector(self, true_z: np.ndarray, plane_z: float) -> Callable[[np.ndarray], np.ndarray]:
+    def plane_projector(self, true_z: np.ndarray, plane_z: float) -> PlaneProjector:
         """seen_on_plane for fixed heights, its constants worked out once (the fast camera
         asks every frame)."""
         c = self.position
-        f = ((c[2] - plane_z) / (c[2] - np.asarray(true_z, dtype=np.float64)))[:, None]
-        c2 = c[:2]
-
-        def project(xy: np.ndarray) -> np.ndarray:
-            return c2 + (np.asarray(xy) - c2) * f
-        return project
+        f = (c[2] - plane_z) / (c[2] - np.asarray(true_z, dtype=np.float64))
+        return PlaneProjector(c[:2].copy(), f)
 
     def project(self, points_world: np.ndarray) -> np.ndarray:
         """World points (n, 3) -> distorted pixel coordinates (n, 2)."""

@@ -1,0 +1,75 @@
+"""The fast camera's compiled loops (camera/fast.py) give the numpy path they replaced
+bit for bit: marker offsets, plate parallax, pose noise and heading wrap."""
+import math
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+from hypothesis.extra.numpy import arrays
+
+from mitotiani.vision.marker_placement import marker_poses_from_axles
+from mitotiani_sim.camera import CameraModel, fast
+
+EDGES = [math.pi, -math.pi, math.nextafter(math.pi, 4.0), 3 * math.pi, 0.0, -0.0, 1e-300]
+angle = st.one_of(st.floats(-1e3, 1e3), st.sampled_from(EDGES))
+coord = st.floats(-10.0, 10.0)
+
+
+def poses_of(n):
+    return st.lists(st.tuples(coord, coord, angle), min_size=n, max_size=n).map(
+        lambda rows: np.array(rows, float).reshape(n, 3))
+
+
+@st.composite
+def scenes(draw):
+    n = draw(st.integers(1, 12))
+    poses = draw(poses_of(n))
+    offsets = None if draw(st.booleans()) else draw(arrays(
+        float, (n, 3), elements=st.floats(-0.05, 0.05)))
+    heights = None if draw(st.booleans()) else draw(arrays(
+        float, n, elements=st.floats(0.0, 0.2)))
+    return poses, offsets, heights
+
+
+def numpy_seen(poses, offsets, projector):
+    seen = poses.copy() if offsets is None else marker_poses_from_axles(poses, offsets)
+    if projector is not None:
+        seen[:, :2] = projector(seen[:, :2])
+    return seen
+
+
+@settings(max_examples=300, deadline=None)
+@given(scenes())
+def test_seen_is_the_numpy_marker_and_parallax_path(scene):
+    poses, offsets, heights = scene
+    projector = None if heights is None else CameraModel.from_config({}).plane_projector(heights, 0.1)
+    got = np.empty_like(poses)
+    fast.seen(poses, fast.NO_OFFSETS if offsets is None else offsets,
+              fast.NO_CENTRE if projector is None else projector.centre,
+              fast.NO_FACTOR if projector is None else projector.factor, got)
+    assert got.tobytes() == numpy_seen(poses, offsets, projector).tobytes()
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 12).flatmap(lambda n: st.tuples(
+    poses_of(n), arrays(float, (n, 3), elements=st.floats(-6, 6)),
+    arrays(bool, n), st.floats(0.0, 0.1))))
+def test_noisy_is_the_numpy_noise_and_wrap(case):
+    truth, draws, hidden, sigma_m = case
+    sigma = np.array([sigma_m, sigma_m, sigma_m / 0.08])
+    want = truth + draws * sigma
+    z = np.exp(1j * want[:, 2])
+    want[:, 2] = np.arctan2(z.imag, z.real)
+    want[hidden] = np.nan
+    got = np.empty_like(truth)
+    fast.noisy(truth, draws, sigma, hidden, got)
+    assert got.tobytes() == want.tobytes()
+    assert np.all(np.isnan(got[hidden])) and np.all(np.abs(got[~hidden, 2]) <= math.pi)
+
+
+def test_the_projector_moves_points_as_seen_on_plane_says():
+    cam = CameraModel.from_config({})
+    z = np.array([0.05, 0.12])
+    xy = np.array([[1.0, -0.5], [-1.5, 0.7]])
+    proj = cam.plane_projector(z, 0.1)
+    assert np.array_equal(proj(xy), cam.seen_on_plane(xy, z, 0.1))
+    assert np.allclose(proj(xy)[0], xy[0], atol=0.1) and not np.allclose(proj(xy), xy)
