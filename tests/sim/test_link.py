@@ -136,3 +136,34 @@ def test_adding_a_robot_keeps_every_other_robots_link_draws(seed, n):
                         ch.receive(k * 0.1 + 0.05)
             return out
     assert arrivals(n) == arrivals(n + 1)
+
+
+def _entries(ch):
+    return [(b, bt, f, None if i is None else i.tolist(), d) for b, bt, f, i, d in ch._queue]
+
+
+@settings(max_examples=150, deadline=None)
+@given(events=st.lists(st.tuples(st.booleans(), st.floats(0, 0.03), st.binary(min_size=0, max_size=60)),
+                       min_size=1, max_size=60),
+       lossy=st.sampled_from([{}, {"drop_prob": 0.2}, {"outages": ((0.05, 0.1),)}, {"corrupt_prob": 0.1}]),
+       baud=st.sampled_from([9600, 38400, 115200]), seed=st.integers(0, 2**32 - 1))
+def test_receive_shortcuts_give_the_general_loops_bytes(events, lossy, baud, seed):
+    """receive()'s inlined usual case and _receive_queued (the loop that handles every
+    case) deliver the same bytes at the same times and leave the same state, whatever the
+    writes' sizes and times, the reads' times and the losses."""
+    cfg = LinkConfig(baud=baud, **lossy)
+    fast, loop = Link(cfg, seed=seed).to_robot, Link(cfg, seed=seed).to_robot
+    t = 0.0
+    for write, gap, data in events:
+        t += gap
+        if write:
+            fast.send(data, t)
+            loop.send(data, t)
+        elif loop.next_arrival_s <= t:      # as the world and the ports call it
+            assert fast.receive(t) == loop._receive_queued(t)
+        else:
+            assert fast.receive(t) == b""
+        assert fast.next_arrival_s == loop.next_arrival_s and fast.stats == loop.stats
+        assert _entries(fast) == _entries(loop)
+    assert fast.receive(t + 60.0) == loop._receive_queued(t + 60.0)
+    assert fast.stats == loop.stats and fast.next_arrival_s == loop.next_arrival_s == float("inf")

@@ -98,10 +98,13 @@ class Channel:
 
     def _latency(self) -> float:
         if not self._latencies:
-            cfg = self.config
-            block = self.rng.uniform(cfg.latency_min_s, cfg.latency_max_s, LATENCY_BLOCK)
-            self._latencies = block[::-1].tolist()       # pop() from the end = draw order
+            self._draw_latencies()
         return self._latencies.pop()
+
+    def _draw_latencies(self) -> None:
+        cfg = self.config
+        block = self.rng.uniform(cfg.latency_min_s, cfg.latency_max_s, LATENCY_BLOCK)
+        self._latencies = block[::-1].tolist()       # pop() from the end = draw order
 
     def _send_lossless(self, data: bytes, t: float) -> None:
         """The usual case, on the hot path of every write: plain float arithmetic."""
@@ -113,7 +116,9 @@ class Channel:
         line_free = self._line_free
         first = (t if t > line_free else line_free) + bt    # on the air after one byte time
         self._line_free = first + (n - 1) * bt
-        base = first + self._latency()
+        if not self._latencies:                             # _latency(), inlined
+            self._draw_latencies()
+        base = first + self._latencies.pop()
         floor = self._last_arrival
         last = base + (n - 1) * bt
         self._last_arrival = last if last > floor else floor
@@ -175,6 +180,26 @@ class Channel:
         """Every byte that has arrived by simulated time t (and not been received yet)."""
         if self.next_arrival_s > t:      # also when nothing is queued
             return b""
+        # The usual case: the first write has arrived whole and the next (if any) not begun
+        # to: _receive_queued's own tests, inlined, so that both give the same bytes.
+        q = self._queue
+        base, bt, floor, index, data = q[0]
+        if index is None and floor <= t and base <= t and (t - base) / bt >= len(data) - 1:
+            if len(q) == 1:
+                q.clear()
+                self.next_arrival_s = math.inf
+                self.stats.delivered += len(data)
+                return data
+            base, bt, floor, index, _ = q[1]
+            if floor > t or base > t:
+                q.popleft()
+                self.next_arrival_s = max(base + (0 if index is None else int(index[0])) * bt, floor)
+                self.stats.delivered += len(data)
+                return data
+        return self._receive_queued(t)
+
+    def _receive_queued(self, t: float) -> bytes:
+        """receive() in general: any number of writes, arrived in part or whole, lossy."""
         q = self._queue
         got = None                        # one write, as a rule: no list, no join
         more = []
