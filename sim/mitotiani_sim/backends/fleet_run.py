@@ -37,12 +37,17 @@ class FleetRun:
         self._run, self._uart_read = run, uart_read
         self._robots = np.array(handles, np.uintp)
         self.clock = np.zeros(n, np.uint32)          # set before each run
-        self._rx = [ctypes.create_string_buffer(0) for _ in range(n)]
-        self._rx_at = np.array([ctypes.addressof(b) for b in self._rx], np.uintp)
+        # Each robot's received bytes in a bytearray the C call reads by address: filled by
+        # slice assignment (a copy without a foreign call); never resized, only replaced.
+        self._rx: list[bytearray] = [bytearray()] * n
+        self._rx_pins: list = [None] * n     # what holds each bytearray's size fixed
+        self._rx_at = np.zeros(n, np.uintp)
+        for i in range(n):
+            self._rx_buffer(i, 64)
         self._rx_len = np.zeros(n, np.uint32)
         self._duty = duty
         self._tx = np.zeros((n, UART_CAP), np.uint8)
-        self._tx_at = [self._tx.ctypes.data + UART_CAP * i for i in range(n)]
+        self._tx_rows = [memoryview(row) for row in self._tx]
         self._tx_len = np.zeros(n, np.uint32)
         self.ticks = np.zeros(n, np.uint64)
         self.rx_lost = [0] * n
@@ -59,12 +64,18 @@ class FleetRun:
     def deliver(self, i: int, data: bytes) -> None:
         """Bytes arriving at robot i's UART at the start of the next run."""
         n = len(data)
-        if len(self._rx[i]) < n:       # room for twice as many, so that this is rare
-            self._rx[i] = ctypes.create_string_buffer(max(2 * n, 64))
-            self._rx_at[i] = ctypes.addressof(self._rx[i])
-        ctypes.memmove(self._rx[i], data, n)
+        buf = self._rx[i]
+        if len(buf) < n:               # room for twice as many, so that this is rare
+            buf = self._rx_buffer(i, 2 * n)
+        buf[:n] = data                 # as long as the data: copied in place
         self._rx_lens[i] = n
         self._delivered.append((i, n))
+
+    def _rx_buffer(self, i: int, size: int) -> bytearray:
+        buf = self._rx[i] = bytearray(size)
+        self._rx_pins[i] = pin = (ctypes.c_char * size).from_buffer(buf)   # resizing it now raises
+        self._rx_at[i] = ctypes.addressof(pin)
+        return buf
 
     def set_edge_starts(self, edge_starts: np.ndarray) -> None:
         """Where robot i's edges start ((n + 1,) intp, read in place at every run)."""
@@ -95,6 +106,6 @@ class FleetRun:
         out = []
         for i, n in enumerate(self._tx_lens.tolist()):
             if n:
-                data = ctypes.string_at(self._tx_at[i], n)
+                data = self._tx_rows[i][:n].tobytes()
                 out.append((i, data + self._uart_read(i) if n == UART_CAP else data))
         return out
