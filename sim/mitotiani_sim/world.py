@@ -138,10 +138,10 @@ class World:
         self.links = [Link(cfg, s) for cfg, s in zip(links, seeds[1:])]
         self.lock = threading.RLock()
         self.realtime, self.rate = realtime, rate
-        opts = backend_options or {}
         self.backend_name = backend
         self.backends = []
         try:
+            opts = backends.fleet_options(backend, backend_options or {})
             for r, key in zip(ids, keys):
                 keyed = {} if key is None else {"key": key}
                 self.backends.append(backends.create(backend, robot_id=int(r), **{"robot": self.robot, **opts},

@@ -119,3 +119,16 @@ def test_poses_inside_a_step_run_from_its_start_to_its_end(robot, duties, frac, 
         * np.hypot(*(after - before)[:, :2].T) + 1e-12
     assert np.all(pose[:, :2] >= lo[:, :2] - bulge[:, None]) and np.all(pose[:, :2] <= hi[:, :2] + bulge[:, None])
     assert np.all(np.abs(pose[:, 2]) <= np.pi)
+
+
+def test_a_world_looks_its_sil_library_up_once_for_all_its_robots(robot, monkeypatch):
+    import mitotiani.firmware.build as fw_build
+    calls = []
+    real = fw_build.build_sil
+    monkeypatch.setattr(fw_build, "build_sil", lambda *a: calls.append(a) or real(*a))
+    with World(np.zeros((5, 3)) + np.arange(5)[:, None], robot=robot) as world:
+        assert len(calls) == 1
+        assert len({fw.library for fw in world.backends}) == 1
+    lib = real()
+    with World([[0, 0, 0], [1, 0, 0]], robot=robot, backend_options={"library": lib}):
+        assert len(calls) == 1                 # a library given is used as it is

@@ -19,8 +19,7 @@ def available() -> list[str]:
     return sorted(set(_FACTORIES) | set(_MODULES))
 
 
-def create(name: str, **kwargs) -> FirmwareBackend:
-    """A new firmware instance of backend `name` (keyword arguments go to its factory)."""
+def _factory(name: str) -> BackendFactory:
     if name not in _FACTORIES and name in _MODULES:
         try:
             importlib.import_module(_MODULES[name])
@@ -28,7 +27,20 @@ def create(name: str, **kwargs) -> FirmwareBackend:
             raise ValueError(f"firmware backend {name!r} is not available here: {exc}") from exc
     if name not in _FACTORIES:
         raise ValueError(f"unknown firmware backend {name!r}; choose one of {available()}")
-    return _FACTORIES[name](**kwargs)
+    return _FACTORIES[name]
 
 
-__all__ = ["FirmwareBackend", "create", "register", "available"]
+def create(name: str, **kwargs) -> FirmwareBackend:
+    """A new firmware instance of backend `name` (keyword arguments go to its factory)."""
+    return _factory(name)(**kwargs)
+
+
+def fleet_options(name: str, options: dict) -> dict:
+    """`options` for every robot of a fleet, with what each robot would work out alike
+    worked out once by the factory's `fleet_options` when it has one (sil: its library,
+    whose lookup hashes every firmware source)."""
+    shared = getattr(_factory(name), "fleet_options", None)
+    return options if shared is None else shared(options)
+
+
+__all__ = ["FirmwareBackend", "create", "fleet_options", "register", "available"]

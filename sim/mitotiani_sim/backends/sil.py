@@ -58,6 +58,11 @@ class SilBackend(CtypesBackend):
             raise RuntimeError(f"mt_sil_create({robot_id}) failed in {self.library}")
         self._bind(handle)
 
+    @staticmethod
+    def fleet_options(options: dict) -> dict:
+        """The library looked up once for a whole fleet (backends.fleet_options)."""
+        return options if options.get("library") is not None else {**options, "library": default_library()}
+
     def fleet_abi(self) -> tuple | None:
         """(handle, mt_sil_run) for the world's one call per period for all its robots
         (backends/fleet_run.py); None when the library predates the fleet call."""
