@@ -83,6 +83,7 @@ class Plant:
         self._path = None                     # its (poses (K+1, n, 3), wheel states (K+1, 2n, 3))
         self._constants: dict[int, tuple] = {}     # per period length
         self._phase = np.zeros(2 * self.n, dtype=np.int64)
+        self._duty_in = self._duty_flat = None    # the last duty array and its flat view
         self._m = 0                           # edges of the last step, in the buffers:
         self._edge_buffers(64 * self.n)       # grown when a period has more
         self.edge_starts = np.zeros(self.n + 1, dtype=np.intp)   # robot i's: [i] .. [i + 1], in place
@@ -146,18 +147,24 @@ class Plant:
         """step() for the world's period loop: the edges stay in the plant's buffers until
         the next period (edge_rows, edge_robots, edge_starts; edges_address for C callers).
         Returns how many there are."""
-        if dt_us <= 0:
-            raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
         # Everything but the duties and the noise is fixed for a period length: built once,
         # so that a period costs the compiled loop plus a handful of Python operations.
         c = self._constants.get(dt_us)
         if c is None:
+            if dt_us <= 0:
+                raise ValueError(f"plant step must be > 0 µs, got {dt_us}")
             k = max(1, math.ceil(dt_us / self.substep_us))
             c = self._constants[dt_us] = (k, *self._period_constants(dt_us, k))
         k, phi, gam, wheel_c, robot_c, scale, h_us, ones, path, states = c
-        # The world's float32 duties go in as they are (widening them is exact, in the loop).
-        duty = duty.reshape(-1) if type(duty) is np.ndarray and duty.dtype in _DUTY_TYPES \
-            else np.asarray(duty, dtype=float).ravel()
+        # The world's float32 duties go in as they are (widening them is exact, in the loop);
+        # the world hands the same array every period: its flat view is kept.
+        if duty is self._duty_in:
+            duty = self._duty_flat
+        elif type(duty) is np.ndarray and duty.dtype in _DUTY_TYPES and duty.flags.c_contiguous:
+            self._duty_in, duty = duty, duty.reshape(-1)      # a view: it sees every change
+            self._duty_flat = duty
+        else:
+            duty = np.asarray(duty, dtype=float).ravel()
         noise = ones
         if self.slip.noise:
             noise = 1.0 + self.slip.noise * self.rng.standard_normal((k, 2 * self.n))
