@@ -54,12 +54,25 @@ class FleetRun:
         self._arrays = MtSilFleet(*(a.ctypes.data for a in (
             self._robots, self.clock, self._rx_at, self._rx_len, duty, self._tx, self._tx_len,
             self.ticks)), UART_CAP)
-        self._fleet = ctypes.addressof(self._arrays)
+        # The call's arguments as ctypes objects made once (half the cost of converting
+        # ints every call); the addresses that move are updated in place.
+        self._fleet = _vp(ctypes.addressof(self._arrays))
+        self._edges_p, self._starts_p = _vp(), _vp()
+        self._whole = (self._fleet, self._edges_p, self._starts_p, ctypes.c_uint32(0), ctypes.c_uint32(n))
         # Python ints in and out without numpy scalars (a few per period).
         self._rx_lens, self._tx_lens = memoryview(self._rx_len), memoryview(self._tx_len)
         self._delivered: list[tuple[int, int]] = []
-        self.edges_at = None
         self.set_edge_starts(edge_starts)
+
+    @property
+    def edges_at(self) -> int | None:
+        """Address of the edges the next run reads (the plant's buffer; kept alive by the
+        caller)."""
+        return self._edges_p.value
+
+    @edges_at.setter
+    def edges_at(self, address: int | None) -> None:
+        self._edges_p.value = address
 
     def deliver(self, i: int, data: bytes) -> None:
         """Bytes arriving at robot i's UART at the start of the next run."""
@@ -83,13 +96,15 @@ class FleetRun:
         if edge_starts.shape != (n + 1,) or edge_starts.dtype != np.intp or not edge_starts.flags.c_contiguous:
             raise ValueError(f"the fleet call reads (n + 1,) contiguous intp edge starts, got "
                              f"{edge_starts.dtype} {edge_starts.shape}")
-        self.edge_starts, self._starts_at = edge_starts, edge_starts.ctypes.data
+        self.edge_starts, self._starts_p.value = edge_starts, edge_starts.ctypes.data
 
     def run(self, first: int = 0, count: int | None = None) -> int:
         """Robots [first, first + count) (default: all; threads may run disjoint shares),
         with the edges at address edges_at (kept alive by the caller). Returns how many
         bytes they transmitted."""
-        return self._run(self._fleet, self.edges_at, self._starts_at, first,
+        if first == 0 and count is None:
+            return self._run(*self._whole)
+        return self._run(self._fleet, self._edges_p, self._starts_p, first,
                          self.n - first if count is None else count)
 
     def collect(self, sent: int) -> list[tuple[int, bytes]]:
