@@ -110,8 +110,18 @@ class _SimSource:
         while self._next_capture_us <= deliver_us:
             self._advance_to(self._next_capture_us)
             t = self.world.now()
-            self._exposed.append((t, self._seen(self.world.poses()), self.hidden(t)))
+            self._exposed.append((t, self._seen_now(), self.hidden(t)))
             self._next_capture_us += self._period_us
+
+    def _seen_now(self) -> np.ndarray:
+        """_seen(world.poses()), in one compiled call."""
+        plant, seen = self.world.plant, np.empty((self.run.n, 3))
+        at = plant.substep_at(self.world.t_us)
+        if at is None:
+            fast.seen(plant.pose, self._offsets, self._centre, self._factor, seen)
+        else:
+            fast.seen_between(plant.path, at[0], at[1], self._offsets, self._centre, self._factor, seen)
+        return seen
 
     def _seen(self, poses: np.ndarray) -> np.ndarray:
         """What the camera sees of the true poses: the markers, where they are glued."""

@@ -73,3 +73,31 @@ def test_the_projector_moves_points_as_seen_on_plane_says():
     proj = cam.plane_projector(z, 0.1)
     assert np.array_equal(proj(xy), cam.seen_on_plane(xy, z, 0.1))
     assert np.allclose(proj(xy)[0], xy[0], atol=0.1) and not np.allclose(proj(xy), xy)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 6).flatmap(lambda n: st.tuples(
+    arrays(float, (n, 2), elements=st.floats(-1, 1)), st.lists(st.integers(0, 10_000), min_size=1, max_size=5),
+    st.booleans())))
+def test_seen_between_is_seen_of_the_plants_pose(case):
+    """The capture in one call (seen_between at plant.substep_at) is seen(plant.pose_at)."""
+    from mitotiani.robot import load_robot
+    from mitotiani_sim.plant import Plant
+    duty, times, with_offsets = case
+    n = len(duty)
+    plant = Plant(load_robot(), np.column_stack([np.arange(n) * 0.3, np.zeros(n), np.linspace(-3, 3, n)]))
+    offsets = np.full((n, 3), 0.01) * np.arange(1, n + 1)[:, None] if with_offsets else fast.NO_OFFSETS
+    proj = CameraModel.from_config({}).plane_projector(np.full(n, 0.11), 0.1)
+    for step in range(3):
+        plant.period(duty, 10_000 * step, 10_000)
+        for t in [10_000 * step + tt for tt in times]:
+            want = np.empty((n, 3))
+            fast.seen(plant.pose_at(t), offsets, proj.centre, proj.factor, want)
+            got = np.empty((n, 3))
+            at = plant.substep_at(t)
+            if at is None:
+                assert t >= 10_000 * (step + 1)
+                fast.seen(plant.pose, offsets, proj.centre, proj.factor, got)
+            else:
+                fast.seen_between(plant.path, at[0], at[1], offsets, proj.centre, proj.factor, got)
+            assert got.tobytes() == want.tobytes()

@@ -12,7 +12,7 @@ import numpy as np
 
 from mitotiani.compiled import compiled
 
-from ..plant.kernel import wrap_angle
+from ..plant.kernel import pose_between, wrap_angle
 
 # No marker offsets, no parallax (no rows: nothing to apply). Read only.
 NO_OFFSETS, NO_FACTOR, NO_CENTRE = np.zeros((0, 3)), np.zeros(0), np.zeros(2)
@@ -37,6 +37,14 @@ def seen(poses, offsets, centre, factor, out):
             x = centre[0] + (x - centre[0]) * factor[r]
             y = centre[1] + (y - centre[1]) * factor[r]
         out[r, 0], out[r, 1], out[r, 2] = x, y, th
+
+
+@compiled
+def seen_between(path, j, f, offsets, centre, factor, out):
+    """seen() of the poses plant.kernel.pose_between interpolates (path, j, f): the
+    camera's view at a time inside the plant's last step, in one call."""
+    pose_between(path, j, f, out)
+    seen(out, offsets, centre, factor, out)
 
 
 @compiled

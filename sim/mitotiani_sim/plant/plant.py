@@ -114,6 +114,11 @@ class Plant:
             return self.pose.copy()
         return self._pose_between(*self._substep_at(t_us))
 
+    def substep_at(self, t_us: float) -> tuple[int, float] | None:
+        """Where pose_at looks: (sub-step j of path, fraction f in it), or None when it
+        gives the pose at the end of the last step."""
+        return None if self._last is None or t_us >= self._last[1] else self._substep_at(t_us)
+
     def _substep_at(self, t_us: float) -> tuple[int, float]:
         """(sub-step j, fraction f in it) of a time inside the last step."""
         t0, t1, k = self._last
