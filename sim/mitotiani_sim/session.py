@@ -100,7 +100,7 @@ class _SimSource:
 
     def _advance_to(self, t_us: int) -> None:
         if t_us > self.world.t_us:
-            self.world.advance_until(t_us)
+            self.world.advance((t_us - self.world.t_us) * 1e-6)
 
     def _expose_until(self, deliver_us: int) -> None:
         """Snapshot the world at every capture time up to the delivery; a capture before
