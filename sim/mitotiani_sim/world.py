@@ -244,8 +244,9 @@ class World:
             sent = fleet.run()
         else:                   # waits, and re-raises
             sent = sum(self._pool.map(lambda g: fleet.run(g[0], len(g)), self._groups))
-        for i, data in fleet.collect(sent):
-            self._ups[i].send(data, ts)
+        if sent or fleet.delivered:      # else nothing to count or hand on
+            for i, data in fleet.collect(sent):
+                self._ups[i].send(data, ts)
 
     def _run_robots(self, ts: float) -> None:
         robots = self._robots

@@ -62,6 +62,7 @@ class FleetRun:
         # Python ints in and out without numpy scalars (a few per period).
         self._rx_lens, self._tx_lens = memoryview(self._rx_len), memoryview(self._tx_len)
         self._delivered: list[tuple[int, int]] = []
+        self.delivered = self._delivered       # read only: (robot, bytes) handed to run
         self.set_edge_starts(edge_starts)
 
     @property
