@@ -138,10 +138,10 @@ class World:
         self.links = [Link(cfg, s) for cfg, s in zip(links, seeds[1:])]
         self.lock = threading.RLock()
         self.realtime, self.rate = realtime, rate
-        opts = backend_options or {}
         self.backend_name = backend
         self.backends = []
         try:
+            opts = backends.fleet_options(backend, backend_options or {})
             for r, key in zip(ids, keys):
                 keyed = {} if key is None else {"key": key}
                 self.backends.append(backends.create(backend, robot_id=int(r), **{"robot": self.robot, **opts},
@@ -244,8 +244,9 @@ class World:
             sent = fleet.run()
         else:                   # waits, and re-raises
             sent = sum(self._pool.map(lambda g: fleet.run(g[0], len(g)), self._groups))
-        for i, data in fleet.collect(sent):
-            self._ups[i].send(data, ts)
+        if sent or fleet.delivered:      # else nothing to count or hand on
+            for i, data in fleet.collect(sent):
+                self._ups[i].send(data, ts)
 
     def _run_robots(self, ts: float) -> None:
         robots = self._robots
