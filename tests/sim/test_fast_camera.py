@@ -30,6 +30,26 @@ def scenes(draw):
     return poses, offsets, heights
 
 
+def numpy_trig_is_libm(x: np.ndarray) -> bool:
+    """Whether numpy's float64 cos, sin and atan2 of x are the C library's (math's), as
+    they are on this machine; numpy may use its own SIMD routines on others (AVX-512)."""
+    x = x[np.isfinite(x)]
+    return all(np.array_equal(f(x), np.array([g(v) for v in x])) for f, g in
+               ((np.cos, math.cos), (np.sin, math.sin))) and np.array_equal(
+        np.arctan2(x, 1.0 - x), np.array([math.atan2(v, 1.0 - v) for v in x]))
+
+
+def assert_same(got: np.ndarray, want: np.ndarray, angles: np.ndarray) -> None:
+    """Bit for bit where numpy's trigonometry is the C library's, which the compiled loops
+    call; within 2 units in the last place otherwise (same NaNs either way)."""
+    if numpy_trig_is_libm(angles):
+        assert got.tobytes() == want.tobytes()
+    else:
+        assert np.array_equal(np.isnan(got), np.isnan(want))
+        ok = ~np.isnan(want)
+        np.testing.assert_array_max_ulp(got[ok], want[ok], maxulp=2)
+
+
 def numpy_seen(poses, offsets, projector):
     seen = poses.copy() if offsets is None else marker_poses_from_axles(poses, offsets)
     if projector is not None:
@@ -46,7 +66,7 @@ def test_seen_is_the_numpy_marker_and_parallax_path(scene):
     fast.seen(poses, fast.NO_OFFSETS if offsets is None else offsets,
               fast.NO_CENTRE if projector is None else projector.centre,
               fast.NO_FACTOR if projector is None else projector.factor, got)
-    assert got.tobytes() == numpy_seen(poses, offsets, projector).tobytes()
+    assert_same(got, numpy_seen(poses, offsets, projector), poses[:, 2])
 
 
 @settings(max_examples=300, deadline=None)
@@ -62,7 +82,7 @@ def test_noisy_is_the_numpy_noise_and_wrap(case):
     want[hidden] = np.nan
     got = np.empty_like(truth)
     fast.noisy(truth, draws, sigma, hidden, got)
-    assert got.tobytes() == want.tobytes()
+    assert_same(got, want, truth[:, 2] + draws[:, 2] * sigma[2])
     assert np.all(np.isnan(got[hidden])) and np.all(np.abs(got[~hidden, 2]) <= math.pi)
 
 
