@@ -1,5 +1,7 @@
-"""How a sweep scales with its executor: a 32-run sweep of short fast-mode runs (the
-paper's four robots, 3 s each; 2 alphas x 2 topologies x 8 seeds).
+"""How a sweep scales with its executor: a 32-run sweep of fast-mode runs (the paper's
+four robots, 60 s each as in the paper's job; 2 alphas x 2 topologies x 8 seeds).
+Dask adds a fixed cost per run (its scheduler's round trip, printed as "extra per run"),
+so the ratio against the pool grows as runs get shorter: `--seconds 3` shows it.
 
 Each executor first runs a 4-run warm-up sweep (starting its workers, which import the
 simulator), then the timed sweep, in rounds with the cases interleaved so that a change
@@ -67,8 +69,9 @@ def round_trip(executor, calls: int = 64) -> float:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=8, help="seeds per cell (default 8: 32 runs)")
-    p.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per run")
-    p.add_argument("--repeat", type=int, default=3, help="rounds; the best of each case counts")
+    p.add_argument("--seconds", type=float, default=60.0,
+                   help="simulated seconds per run (default: the paper's 60)")
+    p.add_argument("--repeat", type=int, default=2, help="rounds; the best of each case counts")
     args = p.parse_args()
     import dask
     import distributed
@@ -113,7 +116,8 @@ def main() -> None:
     in_process, one, two, cluster_wall = walls.values()
     print(f"speed-up, 2 local workers vs in process: {in_process / two:5.2f}x  (target >= 1.8x)")
     print(f"Dask LocalCluster vs 2 local workers:    {cluster_wall / two:5.2f}x the time "
-          f"(target within 10 %: 0.90..1.10)")
+          f"(target within 10 %: 0.90..1.10); extra per run "
+          f"{(cluster_wall - two) / runs * 1e3:+.1f} ms")
     print(f"executor overhead per run, 1 local worker vs in process: "
           f"{(one - in_process) / runs:+.3f} s  (target <= 0.3 s)")
     print(f"round trip of an empty call: local pool {pool_call * 1e3:.2f} ms, "
