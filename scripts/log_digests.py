@@ -40,6 +40,8 @@ def base(seconds: float, mode: str = "fast", seed: int = 3, **sim) -> dict:
     d["experiment"].update(duration_s=seconds, seed=seed, name="c")
     d["simulation"]["pose_mode"] = mode
     d["simulation"].update(sim)
+    # Short runs keep both stages: stage 1 must end before the run does.
+    d["stages"]["converge_s"] = min(d["stages"]["converge_s"], seconds / 2)
     return d
 
 
