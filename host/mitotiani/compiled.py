@@ -5,17 +5,24 @@ is (a read-only install and home) numba refuses to cache at import, so the loop 
 in memory on every start instead; without numba it runs interpreted (slowly, still right).
 
 ``fma(a, b, c)`` is a b + c rounded once, in compiled loops and interpreted alike (Python
-3.11 has no math.fma): for matching numpy's loops that use the CPU's FMA instruction."""
+3.11 has no math.fma): for matching numpy's loops that use the CPU's FMA instruction.
+``wrap_angle(a)`` is mitotiani.vision.track.wrap of one angle, for the compiled loops of
+the host and the simulator alike."""
 from __future__ import annotations
 
 import math
 from fractions import Fraction
+
+import numpy as np
 
 try:
     from numba import njit, types
     from numba.extending import intrinsic, overload
 except ImportError:          # pragma: no cover - numba is a dependency
     njit = None
+
+
+_TWO_PI = 2 * math.pi
 
 
 def compiled(f):
@@ -26,6 +33,20 @@ def compiled(f):
         return njit(cache=True, nogil=True)(f)
     except RuntimeError:
         return njit(nogil=True)(f)
+
+
+@compiled
+def wrap_angle(a):
+    """vision.track.wrap of one angle: pi - np.mod(pi - a, 2 pi), with -pi moved to pi;
+    np.mod's remainder (numpy's npy_divmod) spelled out: fmod, then the divisor's sign."""
+    r = np.fmod(math.pi - a, _TWO_PI)    # exact, whoever computes it
+    if r != 0.0:                 # NaN included, as numpy's `if (mod)`
+        if r < 0.0:
+            r += _TWO_PI
+    else:
+        r = 0.0                  # copysign(0, 2 pi)
+    out = math.pi - r
+    return math.pi if out <= -math.pi else out
 
 
 def fma(a: float, b: float, c: float) -> float:

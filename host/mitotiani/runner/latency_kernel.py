@@ -8,25 +8,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
-from mitotiani.compiled import compiled
-
-_TWO_PI = 2 * math.pi
-
-
-@compiled
-def wrap_angle(a):
-    """vision.track.wrap of one angle: pi - np.mod(pi - a, 2 pi), with -pi moved to pi;
-    np.mod's remainder (numpy's npy_divmod) spelled out: fmod, then the divisor's sign."""
-    r = np.fmod(math.pi - a, _TWO_PI)    # exact, whoever computes it
-    if r != 0.0:                 # NaN included, as numpy's `if (mod)`
-        if r < 0.0:
-            r += _TWO_PI
-    else:
-        r = 0.0                  # copysign(0, 2 pi)
-    out = math.pi - r
-    return math.pi if out <= -math.pi else out
+from mitotiani.compiled import compiled, wrap_angle
 
 
 @compiled

@@ -7,8 +7,7 @@ from __future__ import annotations
 
 import math
 
-from mitotiani.compiled import compiled
-from mitotiani.runner.latency_kernel import wrap_angle
+from mitotiani.compiled import compiled, wrap_angle
 
 
 @compiled

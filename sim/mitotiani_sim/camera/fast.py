@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from mitotiani.compiled import compiled
+from mitotiani.compiled import compiled, wrap_angle
 
-from ..plant.kernel import pose_between, wrap_angle
+from ..plant.kernel import pose_between
 
 # No marker offsets, no parallax (no rows: nothing to apply). Read only.
 NO_OFFSETS, NO_FACTOR, NO_CENTRE = np.zeros((0, 3)), np.zeros(0), np.zeros(2)

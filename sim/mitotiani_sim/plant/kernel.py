@@ -12,17 +12,9 @@ import math
 
 import numpy as np
 
-from mitotiani.compiled import compiled
+from mitotiani.compiled import compiled, wrap_angle  # the host's angle wrap, one for both
 
 GRAY = (0, 1, 3, 2)
-
-
-@compiled
-def wrap_angle(a):
-    """One angle to (-pi, pi], as mitotiani.vision.track.wrap does an array (Python's float
-    % is numpy's mod, bit for bit): the -pi that rounding can give is moved to pi."""
-    out = math.pi - ((math.pi - a) % (2.0 * math.pi))
-    return math.pi if out <= -math.pi else out
 
 
 @compiled
