@@ -226,13 +226,7 @@ class RobotLink:
             if self.state is not _READY:
                 self.counters.setpoints_not_ready += 1
                 return None
-            signer = self._signer
-            if signer is None:
-                seq, frame = self._frame(msg)
-            else:   # _frame's signed line without its calls: every setpoint takes it
-                seq = self._seq
-                self._seq = (seq + 1) % SEQ_MOD
-                frame = _encode_signed(msg, seq, signer.mac)  # EncodeError names the field
+            seq, frame = self._frame(msg)  # EncodeError (a ValueError) names the field
             self._setpoint_sent.sent(seq, self.clock())
             if self._write(frame):
                 self.counters.setpoints_sent += 1
@@ -494,15 +488,7 @@ class RobotLink:
         with self._lock:
             if self._port is not port:
                 return 0
-            frames = []
-            if data:
-                self._last_byte_s = now
-                frames = self._decoder.feed(data)
-            for frame in frames:
-                self._handle(frame.seq, frame.msg, now)
-            if data or self._rejected_total < 0:   # no bytes, no new rejects
-                self._update_rejected()
-            self._check_timers(now)
+            frames = self._take(data, now)
             if frames and self._thread is not None:  # only threaded waiters sleep on it
                 self._changed.notify_all()
         return len(frames)
@@ -519,19 +505,20 @@ class RobotLink:
             except (serial.SerialException, OSError, AttributeError, TypeError) as exc:
                 self._fail(f"read failed on {self.url}: {exc}", exc, retry=self._ever_ready)
                 return 0
-            now = self.clock()
-            if not data:
-                if self._rejected_total < 0:
-                    self._update_rejected()
-                self._check_timers(now)
-                return 0
+            return len(self._take(data, now=self.clock()))
+
+    def _take(self, data: bytes, now: float) -> list:
+        """Under the lock: the bytes read at `now` decoded and handled, then the timers."""
+        frames = []
+        if data:
             self._last_byte_s = now
             frames = self._decoder.feed(data)
-            for frame in frames:
-                self._handle(frame.seq, frame.msg, now)
+        for frame in frames:
+            self._handle(frame.seq, frame.msg, now)
+        if data or self._rejected_total < 0:   # no bytes, no new rejects
             self._update_rejected()
-            self._check_timers(now)
-            return len(frames)
+        self._check_timers(now)
+        return frames
 
     def _port_after_write_error(self) -> serial.SerialBase | None:
         """Under the lock: a failed write is a drop (the port is closed); the port after it."""
