@@ -106,7 +106,7 @@ def dense(f: SafetyFilter, pose, point, u):
     point = point + f.lead_s * f.point_velocity(pose, f.rim)
     pairs = np.column_stack(np.triu_indices(n, 1))
     d, h = f.pair_terms(point, pairs)
-    b = f.gamma * h - f.turn_allowance(pose, d, pairs)
+    b = f.gamma * h - f.pair_allowance(pose, d, pairs)
     lo, hi = f.wall_bounds(point)
     f._fixed = np.zeros(n, bool)
     qp, safety.solve_qp = safety.solve_qp, _qp_once
@@ -136,7 +136,7 @@ def main() -> None:
         for _ in range(args.frames):
             point = points(pose)
             u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
-            frames.append((pose.copy(), point, u, f.rim.copy(), f._pv.copy()))
+            frames.append((pose.copy(), point, u, f.rim.copy(), f._last_rim.copy()))
             t0, c0 = time.perf_counter(), time.thread_time()
             res = f(pose, point, u)
             times.append(time.perf_counter() - t0)
@@ -151,21 +151,21 @@ def main() -> None:
         base, base_cpu, err, worse = [], [], -np.inf, -np.inf
         LIMITED.clear()
         for k in picks:
-            p, pt, u, rim, pv = frames[k]
+            p, pt, u, rim, last = frames[k]
             g = copy.deepcopy(f)
             g.set_wheels(rim.copy())
-            g._pv = pv.copy()
+            g._last_rim = last.copy()
             t0, c0 = time.perf_counter(), time.thread_time()
             ref = dense(g, p, pt, u)
             base.append(time.perf_counter() - t0)
             base_cpu.append(time.thread_time() - c0)
             g.set_wheels(rim.copy())
-            g._pv = pv.copy()
+            g._last_rim = last.copy()
             # Both answers: the objective ‖u − u_nom‖² (OSQP stops at its tolerance, so
             # the two differ; lower is better) and the worst row over every pair.
             ours_u = g(p, pt, u).u
             g.set_wheels(rim.copy())
-            g._pv = pv.copy()
+            g._last_rim = last.copy()
             if not LIMITED:     # a stopped dense QP has no answer to compare
                 worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
             point_ahead = pt + g.lead_s * g.point_velocity(p, rim)
@@ -173,7 +173,7 @@ def main() -> None:
             d, h = g.pair_terms(point_ahead, allp)
             moved = g.executed(p, ours_u)
             row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
-            err = max(err, float((row - g.gamma * h + g.turn_allowance(p, d, allp)).max()))
+            err = max(err, float((row - g.gamma * h + g.pair_allowance(p, d, allp)).max()))
         ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
         at_least = "≥" if LIMITED else ""
         print(f"allowance {'on ' if allowance else 'off'}, γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "

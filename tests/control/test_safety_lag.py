@@ -78,13 +78,13 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
         f(pose, points(pose), rng.normal(0, 0.3, (n, 2)))
     u_nom = rng.normal(0, 0.4, (n, 2))
     lo, hi = f.reach()
-    pv, rim = f._pv.copy(), f.rim.copy()
+    last, rim = f._last_rim.copy(), f.rim.copy()
     res = f(pose, points(pose), u_nom)
     if not res.solved:                  # nothing the wheels reach satisfies every row
         return
     g = make(n)                         # the same state, to recompute the rows
     g.set_wheels(rim)
-    g._pv = pv
+    g._last_rim = last
     # What the robots really get: the slew clips the commands the filter let through.
     u = g.executed(pose, res.u)
     assert np.allclose(u[res.changed], res.u[res.changed], atol=1e-7)  # only what it reaches
@@ -93,7 +93,7 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
     p = points(pose) + g.lead_s * g.point_velocity(pose, rim)
     allpairs = np.column_stack(np.triu_indices(n, 1))
     d, h = g.pair_terms(p, allpairs)
-    b = g.gamma * h - g.turn_allowance(pose, d, allpairs)
+    b = g.gamma * h - g.pair_allowance(pose, d, allpairs)
     row = -2 * np.einsum("ij,ij->i", d, u[allpairs[:, 0]] - u[allpairs[:, 1]])
     # Every row holds; or, where no command the slew reaches can meet them all, the QP
     # asked only that no barrier gets worse (bounds relaxed to include 0).
@@ -101,3 +101,39 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
     w_lo, w_hi = g.wall_bounds(p)
     assert (u >= np.minimum(w_lo, 0.0) - 1e-5).all() and (u <= np.maximum(w_hi, 0.0) + 1e-5).all()
     assert np.array_equal(res.u[~res.changed], u_nom[~res.changed])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_lag_allowance_is_the_worst_a_lagging_wheel_can_do(seed: int):
+    """Each wheel anywhere between its last two modelled rim speeds: the pair row rises by
+    at most its lag allowance, which some corner of those boxes reaches, and which stays
+    within the per-robot bound the frame radius uses."""
+    rng = np.random.default_rng(seed)
+    f = SafetyFilter(BODY, np.full(2, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+                     G.max_wheel_speed_rad_s, workspace=None, margin=0.05, gamma=2.0,
+                     lead_s=0.073, slew_per_frame=SLEW, period_s=1 / FPS)
+    pose = np.c_[rng.uniform(-1, 1, (2, 2)), rng.uniform(-np.pi, np.pi, 2)]
+    f.set_wheels(rng.uniform(-1, 1, (2, 2)) * f.speed[:, None])
+    f.allowance(pose)
+    f.set_wheels(rng.uniform(*f.reach()))
+    before, now = f._last_rim.copy(), f.rim.copy()
+    allow = f.allowance(pose)
+    pairs = np.array([[0, 1]])
+    d = (points(pose)[0] - points(pose)[1])[None, :]
+    lag_only = allow._replace(turn=np.zeros(2))
+    worst = f.pair_allowance(pose, d, pairs, lag_only)[0]
+
+    def row(rim):
+        u = f.point_velocity(pose, rim)
+        return -2.0 * d[0] @ (u[0] - u[1])
+
+    corners = [row(np.where(pick, before, now)) - row(now)
+               for pick in np.ndindex(2, 2, 2, 2) for pick in [np.reshape(pick, (2, 2)) == 1]]
+    inside = [row(now + rng.uniform(0, 1, (2, 2)) * (before - now)) - row(now) for _ in range(50)]
+    assert max(inside) <= worst + 1e-12
+    assert np.isclose(max(corners), worst, rtol=1e-9, atol=1e-12)
+    assert worst <= 2 * np.linalg.norm(d[0]) * allow.bound.sum() * (1 + 1e-9) + 1e-12
+    # The turn adds 2‖d‖(t_i + t_j) on top.
+    assert np.isclose(f.pair_allowance(pose, d, pairs, allow)[0] - worst,
+                      2 * np.linalg.norm(d[0]) * allow.turn.sum())

@@ -58,7 +58,7 @@ def test_no_pair_beyond_the_frame_radius_can_bind(seed: int, gamma: float):
     f.allowance(pose)
     lo, hi = f.reach()
     f.set_wheels(rng.uniform(lo, hi))
-    e = f.allowance(pose)
+    e = f.allowance(pose).bound
     r = f.frame_radius(pose, e, np.ones(2, bool))
     assert r <= f.sensing_radius
     angle = rng.uniform(-np.pi, np.pi)

@@ -80,9 +80,13 @@ def test_the_report_counts_collisions_and_filter_frames(head_on, tmp_path):
     assert good.collisions == 0 and good.collision_frames == 0 and good.min_clearance_m > 0
     assert good.filtered_frames == sum(e["kind"] == "safety_filter" for e in on.data.events) > 0
     assert good.boundary_frames == bad.boundary_frames == 0
-    # The true poses agree with what the report found in the measured ones.
-    assert (centre_distances(on.poses).min() - 2 * BODY) == pytest.approx(good.min_clearance_m,
-                                                                           abs=0.005)
+    # The true poses agree with what the report found in the measured ones: to the pose
+    # noise (2 mm), and to how far the true distance moves in the frames around its
+    # least (the measured poses are of a moment a little before the frame's own).
+    true = centre_distances(on.poses)[:, 0]
+    near = true[max(true.argmin() - 5, 0):true.argmin() + 6]
+    assert (true.min() - 2 * BODY) == pytest.approx(good.min_clearance_m,
+                                                    abs=0.002 + 2 * np.abs(np.diff(near)).max())
     md = write_report(tmp_path, [on.data, off.data])["table_md"].read_text()
     assert "## Safety" in md and "| collisions |" in md
 

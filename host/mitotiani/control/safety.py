@@ -30,6 +30,7 @@ with the modelled wheels, P̂ = P + latency · Ṗ(wheels): where the new comman
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -43,6 +44,13 @@ from mitotiani.control.safety_qp import solve_qp
 _WHEEL_SHRINK = 1.0 - 1e-6
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
+
+
+class Allowance(NamedTuple):
+    """A frame's allowance() for what the wheel model leaves out, per robot."""
+    turn: np.ndarray           # (n,) t: P's velocity off by up to this with the wheels held
+    lag: np.ndarray            # (n, 2) Δr: the wheels' last modelled step (r₊, r₋)
+    bound: np.ndarray          # (n,) e: no pair row gives up more than 2‖d‖(e_i + e_j)
 
 
 @dataclass(frozen=True)
@@ -85,12 +93,12 @@ class SafetyFilter:
         self.set_wheels(np.zeros((len(self.ell), 2)))
         self.period_s = float(period_s)     # the frame the wheels are held for; 0: ignore
         d = 2.0 * self.rho.max() + self.margin
-        # The largest turn allowance e (turn_allowance) per robot: ‖Ṗ‖|ω| peaks on the spot.
+        # The largest allowance e (allowance()) per robot: ‖Ṗ‖|ω| peaks on the spot.
         omega_max = np.max(self.speed / np.abs(self.kappa * self.ell))
         u = self.u_max * (1.0 + omega_max * 1.5 * self.period_s)     # + the turn in a frame
         if self.period_s and np.isfinite(self.slew).all():        # + the slew in a frame
             u += float(np.max(2.0 * self.slew * np.hypot(1.0, 1.0 / self.kappa)))
-        self._pv = np.zeros((len(self.ell), 2))     # the modelled Ṗ of the last frame
+        self._last_rim = np.zeros((len(self.ell), 2))   # the modelled rims a frame ago
         # Beyond this, −2dᵀ(u_i − u_j) + 2‖d‖(e_i + e_j) ≤ 4‖d‖u ≤ γh holds for any
         # commands within the limits: such a pair can never constrain, so leaving it out
         # changes nothing.
@@ -146,30 +154,40 @@ class SafetyFilter:
         dist = self.rho[i] + self.rho[j] + self.margin
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
-    def turn_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray,
-                       e: np.ndarray | None = None) -> np.ndarray:
-        """(m,) what the pair rows give up for what the wheel model leaves out: 2‖d‖(e_i + e_j)
-        with e the robots' allowances (allowance(); computed here unless given)."""
+    def pair_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray,
+                       allow: Allowance | None = None) -> np.ndarray:
+        """(m,) what each pair row gives up for what the wheel model leaves out: for the
+        turn with the wheels held, 2‖d‖(t_i + t_j); for the wheels' lag, the most the row
+        −2dᵀ(u_i − u_j) rises while each wheel is anywhere between its last two modelled
+        rim speeds (a box: the row is linear in the rims, so at its corners, term by term).
+        `allow`: the frame's allowance(), computed here unless given."""
         if not self.period_s:
             return np.zeros(len(pairs))
-        e = self.allowance(pose) if e is None else e
-        return 2.0 * np.hypot(*d.T) * (e[pairs[:, 0]] + e[pairs[:, 1]])
+        allow = self.allowance(pose) if allow is None else allow
+        a_i, a_j = self.row_on_rims(self.rim_jacobian(pose), d, pairs)
+        i, j = pairs[:, 0], pairs[:, 1]
+        # A wheel behind its setpoint by δ ∈ [0, 1] of its last step Δr: row + a·(−δΔr).
+        return (2.0 * np.hypot(*d.T) * (allow.turn[i] + allow.turn[j])
+                + np.maximum(-a_i * allow.lag[i], 0.0).sum(1)
+                + np.maximum(a_j * allow.lag[j], 0.0).sum(1))
 
-    def allowance(self, pose: np.ndarray) -> np.ndarray:
-        """(n,) per robot e: the wheels are held for a frame while the heading turns by ωT,
-        so P's velocity averages up to ‖Ṗ‖·|ω|·T/2 away from the command; and the wheels
-        follow the slewed setpoint about a frame late (their PID), so P's velocity is off
-        by up to its change over the last frame (ω, Ṗ of the modelled wheels). Each row
-        then asks ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
+    def allowance(self, pose: np.ndarray) -> Allowance:
+        """What the wheel model leaves out, per robot. The turn t: the wheels are held for
+        a frame while the heading turns by ωT, so P's velocity averages up to ‖Ṗ‖·|ω|·T/2
+        away from the command. The lag Δr: each wheel follows its slewed setpoint up to a
+        frame late (its PID), so its rim speed is anywhere between the last two modelled
+        ones, a step Δr apart. Each row is then asked to hold for any of those
+        (pair_allowance()). Zero without a wheel model. Advances the model of a frame ago."""
         if not self.period_s:
-            return np.zeros(len(pose))
+            zero = np.zeros(len(pose))
+            return Allowance(zero, np.zeros((len(pose), 2)), zero)
         rim = self.rim
         omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
-        pv = self.point_velocity(pose, rim)
-        e = np.hypot(*pv.T) * np.abs(omega) * (0.5 * self.period_s)
-        e += np.hypot(*(pv - self._pv).T)
-        self._pv = pv
-        return e
+        turn = np.hypot(*self.point_velocity(pose, rim).T) * np.abs(omega) * (0.5 * self.period_s)
+        lag = rim - self._last_rim
+        self._last_rim = rim
+        # Either wheel moves P by √(1/4 + (1/2κ)²) per unit rim speed, whatever the heading.
+        return Allowance(turn, lag, turn + np.abs(lag).sum(1) * np.hypot(0.5, 0.5 / self.kappa))
 
     def frame_radius(self, pose: np.ndarray, e: np.ndarray, active: np.ndarray) -> float:
         """The sensing radius of this frame: with the slew modelled every command a robot
@@ -240,17 +258,21 @@ class SafetyFilter:
         return np.stack([np.column_stack([0.5 * c - s * k, 0.5 * c + s * k]),
                          np.column_stack([0.5 * s + c * k, 0.5 * s - c * k])], 1)
 
+    def row_on_rims(self, jac: np.ndarray, d: np.ndarray,
+                    pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(m, 2) each pair row's coefficients on robot i's rims and, negated, on robot j's:
+        the row −2dᵀ(u_i − u_j) is a_i·r_i − a_j·r_j (jac: rim_jacobian())."""
+        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
+        i, j = pairs[:, 0], pairs[:, 1]
+        return dx * jac[i, 0] + dy * jac[i, 1], dx * jac[j, 0] + dy * jac[j, 1]
+
     def support(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
         """max over the commands whose rims the slew reaches this frame of each pair row's
         −2dᵀ(u_i − u_j) (d (m, 2), pairs (m, 2)): u is linear in the two rims, each in an
         interval, so the maximum is at the interval ends, term by term."""
-        jac = self.rim_jacobian(pose)
+        a_i, a_j = self.row_on_rims(self.rim_jacobian(pose), d, pairs)
         lo, hi = self._reach
         i, j = pairs[:, 0], pairs[:, 1]
-        # The rows' coefficients on the rims: −2dᵀ ∂u_i/∂r for i, +2dᵀ ∂u_j/∂r for j.
-        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
-        a_i = dx * jac[i, 0] + dy * jac[i, 1]
-        a_j = dx * jac[j, 0] + dy * jac[j, 1]
         return (np.maximum(a_i * hi[i], a_i * lo[i]).sum(1)
                 - np.minimum(a_j * hi[j], a_j * lo[j]).sum(1))
 
@@ -288,13 +310,13 @@ class SafetyFilter:
         still = self._fixed | ~act
         if self.lead_s:     # where the wheels take the points before u is reached
             point = point + self.lead_s * self.point_velocity(pose, self.rim)
-        e = self.allowance(pose)
+        allow = self.allowance(pose)
         # Only the pairs within this frame's radius can bind at all, whatever the robots
         # are told (frame_radius): the barrier rows are theirs alone.
-        radius = self.frame_radius(pose, e, act)
+        radius = self.frame_radius(pose, allow.bound, act)
         pairs = self.pairs(point, act, radius)
         d, h = self.pair_terms(point, pairs)
-        b = self.gamma * h - self.turn_allowance(pose, d, pairs, e)     # the pair rows' bounds
+        b = self.gamma * h - self.pair_allowance(pose, d, pairs, allow)   # the rows' bounds
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
         u_exec[still] = self.braking(pose[still], still)
