@@ -105,8 +105,8 @@ def dense(f: SafetyFilter, pose, point, u):
     n = len(u)
     point = point + f.lead_s * f.point_velocity(pose, f.rim)
     pairs = np.column_stack(np.triu_indices(n, 1))
-    d, h = f.pair_terms(point, pairs)
-    b = f.gamma * h - f.pair_allowance(pose, d, pairs)
+    rows = f.rows(pose, point, pairs)
+    d, b = rows.d, rows.b
     lo, hi = f.wall_bounds(point)
     f._fixed = np.zeros(n, bool)
     qp, safety.solve_qp = safety.solve_qp, _qp_once
@@ -170,10 +170,11 @@ def main() -> None:
                 worse = max(worse, float(((ours_u - u) ** 2).sum() - ((ref - u) ** 2).sum()))
             point_ahead = pt + g.lead_s * g.point_velocity(p, rim)
             allp = np.column_stack(np.triu_indices(n, 1))
-            d, h = g.pair_terms(point_ahead, allp)
+            rows = g.rows(p, point_ahead, allp)
+            d = rows.d
             moved = g.executed(p, ours_u)
             row = -2 * np.einsum("ij,ij->i", d, moved[allp[:, 0]] - moved[allp[:, 1]])
-            err = max(err, float((row - g.gamma * h + g.pair_allowance(p, d, allp)).max()))
+            err = max(err, float((row - rows.b).max()))
         ours, theirs = statistics.median(cpu[1:]), statistics.median(base_cpu)
         at_least = "≥" if LIMITED else ""
         print(f"allowance {'on ' if allowance else 'off'}, γ = {gamma:g} (sensing radius {f.sensing_radius:.2f} m), n = {n:5d}: filter "

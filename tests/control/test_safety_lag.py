@@ -92,8 +92,10 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
     assert (rims >= lo - TOL).all() and (rims <= hi + TOL).all()
     p = points(pose) + g.lead_s * g.point_velocity(pose, rim)
     allpairs = np.column_stack(np.triu_indices(n, 1))
+    rows = g.rows(pose, p, allpairs)
     d, h = g.pair_terms(p, allpairs)
-    b = g.gamma * h - g.pair_allowance(pose, d, allpairs)
+    assert np.array_equal(rows.d, d) and np.allclose(rows.h, h, rtol=0, atol=1e-15)
+    b = rows.b
     row = -2 * np.einsum("ij,ij->i", d, u[allpairs[:, 0]] - u[allpairs[:, 1]])
     # Every row holds; or, where no command the slew reaches can meet them all, the QP
     # asked only that no barrier gets worse (bounds relaxed to include 0).
@@ -115,14 +117,15 @@ def test_the_lag_allowance_is_the_worst_a_lagging_wheel_can_do(seed: int):
                      lead_s=0.073, slew_per_frame=SLEW, period_s=1 / FPS)
     pose = np.c_[rng.uniform(-1, 1, (2, 2)), rng.uniform(-np.pi, np.pi, 2)]
     f.set_wheels(rng.uniform(-1, 1, (2, 2)) * f.speed[:, None])
-    f.allowance(pose)
+    f._last_rim = f.rim
     f.set_wheels(rng.uniform(*f.reach()))
     before, now = f._last_rim.copy(), f.rim.copy()
     allow = f.allowance(pose)
     pairs = np.array([[0, 1]])
-    d = (points(pose)[0] - points(pose)[1])[None, :]
-    lag_only = allow._replace(turn=np.zeros(2))
-    worst = f.pair_allowance(pose, d, pairs, lag_only)[0]
+    point = points(pose)
+    d, h = f.pair_terms(point, pairs)
+    zero = np.zeros(2)
+    worst = f.gamma * h[0] - f.rows(pose, point, pairs, allow._replace(turn=zero)).b[0]
 
     def row(rim):
         u = f.point_velocity(pose, rim)
@@ -135,5 +138,33 @@ def test_the_lag_allowance_is_the_worst_a_lagging_wheel_can_do(seed: int):
     assert np.isclose(max(corners), worst, rtol=1e-9, atol=1e-12)
     assert worst <= 2 * np.linalg.norm(d[0]) * allow.bound.sum() * (1 + 1e-9) + 1e-12
     # The turn adds 2‖d‖(t_i + t_j) on top.
-    assert np.isclose(f.pair_allowance(pose, d, pairs, allow)[0] - worst,
+    assert np.isclose(f.gamma * h[0] - f.rows(pose, point, pairs, allow).b[0] - worst,
                       2 * np.linalg.norm(d[0]) * allow.turn.sum())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 8), st.integers(0, 2**31 - 1))
+def test_each_rows_support_is_its_largest_over_the_reachable_commands(n: int, seed: int):
+    """The support the QP keeps rows by is the largest the row gets at a corner of the rim
+    boxes the slew reaches, and a row is flagged violated exactly where it is."""
+    rng = np.random.default_rng(seed)
+    f = make(n)
+    pose = spread(rng, n)
+    f.set_wheels(rng.uniform(-1, 1, (n, 2)) * f.speed[:, None])
+    point, pairs = points(pose), np.column_stack(np.triu_indices(n, 1))
+    u_exec = rng.normal(0, 0.3, (n, 2))
+    rows = f.rows(pose, point, pairs, u_exec=u_exec)
+    lo, hi = f.reach()
+    best = np.full(len(pairs), -np.inf)
+    for _ in range(64):
+        u = f.point_velocity(pose, np.where(rng.integers(0, 2, (n, 2)) == 1, hi, lo))
+        best = np.maximum(best, -2 * np.einsum("ij,ij->i", rows.d, u[pairs[:, 0]] - u[pairs[:, 1]]))
+    assert (best <= rows.supp + 1e-12).all()
+    for k, (i, j) in enumerate(pairs):      # every corner of the pair's two boxes
+        corners = [f.point_velocity(pose[[i, j]], np.where(np.reshape(pick, (2, 2)) == 1,
+                                                           hi[[i, j]], lo[[i, j]]), [i, j])
+                   for pick in np.ndindex(2, 2, 2, 2)]
+        top = max(-2 * rows.d[k] @ (c[0] - c[1]) for c in corners)
+        assert np.isclose(top, rows.supp[k], rtol=1e-12, atol=1e-12)
+    row = -2 * np.einsum("ij,ij->i", rows.d, u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]])
+    assert np.array_equal(rows.bad, row > rows.b)

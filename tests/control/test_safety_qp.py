@@ -55,7 +55,7 @@ def test_no_pair_beyond_the_frame_radius_can_bind(seed: int, gamma: float):
     pose = np.c_[rng.uniform(-1, 1, (2, 2)), rng.uniform(-np.pi, np.pi, 2)]
     # A reachable state: wheels anywhere, then a frame's slew from there.
     f.set_wheels(rng.uniform(-1, 1, (2, 2)) * top)
-    f.allowance(pose)
+    f._last_rim = f.rim
     lo, hi = f.reach()
     f.set_wheels(rng.uniform(lo, hi))
     e = f.allowance(pose).bound

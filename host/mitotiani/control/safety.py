@@ -34,9 +34,9 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from mitotiani.control.safety_kernel import components, pair_rows
 from mitotiani.control.safety_qp import solve_qp
 
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
@@ -44,6 +44,15 @@ from mitotiani.control.safety_qp import solve_qp
 _WHEEL_SHRINK = 1.0 - 1e-6
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
+
+
+class PairRows(NamedTuple):
+    """A frame's pair rows −2dᵀ(u_i − u_j) ≤ b (SafetyFilter.rows())."""
+    d: np.ndarray              # (m, 2) P_i − P_j
+    h: np.ndarray              # (m,) the barrier ‖d‖² − D²
+    b: np.ndarray              # (m,) the rows' bounds: γh less the allowance
+    bad: np.ndarray            # (m,) bool: violated at the executed nominal command
+    supp: np.ndarray           # (m,) the largest the row gets over the reachable commands
 
 
 class Allowance(NamedTuple):
@@ -148,28 +157,34 @@ class SafetyFilter:
         return found[np.argsort(found[:, 0], kind="stable")]
 
     def pair_terms(self, point: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """d = P_i − P_j (m, 2) and h_ij (m,)."""
+        """d = P_i − P_j (m, 2) and h_ij (m,): the barrier as defined (rows() computes the
+        same in its compiled pass, with the rows)."""
         i, j = pairs[:, 0], pairs[:, 1]
         d = point[i] - point[j]
         dist = self.rho[i] + self.rho[j] + self.margin
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
-    def pair_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray,
-                       allow: Allowance | None = None) -> np.ndarray:
-        """(m,) what each pair row gives up for what the wheel model leaves out: for the
-        turn with the wheels held, 2‖d‖(t_i + t_j); for the wheels' lag, the most the row
-        −2dᵀ(u_i − u_j) rises while each wheel is anywhere between its last two modelled
-        rim speeds (a box: the row is linear in the rims, so at its corners, term by term).
-        `allow`: the frame's allowance(), computed here unless given."""
-        if not self.period_s:
-            return np.zeros(len(pairs))
+    def rows(self, pose: np.ndarray, point: np.ndarray, pairs: np.ndarray,
+             allow: Allowance | None = None, u_exec: np.ndarray | None = None) -> PairRows:
+        """The pair rows −2dᵀ(u_i − u_j) ≤ b of `pairs` (m, 2) at the points, in one
+        compiled pass (control/safety_kernel.py). b = γh less what the row gives up for
+        what the wheel model leaves out: for the turn with the wheels held, 2‖d‖(t_i + t_j);
+        for the wheels' lag, the most the row rises while each wheel is anywhere between
+        its last two modelled rim speeds (a box: the row is linear in the rims, so at its
+        corners, term by term). `allow`: the frame's allowance(), computed here unless
+        given. With u_exec (n, 2), whether each row is violated there; and each row's
+        support: its largest value over the commands whose rims the slew reaches this
+        frame (u is linear in the two rims, each in an interval, so the maximum is at the
+        interval ends, term by term)."""
         allow = self.allowance(pose) if allow is None else allow
-        a_i, a_j = self.row_on_rims(self.rim_jacobian(pose), d, pairs)
-        i, j = pairs[:, 0], pairs[:, 1]
-        # A wheel behind its setpoint by δ ∈ [0, 1] of its last step Δr: row + a·(−δΔr).
-        return (2.0 * np.hypot(*d.T) * (allow.turn[i] + allow.turn[j])
-                + np.maximum(-a_i * allow.lag[i], 0.0).sum(1)
-                + np.maximum(a_j * allow.lag[j], 0.0).sum(1))
+        m = len(pairs)
+        out = PairRows(np.empty((m, 2)), np.empty(m), np.empty(m), np.empty(m, np.bool_),
+                       np.empty(m))
+        u = np.zeros_like(point) if u_exec is None else u_exec
+        lo, hi = self._reach
+        pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs), self.rho,
+                  self.margin, self.gamma, allow.turn, allow.lag, u, lo, hi, *out)
+        return out
 
     def allowance(self, pose: np.ndarray) -> Allowance:
         """What the wheel model leaves out, per robot. The turn t: the wheels are held for
@@ -177,7 +192,7 @@ class SafetyFilter:
         away from the command. The lag Δr: each wheel follows its slewed setpoint up to a
         frame late (its PID), so its rim speed is anywhere between the last two modelled
         ones, a step Δr apart. Each row is then asked to hold for any of those
-        (pair_allowance()). Zero without a wheel model. Advances the model of a frame ago."""
+        (rows()). Zero without a wheel model."""
         if not self.period_s:
             zero = np.zeros(len(pose))
             return Allowance(zero, np.zeros((len(pose), 2)), zero)
@@ -185,7 +200,6 @@ class SafetyFilter:
         omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
         turn = np.hypot(*self.point_velocity(pose, rim).T) * np.abs(omega) * (0.5 * self.period_s)
         lag = rim - self._last_rim
-        self._last_rim = rim
         # Either wheel moves P by √(1/4 + (1/2κ)²) per unit rim speed, whatever the heading.
         return Allowance(turn, lag, turn + np.abs(lag).sum(1) * np.hypot(0.5, 0.5 / self.kappa))
 
@@ -258,24 +272,6 @@ class SafetyFilter:
         return np.stack([np.column_stack([0.5 * c - s * k, 0.5 * c + s * k]),
                          np.column_stack([0.5 * s + c * k, 0.5 * s - c * k])], 1)
 
-    def row_on_rims(self, jac: np.ndarray, d: np.ndarray,
-                    pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(m, 2) each pair row's coefficients on robot i's rims and, negated, on robot j's:
-        the row −2dᵀ(u_i − u_j) is a_i·r_i − a_j·r_j (jac: rim_jacobian())."""
-        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
-        i, j = pairs[:, 0], pairs[:, 1]
-        return dx * jac[i, 0] + dy * jac[i, 1], dx * jac[j, 0] + dy * jac[j, 1]
-
-    def support(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-        """max over the commands whose rims the slew reaches this frame of each pair row's
-        −2dᵀ(u_i − u_j) (d (m, 2), pairs (m, 2)): u is linear in the two rims, each in an
-        interval, so the maximum is at the interval ends, term by term."""
-        a_i, a_j = self.row_on_rims(self.rim_jacobian(pose), d, pairs)
-        lo, hi = self._reach
-        i, j = pairs[:, 0], pairs[:, 1]
-        return (np.maximum(a_i * hi[i], a_i * lo[i]).sum(1)
-                - np.minimum(a_j * hi[j], a_j * lo[j]).sum(1))
-
     def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """The point velocity u really gets by the frame's end: saturated by the mapping,
         then each wheel slewed at most a·T from the model (exactly u within both)."""
@@ -311,17 +307,16 @@ class SafetyFilter:
         if self.lead_s:     # where the wheels take the points before u is reached
             point = point + self.lead_s * self.point_velocity(pose, self.rim)
         allow = self.allowance(pose)
+        self._last_rim = self.rim
         # Only the pairs within this frame's radius can bind at all, whatever the robots
         # are told (frame_radius): the barrier rows are theirs alone.
         radius = self.frame_radius(pose, allow.bound, act)
         pairs = self.pairs(point, act, radius)
-        d, h = self.pair_terms(point, pairs)
-        b = self.gamma * h - self.pair_allowance(pose, d, pairs, allow)   # the rows' bounds
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
         u_exec[still] = self.braking(pose[still], still)
-        rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
-        pair_bad = -2.0 * np.einsum("ij,ij->i", d, rel) > b
+        rows = self.rows(pose, point, pairs, allow, u_exec)
+        d, b, pair_bad = rows.d, rows.b, rows.bad
         wall_bad = act & ((u_exec < lo) | (u_exec > hi)).any(axis=1)
         if not pair_bad.any() and not wall_bad.any():
             self._sent(pose, u_nom, still)
@@ -336,7 +331,7 @@ class SafetyFilter:
             bad[label[pairs[pair_bad, 0]]] = True
         robots = np.flatnonzero(bad[label] & act)
         keep = bad[label[pairs[:, 0]]]
-        pairs, d, b = pairs[keep], d[keep], b[keep]
+        pairs, d, b, supp = pairs[keep], d[keep], b[keep], rows.supp[keep]
         # Most candidate pairs never bind. With the wheel slew modelled, each robot's answer
         # lies in the box of rim speeds the slew reaches, so a row whose largest value over
         # those boxes is within its bound never binds: the rest are exactly the rows that
@@ -344,9 +339,10 @@ class SafetyFilter:
         # row the answer violates and solve again: rows that hold at the optimum do not
         # move it, so it is the answer with every row.
         if np.isfinite(self.slew).all():
-            use = self.support(pose, d, pairs) > b
+            use = supp > b
         else:
-            use = -2.0 * np.einsum("ij,ij->i", d, rel[keep]) > np.minimum(0.5 * b, b)
+            rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
+            use = -2.0 * np.einsum("ij,ij->i", d, rel) > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
             # (a group that failed brakes while the others keep their answers: the rows
             # between them are checked as any others)
@@ -438,12 +434,10 @@ class SafetyFilter:
 
 def _groups(pairs: np.ndarray, n: int, pair_bad: np.ndarray | None,
             wall_bad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The connected components of the n robots linked by pairs (sorted by i): each
-    robot's label, and per label whether it holds a violated pair row or wall."""
-    graph = sp.csr_matrix((np.ones(len(pairs)), pairs[:, 1],
-                           np.searchsorted(pairs[:, 0], np.arange(n + 1))), (n, n))
-    _, label = connected_components(graph, directed=False)
-    bad = np.zeros(label.max() + 1, bool)
+    """The connected components of the n robots linked by pairs: each robot's label, and
+    per label whether it holds a violated pair row or wall."""
+    label = np.empty(n, np.int64)
+    bad = np.zeros(components(n, pairs[:, 0], pairs[:, 1], label), bool)
     if pair_bad is not None:
         bad[label[pairs[pair_bad, 0]]] = True
     bad[label[wall_bad]] = True
