@@ -36,7 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from mitotiani.control.safety_kernel import components, pair_rows
+from mitotiani.control import safety_kernel as kernel
 from mitotiani.control.safety_qp import solve_qp
 
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
@@ -182,7 +182,7 @@ class SafetyFilter:
                        np.empty(m))
         u = np.zeros_like(point) if u_exec is None else u_exec
         lo, hi = self._reach
-        pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs), self.rho,
+        kernel.pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs), self.rho,
                   self.margin, self.gamma, allow.turn, allow.lag, u, lo, hi, *out)
         return out
 
@@ -231,28 +231,48 @@ class SafetyFilter:
             return -inf, inf
         return -self.gamma * (self.half + point), self.gamma * (self.half - point)
 
+    # Per robot, compiled (control/safety_kernel.py, where each is written out); pose and
+    # the (k, 2) arrays are those of `robots`.
     def saturated(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """u as the DDR mapping's wheel saturation leaves it: scaled by k ≤ 1 per robot
-        (mitotiani.control.ddr.saturate_wheels). pose and u are those of `robots`."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        v = c * u[:, 0] + s * u[:, 1]
-        lat = -s * u[:, 0] + c * u[:, 1]
-        peak = np.abs(v) + np.abs(self.kappa[robots] * lat)     # R × the faster wheel
-        speed = self.speed[robots]
-        return u * (speed / np.maximum(peak, speed))[:, None]
+        (mitotiani.control.ddr.saturate_wheels)."""
+        out = np.empty((len(u), 2))
+        kernel.saturated(pose[:, 2], self.kappa[robots], self.speed[robots], u, out)
+        return out
 
     def rims(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """(k, 2) rim speeds R ω of the two wheels, v ± κ·ℓω, that give P the velocity u."""
-        c, s, kap = np.cos(pose[:, 2]), np.sin(pose[:, 2]), self.kappa[robots]
-        v = c * u[:, 0] + s * u[:, 1]
-        lat = kap * (-s * u[:, 0] + c * u[:, 1])
-        return np.column_stack([v + lat, v - lat])
+        out = np.empty((len(u), 2))
+        kernel.rims(pose[:, 2], self.kappa[robots], u, out)
+        return out
 
     def point_velocity(self, pose: np.ndarray, rim: np.ndarray, robots=slice(None)) -> np.ndarray:
         """Ṗ (k, 2) for rim speeds (k, 2): rims() inverted."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        v, lat = 0.5 * (rim[:, 0] + rim[:, 1]), 0.5 * (rim[:, 0] - rim[:, 1]) / self.kappa[robots]
-        return np.column_stack([c * v - s * lat, s * v + c * lat])
+        out = np.empty((len(rim), 2))
+        kernel.point_velocity(pose[:, 2], self.kappa[robots], rim, out)
+        return out
+
+    def rim_jacobian(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """(k, 2, 2) per robot: Ṗ = J (r₊, r₋), columns ∂Ṗ/∂r₊ and ∂Ṗ/∂r₋ (point_velocity
+        as a matrix)."""
+        out = np.empty((len(pose), 2, 2))
+        kernel.rim_jacobian(pose[:, 2], self.kappa[robots], out)
+        return out
+
+    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """The point velocity u really gets by the frame's end: saturated by the mapping,
+        then each wheel slewed at most a·T from the model (exactly u within both)."""
+        if not np.isfinite(self.slew).any():
+            return self.saturated(pose, u, robots)
+        lo, hi = self.reach(robots)
+        out = np.empty((len(u), 2))
+        kernel.executed(pose[:, 2], self.kappa[robots], self.speed[robots], lo, hi, u, out)
+        return out
+
+    def braking(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """Ṗ (k, 2) of robots told to stop: their wheels slewed towards 0."""
+        lo, hi = self.reach(robots)
+        return self.point_velocity(pose, np.clip(0.0, lo, hi), robots)
 
     def reach(self, robots=slice(None)) -> tuple[np.ndarray, np.ndarray]:
         """Lowest and highest rim speeds (k, 2) the wheels can be at by the frame's end."""
@@ -263,35 +283,6 @@ class SafetyFilter:
         self.rim = rim
         step, top = self.slew[:, None], self.speed[:, None]
         self._reach = np.maximum(rim - step, -top), np.minimum(rim + step, top)
-
-    def rim_jacobian(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """(k, 2, 2) per robot: Ṗ = J (r₊, r₋), columns ∂Ṗ/∂r₊ and ∂Ṗ/∂r₋ (point_velocity
-        as a matrix)."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        k = 0.5 / self.kappa[robots]
-        return np.stack([np.column_stack([0.5 * c - s * k, 0.5 * c + s * k]),
-                         np.column_stack([0.5 * s + c * k, 0.5 * s - c * k])], 1)
-
-    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """The point velocity u really gets by the frame's end: saturated by the mapping,
-        then each wheel slewed at most a·T from the model (exactly u within both)."""
-        u = self.saturated(pose, u, robots)
-        if not np.isfinite(self.slew).any():
-            return u
-        lo, hi = self.reach(robots)
-        rim = self.rims(pose, u, robots)
-        inside = ((rim >= lo) & (rim <= hi)).all(axis=1)
-        if inside.all():
-            return u
-        out = u.copy()
-        out[~inside] = self.point_velocity(pose[~inside], np.clip(rim, lo, hi)[~inside],
-                                           np.arange(len(self.ell))[robots][~inside])
-        return out
-
-    def braking(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """Ṗ (k, 2) of robots told to stop: their wheels slewed towards 0."""
-        lo, hi = self.reach(robots)
-        return self.point_velocity(pose, np.clip(0.0, lo, hi), robots)
 
     # ------------------------------------------------------------------ the filter
     def __call__(self, pose: np.ndarray, point: np.ndarray, u_nom: np.ndarray,
@@ -378,28 +369,17 @@ class SafetyFilter:
         local[robots] = np.arange(0, 2 * k, 2)
         m = len(pairs)
         # Rows: m pair rows, the wall rows of the coordinates a wall can bound (those that
-        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows. The
-        # entries are made row by row; a stable sort by column puts them in OSQP's CSC
-        # order (rows ascending within each column) without a scipy conversion.
+        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows, written
+        # straight into OSQP's CSC form (safety_kernel.qp_matrix).
         lo, hi = lo[robots].ravel(), hi[robots].ravel()
         wall = np.flatnonzero((lo > -self.u_max) | (hi < self.u_max))
         w = len(wall)
-        ci, cj = local[pairs[:, 0]], local[pairs[:, 1]]
         th = pose[robots, 2]
-        c, s, kap = np.cos(th), np.sin(th), self.kappa[robots]
-        col = 2 * np.arange(k)
-        # v ± κ·lat with v = c u_x + s u_y, lat = −s u_x + c u_y: the two wheels, times R.
-        cols = np.concatenate([np.column_stack([ci, ci + 1, cj, cj + 1]).ravel(), wall,
-                               np.column_stack([col, col + 1, col, col + 1]).ravel()])
-        vals = np.concatenate([np.column_stack([-2.0 * d, 2.0 * d]).ravel(), np.ones(w),
-                               np.column_stack([c - kap * s, s + kap * c,
-                                                c + kap * s, s - kap * c]).ravel()])
-        rows = np.concatenate([np.repeat(np.arange(m), 4), m + np.arange(w),
-                               m + w + np.repeat(np.arange(2 * k), 2)])
-        order = np.argsort(cols, kind="stable")
-        ptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=2 * k))])
-        A = sp.csc_matrix((vals[order], rows[order].astype(np.int32), ptr.astype(np.int32)),
-                          shape=(m + w + 2 * k, 2 * k))
+        nnz = 4 * m + w + 4 * k
+        ptr, idx, val = np.empty(2 * k + 1, np.int32), np.empty(nnz, np.int32), np.empty(nnz)
+        kernel.qp_matrix(local[pairs[:, 0]], local[pairs[:, 1]], np.ascontiguousarray(d), wall,
+                  np.cos(th), np.sin(th), self.kappa[robots], ptr, idx, val)
+        A = sp.csc_matrix((val, idx, ptr), shape=(m + w + 2 * k, 2 * k))
         # The wheels: within their limit (a hair inside) and what the slew reaches this frame;
         # a robot that stands still has no room at all: its rows pin it to its braking.
         w_lo, w_hi = self.reach(robots)
@@ -437,7 +417,7 @@ def _groups(pairs: np.ndarray, n: int, pair_bad: np.ndarray | None,
     """The connected components of the n robots linked by pairs: each robot's label, and
     per label whether it holds a violated pair row or wall."""
     label = np.empty(n, np.int64)
-    bad = np.zeros(components(n, pairs[:, 0], pairs[:, 1], label), bool)
+    bad = np.zeros(kernel.components(n, pairs[:, 0], pairs[:, 1], label), bool)
     if pair_bad is not None:
         bad[label[pairs[pair_bad, 0]]] = True
     bad[label[wall_bad]] = True

@@ -69,3 +69,105 @@ def components(n, a, b, label):
         else:
             label[x] = label[root]      # a root is its component's smallest node: seen
     return count
+
+
+@compiled
+def qp_matrix(ci, cj, d, wall, c, s, kap, indptr, indices, data):
+    """The QP's constraint matrix in OSQP's CSC form (rows ascending within each column),
+    into indptr (2k + 1,), indices and data (4m + w + 4k,): the m pair rows, −2dᵀ on
+    robot i's columns ci, ci + 1 and +2dᵀ on j's cj, cj + 1; a row of 1 for each of the
+    w wall-bound columns `wall`; then each robot's two wheel rows v ± κ·lat, with
+    v = c u_x + s u_y and lat = −s u_x + c u_y (c, s: its heading's cos and sin)."""
+    m, w, k2 = ci.shape[0], wall.shape[0], indptr.shape[0] - 1
+    count = np.full(k2, 2)              # every column: its robot's two wheel rows
+    for p in range(m):
+        count[ci[p]] += 1
+        count[ci[p] + 1] += 1
+        count[cj[p]] += 1
+        count[cj[p] + 1] += 1
+    for q in range(w):
+        count[wall[q]] += 1
+    indptr[0] = 0
+    for col in range(k2):
+        indptr[col + 1] = indptr[col] + count[col]
+    at = indptr[:-1].copy()             # the next free entry of each column
+
+    def put(col, row, value):
+        indices[at[col]] = row
+        data[at[col]] = value
+        at[col] += 1
+
+    for p in range(m):                  # rows in order: ascending in every column
+        put(ci[p], p, -2.0 * d[p, 0])
+        put(ci[p] + 1, p, -2.0 * d[p, 1])
+        put(cj[p], p, 2.0 * d[p, 0])
+        put(cj[p] + 1, p, 2.0 * d[p, 1])
+    for q in range(w):
+        put(wall[q], m + q, 1.0)
+    for r in range(k2 // 2):
+        plus, minus = m + w + 2 * r, m + w + 2 * r + 1
+        put(2 * r, plus, c[r] - kap[r] * s[r])
+        put(2 * r + 1, plus, s[r] + kap[r] * c[r])
+        put(2 * r, minus, c[r] + kap[r] * s[r])
+        put(2 * r + 1, minus, s[r] - kap[r] * c[r])
+
+
+# Per robot (SafetyFilter's methods of the same names are these loops): heading θ, κ = L/2ℓ,
+# the command u = Ṗ of the control point, the rim speeds (r₊, r₋) = v ± κ·lat in the body
+# frame (v = c u_x + s u_y, lat = −s u_x + c u_y), R ω_max = speed.
+
+@compiled
+def saturated(theta, kappa, speed, u, out):
+    """out <- u scaled by k ≤ 1 so that the faster wheel is within speed (the mapping's)."""
+    for r in range(u.shape[0]):
+        c, s = math.cos(theta[r]), math.sin(theta[r])
+        v = c * u[r, 0] + s * u[r, 1]
+        lat = -s * u[r, 0] + c * u[r, 1]
+        peak = abs(v) + abs(kappa[r] * lat)             # R × the faster wheel
+        k = speed[r] / max(peak, speed[r])
+        out[r, 0], out[r, 1] = u[r, 0] * k, u[r, 1] * k
+
+
+@compiled
+def rims(theta, kappa, u, out):
+    """out <- the rim speeds (r₊, r₋) that give P the velocity u."""
+    for r in range(u.shape[0]):
+        c, s = math.cos(theta[r]), math.sin(theta[r])
+        v = c * u[r, 0] + s * u[r, 1]
+        lat = kappa[r] * (-s * u[r, 0] + c * u[r, 1])
+        out[r, 0], out[r, 1] = v + lat, v - lat
+
+
+@compiled
+def point_velocity(theta, kappa, rim, out):
+    """out <- Ṗ for rim speeds: rims() inverted."""
+    for r in range(rim.shape[0]):
+        c, s = math.cos(theta[r]), math.sin(theta[r])
+        v = 0.5 * (rim[r, 0] + rim[r, 1])
+        lat = 0.5 * (rim[r, 0] - rim[r, 1]) / kappa[r]
+        out[r, 0], out[r, 1] = c * v - s * lat, s * v + c * lat
+
+
+@compiled
+def rim_jacobian(theta, kappa, out):
+    """out (k, 2, 2) <- ∂Ṗ/∂(r₊, r₋): rows Ṗ_x, Ṗ_y, columns the two wheels."""
+    for r in range(theta.shape[0]):
+        c, s = math.cos(theta[r]), math.sin(theta[r])
+        k = 0.5 / kappa[r]
+        out[r, 0, 0], out[r, 0, 1] = 0.5 * c - s * k, 0.5 * c + s * k
+        out[r, 1, 0], out[r, 1, 1] = 0.5 * s + c * k, 0.5 * s - c * k
+
+
+@compiled
+def executed(theta, kappa, speed, lo, hi, u, out):
+    """out <- what u gets by the frame's end: saturated, then each rim clipped to [lo, hi]
+    (what the slew reaches); exactly the saturated u where both rims are within."""
+    saturated(theta, kappa, speed, u, out)
+    rim = np.empty((1, 2))
+    for r in range(u.shape[0]):
+        rims(theta[r:r + 1], kappa[r:r + 1], out[r:r + 1], rim)
+        if lo[r, 0] <= rim[0, 0] <= hi[r, 0] and lo[r, 1] <= rim[0, 1] <= hi[r, 1]:
+            continue
+        rim[0, 0] = min(max(rim[0, 0], lo[r, 0]), hi[r, 0])
+        rim[0, 1] = min(max(rim[0, 1], lo[r, 1]), hi[r, 1])
+        point_velocity(theta[r:r + 1], kappa[r:r + 1], rim, out[r:r + 1])

@@ -14,7 +14,8 @@ from functools import lru_cache
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
+
+from mitotiani.control.safety_kernel import components
 
 # OSQP's infeasibility thresholds, loosest first: a verdict at one that its certificate
 # does not prove sends the iterations on at the next; at the last (OSQP's default) its
@@ -120,11 +121,10 @@ def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
     robot's group and each row's. The objective is a sum over robots, so the QP is one
     separate problem per group."""
     m, k = A.shape[0], A.shape[1] // 2
-    # Robot r's entries are its two columns', contiguous in CSC: a robot × row graph as it
-    # stands (the rows' nodes after the robots', with no entries of their own).
-    ptr = np.concatenate([A.indptr[::2], np.full(m, A.indptr[-1])])
-    graph = sp.csr_matrix((np.ones(len(A.indices)), k + A.indices, ptr), (k + m, k + m))
-    _, label = connected_components(graph, directed=False)
+    # A robot × row graph: an edge for each entry (the rows' nodes after the robots').
+    robot = np.repeat(np.arange(A.shape[1]) // 2, np.diff(A.indptr))
+    label = np.empty(k + m, np.int64)
+    components(k + m, robot, k + A.indices.astype(np.int64), label)
     return label[:k], label[k:]
 
 
