@@ -98,3 +98,49 @@ def test_the_frame_radius_changes_no_answer(n: int, seed: int, gamma: float, fra
     assert np.array_equal(ours.changed, ref.changed) and ours.solved == ref.solved
     assert np.allclose(ours.u, ref.u, atol=1e-9)
     assert np.array_equal(ours.u[~ours.changed], u_nom[~ours.changed])
+
+
+def test_a_jammed_crowd_keeps_each_stage_within_its_budget(monkeypatch):
+    """A crowd pulled into its centre until it jams: its QPs turn degenerate (more rows
+    active than a robot has coordinates), where OSQP took thousands of iterations to
+    refine or to decide feasibility. Each stage of a frame's QP takes at most its budget,
+    and what the filter answers still keeps the rows within OSQP's tolerance."""
+    from mitotiani.control import safety
+    from mitotiani.control.ddr import unicycle_from_point_velocity
+    n, fps = 36, 30.0
+    rng = np.random.default_rng(0)
+    grid = np.stack(np.meshgrid(np.arange(6), np.arange(6)), -1).reshape(-1, 2)
+    pose = np.c_[(grid - 2.5) * 0.38 + rng.uniform(-0.004, 0.004, (n, 2)),
+                 rng.uniform(-np.pi, np.pi, n)]
+    speed = rng.uniform(0.1, 0.3, (n, 1))
+    f = SafetyFilter(0.06, np.full(n, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+                     G.max_wheel_speed_rad_s, workspace=(4.0, 4.0), margin=0.05, gamma=2.0,
+                     lead_s=0.04 + 1 / fps, slew_per_frame=SLEW, period_s=1 / fps)
+    iterations, calls = [], []
+    solve = osqp.OSQP.solve
+
+    def counted(self, *a, **kw):
+        res = solve(self, *a, **kw)
+        iterations.append(res.info.iter)
+        return res
+
+    def qp(target, A, bounds, x0, jac):
+        iterations.clear()
+        x, stage = safety_qp.solve_qp(target, A, bounds, x0, jac)
+        calls.append((sum(iterations), int(stage.max()), A @ x, bounds[0]))
+        return x, stage
+
+    monkeypatch.setattr(osqp.OSQP, "solve", counted)
+    monkeypatch.setattr(safety, "solve_qp", qp)
+    for _ in range(120):
+        point = pose[:, :2] + G.control_point_m * np.c_[np.cos(pose[:, 2]), np.sin(pose[:, 2])]
+        f(pose, point, -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed)
+        v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
+                                            G.control_point_m)
+        pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / fps
+    assert max(total for total, *_ in calls) >= safety_qp._BUDGET // 2   # it did jam
+    for total, top, ax, (lower, upper) in calls:
+        assert total <= safety_qp._BUDGET * (min(top, 1) + 1)       # strict, then fallback
+        if top == 0:        # every group strict: its rows hold to OSQP's tolerance
+            scale = np.maximum(np.abs(np.where(np.isfinite(upper), upper, 0.0)), 1.0)
+            assert (ax <= upper + 2e-3 * scale).all() and (ax >= lower - 2e-3 * scale).all()

@@ -21,8 +21,15 @@ from mitotiani.control.safety_kernel import components
 # does not prove sends the iterations on at the next; at the last (OSQP's default) its
 # verdict is taken as it is, as the filter took it before the early ones.
 _PRIM_INF = (1e-1, 1e-2, 1e-3, 1e-4)
-_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=20000, rho=1.0,
-                 check_termination=10, eps_prim_inf=_PRIM_INF[0])
+# ADMM iterations a frame's QP may take on each of its stages (the strict rows, then each
+# fallback), all its solves together: on a crowd pressed together the problems are
+# degenerate or infeasible by a hair, where OSQP took up to 60,000 iterations (0.7 s at
+# n = 100) to say either. Out of budget, a stage keeps its last answer within OSQP's
+# tolerance, else its groups move on as for an unproven verdict (docs/safety.md, "The
+# budget"). Counted in iterations, not time: a run's answers do not depend on the machine.
+_BUDGET = 1000
+_SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=_BUDGET,
+                 rho=1.0, check_termination=10, eps_prim_inf=_PRIM_INF[0])
 # When polishing fails: on from the iterates at tighter tolerances, polishing again at
 # each, down to 1e-7 (where the iterations alone are as exact as the filter needs).
 _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
@@ -32,7 +39,7 @@ _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
 _POLISHED = 1e-7
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 _INFEASIBLE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE
-_RESET = ("eps_abs", "eps_rel", "eps_prim_inf")     # what solving changes
+_RESET = ("eps_abs", "eps_rel", "eps_prim_inf", "max_iter")     # what solving changes
 _CERT_TOL = 1e-9          # relative to the certificate's terms: far above rounding
 # A solve with groups on their later bounds ("nothing worse": many rows active at once)
 # takes fewer iterations at a larger rho (docs/safety.md, "When the QP is infeasible").
@@ -65,25 +72,32 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
     while True:
         solver.warm_start(x=x0, y=np.zeros(len(lower)))
         res = solver.solve(raise_error=False)
+        left = _BUDGET - res.info.iter
         if res.info.status_val == _INFEASIBLE and row_group is None:
             group, row_group = groups(A)
             stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
         for tighter in _PRIM_INF[1:]:
-            if res.info.status_val != _INFEASIBLE or infeasible_groups(
+            if left <= 0 or res.info.status_val != _INFEASIBLE or infeasible_groups(
                     A, lower, upper, res.prim_inf_cert, jac, group, row_group).any():
                 break
-            solver.update_settings(eps_prim_inf=tighter)
+            solver.update_settings(eps_prim_inf=tighter, max_iter=left)
             res = solver.solve(raise_error=False)   # on from its iterates
+            left -= res.info.iter
+        answer = res
         for eps in _REFINE:
-            if res.info.status_val not in _SOLVED or (res.info.status_polish == 1
-                                                      and res.info.prim_res <= _POLISHED):
+            if left <= 0 or res.info.status_val not in _SOLVED or (
+                    res.info.status_polish == 1 and res.info.prim_res <= _POLISHED):
                 break
             # (at OSQP's own infeasibility threshold: there the early one is unchecked)
-            solver.update_settings(eps_abs=eps, eps_rel=eps, eps_prim_inf=_PRIM_INF[-1])
+            solver.update_settings(eps_abs=eps, eps_rel=eps, eps_prim_inf=_PRIM_INF[-1],
+                                   max_iter=left)
             solver.warm_start(x=res.x, y=res.y)
             res = solver.solve(raise_error=False)
-        if res.info.status_val in _SOLVED:
-            return res.x, stage[group]
+            left -= res.info.iter
+            if res.info.status_val in _SOLVED:
+                answer = res        # out of budget before the next: this one stands
+        if answer.info.status_val in _SOLVED:
+            return answer.x, stage[group]
         if row_group is None:
             group, row_group = groups(A)
             stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
