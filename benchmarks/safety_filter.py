@@ -5,13 +5,16 @@ start, as in the runner's starts), random
 headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
 pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
 at 30 fps, 40 ms command latency), without and with the turn allowance (a run's default,
-lag = true; its sensing radius is about twice as large, and in this crowd many frames'
-strict QPs are infeasible, so their "nothing worse" fallback is what the step returns),
-and the crowd moves frame after frame with what it gets: each step starts from the last
-one's answer, as in a run.
+lag = true; its sensing radius is about twice as large), and the crowd moves frame after
+frame with what it gets: each step starts from the last one's answer, as in a run. Timed
+twice: over the first --frames frames, while the crowd closes in, and over --jammed
+frames from frame JAM_FROM on, when it has jammed: every robot pressed against its
+neighbours, the QPs degenerate (more rows active than a robot has coordinates), the hard
+case for OSQP (docs/safety.md, "Speed").
 Baseline: a Robotarium-style dense per-step QP: every robot and every pair in one problem,
 set up anew each step through OSQP's own setup, same solver and settings (but OSQP's
-default rho, the better one for it), no refinement, same inputs and wheel state, measured
+default rho, the better one for it, and 20,000 iterations, not the filter's budget), no
+refinement, same inputs and wheel state, measured
 in this run on some of the same frames (every third at n = 100, the middle one at
 n = 1,000, where one takes seconds), each of its problems stopped at BASE_LIMIT_S (then its
 time is a lower bound, "≥"); the two answers are compared (objective, and every pair's
@@ -21,8 +24,8 @@ with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate p
 step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
 time counts the time other processes held the core, the CPU time what one core spent.
 
-    .venv/bin/python benchmarks/safety_filter.py [--frames 30] [--allowance both|on|off]
-        [--sizes 100 1000]
+    .venv/bin/python benchmarks/safety_filter.py [--frames 30] [--jammed 30]
+        [--allowance both|on|off] [--sizes 100 1000]
 """
 from __future__ import annotations
 
@@ -69,17 +72,19 @@ def make(n: int, side_m: float, gamma: float, allowance: bool = False) -> Safety
                         period_s=1 / FPS if allowance else 0.0)
 
 
-# The filter's OSQP settings but OSQP's default rho: the filter's rho = 1 halves its own
-# iterations but doubles the dense QP's time (12 vs 25 ms at n = 100), and the baseline
-# gets the better one; and OSQP's own infeasibility threshold (the filter's early one is
-# sound only with its certificate check).
-BASE_SETTINGS = {k: v for k, v in safety_qp._SETTINGS.items() if k not in ("rho", "eps_prim_inf")}
+# The filter's OSQP settings but OSQP's default rho (0.1): the dense QP at n = 100 took
+# 20-21 ms at 0.1, 23-40 ms at 1 and 23-28 ms at the filter's 10, and the baseline gets
+# the best; OSQP's own infeasibility threshold (the filter's early one is sound only with
+# its certificate check); and 20,000 iterations, not the filter's budget.
+BASE_SETTINGS = {k: v for k, v in safety_qp._SETTINGS.items()
+                 if k not in ("rho", "eps_prim_inf", "max_iter")} | {"max_iter": 20000}
 # Where the dense QP is slow (n = 1,000 with the allowance: 312 s of CPU for one frame's two
 # problems, its strict one infeasible, which OSQP's default threshold takes thousands of
 # iterations to say) each of its problems stops at this wall time: its time is then a lower
 # bound, printed with "≥", and the ratio one too.
 BASE_LIMIT_S = 10.0
 LIMITED: list[bool] = []        # per dense QP of the case: stopped at BASE_LIMIT_S
+JAM_FROM = 100                  # frames: the crowd has jammed by then (3.3 s at 30 fps)
 
 
 def _qp_once(target, A, bounds, x0, jac=None):
@@ -116,9 +121,26 @@ def dense(f: SafetyFilter, pose, point, u):
         safety.solve_qp = qp
 
 
+def step(f: SafetyFilter, pose, speed):
+    """One frame of the crowd: the filter's answer to commands pulling to the centre, timed
+    (CPU of this thread, wall), and the poses the modelled wheels take the robots to."""
+    point = points(pose)
+    u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
+    state = (pose.copy(), point, u, f.rim.copy(), f._last_rim.copy())
+    t0, c0 = time.perf_counter(), time.thread_time()
+    res = f(pose, point, u)
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
+                                        G.control_point_m)
+    pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / FPS
+    return pose, state, res, cpu, wall
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--frames", type=int, default=30)
+    ap.add_argument("--frames", type=int, default=30, help="frames of the crowd closing in")
+    ap.add_argument("--jammed", type=int, default=30,
+                    help=f"frames timed once the crowd has jammed (from frame {JAM_FROM} on)")
     ap.add_argument("--allowance", choices=("both", "on", "off"), default="both",
                     help="with the turn allowance (on: the filter as a run with the defaults "
                          "builds it; its sensing radius is larger), without it, or both")
@@ -134,17 +156,11 @@ def main() -> None:
         f = make(n, 0.38 * np.sqrt(n) + 1.0, gamma, allowance)
         times, cpu, frames, changed = [], [], [], 0
         for _ in range(args.frames):
-            point = points(pose)
-            u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
-            frames.append((pose.copy(), point, u, f.rim.copy(), f._last_rim.copy()))
-            t0, c0 = time.perf_counter(), time.thread_time()
-            res = f(pose, point, u)
-            times.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)
+            pose, state, res, c, t = step(f, pose, speed)
+            frames.append(state)
+            times.append(t)
+            cpu.append(c)
             changed += int(res.changed.sum())
-            v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
-                                                G.control_point_m)
-            pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / FPS
         # The baseline on the middle frame (n = 1,000: one dense QP takes seconds) and on
         # more where it is quick; our answer on the same frame, from the same wheel state.
         picks = [len(frames) // 2] if n > 200 else list(range(0, len(frames), 3))
@@ -188,6 +204,21 @@ def main() -> None:
               f"one {'n/a' if LIMITED else f'{worse:+.1e}'} (m/s)², worst row over all pairs "
               f"{err:+.1e}; target {TARGETS_S[n] * 1e3:g} ms: "
               f"{'met' if ours <= TARGETS_S[n] else 'MISSED'}", flush=True)
+        # On until the crowd has jammed: robots pressed together on every side, its QPs
+        # degenerate (more rows active than a robot has coordinates).
+        jam, braking = [], 0
+        for k in range(args.frames, JAM_FROM + args.jammed):
+            pose, _, res, c, _ = step(f, pose, speed)
+            if k >= JAM_FROM:
+                jam.append(c * 1e3)
+                braking += not res.solved
+        if jam:
+            print(f"    jammed, frames {JAM_FROM}-{JAM_FROM + len(jam) - 1}: filter "
+                  f"{statistics.median(jam):7.2f} ms CPU median, p90 "
+                  f"{np.percentile(jam, 90):.2f}, max {max(jam):.2f} ms; frames with a group "
+                  f"braking {braking}; target {TARGETS_S[n] * 1e3:g} ms: "
+                  f"{'met' if statistics.median(jam) <= TARGETS_S[n] * 1e3 else 'MISSED'}",
+                  flush=True)
     print(f"load: {os.getloadavg()[0]:.2f} (1 min)")
 
 
