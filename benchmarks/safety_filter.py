@@ -73,7 +73,7 @@ def make(n: int, side_m: float, gamma: float, allowance: bool = False) -> Safety
 
 
 # The filter's OSQP settings but OSQP's default rho (0.1): the dense QP at n = 100 took
-# 20-21 ms at 0.1, 23-40 ms at 1 and 23-28 ms at the filter's 10, and the baseline gets
+# 20-21 ms at 0.1, 23-40 ms at the filter's 1 and 23-28 ms at 10, and the baseline gets
 # the best; OSQP's own infeasibility threshold (the filter's early one is sound only with
 # its certificate check); and 20,000 iterations, not the filter's budget.
 BASE_SETTINGS = {k: v for k, v in safety_qp._SETTINGS.items()

@@ -28,10 +28,8 @@ _PRIM_INF = (1e-1, 1e-2, 1e-3, 1e-4)
 # tolerance, else its groups move on as for an unproven verdict (docs/safety.md, "The
 # budget"). Counted in iterations, not time: a run's answers do not depend on the machine.
 _BUDGET = 1000
-# rho 10: a jammed crowd's degenerate QPs (many rows active at once) take half the
-# iterations they take at rho 1, for about a tenth more on a loose crowd's (docs/safety.md).
 _SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=_BUDGET,
-                 rho=10.0, check_termination=10, eps_prim_inf=_PRIM_INF[0])
+                 rho=1.0, check_termination=10, eps_prim_inf=_PRIM_INF[0])
 # When polishing fails: on from the iterates at tighter tolerances, polishing again at
 # each, down to 1e-7 (where the iterations alone are as exact as the filter needs).
 _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
@@ -41,7 +39,13 @@ _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
 _POLISHED = 1e-7
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 _INFEASIBLE = osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE
-_RESET = ("eps_abs", "eps_rel", "eps_prim_inf", "max_iter", "rho")   # what solving changes
+_RESET = ("eps_abs", "eps_rel", "eps_prim_inf", "max_iter")     # what solving changes
+# A solve with groups on their later bounds ("nothing worse": many rows active at once)
+# takes fewer iterations at a larger rho (docs/safety.md, "When the QP is infeasible").
+# The strict stage stays at 1: at 10 a jammed crowd's strict QPs took half the
+# iterations, but OSQP's polish then met iterates with no row active and printed so on
+# stdout, whatever `verbose` says.
+_RHO_RELAXED = 10.0
 _CERT_TOL = 1e-9          # relative to the certificate's terms: far above rounding
 
 
@@ -125,7 +129,8 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
         inf = solver.constant("OSQP_INFTY")
         solver._solver.update_data_vec(q=None, l=np.maximum(lower, -inf),
                                        u=np.minimum(upper, inf))
-        solver.update_settings(**{key: _SETTINGS[key] for key in _RESET})
+        solver.update_settings(**{key: _SETTINGS[key] for key in _RESET},
+                               rho=_RHO_RELAXED)
 
 
 def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
