@@ -4,7 +4,7 @@ The crowd: robots on a jittered grid 0.38 m apart (the pair distance D is 0.27 m
 start, as in the runner's starts), random
 headings, every command pulling towards the centre at 0.1-0.3 m/s, so that most neighbour
 pairs and many robots are constrained. The filter is built as a run builds it (wheel slew
-at 30 fps, 40 ms command latency), without and with the turn allowance (a run's default,
+at 30 fps, 40 ms command latency), without and with the lag allowance (a run's default,
 lag = true; its sensing radius is about twice as large), and the crowd moves frame after
 frame with what it gets: each step starts from the last one's answer, as in a run. Timed
 twice: over the first --frames frames, while the crowd closes in, and over --jammed
@@ -142,7 +142,7 @@ def main() -> None:
     ap.add_argument("--jammed", type=int, default=30,
                     help=f"frames timed once the crowd has jammed (from frame {JAM_FROM} on)")
     ap.add_argument("--allowance", choices=("both", "on", "off"), default="both",
-                    help="with the turn allowance (on: the filter as a run with the defaults "
+                    help="with the lag allowance (on: the filter as a run with the defaults "
                          "builds it; its sensing radius is larger), without it, or both")
     ap.add_argument("--sizes", type=int, nargs="+", default=sorted(TARGETS_S),
                     choices=sorted(TARGETS_S), help="crowd sizes to run")

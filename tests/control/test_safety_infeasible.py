@@ -192,7 +192,7 @@ def test_each_group_gets_its_own_answer(sizes, m, seed):
 @given(st.integers(4, 16), st.integers(0, 2**31 - 1), st.integers(0, 12),
        st.floats(1.0, 4.0))
 def test_the_filter_answers_what_an_exact_solver_answers(n, seed, frames, gamma):
-    """A crowd pulled to its centre, as the benchmark's, with the turn allowance (its
+    """A crowd pulled to its centre, as the benchmark's, with the lag allowance (its
     strict QPs are often infeasible): after some frames, the filter's answer and verdict
     are those of the exact solver on the same frame, feasible or not (unless a problem
     is infeasible by less than OSQP's tolerance: then either verdict is right)."""
