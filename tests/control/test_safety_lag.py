@@ -78,13 +78,13 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
         f(pose, points(pose), rng.normal(0, 0.3, (n, 2)))
     u_nom = rng.normal(0, 0.4, (n, 2))
     lo, hi = f.reach()
-    pv, rim = f._pv.copy(), f.rim.copy()
+    last, rim = f._last_rim.copy(), f.rim.copy()
     res = f(pose, points(pose), u_nom)
     if not res.solved:                  # nothing the wheels reach satisfies every row
         return
     g = make(n)                         # the same state, to recompute the rows
     g.set_wheels(rim)
-    g._pv = pv
+    g._last_rim = last
     # What the robots really get: the slew clips the commands the filter let through.
     u = g.executed(pose, res.u)
     assert np.allclose(u[res.changed], res.u[res.changed], atol=1e-7)  # only what it reaches
@@ -92,8 +92,10 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
     assert (rims >= lo - TOL).all() and (rims <= hi + TOL).all()
     p = points(pose) + g.lead_s * g.point_velocity(pose, rim)
     allpairs = np.column_stack(np.triu_indices(n, 1))
+    rows = g.rows(pose, p, allpairs)
     d, h = g.pair_terms(p, allpairs)
-    b = g.gamma * h - g.turn_allowance(pose, d, allpairs)
+    assert np.array_equal(rows.d, d) and np.allclose(rows.h, h, rtol=0, atol=1e-15)
+    b = rows.b
     row = -2 * np.einsum("ij,ij->i", d, u[allpairs[:, 0]] - u[allpairs[:, 1]])
     # Every row holds; or, where no command the slew reaches can meet them all, the QP
     # asked only that no barrier gets worse (bounds relaxed to include 0).
@@ -101,3 +103,68 @@ def test_every_row_holds_after_any_history(n: int, seed: int, frames: int):
     w_lo, w_hi = g.wall_bounds(p)
     assert (u >= np.minimum(w_lo, 0.0) - 1e-5).all() and (u <= np.maximum(w_hi, 0.0) + 1e-5).all()
     assert np.array_equal(res.u[~res.changed], u_nom[~res.changed])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_lag_allowance_is_the_worst_a_lagging_wheel_can_do(seed: int):
+    """Each wheel anywhere between its last two modelled rim speeds: the pair row rises by
+    at most its lag allowance, which some corner of those boxes reaches, and which stays
+    within the per-robot bound the frame radius uses."""
+    rng = np.random.default_rng(seed)
+    f = SafetyFilter(BODY, np.full(2, G.control_point_m), G.wheel_radius_m, G.wheel_base_m,
+                     G.max_wheel_speed_rad_s, workspace=None, margin=0.05, gamma=2.0,
+                     lead_s=0.073, slew_per_frame=SLEW, period_s=1 / FPS)
+    pose = np.c_[rng.uniform(-1, 1, (2, 2)), rng.uniform(-np.pi, np.pi, 2)]
+    f.set_wheels(rng.uniform(-1, 1, (2, 2)) * f.speed[:, None])
+    f._last_rim = f.rim
+    f.set_wheels(rng.uniform(*f.reach()))
+    before, now = f._last_rim.copy(), f.rim.copy()
+    allow = f.allowance(pose)
+    pairs = np.array([[0, 1]])
+    point = points(pose)
+    d, h = f.pair_terms(point, pairs)
+    zero = np.zeros(2)
+    worst = f.gamma * h[0] - f.rows(pose, point, pairs, allow._replace(turn=zero)).b[0]
+
+    def row(rim):
+        u = f.point_velocity(pose, rim)
+        return -2.0 * d[0] @ (u[0] - u[1])
+
+    corners = [row(np.where(pick, before, now)) - row(now)
+               for pick in np.ndindex(2, 2, 2, 2) for pick in [np.reshape(pick, (2, 2)) == 1]]
+    inside = [row(now + rng.uniform(0, 1, (2, 2)) * (before - now)) - row(now) for _ in range(50)]
+    assert max(inside) <= worst + 1e-12
+    assert np.isclose(max(corners), worst, rtol=1e-9, atol=1e-12)
+    assert worst <= 2 * np.linalg.norm(d[0]) * allow.bound.sum() * (1 + 1e-9) + 1e-12
+    # The turn adds 2‖d‖(t_i + t_j) on top.
+    assert np.isclose(f.gamma * h[0] - f.rows(pose, point, pairs, allow).b[0] - worst,
+                      2 * np.linalg.norm(d[0]) * allow.turn.sum())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 8), st.integers(0, 2**31 - 1))
+def test_each_rows_support_is_its_largest_over_the_reachable_commands(n: int, seed: int):
+    """The support the QP keeps rows by is the largest the row gets at a corner of the rim
+    boxes the slew reaches, and a row is flagged violated exactly where it is."""
+    rng = np.random.default_rng(seed)
+    f = make(n)
+    pose = spread(rng, n)
+    f.set_wheels(rng.uniform(-1, 1, (n, 2)) * f.speed[:, None])
+    point, pairs = points(pose), np.column_stack(np.triu_indices(n, 1))
+    u_exec = rng.normal(0, 0.3, (n, 2))
+    rows = f.rows(pose, point, pairs, u_exec=u_exec)
+    lo, hi = f.reach()
+    best = np.full(len(pairs), -np.inf)
+    for _ in range(64):
+        u = f.point_velocity(pose, np.where(rng.integers(0, 2, (n, 2)) == 1, hi, lo))
+        best = np.maximum(best, -2 * np.einsum("ij,ij->i", rows.d, u[pairs[:, 0]] - u[pairs[:, 1]]))
+    assert (best <= rows.supp + 1e-12).all()
+    for k, (i, j) in enumerate(pairs):      # every corner of the pair's two boxes
+        corners = [f.point_velocity(pose[[i, j]], np.where(np.reshape(pick, (2, 2)) == 1,
+                                                           hi[[i, j]], lo[[i, j]]), [i, j])
+                   for pick in np.ndindex(2, 2, 2, 2)]
+        top = max(-2 * rows.d[k] @ (c[0] - c[1]) for c in corners)
+        assert np.isclose(top, rows.supp[k], rtol=1e-12, atol=1e-12)
+    row = -2 * np.einsum("ij,ij->i", rows.d, u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]])
+    assert np.array_equal(rows.bad, row > rows.b)

@@ -30,12 +30,13 @@ with the modelled wheels, P̂ = P + latency · Ṗ(wheels): where the new comman
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from mitotiani.control import safety_kernel as kernel
 from mitotiani.control.safety_qp import solve_qp
 
 # The QP's solution is accurate to the solver's tolerance: aim slightly inside the wheel
@@ -43,6 +44,22 @@ from mitotiani.control.safety_qp import solve_qp
 _WHEEL_SHRINK = 1.0 - 1e-6
 _ROUNDS = 8               # of adding violated pair rows; one or two are the rule
 _ROW_TOL = 1e-9
+
+
+class PairRows(NamedTuple):
+    """A frame's pair rows −2dᵀ(u_i − u_j) ≤ b (SafetyFilter.rows())."""
+    d: np.ndarray              # (m, 2) P_i − P_j
+    h: np.ndarray              # (m,) the barrier ‖d‖² − D²
+    b: np.ndarray              # (m,) the rows' bounds: γh less the allowance
+    bad: np.ndarray            # (m,) bool: violated at the executed nominal command
+    supp: np.ndarray           # (m,) the largest the row gets over the reachable commands
+
+
+class Allowance(NamedTuple):
+    """A frame's allowance() for what the wheel model leaves out, per robot."""
+    turn: np.ndarray           # (n,) t: P's velocity off by up to this with the wheels held
+    lag: np.ndarray            # (n, 2) Δr: the wheels' last modelled step (r₊, r₋)
+    bound: np.ndarray          # (n,) e: no pair row gives up more than 2‖d‖(e_i + e_j)
 
 
 @dataclass(frozen=True)
@@ -85,12 +102,12 @@ class SafetyFilter:
         self.set_wheels(np.zeros((len(self.ell), 2)))
         self.period_s = float(period_s)     # the frame the wheels are held for; 0: ignore
         d = 2.0 * self.rho.max() + self.margin
-        # The largest turn allowance e (turn_allowance) per robot: ‖Ṗ‖|ω| peaks on the spot.
+        # The largest allowance e (allowance()) per robot: ‖Ṗ‖|ω| peaks on the spot.
         omega_max = np.max(self.speed / np.abs(self.kappa * self.ell))
         u = self.u_max * (1.0 + omega_max * 1.5 * self.period_s)     # + the turn in a frame
         if self.period_s and np.isfinite(self.slew).all():        # + the slew in a frame
             u += float(np.max(2.0 * self.slew * np.hypot(1.0, 1.0 / self.kappa)))
-        self._pv = np.zeros((len(self.ell), 2))     # the modelled Ṗ of the last frame
+        self._last_rim = np.zeros((len(self.ell), 2))   # the modelled rims a frame ago
         # Beyond this, −2dᵀ(u_i − u_j) + 2‖d‖(e_i + e_j) ≤ 4‖d‖u ≤ γh holds for any
         # commands within the limits: such a pair can never constrain, so leaving it out
         # changes nothing.
@@ -140,36 +157,51 @@ class SafetyFilter:
         return found[np.argsort(found[:, 0], kind="stable")]
 
     def pair_terms(self, point: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """d = P_i − P_j (m, 2) and h_ij (m,)."""
+        """d = P_i − P_j (m, 2) and h_ij (m,): the barrier as defined (rows() computes the
+        same in its compiled pass, with the rows)."""
         i, j = pairs[:, 0], pairs[:, 1]
         d = point[i] - point[j]
         dist = self.rho[i] + self.rho[j] + self.margin
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
-    def turn_allowance(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray,
-                       e: np.ndarray | None = None) -> np.ndarray:
-        """(m,) what the pair rows give up for what the wheel model leaves out: 2‖d‖(e_i + e_j)
-        with e the robots' allowances (allowance(); computed here unless given)."""
-        if not self.period_s:
-            return np.zeros(len(pairs))
-        e = self.allowance(pose) if e is None else e
-        return 2.0 * np.hypot(*d.T) * (e[pairs[:, 0]] + e[pairs[:, 1]])
+    def rows(self, pose: np.ndarray, point: np.ndarray, pairs: np.ndarray,
+             allow: Allowance | None = None, u_exec: np.ndarray | None = None) -> PairRows:
+        """The pair rows −2dᵀ(u_i − u_j) ≤ b of `pairs` (m, 2) at the points, in one
+        compiled pass (control/safety_kernel.py). b = γh less what the row gives up for
+        what the wheel model leaves out: for the turn with the wheels held, 2‖d‖(t_i + t_j);
+        for the wheels' lag, the most the row rises while each wheel is anywhere between
+        its last two modelled rim speeds (a box: the row is linear in the rims, so at its
+        corners, term by term). `allow`: the frame's allowance(), computed here unless
+        given. With u_exec (n, 2), whether each row is violated there; and each row's
+        support: its largest value over the commands whose rims the slew reaches this
+        frame (u is linear in the two rims, each in an interval, so the maximum is at the
+        interval ends, term by term)."""
+        allow = self.allowance(pose) if allow is None else allow
+        m = len(pairs)
+        out = PairRows(np.empty((m, 2)), np.empty(m), np.empty(m), np.empty(m, np.bool_),
+                       np.empty(m))
+        u = np.zeros_like(point) if u_exec is None else u_exec
+        lo, hi = self._reach
+        kernel.pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs), self.rho,
+                  self.margin, self.gamma, allow.turn, allow.lag, u, lo, hi, *out)
+        return out
 
-    def allowance(self, pose: np.ndarray) -> np.ndarray:
-        """(n,) per robot e: the wheels are held for a frame while the heading turns by ωT,
-        so P's velocity averages up to ‖Ṗ‖·|ω|·T/2 away from the command; and the wheels
-        follow the slewed setpoint about a frame late (their PID), so P's velocity is off
-        by up to its change over the last frame (ω, Ṗ of the modelled wheels). Each row
-        then asks ḣ ≥ −γh + 2‖d‖(e_i + e_j), robust to that. 0 without a wheel model."""
+    def allowance(self, pose: np.ndarray) -> Allowance:
+        """What the wheel model leaves out, per robot. The turn t: the wheels are held for
+        a frame while the heading turns by ωT, so P's velocity averages up to ‖Ṗ‖·|ω|·T/2
+        away from the command. The lag Δr: each wheel follows its slewed setpoint up to a
+        frame late (its PID), so its rim speed is anywhere between the last two modelled
+        ones, a step Δr apart. Each row is then asked to hold for any of those
+        (rows()). Zero without a wheel model."""
         if not self.period_s:
-            return np.zeros(len(pose))
+            zero = np.zeros(len(pose))
+            return Allowance(zero, np.zeros((len(pose), 2)), zero)
         rim = self.rim
         omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
-        pv = self.point_velocity(pose, rim)
-        e = np.hypot(*pv.T) * np.abs(omega) * (0.5 * self.period_s)
-        e += np.hypot(*(pv - self._pv).T)
-        self._pv = pv
-        return e
+        turn = np.hypot(*self.point_velocity(pose, rim).T) * np.abs(omega) * (0.5 * self.period_s)
+        lag = rim - self._last_rim
+        # Either wheel moves P by √(1/4 + (1/2κ)²) per unit rim speed, whatever the heading.
+        return Allowance(turn, lag, turn + np.abs(lag).sum(1) * np.hypot(0.5, 0.5 / self.kappa))
 
     def frame_radius(self, pose: np.ndarray, e: np.ndarray, active: np.ndarray) -> float:
         """The sensing radius of this frame: with the slew modelled every command a robot
@@ -199,28 +231,48 @@ class SafetyFilter:
             return -inf, inf
         return -self.gamma * (self.half + point), self.gamma * (self.half - point)
 
+    # Per robot, compiled (control/safety_kernel.py, where each is written out); pose and
+    # the (k, 2) arrays are those of `robots`.
     def saturated(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """u as the DDR mapping's wheel saturation leaves it: scaled by k ≤ 1 per robot
-        (mitotiani.control.ddr.saturate_wheels). pose and u are those of `robots`."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        v = c * u[:, 0] + s * u[:, 1]
-        lat = -s * u[:, 0] + c * u[:, 1]
-        peak = np.abs(v) + np.abs(self.kappa[robots] * lat)     # R × the faster wheel
-        speed = self.speed[robots]
-        return u * (speed / np.maximum(peak, speed))[:, None]
+        (mitotiani.control.ddr.saturate_wheels)."""
+        out = np.empty((len(u), 2))
+        kernel.saturated(pose[:, 2], self.kappa[robots], self.speed[robots], u, out)
+        return out
 
     def rims(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
         """(k, 2) rim speeds R ω of the two wheels, v ± κ·ℓω, that give P the velocity u."""
-        c, s, kap = np.cos(pose[:, 2]), np.sin(pose[:, 2]), self.kappa[robots]
-        v = c * u[:, 0] + s * u[:, 1]
-        lat = kap * (-s * u[:, 0] + c * u[:, 1])
-        return np.column_stack([v + lat, v - lat])
+        out = np.empty((len(u), 2))
+        kernel.rims(pose[:, 2], self.kappa[robots], u, out)
+        return out
 
     def point_velocity(self, pose: np.ndarray, rim: np.ndarray, robots=slice(None)) -> np.ndarray:
         """Ṗ (k, 2) for rim speeds (k, 2): rims() inverted."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        v, lat = 0.5 * (rim[:, 0] + rim[:, 1]), 0.5 * (rim[:, 0] - rim[:, 1]) / self.kappa[robots]
-        return np.column_stack([c * v - s * lat, s * v + c * lat])
+        out = np.empty((len(rim), 2))
+        kernel.point_velocity(pose[:, 2], self.kappa[robots], rim, out)
+        return out
+
+    def rim_jacobian(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """(k, 2, 2) per robot: Ṗ = J (r₊, r₋), columns ∂Ṗ/∂r₊ and ∂Ṗ/∂r₋ (point_velocity
+        as a matrix)."""
+        out = np.empty((len(pose), 2, 2))
+        kernel.rim_jacobian(pose[:, 2], self.kappa[robots], out)
+        return out
+
+    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """The point velocity u really gets by the frame's end: saturated by the mapping,
+        then each wheel slewed at most a·T from the model (exactly u within both)."""
+        if not np.isfinite(self.slew).any():
+            return self.saturated(pose, u, robots)
+        lo, hi = self.reach(robots)
+        out = np.empty((len(u), 2))
+        kernel.executed(pose[:, 2], self.kappa[robots], self.speed[robots], lo, hi, u, out)
+        return out
+
+    def braking(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
+        """Ṗ (k, 2) of robots told to stop: their wheels slewed towards 0."""
+        lo, hi = self.reach(robots)
+        return self.point_velocity(pose, np.clip(0.0, lo, hi), robots)
 
     def reach(self, robots=slice(None)) -> tuple[np.ndarray, np.ndarray]:
         """Lowest and highest rim speeds (k, 2) the wheels can be at by the frame's end."""
@@ -231,49 +283,6 @@ class SafetyFilter:
         self.rim = rim
         step, top = self.slew[:, None], self.speed[:, None]
         self._reach = np.maximum(rim - step, -top), np.minimum(rim + step, top)
-
-    def rim_jacobian(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """(k, 2, 2) per robot: Ṗ = J (r₊, r₋), columns ∂Ṗ/∂r₊ and ∂Ṗ/∂r₋ (point_velocity
-        as a matrix)."""
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        k = 0.5 / self.kappa[robots]
-        return np.stack([np.column_stack([0.5 * c - s * k, 0.5 * c + s * k]),
-                         np.column_stack([0.5 * s + c * k, 0.5 * s - c * k])], 1)
-
-    def support(self, pose: np.ndarray, d: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-        """max over the commands whose rims the slew reaches this frame of each pair row's
-        −2dᵀ(u_i − u_j) (d (m, 2), pairs (m, 2)): u is linear in the two rims, each in an
-        interval, so the maximum is at the interval ends, term by term."""
-        jac = self.rim_jacobian(pose)
-        lo, hi = self._reach
-        i, j = pairs[:, 0], pairs[:, 1]
-        # The rows' coefficients on the rims: −2dᵀ ∂u_i/∂r for i, +2dᵀ ∂u_j/∂r for j.
-        dx, dy = -2.0 * d[:, 0, None], -2.0 * d[:, 1, None]
-        a_i = dx * jac[i, 0] + dy * jac[i, 1]
-        a_j = dx * jac[j, 0] + dy * jac[j, 1]
-        return (np.maximum(a_i * hi[i], a_i * lo[i]).sum(1)
-                - np.minimum(a_j * hi[j], a_j * lo[j]).sum(1))
-
-    def executed(self, pose: np.ndarray, u: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """The point velocity u really gets by the frame's end: saturated by the mapping,
-        then each wheel slewed at most a·T from the model (exactly u within both)."""
-        u = self.saturated(pose, u, robots)
-        if not np.isfinite(self.slew).any():
-            return u
-        lo, hi = self.reach(robots)
-        rim = self.rims(pose, u, robots)
-        inside = ((rim >= lo) & (rim <= hi)).all(axis=1)
-        if inside.all():
-            return u
-        out = u.copy()
-        out[~inside] = self.point_velocity(pose[~inside], np.clip(rim, lo, hi)[~inside],
-                                           np.arange(len(self.ell))[robots][~inside])
-        return out
-
-    def braking(self, pose: np.ndarray, robots=slice(None)) -> np.ndarray:
-        """Ṗ (k, 2) of robots told to stop: their wheels slewed towards 0."""
-        lo, hi = self.reach(robots)
-        return self.point_velocity(pose, np.clip(0.0, lo, hi), robots)
 
     # ------------------------------------------------------------------ the filter
     def __call__(self, pose: np.ndarray, point: np.ndarray, u_nom: np.ndarray,
@@ -288,18 +297,17 @@ class SafetyFilter:
         still = self._fixed | ~act
         if self.lead_s:     # where the wheels take the points before u is reached
             point = point + self.lead_s * self.point_velocity(pose, self.rim)
-        e = self.allowance(pose)
+        allow = self.allowance(pose)
+        self._last_rim = self.rim
         # Only the pairs within this frame's radius can bind at all, whatever the robots
         # are told (frame_radius): the barrier rows are theirs alone.
-        radius = self.frame_radius(pose, e, act)
+        radius = self.frame_radius(pose, allow.bound, act)
         pairs = self.pairs(point, act, radius)
-        d, h = self.pair_terms(point, pairs)
-        b = self.gamma * h - self.turn_allowance(pose, d, pairs, e)     # the pair rows' bounds
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
         u_exec[still] = self.braking(pose[still], still)
-        rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
-        pair_bad = -2.0 * np.einsum("ij,ij->i", d, rel) > b
+        rows = self.rows(pose, point, pairs, allow, u_exec)
+        d, b, pair_bad = rows.d, rows.b, rows.bad
         wall_bad = act & ((u_exec < lo) | (u_exec > hi)).any(axis=1)
         if not pair_bad.any() and not wall_bad.any():
             self._sent(pose, u_nom, still)
@@ -314,7 +322,7 @@ class SafetyFilter:
             bad[label[pairs[pair_bad, 0]]] = True
         robots = np.flatnonzero(bad[label] & act)
         keep = bad[label[pairs[:, 0]]]
-        pairs, d, b = pairs[keep], d[keep], b[keep]
+        pairs, d, b, supp = pairs[keep], d[keep], b[keep], rows.supp[keep]
         # Most candidate pairs never bind. With the wheel slew modelled, each robot's answer
         # lies in the box of rim speeds the slew reaches, so a row whose largest value over
         # those boxes is within its bound never binds: the rest are exactly the rows that
@@ -322,9 +330,10 @@ class SafetyFilter:
         # row the answer violates and solve again: rows that hold at the optimum do not
         # move it, so it is the answer with every row.
         if np.isfinite(self.slew).all():
-            use = self.support(pose, d, pairs) > b
+            use = supp > b
         else:
-            use = -2.0 * np.einsum("ij,ij->i", d, rel[keep]) > np.minimum(0.5 * b, b)
+            rel = u_exec[pairs[:, 0]] - u_exec[pairs[:, 1]]
+            use = -2.0 * np.einsum("ij,ij->i", d, rel) > np.minimum(0.5 * b, b)
         for _ in range(_ROUNDS):
             # (a group that failed brakes while the others keep their answers: the rows
             # between them are checked as any others)
@@ -360,28 +369,17 @@ class SafetyFilter:
         local[robots] = np.arange(0, 2 * k, 2)
         m = len(pairs)
         # Rows: m pair rows, the wall rows of the coordinates a wall can bound (those that
-        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows. The
-        # entries are made row by row; a stable sort by column puts them in OSQP's CSC
-        # order (rows ascending within each column) without a scipy conversion.
+        # a wall leaves more than u_max of room cannot bind), then 2k wheel rows, written
+        # straight into OSQP's CSC form (safety_kernel.qp_matrix).
         lo, hi = lo[robots].ravel(), hi[robots].ravel()
         wall = np.flatnonzero((lo > -self.u_max) | (hi < self.u_max))
         w = len(wall)
-        ci, cj = local[pairs[:, 0]], local[pairs[:, 1]]
         th = pose[robots, 2]
-        c, s, kap = np.cos(th), np.sin(th), self.kappa[robots]
-        col = 2 * np.arange(k)
-        # v ± κ·lat with v = c u_x + s u_y, lat = −s u_x + c u_y: the two wheels, times R.
-        cols = np.concatenate([np.column_stack([ci, ci + 1, cj, cj + 1]).ravel(), wall,
-                               np.column_stack([col, col + 1, col, col + 1]).ravel()])
-        vals = np.concatenate([np.column_stack([-2.0 * d, 2.0 * d]).ravel(), np.ones(w),
-                               np.column_stack([c - kap * s, s + kap * c,
-                                                c + kap * s, s - kap * c]).ravel()])
-        rows = np.concatenate([np.repeat(np.arange(m), 4), m + np.arange(w),
-                               m + w + np.repeat(np.arange(2 * k), 2)])
-        order = np.argsort(cols, kind="stable")
-        ptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=2 * k))])
-        A = sp.csc_matrix((vals[order], rows[order].astype(np.int32), ptr.astype(np.int32)),
-                          shape=(m + w + 2 * k, 2 * k))
+        nnz = 4 * m + w + 4 * k
+        ptr, idx, val = np.empty(2 * k + 1, np.int32), np.empty(nnz, np.int32), np.empty(nnz)
+        kernel.qp_matrix(local[pairs[:, 0]], local[pairs[:, 1]], np.ascontiguousarray(d), wall,
+                  np.cos(th), np.sin(th), self.kappa[robots], ptr, idx, val)
+        A = sp.csc_matrix((val, idx, ptr), shape=(m + w + 2 * k, 2 * k))
         # The wheels: within their limit (a hair inside) and what the slew reaches this frame;
         # a robot that stands still has no room at all: its rows pin it to its braking.
         w_lo, w_hi = self.reach(robots)
@@ -416,12 +414,10 @@ class SafetyFilter:
 
 def _groups(pairs: np.ndarray, n: int, pair_bad: np.ndarray | None,
             wall_bad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The connected components of the n robots linked by pairs (sorted by i): each
-    robot's label, and per label whether it holds a violated pair row or wall."""
-    graph = sp.csr_matrix((np.ones(len(pairs)), pairs[:, 1],
-                           np.searchsorted(pairs[:, 0], np.arange(n + 1))), (n, n))
-    _, label = connected_components(graph, directed=False)
-    bad = np.zeros(label.max() + 1, bool)
+    """The connected components of the n robots linked by pairs: each robot's label, and
+    per label whether it holds a violated pair row or wall."""
+    label = np.empty(n, np.int64)
+    bad = np.zeros(kernel.components(n, pairs[:, 0], pairs[:, 1], label), bool)
     if pair_bad is not None:
         bad[label[pairs[pair_bad, 0]]] = True
     bad[label[wall_bad]] = True
