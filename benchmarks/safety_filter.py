@@ -21,8 +21,10 @@ time is a lower bound, "≥"); the two answers are compared (objective, and ever
 row at the filter's answer).
 Targets: ≤ 2 ms at n = 100 and ≤ 20 ms at n = 1,000 on one core (medians over the frames),
 with the default γ and with γ = 4 (a smaller sensing radius: fewer candidate pairs). Each
-step is timed as wall time and as this thread's CPU time: on a loaded machine the wall
-time counts the time other processes held the core, the CPU time what one core spent.
+step is timed as wall time and as the process's CPU time: on a loaded machine the wall
+time counts the time other processes held the core, the CPU time what the process spent
+(all its threads: QPALM's binding, tried as the filter's solver, solves on a thread of
+its own, which this thread's CPU time does not see).
 
     .venv/bin/python benchmarks/safety_filter.py [--frames 30] [--jammed 30]
         [--allowance both|on|off] [--sizes 100 1000]
@@ -123,13 +125,13 @@ def dense(f: SafetyFilter, pose, point, u):
 
 def step(f: SafetyFilter, pose, speed):
     """One frame of the crowd: the filter's answer to commands pulling to the centre, timed
-    (CPU of this thread, wall), and the poses the modelled wheels take the robots to."""
+    (CPU of the process, wall), and the poses the modelled wheels take the robots to."""
     point = points(pose)
     u = -point / np.maximum(np.hypot(*point.T), 1e-9)[:, None] * speed
     state = (pose.copy(), point, u, f.rim.copy(), f._last_rim.copy())
-    t0, c0 = time.perf_counter(), time.thread_time()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = f(pose, point, u)
-    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     v, w = unicycle_from_point_velocity(f.point_velocity(pose, f.rim), pose[:, 2],
                                         G.control_point_m)
     pose = pose + np.c_[v * np.cos(pose[:, 2]), v * np.sin(pose[:, 2]), w] / FPS
@@ -171,10 +173,10 @@ def main() -> None:
             g = copy.deepcopy(f)
             g.set_wheels(rim.copy())
             g._last_rim = last.copy()
-            t0, c0 = time.perf_counter(), time.thread_time()
+            t0, c0 = time.perf_counter(), time.process_time()
             ref = dense(g, p, pt, u)
             base.append(time.perf_counter() - t0)
-            base_cpu.append(time.thread_time() - c0)
+            base_cpu.append(time.process_time() - c0)
             g.set_wheels(rim.copy())
             g._last_rim = last.copy()
             # Both answers: the objective ‖u − u_nom‖² (OSQP stops at its tolerance, so
