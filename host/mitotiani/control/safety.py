@@ -182,8 +182,9 @@ class SafetyFilter:
                        np.empty(m))
         u = np.zeros_like(point) if u_exec is None else u_exec
         lo, hi = self._reach
-        kernel.pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs), self.rho,
-                  self.margin, self.gamma, allow.turn, allow.lag, u, lo, hi, *out)
+        kernel.pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs),
+                         self.rho, self.margin, self.gamma, allow.turn, allow.lag, u, lo, hi,
+                         *out)
         return out
 
     def allowance(self, pose: np.ndarray) -> Allowance:
@@ -377,8 +378,8 @@ class SafetyFilter:
         th = pose[robots, 2]
         nnz = 4 * m + w + 4 * k
         ptr, idx, val = np.empty(2 * k + 1, np.int32), np.empty(nnz, np.int32), np.empty(nnz)
-        kernel.qp_matrix(local[pairs[:, 0]], local[pairs[:, 1]], np.ascontiguousarray(d), wall,
-                  np.cos(th), np.sin(th), self.kappa[robots], ptr, idx, val)
+        kernel.qp_matrix(local[pairs[:, 0]], local[pairs[:, 1]], np.ascontiguousarray(d),
+                         wall, np.cos(th), np.sin(th), self.kappa[robots], ptr, idx, val)
         A = sp.csc_matrix((val, idx, ptr), shape=(m + w + 2 * k, 2 * k))
         # The wheels: within their limit (a hair inside) and what the slew reaches this frame;
         # a robot that stands still has no room at all: its rows pin it to its braking.
