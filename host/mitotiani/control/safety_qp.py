@@ -44,7 +44,7 @@ _RESET = ("eps_abs", "eps_rel", "eps_prim_inf", "max_iter")     # what solving c
 # takes fewer iterations at a larger rho (docs/safety.md, "When the QP is infeasible").
 # The strict stage stays at 1: at 10 a jammed crowd's strict QPs took half the
 # iterations, but OSQP's polish then met iterates with no row active and printed so on
-# stdout, whatever `verbose` says.
+# stdout, whatever `verbose` says (osqp/osqp#785, open).
 _RHO_RELAXED = 10.0
 _CERT_TOL = 1e-9          # relative to the certificate's terms: far above rounding
 
