@@ -165,7 +165,8 @@ class SafetyFilter:
         return d, np.einsum("ij,ij->i", d, d) - dist * dist
 
     def rows(self, pose: np.ndarray, point: np.ndarray, pairs: np.ndarray,
-             allow: Allowance | None = None, u_exec: np.ndarray | None = None) -> PairRows:
+             allow: Allowance | None = None, u_exec: np.ndarray | None = None,
+             jac: np.ndarray | None = None) -> PairRows:
         """The pair rows −2dᵀ(u_i − u_j) ≤ b of `pairs` (m, 2) at the points, in one
         compiled pass (control/safety_kernel.py). b = γh less what the row gives up for
         what the wheel model leaves out: for the turn with the wheels held, 2‖d‖(t_i + t_j);
@@ -175,31 +176,36 @@ class SafetyFilter:
         given. With u_exec (n, 2), whether each row is violated there; and each row's
         support: its largest value over the commands whose rims the slew reaches this
         frame (u is linear in the two rims, each in an interval, so the maximum is at the
-        interval ends, term by term)."""
+        interval ends, term by term). jac: the frame's rim_jacobian(pose), if the caller
+        has it."""
         allow = self.allowance(pose) if allow is None else allow
+        jac = self.rim_jacobian(pose) if jac is None else jac
         m = len(pairs)
         out = PairRows(np.empty((m, 2)), np.empty(m), np.empty(m), np.empty(m, np.bool_),
                        np.empty(m))
         u = np.zeros_like(point) if u_exec is None else u_exec
         lo, hi = self._reach
-        kernel.pair_rows(point, self.rim_jacobian(pose), np.ascontiguousarray(pairs),
+        kernel.pair_rows(point, jac, np.ascontiguousarray(pairs),
                          self.rho, self.margin, self.gamma, allow.turn, allow.lag, u, lo, hi,
                          *out)
         return out
 
-    def allowance(self, pose: np.ndarray) -> Allowance:
+    def allowance(self, pose: np.ndarray, velocity: np.ndarray | None = None) -> Allowance:
         """What the wheel model leaves out, per robot. The turn t: the wheels are held for
         a frame while the heading turns by ωT, so P's velocity averages up to ‖Ṗ‖·|ω|·T/2
         away from the command. The lag Δr: each wheel follows its slewed setpoint up to a
         frame late (its PID), so its rim speed is anywhere between the last two modelled
         ones, a step Δr apart. Each row is then asked to hold for any of those
-        (rows()). Zero without a wheel model."""
+        (rows()). Zero without a wheel model. velocity: the modelled wheels' Ṗ, if the
+        caller has it."""
         if not self.period_s:
             zero = np.zeros(len(pose))
             return Allowance(zero, np.zeros((len(pose), 2)), zero)
         rim = self.rim
         omega = (rim[:, 0] - rim[:, 1]) / (2.0 * self.kappa * self.ell)      # (r₊ − r₋) / L
-        turn = np.hypot(*self.point_velocity(pose, rim).T) * np.abs(omega) * (0.5 * self.period_s)
+        if velocity is None:
+            velocity = self.point_velocity(pose, rim)
+        turn = np.hypot(*velocity.T) * np.abs(omega) * (0.5 * self.period_s)
         lag = rim - self._last_rim
         # Either wheel moves P by √(1/4 + (1/2κ)²) per unit rim speed, whatever the heading.
         return Allowance(turn, lag, turn + np.abs(lag).sum(1) * np.hypot(0.5, 0.5 / self.kappa))
@@ -296,9 +302,12 @@ class SafetyFilter:
         act = np.ones(n, bool) if active is None else np.asarray(active, bool)
         self._fixed = np.zeros(n, bool) if fixed is None else np.asarray(fixed, bool) & act
         still = self._fixed | ~act
+        # Ṗ of the modelled wheels: for the prediction and the allowance (else neither)
+        velocity = self.point_velocity(pose, self.rim) if self.lead_s or self.period_s else None
         if self.lead_s:     # where the wheels take the points before u is reached
-            point = point + self.lead_s * self.point_velocity(pose, self.rim)
-        allow = self.allowance(pose)
+            point = point + self.lead_s * velocity
+        allow = self.allowance(pose, velocity)
+        jac = self.rim_jacobian(pose)
         self._last_rim = self.rim
         # Only the pairs within this frame's radius can bind at all, whatever the robots
         # are told (frame_radius): the barrier rows are theirs alone.
@@ -307,7 +316,7 @@ class SafetyFilter:
         lo, hi = self.wall_bounds(point)
         u_exec = self.executed(pose, u_nom)
         u_exec[still] = self.braking(pose[still], still)
-        rows = self.rows(pose, point, pairs, allow, u_exec)
+        rows = self.rows(pose, point, pairs, allow, u_exec, jac)
         d, b, pair_bad = rows.d, rows.b, rows.bad
         wall_bad = act & ((u_exec < lo) | (u_exec > hi)).any(axis=1)
         if not pair_bad.any() and not wall_bad.any():
@@ -339,7 +348,7 @@ class SafetyFilter:
             # (a group that failed brakes while the others keep their answers: the rows
             # between them are checked as any others)
             u, ok = self.solve(pose, u_nom, robots, pairs[use], d[use], b[use], lo, hi,
-                               u_exec[robots])
+                               u_exec[robots], jac[robots])
             row = -2.0 * np.einsum("ij,ij->i", d, u[pairs[:, 0]] - u[pairs[:, 1]])
             missed = ~use & (row > b + _ROW_TOL)
             if not missed.any():
@@ -359,12 +368,13 @@ class SafetyFilter:
         target[still] = 0.0
         self.set_wheels(np.clip(target, *self.reach()))
 
-    def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi,
-              x0: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
+    def solve(self, pose, u_nom, robots, pairs, d, b, lo, hi, x0: np.ndarray | None = None,
+              jac: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
         """The QP over `robots` (pairs among them only): min ‖u − u_nom‖² subject to the
         pair rows, the wall bounds and the wheel diamond, group by group; the robots of a
         group that admits no command stop (False: some did).
-        x0: the robots' executed nominal command (the warm start), if the caller has it."""
+        x0: the robots' executed nominal command (the warm start), and jac their rim
+        Jacobians, if the caller has them."""
         k = len(robots)
         local = np.full(len(u_nom), -1)
         local[robots] = np.arange(0, 2 * k, 2)
@@ -404,7 +414,7 @@ class SafetyFilter:
         # admits a command, else "nothing worse", else its robots brake as hard as their
         # wheels allow; the other groups keep their answers (safety_qp.solve_qp).
         x, stage = solve_qp(u_nom[robots].ravel(), A, [(lower, upper), relaxed], x0,
-                            self.rim_jacobian(pose[robots], robots))
+                            self.rim_jacobian(pose[robots], robots) if jac is None else jac)
         out = u_nom.copy()
         out[robots] = x.reshape(k, 2)
         failed = stage == 2

@@ -117,15 +117,37 @@ def qp_matrix(ci, cj, d, wall, c, s, kap, indptr, indices, data):
 # frame (v = c u_x + s u_y, lat = −s u_x + c u_y), R ω_max = speed.
 
 @compiled
+def _rims(c, s, kap, ux, uy):
+    """The rim speeds (r₊, r₋) that give P the velocity (ux, uy)."""
+    v = c * ux + s * uy
+    lat = kap * (-s * ux + c * uy)
+    return v + lat, v - lat
+
+
+@compiled
+def _velocity(c, s, kap, plus, minus):
+    """Ṗ for the rim speeds (plus, minus): _rims() inverted."""
+    v = 0.5 * (plus + minus)
+    lat = 0.5 * (plus - minus) / kap
+    return c * v - s * lat, s * v + c * lat
+
+
+@compiled
+def _saturated(c, s, kap, speed, ux, uy):
+    """(ux, uy) scaled by k ≤ 1 so that the faster wheel is within speed (the mapping's)."""
+    v = c * ux + s * uy
+    lat = -s * ux + c * uy
+    peak = abs(v) + abs(kap * lat)                       # R × the faster wheel
+    k = speed / max(peak, speed)
+    return ux * k, uy * k
+
+
+@compiled
 def saturated(theta, kappa, speed, u, out):
-    """out <- u scaled by k ≤ 1 so that the faster wheel is within speed (the mapping's)."""
+    """out <- u as the mapping's wheel saturation leaves it."""
     for r in range(u.shape[0]):
         c, s = math.cos(theta[r]), math.sin(theta[r])
-        v = c * u[r, 0] + s * u[r, 1]
-        lat = -s * u[r, 0] + c * u[r, 1]
-        peak = abs(v) + abs(kappa[r] * lat)             # R × the faster wheel
-        k = speed[r] / max(peak, speed[r])
-        out[r, 0], out[r, 1] = u[r, 0] * k, u[r, 1] * k
+        out[r, 0], out[r, 1] = _saturated(c, s, kappa[r], speed[r], u[r, 0], u[r, 1])
 
 
 @compiled
@@ -133,9 +155,7 @@ def rims(theta, kappa, u, out):
     """out <- the rim speeds (r₊, r₋) that give P the velocity u."""
     for r in range(u.shape[0]):
         c, s = math.cos(theta[r]), math.sin(theta[r])
-        v = c * u[r, 0] + s * u[r, 1]
-        lat = kappa[r] * (-s * u[r, 0] + c * u[r, 1])
-        out[r, 0], out[r, 1] = v + lat, v - lat
+        out[r, 0], out[r, 1] = _rims(c, s, kappa[r], u[r, 0], u[r, 1])
 
 
 @compiled
@@ -143,9 +163,7 @@ def point_velocity(theta, kappa, rim, out):
     """out <- Ṗ for rim speeds: rims() inverted."""
     for r in range(rim.shape[0]):
         c, s = math.cos(theta[r]), math.sin(theta[r])
-        v = 0.5 * (rim[r, 0] + rim[r, 1])
-        lat = 0.5 * (rim[r, 0] - rim[r, 1]) / kappa[r]
-        out[r, 0], out[r, 1] = c * v - s * lat, s * v + c * lat
+        out[r, 0], out[r, 1] = _velocity(c, s, kappa[r], rim[r, 0], rim[r, 1])
 
 
 @compiled
@@ -162,12 +180,11 @@ def rim_jacobian(theta, kappa, out):
 def executed(theta, kappa, speed, lo, hi, u, out):
     """out <- what u gets by the frame's end: saturated, then each rim clipped to [lo, hi]
     (what the slew reaches); exactly the saturated u where both rims are within."""
-    saturated(theta, kappa, speed, u, out)
-    rim = np.empty((1, 2))
     for r in range(u.shape[0]):
-        rims(theta[r:r + 1], kappa[r:r + 1], out[r:r + 1], rim)
-        if lo[r, 0] <= rim[0, 0] <= hi[r, 0] and lo[r, 1] <= rim[0, 1] <= hi[r, 1]:
-            continue
-        rim[0, 0] = min(max(rim[0, 0], lo[r, 0]), hi[r, 0])
-        rim[0, 1] = min(max(rim[0, 1], lo[r, 1]), hi[r, 1])
-        point_velocity(theta[r:r + 1], kappa[r:r + 1], rim, out[r:r + 1])
+        c, s = math.cos(theta[r]), math.sin(theta[r])
+        ux, uy = _saturated(c, s, kappa[r], speed[r], u[r, 0], u[r, 1])
+        plus, minus = _rims(c, s, kappa[r], ux, uy)
+        if not (lo[r, 0] <= plus <= hi[r, 0] and lo[r, 1] <= minus <= hi[r, 1]):
+            ux, uy = _velocity(c, s, kappa[r], min(max(plus, lo[r, 0]), hi[r, 0]),
+                               min(max(minus, lo[r, 1]), hi[r, 1]))
+        out[r, 0], out[r, 1] = ux, uy
