@@ -1,5 +1,5 @@
 """The compiled marker placement transforms (vision/placement_kernel.py) give, bit for
-bit, what the numpy expressions they replaced give, for any poses (NaN,
+bit (a NaN's sign bit aside), what the numpy expressions they replaced give, for any poses (NaN,
 infinities and the edges of the heading's wrap included) and finite placements; bad shapes are refused by name."""
 from __future__ import annotations
 
@@ -38,6 +38,12 @@ def reference_axles(m: np.ndarray, placement: np.ndarray) -> np.ndarray:
     return out
 
 
+def bits(a: np.ndarray) -> bytes:
+    """a's bytes with every NaN the same NaN: a NaN's sign bit is no value, and numpy's
+    vectorised cos(±inf) and libm's (the compiled loops') set it differently."""
+    return np.where(np.isnan(a), np.nan, a).tobytes()
+
+
 edges = st.sampled_from([math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 0.0, -0.0, 1e-300,
                          -1e-300, 2 * math.pi, math.nextafter(math.pi, 0),
                          math.nextafter(-math.pi, 0), math.nan, math.inf, -math.inf])
@@ -60,8 +66,8 @@ def test_compiled_transforms_are_the_numpy_ones_bit_for_bit(case):
     poses, placement = case
     with np.errstate(invalid="ignore"):
         markers, axles = reference_markers(poses, placement), reference_axles(poses, placement)
-    assert marker_poses_from_axles(poses, placement).tobytes() == markers.tobytes()
-    assert axle_poses(poses, placement).tobytes() == axles.tobytes()
+    assert bits(marker_poses_from_axles(poses, placement)) == bits(markers)
+    assert bits(axle_poses(poses, placement)) == bits(axles)
 
 
 @settings(max_examples=50, deadline=None)
@@ -73,7 +79,7 @@ def test_views_lists_and_one_shared_placement_are_taken(case):
     with np.errstate(invalid="ignore"):
         expected = reference_markers(poses, np.tile(placement[0], (len(poses), 1)))
     got = marker_poses_from_axles(wide[:, 1:4], placement[0].tolist())
-    assert got.tobytes() == expected.tobytes()
+    assert bits(got) == bits(expected)
 
 
 @pytest.mark.parametrize("poses, placement, what", [
