@@ -24,10 +24,11 @@ _PRIM_INF = (1e-1, 1e-2, 1e-3, 1e-4)
 # ADMM iterations a frame's QP may take on each of its stages (the strict rows, then each
 # fallback), all its solves together: on a crowd pressed together the problems are
 # degenerate or infeasible by a hair, where OSQP took up to 60,000 iterations (0.7 s at
-# n = 100) to say either. Out of budget, a stage keeps its last answer within OSQP's
+# n = 100) to say either; 1,000 cut ordinary exact answers short (a crowd of 10 needed
+# 1,470). Out of budget, a stage keeps its last answer within OSQP's
 # tolerance, else its groups move on as for an unproven verdict (docs/safety.md, "The
 # budget"). Counted in iterations, not time: a run's answers do not depend on the machine.
-_BUDGET = 1000
+_BUDGET = 5000
 _SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=_BUDGET,
                  rho=1.0, check_termination=10, eps_prim_inf=_PRIM_INF[0])
 # When polishing fails: on from the iterates at tighter tolerances, polishing again at
