@@ -4,6 +4,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.integrate import solve_ivp
+from bitwise import bits
 
 from mitotiani.control import ddr
 from mitotiani.robot import load_robot
@@ -122,5 +123,5 @@ def test_unicycle_of_wheel_rows_is_numpy_bit_for_bit(case):
     with np.errstate(all="ignore"):
         v, omega = ddr.unicycle_from_wheels(w[:, 0], w[:, 1], np.array(radius), np.array(base))
     got_v, got_omega = ddr.unicycle_from_wheel_rows(rows, radius, base)
-    assert np.array(got_v).tobytes() == v.tobytes()
-    assert np.array(got_omega).tobytes() == omega.tobytes()
+    assert bits(got_v) == bits(v)
+    assert bits(got_omega) == bits(omega)

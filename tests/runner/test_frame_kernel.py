@@ -8,6 +8,7 @@ import math
 import numpy as np
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
+from bitwise import bits
 
 from mitotiani.runner import frame_kernel
 
@@ -60,4 +61,4 @@ def test_the_compiled_row_is_the_numpy_one_bit_for_bit(frame):
         reference(expected, *frame)
     frame_kernel.fill(got, *frame)
     expected[:, C["robot"]] = got[:, C["robot"]]       # the log's to write
-    assert got.tobytes() == expected.tobytes()
+    assert bits(got) == bits(expected)

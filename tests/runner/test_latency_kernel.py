@@ -8,6 +8,7 @@ import math
 import numpy as np
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
+from bitwise import bits
 
 from mitotiani.runner.latency import ForwardPredictor
 from mitotiani.runner.latency_kernel import wrap_angle
@@ -81,7 +82,7 @@ def test_the_compiled_prediction_is_the_numpy_one_bit_for_bit(case, history_s):
         while len(kept) > 1 and kept[1][0] < t - history_s:
             kept.pop(0)
     got = predictor(stamp, pose, np.ones(n, bool), now)
-    assert got.tobytes() == reference(kept, stamp, pose, now).tobytes()
+    assert bits(got) == bits(reference(kept, stamp, pose, now))
 
 
 @settings(max_examples=500, deadline=None)
@@ -89,7 +90,7 @@ def test_the_compiled_prediction_is_the_numpy_one_bit_for_bit(case, history_s):
 def test_wrap_angle_is_track_wrap(a):
     with np.errstate(invalid="ignore"):      # inf: NaN, as numpy's remainder gives
         expected = wrap(np.array([a]))[0]
-    assert np.float64(wrap_angle(a)).tobytes() == np.float64(expected).tobytes()
+    assert bits(wrap_angle(a)) == bits(expected)
 
 
 def test_poses_of_another_fleet_size_are_refused():

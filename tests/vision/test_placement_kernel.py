@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
+from bitwise import bits
 
 from mitotiani.vision import VisionError
 from mitotiani.vision.marker_placement import axle_poses, marker_poses_from_axles
@@ -36,12 +37,6 @@ def reference_axles(m: np.ndarray, placement: np.ndarray) -> np.ndarray:
     out[:, 1] = m[:, 1] - s * dx - c * dy
     out[:, 2] = wrap(theta)
     return out
-
-
-def bits(a: np.ndarray) -> bytes:
-    """a's bytes with every NaN the same NaN: a NaN's sign bit is no value, and numpy's
-    vectorised cos(±inf) and libm's (the compiled loops') set it differently."""
-    return np.where(np.isnan(a), np.nan, a).tobytes()
 
 
 edges = st.sampled_from([math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 0.0, -0.0, 1e-300,
