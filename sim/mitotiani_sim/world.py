@@ -6,15 +6,14 @@ PWM outputs only change at its ticks, so the plant over the coming period is ful
 once the tick has run: the world integrates it at once (exactly, in ~1 ms sub-steps), hands
 the period's encoder edges to the firmware at the next tick, and reads poses at any time in
 between by interpolating the sub-step path. That is one (compiled) plant step for all
-robots and one C call for the whole fleet per period (sil; robot by robot for pil),
-whatever step advance() is given.
+robots and one C call for the whole fleet per period (sil; for pil the same calls robot by
+robot, through the same interface), whatever step advance() is given.
 
 Lockstep (default): time moves only in advance(), as fast as the machine allows, and a run
 is a pure function of its seed. Real-time: advance() also sleeps so that simulated time
 never runs ahead of the wall clock (times `rate`)."""
 from __future__ import annotations
 
-import ctypes
 import os
 import threading
 import time
@@ -29,14 +28,14 @@ from mitotiani.robot import RobotDescription, load_robot
 
 from . import backends
 from .backends.fleet_run import FleetRun
+from .backends.robot_by_robot import RobotByRobot
 from .contacts import Contacts
 from .fleet import RobotBuild
 from .link import Link, LinkConfig
 from .link.endpoint import HostEnd, register, unregister
-from .plant import EDGE_DTYPE, Plant, Slip
+from .plant import Plant, Slip
 
 U32 = 0xFFFFFFFF                 # firmware clocks are uint32 µs and wrap
-NO_EDGES = np.zeros(0, EDGE_DTYPE)
 NO_ROBOTS, NO_SHIFT = np.zeros(0, np.intp), np.zeros((0, 2))
 
 
@@ -49,27 +48,6 @@ class RobotStats:
     to_robot: object           # link.ChannelStats
     to_host: object
     rx_overflow_bytes: int     # delivered to the MCU but refused by its full receive buffer
-
-
-class _Robot:
-    """One robot as the period loop drives it robot by robot (a backend without the fleet
-    call: pil): its link ends, and its firmware's three per-period calls in the fleet
-    call's shape (clock, edge address, edge count), adapted to its methods."""
-
-    __slots__ = ("down", "up", "fw", "advance", "outputs", "read", "ticks", "rx_lost")
-
-    def __init__(self, link, fw, duty: np.ndarray, i: int):
-        self.down, self.up, self.fw = link.to_robot, link.to_host, fw
-        self.ticks = self.rx_lost = 0
-
-        def advance(clock: int, edges_at: int, count: int) -> int:
-            edges = np.frombuffer((ctypes.c_char * (8 * count)).from_address(edges_at),
-                                  EDGE_DTYPE) if count else NO_EDGES
-            return fw.advance(clock, edges)
-
-        def outputs() -> None:
-            duty[i] = fw.outputs()
-        self.advance, self.outputs, self.read = advance, outputs, fw.uart_read
 
 
 def _fleet_run(fws: list, duty: np.ndarray, edge_starts: np.ndarray) -> FleetRun | None:
@@ -155,10 +133,12 @@ class World:
             end.lock = self.lock              # one lock: the world and every port
             register(end)
         self._duty = np.zeros((n, 2), dtype=np.float32)      # written in place by the firmware
-        self._robots = [_Robot(lk, fw, self._duty, i) for i, (lk, fw) in enumerate(zip(self.links, self.backends))]
         self._downs = [lk.to_robot for lk in self.links]
         self._ups = [lk.to_host for lk in self.links]
-        self._fleet = _fleet_run(self.backends, self._duty, self.plant.edge_starts)
+        # One tick path: the fleet call where the backends have one, else the same calls
+        # made robot by robot.
+        call = _fleet_run(self.backends, self._duty, self.plant.edge_starts)
+        self._fleet = call or RobotByRobot(self.backends, self._duty, self.plant.edge_starts)
         self._reset_at: np.ndarray | None = None  # world µs of each firmware's reset, once there was one
         self._pending_resets: set[int] = set()
         self._t_us = 0
@@ -166,8 +146,8 @@ class World:
         self._wall0: float | None = None
         self._pool = self._groups = None
         if parallel is None:
-            parallel = n >= 2 and (os.cpu_count() or 1) >= 2 and self._fleet is None and all(
-                getattr(r.fw, "releases_gil", False) for r in self._robots)
+            parallel = n >= 2 and (os.cpu_count() or 1) >= 2 and call is None and all(
+                getattr(fw, "releases_gil", False) for fw in self.backends)
         if parallel:
             workers = max(1, min(n, os.cpu_count() or 1))
             self._groups = [g.tolist() for g in np.array_split(np.arange(n), workers) if len(g)]
@@ -221,17 +201,14 @@ class World:
         to now with the last period's edges, its duties and transmitted bytes out; then the
         plant over the next period. Robots share nothing, so the firmware of different robots
         may run in the pool (or not) with the same result."""
-        ts = self._t_us * 1e-6
-        if self._fleet is not None:
-            self._run_fleet(ts)
-        else:
-            self._run_robots(ts)
+        self._run_firmware(self._t_us * 1e-6)
         if self._pending_resets:
             self._apply_resets()
         self._step_plant()
 
-    def _run_fleet(self, ts: float) -> None:
-        """One foreign call for every robot (or one per thread's share of them)."""
+    def _run_firmware(self, ts: float) -> None:
+        """One call for every robot (or one per thread's share of them): the fleet call,
+        or its robot-by-robot form (backends/robot_by_robot.py)."""
         fleet = self._fleet
         for i, down in enumerate(self._downs):
             if down.next_arrival_s <= ts:
@@ -248,39 +225,6 @@ class World:
             for i, data in fleet.collect(sent):
                 self._ups[i].send(data, ts)
 
-    def _run_robots(self, ts: float) -> None:
-        robots = self._robots
-        for r in robots:
-            down = r.down
-            if down.next_arrival_s <= ts:
-                data = down.receive(ts)
-                # What the MCU's receive buffer cannot take is lost, as on the MCU.
-                r.rx_lost += len(data) - r.fw.uart_write(data)
-        clocks = self._firmware_clocks(self._t_us)
-        bounds, edges_at = self._bounds, self._edges_at
-
-        def advance(group) -> None:
-            for i in group:
-                r, first = robots[i], bounds[i]
-                r.ticks += r.advance(clocks[i], edges_at + 8 * first, bounds[i + 1] - first)
-
-        if self._pool is None:
-            advance(range(len(robots)))
-        else:
-            for _ in self._pool.map(advance, self._groups):   # waits, and re-raises
-                pass
-        for r in robots:
-            r.outputs()
-            out = r.read()
-            if out:
-                r.up.send(out, ts)
-
-    def _firmware_clocks(self, t_us: int) -> list[int]:
-        """Each firmware's clock at world time t_us: µs since its last reset."""
-        if self._reset_at is None:
-            return [t_us & U32] * self.n
-        return ((t_us - self._reset_at) & U32).tolist()
-
     def _step_plant(self) -> None:
         t0, plant = self._t_us, self.plant
         m = plant.period(self._duty, t0, self.period_us)
@@ -292,13 +236,9 @@ class World:
         if self._reset_at is not None and m:     # to each firmware's clock
             plant.edge_rows[:, 0] -= self._reset_at[plant.edge_robots].astype(np.uint32)
         # The edges stay in the plant's buffers, where the firmware reads them by address.
-        if self._fleet is not None:
-            if plant.edge_starts is not self._fleet.edge_starts:   # a plant put in its place
-                self._fleet.set_edge_starts(plant.edge_starts)
-            self._fleet.edges_at = plant.edges_address
-        else:
-            self._edges_at = plant.edges_address
-            self._bounds = plant.edge_starts.tolist()   # robot i: [i] .. [i + 1]
+        if plant.edge_starts is not self._fleet.edge_starts:   # a plant put in its place
+            self._fleet.set_edge_starts(plant.edge_starts)
+        self._fleet.edges_at = plant.edges_address
         self._next_tick = t0 + self.period_us
 
     def _apply_resets(self) -> None:
@@ -341,9 +281,8 @@ class World:
 
     def stats(self, i: int) -> RobotStats:
         lk, f = self.links[i], self._fleet
-        r = self._robots[i]
-        ticks, lost = (r.ticks, r.rx_lost) if f is None else (int(f.ticks[i]), f.rx_lost[i])
-        return RobotStats(self.names[i], ticks, lk.to_robot.stats, lk.to_host.stats, lost)
+        return RobotStats(self.names[i], int(f.ticks[i]), lk.to_robot.stats, lk.to_host.stats,
+                          f.rx_lost[i])
 
     # ---- life cycle --------------------------------------------------------------------
     def close(self) -> None:

@@ -25,7 +25,7 @@ def _run(robot, seed: int, n: int, frames: list, fleet: bool, parallel: bool | N
     patch = mock.patch.object(world_module, "_fleet_run", lambda *a: None) if not fleet else mock.MagicMock()
     with patch, World(np.c_[np.arange(n) * 0.4, np.zeros(n), np.zeros(n)], robot=robot, seed=seed,
                       link=link, parallel=parallel, names=[f"fc{i}" for i in range(n)]) as world:
-        assert (world._fleet is not None) == fleet
+        assert isinstance(world._fleet, fleet_run.FleetRun) == fleet
         ports = [serial.serial_for_url(world.port_url(i), timeout=0) for i in range(n)]
         signing = [SetpointSigner() for _ in range(n)]
         got, poses = [bytearray() for _ in range(n)], []
