@@ -9,7 +9,7 @@ import copy
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from hypothesis import assume, given, reject, settings, strategies as st
+from hypothesis import assume, example, given, reject, settings, strategies as st
 from scipy.optimize import linprog, minimize
 
 from mitotiani.control import safety, safety_qp
@@ -191,6 +191,9 @@ def test_each_group_gets_its_own_answer(sizes, m, seed):
 @settings(max_examples=40, deadline=None)
 @given(st.integers(4, 16), st.integers(0, 2**31 - 1), st.integers(0, 12),
        st.floats(1.0, 4.0))
+# OSQP's adaptive rho cycles on this one's strict QP (osqp/osqp#151): without the fixed-rho
+# solve (safety_qp._on_fixed_rho) its answer cost 1.6e-4 (m/s)² more than the optimum.
+@example(4, 1488, 0, 1.0)
 def test_the_filter_answers_what_an_exact_solver_answers(n, seed, frames, gamma):
     """A crowd pulled to its centre, as the benchmark's, with the lag allowance (its
     strict QPs are often infeasible): after some frames, the filter's answer and verdict

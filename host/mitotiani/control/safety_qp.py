@@ -29,8 +29,11 @@ _PRIM_INF = (1e-1, 1e-2, 1e-3, 1e-4)
 # tolerance, else its groups move on as for an unproven verdict (docs/safety.md, "The
 # budget"). Counted in iterations, not time: a run's answers do not depend on the machine.
 _BUDGET = 5000
+# OSQP may change rho every _RHO_INTERVAL iterations (its default, named: see _cycled()).
+_RHO_INTERVAL = 50
 _SETTINGS = dict(verbose=False, eps_abs=1e-3, eps_rel=1e-3, polishing=True, max_iter=_BUDGET,
-                 rho=1.0, check_termination=10, eps_prim_inf=_PRIM_INF[0])
+                 rho=1.0, check_termination=10, eps_prim_inf=_PRIM_INF[0],
+                 adaptive_rho_interval=_RHO_INTERVAL)
 # When polishing fails: on from the iterates at tighter tolerances, polishing again at
 # each, down to 1e-7 (where the iterations alone are as exact as the filter needs).
 _REFINE = (1e-4, 1e-5, 1e-6, 1e-7)
@@ -100,6 +103,9 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
             left -= res.info.iter
             if res.info.status_val in _SOLVED:
                 answer = res        # out of budget before the next: this one stands
+        if left <= 0 and answer.info.status_val in _SOLVED and answer.info.status_polish != 1 \
+                and _cycled(res):
+            answer = _on_fixed_rho(target, A, lower, upper, answer)
         if answer.info.status_val in _SOLVED:
             return answer.x, stage[group]
         if row_group is None:
@@ -132,6 +138,29 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
                                        u=np.minimum(upper, inf))
         solver.update_settings(**{key: _SETTINGS[key] for key in _RESET},
                                rho=_RHO_RELAXED)
+
+
+def _cycled(res) -> bool:
+    """Whether OSQP's adaptive rho changed at most of its chances in this solve: on some
+    problems it flips between two values at every update and the iterations never
+    converge (osqp/osqp#151, open), where on the problems it suits it changes a few times
+    at most (0-4 in thousands of iterations on a jammed crowd)."""
+    return 2 * res.info.rho_updates * _RHO_INTERVAL > res.info.iter
+
+
+def _on_fixed_rho(target, A: sp.csc_matrix, lower, upper, start):
+    """A stage whose budget went on a cycling rho (_cycled), solved once more from where
+    it ended with rho fixed, to the refinement's last tolerance, on a budget of its own.
+    A new setup, since OSQP fixes adaptive rho at setup (update_settings takes the setting
+    and the solver ignores it). Its answer is taken only if polished exactly; else the
+    stage keeps `start`, as before."""
+    solver = _setup(_identity(len(target)), -target, A, lower, upper, adaptive_rho=False,
+                    eps_abs=_REFINE[-1], eps_rel=_REFINE[-1], eps_prim_inf=_PRIM_INF[-1])
+    solver.warm_start(x=start.x, y=start.y)
+    res = solver.solve(raise_error=False)
+    exact = res.info.status_val in _SOLVED and res.info.status_polish == 1 \
+        and res.info.prim_res <= _POLISHED
+    return res if exact else start
 
 
 def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
@@ -210,18 +239,20 @@ def _identity(n: int) -> sp.csc_matrix:
     return sp.identity(n, format="csc")
 
 
-def _setup(P: sp.csc_matrix, q, A: sp.csc_matrix, lower, upper) -> osqp.OSQP:
+def _setup(P: sp.csc_matrix, q, A: sp.csc_matrix, lower, upper, **changed) -> osqp.OSQP:
     """OSQP set up for the problem. Its setup() first checks and copies P and A with scipy
     (P's lower triangle, a CSC copy, the dtypes), which took twice as long as OSQP's own
     setup at n = 100; both are already in OSQP's form here (CSC, sorted, float64, int32
     indices, P upper triangular), so they go to the extension directly, with the wrapper's
-    own setup() where the extension is not the one this was written for."""
+    own setup() where the extension is not the one this was written for. `changed`: settings
+    other than _SETTINGS."""
+    chosen = {**_SETTINGS, **changed}
     solver = osqp.OSQP(algebra="builtin")   # named: the default probes for CUDA each time
     ext = solver.ext
     try:
         settings = ext.OSQPSettings()
         ext.osqp_set_default_settings(settings)
-        for key, value in _SETTINGS.items():
+        for key, value in chosen.items():
             setattr(settings, key, value)
         inf = ext.OSQP_INFTY
         solver.m, solver.n, solver.settings = A.shape[0], A.shape[1], settings
@@ -230,5 +261,5 @@ def _setup(P: sp.csc_matrix, q, A: sp.csc_matrix, lower, upper) -> osqp.OSQP:
                                         settings)
     except (AttributeError, TypeError):
         solver = osqp.OSQP(algebra="builtin")
-        solver.setup(P, q, A, lower, upper, **_SETTINGS)
+        solver.setup(P, q, A, lower, upper, **chosen)
     return solver
