@@ -115,12 +115,12 @@ class _SimSource:
 
     def _seen_now(self) -> np.ndarray:
         """_seen(world.poses()), in one compiled call."""
-        plant, seen = self.world.plant, np.empty((self.run.n, 3))
+        plant = self.world.plant
         at = plant.substep_at(self.world.t_us)
         if at is None:
-            fast.seen(plant.pose, self._offsets, self._centre, self._factor, seen)
-        else:
-            fast.seen_between(plant.path, at[0], at[1], self._offsets, self._centre, self._factor, seen)
+            return self._seen(plant.pose)
+        seen = np.empty((self.run.n, 3))
+        fast.seen_between(plant.path, at[0], at[1], self._offsets, self._centre, self._factor, seen)
         return seen
 
     def _seen(self, poses: np.ndarray) -> np.ndarray:

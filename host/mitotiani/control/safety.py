@@ -413,11 +413,12 @@ class SafetyFilter:
         # Each group of robots the rows link is its own problem: the strict rows where it
         # admits a command, else "nothing worse", else its robots brake as hard as their
         # wheels allow; the other groups keep their answers (safety_qp.solve_qp).
-        x, stage = solve_qp(u_nom[robots].ravel(), A, [(lower, upper), relaxed], x0,
+        stages = [(lower, upper), relaxed]
+        x, stage = solve_qp(u_nom[robots].ravel(), A, stages, x0,
                             self.rim_jacobian(pose[robots], robots) if jac is None else jac)
         out = u_nom.copy()
         out[robots] = x.reshape(k, 2)
-        failed = stage == 2
+        failed = stage == len(stages)       # no stage admits a command
         if failed.any():
             out[robots[failed]] = self.braking(pose[robots[failed]], robots[failed])
         return out, not failed.any()

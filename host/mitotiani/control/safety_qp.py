@@ -81,8 +81,7 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
         res = solver.solve(raise_error=False)
         left = _BUDGET - res.info.iter
         if res.info.status_val == _INFEASIBLE and row_group is None:
-            group, row_group = groups(A)
-            stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
+            group, row_group, stage = _split(A)
         for tighter in _PRIM_INF[1:]:
             if left <= 0 or res.info.status_val != _INFEASIBLE or infeasible_groups(
                     A, lower, upper, res.prim_inf_cert, jac, group, row_group).any():
@@ -92,8 +91,7 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
             left -= res.info.iter
         answer = res
         for eps in _REFINE:
-            if left <= 0 or res.info.status_val not in _SOLVED or (
-                    res.info.status_polish == 1 and res.info.prim_res <= _POLISHED):
+            if left <= 0 or res.info.status_val not in _SOLVED or _exact(res):
                 break
             # (at OSQP's own infeasibility threshold: there the early one is unchecked)
             solver.update_settings(eps_abs=eps, eps_rel=eps, eps_prim_inf=_PRIM_INF[-1],
@@ -109,8 +107,7 @@ def solve_qp(target: np.ndarray, A: sp.csc_matrix, bounds: list[tuple[np.ndarray
         if answer.info.status_val in _SOLVED:
             return answer.x, stage[group]
         if row_group is None:
-            group, row_group = groups(A)
-            stage = np.zeros(max(group.max(), row_group.max()) + 1, int)
+            group, row_group, stage = _split(A)
         # The groups the certificate proves infeasible move on. Without such a proof
         # (OSQP's own verdict unproven, or its iteration limit) those whose rows the last
         # iterate misses by more than the solver's tolerance do: a group infeasible by
@@ -158,9 +155,12 @@ def _on_fixed_rho(target, A: sp.csc_matrix, lower, upper, start):
                     eps_abs=_REFINE[-1], eps_rel=_REFINE[-1], eps_prim_inf=_PRIM_INF[-1])
     solver.warm_start(x=start.x, y=start.y)
     res = solver.solve(raise_error=False)
-    exact = res.info.status_val in _SOLVED and res.info.status_polish == 1 \
-        and res.info.prim_res <= _POLISHED
-    return res if exact else start
+    return res if res.info.status_val in _SOLVED and _exact(res) else start
+
+
+def _exact(res) -> bool:
+    """Whether a solve's answer is exact: polished, and no row off by more than _POLISHED."""
+    return res.info.status_polish == 1 and res.info.prim_res <= _POLISHED
 
 
 def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
@@ -175,12 +175,17 @@ def groups(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
     return label[:k], label[k:]
 
 
+def _split(A: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """groups(A), and every group's stage at 0 (robotless rows are groups of their own)."""
+    group, row_group = groups(A)
+    return group, row_group, np.zeros(max(group.max(), row_group.max()) + 1, int)
+
+
 def _bounds(bounds, row_stage: np.ndarray, mb: int) -> tuple[np.ndarray, np.ndarray]:
     """Each row's bounds at its group's stage; past the last, the barrier rows lifted and
     the wheel rows (the last rows) those of the first stage."""
-    lifted = (np.where(np.arange(len(row_stage)) < mb, -np.inf, bounds[0][0]),
-              np.where(np.arange(len(row_stage)) < mb, np.inf, bounds[0][1]))
     rows = np.arange(len(row_stage))
+    lifted = (np.where(rows < mb, -np.inf, bounds[0][0]), np.where(rows < mb, np.inf, bounds[0][1]))
     lower = np.stack([lo for lo, _ in bounds] + [lifted[0]])[row_stage, rows]
     upper = np.stack([up for _, up in bounds] + [lifted[1]])[row_stage, rows]
     return lower, upper

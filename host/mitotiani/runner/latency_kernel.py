@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-
 from mitotiani.compiled import compiled, wrap_angle
 
 
